@@ -1,0 +1,33 @@
+"""Gymnasium environments over the batched simulator, registered on import:
+
+- ``alongside/Navigation-v0`` (thesis ch. 3): ``gym.make("alongside/Navigation-v0", map=..., speed=...,
+  speed_to=..., step=..., reward=...)``; batch-native vector form through
+  ``gym.make_vec("alongside/Navigation-v0", num_envs=B, vectorization_mode="vector_entry_point")``.
+"""
+
+import gymnasium as gym
+
+from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv
+from alongside.envs.navigation import (
+    SPEEDS,
+    NavigationEnv,
+    NavigationTask,
+    NavigationVectorEnv,
+    NavParams,
+    SpeedRange,
+    sector_means,
+    vis_bounds,
+)
+
+__all__ = [
+    "EPISODE_KEYS", "BatchTask", "BatchVectorEnv", "SingleEnv", "SPEEDS", "NavigationEnv", "NavigationTask",
+    "NavigationVectorEnv", "NavParams", "SpeedRange", "sector_means", "vis_bounds", "ENV_IDS",
+]
+
+ENV_IDS = {
+    "alongside/Navigation-v0": ("alongside.envs.navigation:NavigationEnv", "alongside.envs.navigation:NavigationVectorEnv"),
+}
+
+for _id, (_entry, _vector_entry) in ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point=_entry, vector_entry_point=_vector_entry)

@@ -1,0 +1,257 @@
+"""Machinery shared by every task: a batch of B worlds stepped together, per-world seeding and
+episode bookkeeping, and the two Gymnasium faces of a task (a single ``gymnasium.Env`` and a
+batch-native ``gymnasium.vector.VectorEnv``).
+
+A task subclasses ``BatchTask`` and supplies the task-specific parts (reset poses, commands from
+actions, observation, reward, terminal tests). ``step`` is one compiled ``advance`` call and one
+compiled scan for all B worlds; the rest is vectorized numpy over the world axis.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from alongside import sim
+from alongside.sim.build import reset_humans, sample_start, state_from_maps
+from alongside.sim.maps import MapSpec, load_map
+
+__all__ = ["BatchTask", "SingleEnv", "BatchVectorEnv", "EPISODE_KEYS"]
+
+# Per-episode metrics reported in info["episode"] when an episode ends (SPEC §3, issue "metrics").
+EPISODE_KEYS = ("return", "steps", "time", "success", "crash", "stall", "time_to_goal", "path_length",
+                "mean_abs_dv", "mean_abs_dw")
+
+
+def world_seed(seed: int) -> tuple[np.random.Generator, np.uint64]:
+    """One world's generators from its integer seed: numpy for resets, uint64 for the kernels."""
+    ss = np.random.SeedSequence(int(seed))
+    return np.random.Generator(np.random.PCG64(ss)), ss.generate_state(2, np.uint64)[1]
+
+
+class BatchTask:
+    """B worlds of one task, stepped together. Subclasses set ``observation_space`` and
+    ``action_space`` (single-world spaces) and implement the hooks below."""
+
+    observation_space: gym.spaces.Box
+    action_space: gym.spaces.Space
+
+    def __init__(self, maps: list[MapSpec], sim_params: sim.SimParams, step: sim.StepSpec, max_steps: int) -> None:
+        if max_steps < 1:
+            raise ValueError(f"max_steps={max_steps}: must be ≥ 1. Fix: use e.g. 500.")
+        self.maps = maps
+        self.batch = len(maps)
+        self.sim_params = sim_params
+        self.step_spec = step
+        self.max_steps = int(max_steps)
+        self.state, _ = state_from_maps(maps, 0)
+        self.gens = [world_seed(b)[0] for b in range(self.batch)]
+        self.episode_count = 0  # episodes started across all worlds: drives curricula
+        b = self.batch
+        self.steps = np.zeros(b, np.int64)
+        self.time = np.zeros(b)
+        self.ret = np.zeros(b)
+        self.path_length = np.zeros(b)
+        self.sum_abs_da = np.zeros((b, 2))
+        self.prev_cmd = np.zeros((b, 2))  # last executed command (v, ω): part of the observation
+        self.prev_reward = np.zeros(b)
+        self.scan = np.zeros((b, sim_params.laser.n_beams), np.float32)
+
+    # ---- hooks ---------------------------------------------------------------------------------
+    def reset_worlds(self, worlds: np.ndarray) -> None:
+        """Task-specific reset of the given worlds (goals, curricula...); robot already placed."""
+
+    def commands(self, actions: np.ndarray) -> np.ndarray:
+        """(B, ...) agent actions → (B, 2) commands (v m/s, ω rad/s)."""
+        raise NotImplementedError
+
+    def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
+        """(goal (B, 2), eps_goal (B,)) for the stc step's in-action goal test (eps < 0: none)."""
+        b = self.batch
+        return np.zeros((b, 2)), np.full(b, -1.0)
+
+    def observe(self) -> np.ndarray:
+        """(B, obs_dim) float32 observation of every world's current state."""
+        raise NotImplementedError
+
+    def render_goal(self, b: int) -> tuple[float, float] | None:
+        """The goal marker drawn for world b, if any."""
+        return None
+
+    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """After an action: (reward (B,), terminated (B,), flags with 'success' and 'crash')."""
+        raise NotImplementedError
+
+    # ---- episodes ------------------------------------------------------------------------------
+    def seed(self, seeds: list[int]) -> None:
+        for b, s in enumerate(seeds):
+            self.gens[b], self.state.rng[b] = world_seed(s)
+
+    def start_pose(self, b: int) -> np.ndarray:
+        return sample_start(self.maps[b], self.gens[b])
+
+    def reset(self, worlds: np.ndarray) -> None:
+        worlds = np.asarray(worlds, np.int64)
+        if worlds.size == 0:
+            return
+        r = self.state.robot
+        reset_humans(self.state, self.maps, worlds)
+        for b in worlds:
+            r.pose[b] = self.start_pose(int(b))
+        r.vel[worlds] = r.cmd[worlds] = r.odom[worlds] = 0.0
+        r.contact[worlds] = False
+        for arr in (self.steps, self.time, self.ret, self.path_length, self.sum_abs_da, self.prev_cmd, self.prev_reward):
+            arr[worlds] = 0
+        mask = np.zeros(self.batch, bool)
+        mask[worlds] = True
+        sim.scan(self.state, self.sim_params, self.scan, active=mask)
+        self.reset_worlds(worlds)
+        self.episode_count += worlds.size
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every world by one agent action. Returns (obs, reward, terminated, truncated,
+        info) for the worlds as they are after the action (no autoreset here)."""
+        cmd = self.commands(actions)
+        r = self.state.robot
+        r.cmd[:] = cmd
+        last = self.steps + 1 >= self.max_steps
+        xy0 = r.pose[:, :2].copy()
+        goal, eps_goal = self.goal_test()
+        duration, stalled = sim.advance(self.state, self.sim_params, self.step_spec, goal, eps_goal, last)
+        sim.scan(self.state, self.sim_params, self.scan)
+        self.steps += 1
+        self.time += duration
+        self.path_length += np.hypot(*(r.pose[:, :2] - xy0).T)
+        self.sum_abs_da += np.where(self.steps[:, None] > 1, np.abs(cmd - self.prev_cmd), 0.0)
+        self.prev_cmd[:] = cmd
+        reward, terminated, flags = self.evaluate(stalled)
+        self.prev_reward[:] = reward
+        self.ret += reward
+        truncated = ~terminated & (last | stalled)
+        info = {"step_time": duration, "stall": stalled, **flags}
+        done = terminated | truncated
+        if done.any():
+            info["episode"] = self.episode_metrics(done, flags, stalled)
+        return self.observe(), reward, terminated, truncated, info
+
+    def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
+        """Metrics of the episodes that end now (entries of other worlds are meaningless)."""
+        n_da = np.maximum(self.steps - 1, 1)[:, None]
+        success = flags["success"] & done
+        return {
+            "return": self.ret.copy(),
+            "steps": self.steps.copy(),
+            "time": self.time.copy(),
+            "success": success,
+            "crash": flags["crash"] & done,
+            "stall": stalled & done,
+            "time_to_goal": np.where(success, self.time, np.nan),
+            "path_length": self.path_length.copy(),
+            "mean_abs_dv": self.sum_abs_da[:, 0] / n_da[:, 0],
+            "mean_abs_dw": self.sum_abs_da[:, 1] / n_da[:, 0],
+            "_done": done.copy(),
+        }
+
+    # ---- checkpoints ---------------------------------------------------------------------------
+    def curriculum_state(self) -> dict[str, int]:
+        return {"episode_count": int(self.episode_count)}
+
+    def load_curriculum_state(self, state: dict[str, int]) -> None:
+        self.episode_count = int(state["episode_count"])
+
+
+def resolve_maps(map_name: str | MapSpec, n: int) -> list[MapSpec]:
+    spec = map_name if isinstance(map_name, MapSpec) else load_map(map_name)
+    return [spec] * n
+
+
+class SingleEnv(gym.Env):
+    """A ``gymnasium.Env`` over one world of a ``BatchTask``. Subclasses set ``task_cls``."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    task_cls: type[BatchTask]
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: only 'rgb_array' is supported. Fix: pass render_mode='rgb_array'.")
+        self.task = self.task_cls(num_worlds=1, **kwargs)
+        self.observation_space = self.task.observation_space
+        self.action_space = self.task.action_space
+        self.render_mode = render_mode
+        self._trail: list[np.ndarray] = []
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self.task.seed([seed])
+        self.task.reset(np.array([0]))
+        self._trail = [self.task.state.robot.pose[0, :2].copy()]
+        return self.task.observe()[0], {}
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.task.step(np.asarray(action, np.float32)[None])
+        self._trail.append(self.task.state.robot.pose[0, :2].copy())
+        single = {k: (v[0] if isinstance(v, np.ndarray) else v) for k, v in info.items() if k != "episode"}
+        if "episode" in info:
+            single["episode"] = {k: v[0].item() for k, v in info["episode"].items() if not k.startswith("_")}
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), single
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from alongside.sim.render import draw_scene
+
+        t = self.task
+        h = t.state.humans
+        humans = [tuple(h.pose[0, k]) + (h.radius[0, k],) for k in range(h.n[0])]
+        person = None
+        if h.has_person[0]:
+            person, humans = humans[0], humans[1:]
+        return draw_scene(t.maps[0], tuple(t.state.robot.pose[0]), humans=humans, person=person,
+                          scan=t.scan[0], goal=t.render_goal(0), trail=np.array(self._trail))
+
+
+class BatchVectorEnv(VectorEnv):
+    """A batch-native ``gymnasium.vector.VectorEnv``: one call steps all worlds in compiled code.
+
+    Autoreset mode SAME_STEP: a world whose episode ends is reset within the same ``step``; the
+    returned observation is the new episode's first, the last one is in ``info["final_obs"]``
+    (with the mask ``info["_final_obs"]``) and the episode metrics in ``info["episode"]`` (mask
+    ``info["_episode"]``). World b seeded with ``seed + b`` equals a single env seeded so.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    task_cls: type[BatchTask]
+
+    def __init__(self, num_envs: int = 1, **kwargs: Any) -> None:
+        if num_envs < 1:
+            raise ValueError(f"num_envs={num_envs}: must be ≥ 1.")
+        self.task = self.task_cls(num_worlds=num_envs, **kwargs)
+        self.num_envs = num_envs
+        self.single_observation_space = self.task.observation_space
+        self.single_action_space = self.task.action_space
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
+        if seed is not None:
+            seeds = [seed + b for b in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            self.task.seed(seeds)
+            self._np_random, _ = gym.utils.seeding.np_random(seeds[0])
+        self.task.reset(np.arange(self.num_envs))
+        return self.task.observe().copy(), {}
+
+    def step(self, actions):
+        obs, reward, terminated, truncated, info = self.task.step(np.asarray(actions))
+        done = terminated | truncated
+        if done.any():
+            info["final_obs"] = obs.copy()
+            info["_final_obs"] = done.copy()
+            info["_episode"] = info["episode"].pop("_done")
+            worlds = np.nonzero(done)[0]
+            self.task.reset(worlds)
+            obs = self.task.observe()
+        return obs.copy(), reward.astype(np.float64), terminated, truncated, info

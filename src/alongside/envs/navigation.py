@@ -1,0 +1,230 @@
+"""Navigation to a goal among obstacles (thesis ch. 3.2): observation, action mapping, the APF
+reward, the three step procedures and the velocity increment scheduling (VIS) curriculum."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from alongside import sim
+from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps
+from alongside.sim.maps import MapSpec
+
+__all__ = ["SPEEDS", "SpeedRange", "NavParams", "vis_bounds", "sector_means", "NavigationTask",
+           "NavigationEnv", "NavigationVectorEnv"]
+
+
+@dataclass(frozen=True)
+class SpeedRange:
+    """Velocity bounds of a speed setting (thesis ch. 3.3.1)."""
+
+    v_min: float  # m/s
+    v_max: float  # m/s
+    w_min: float  # rad/s
+    w_max: float  # rad/s
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.v_min, self.v_max, self.w_min, self.w_max])
+
+
+SPEEDS = {
+    "A": SpeedRange(0.0, 0.4, -1.2, 1.2),
+    "B": SpeedRange(0.0, 0.5, -1.5, 1.5),
+    "C": SpeedRange(0.0, 0.75, -2.0, 2.0),
+    "D": SpeedRange(0.0, 0.75, -1.2, 1.2),
+}
+
+
+@dataclass(frozen=True)
+class NavParams:
+    """Navigation task parameters; defaults are thesis Table 3.1."""
+
+    n_sectors: int = 10  # M, laser sectors in the observation (Eq. 3.3)
+    k_goal: float = 100.0  # reward on arriving at the goal
+    eps_goal: float = 0.6  # m, goal distance threshold
+    k_crash: float = 100.0  # penalty on a collision
+    eps_obs: float = 0.4  # m, laser distance that counts as a collision
+    k_attr: float = 100.0  # attractive field constant (Eq. 3.10)
+    k_rep: float = 2.0  # repulsive field constant (Eq. 3.11)
+    c: float = 0.04  # m, limits the repulsive field (Eq. 3.11)
+    l_max: float = 2.0  # m, laser values are clipped to this (Eq. 3.2)
+    xi: float = 0.3  # m/s and rad/s, velocity tolerance of the step procedures
+    max_steps: int = 500  # N, steps per episode
+    reward: str = "progress"  # "progress": Φ_{t-1} − Φ_t; "literal": Eq. 3.9 as printed
+    speed: str = "A"  # speed setting (A–D), the start of VIS when speed_to is set
+    speed_to: str | None = None  # VIS target speed; None: no curriculum
+    vis_episodes: int = 10_000  # N of Eq. 3.14–3.15: episodes over which VIS grows the bounds
+    step: str = "stc"  # step procedure: "stc" | "odometry" | "fixed"
+
+    def __post_init__(self) -> None:
+        for name in ("n_sectors", "eps_goal", "eps_obs", "l_max", "xi", "max_steps", "vis_episodes"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"NavParams.{name}={getattr(self, name)}: must be > 0.")
+        if self.c < 0 or self.k_rep < 0 or self.k_attr < 0:
+            raise ValueError("NavParams: k_attr, k_rep and c must be ≥ 0.")
+        if self.reward not in ("progress", "literal"):
+            raise ValueError(f"NavParams.reward={self.reward!r}: unknown. Fix: use 'progress' or 'literal'.")
+        for name in ("speed", "speed_to"):
+            value = getattr(self, name)
+            if value is not None and value not in SPEEDS:
+                raise ValueError(f"NavParams.{name}={value!r}: unknown speed. Fix: use one of {sorted(SPEEDS)}.")
+        if self.step not in sim.STEP_MODES:
+            raise ValueError(f"NavParams.step={self.step!r}: unknown. Fix: use one of {sorted(sim.STEP_MODES)}.")
+
+
+def vis_bounds(speed_from: SpeedRange, speed_to: SpeedRange | None, episode: int, n_episodes: int) -> np.ndarray:
+    """(v_min, v_max, ω_min, ω_max) for an episode under VIS (Eq. 3.14–3.15).
+
+    The upper bound of v and both bounds of ω move linearly from speed_from to speed_to over
+    n_episodes, then stay; v_min stays at speed_from's (zero: no driving backwards).
+    """
+    a = speed_from.as_array()
+    if speed_to is None:
+        return a
+    frac = min(max(episode, 0), n_episodes) / n_episodes
+    b = speed_to.as_array()
+    return np.array([a[0], a[1] + frac * (b[1] - a[1]),
+                     a[2] - frac * (abs(b[2]) - abs(a[2])), a[3] + frac * (b[3] - a[3])])
+
+
+def sector_means(scan: np.ndarray, n_sectors: int, l_max: float) -> np.ndarray:
+    """Eq. 3.2–3.3: ranges clipped to l_max, averaged over n_sectors consecutive sectors.
+
+    scan (B, n) → (B, n_sectors). When n is not a multiple of n_sectors (662 beams, 10 sectors)
+    sector i holds beams [⌊i n / M⌋, ⌊(i+1) n / M⌋), so sizes differ by at most one beam.
+    """
+    n = scan.shape[-1]
+    starts = (np.arange(n_sectors) * n) // n_sectors
+    counts = np.diff(np.append(starts, n))
+    return np.add.reduceat(np.minimum(scan, l_max), starts, axis=-1) / counts
+
+
+class NavigationTask(BatchTask):
+    """B navigation worlds. See ``NavigationEnv`` for the spaces, rewards and episode ends."""
+
+    def __init__(self, num_worlds: int = 1, map: str | MapSpec = "nav-train", params: NavParams | None = None,
+                 sim_params: sim.SimParams | None = None, **overrides) -> None:
+        params = params or NavParams()
+        if overrides:
+            params = NavParams(**{**params.__dict__, **overrides})
+        self.params = params
+        maps = resolve_maps(map, num_worlds)
+        if not maps[0].goals:
+            raise ValueError(f"{maps[0].source}: field 'goals': a navigation map needs goal candidates. Fix: add goals: [[x, y], ...].")
+        sim_params = sim_params or sim.SimParams()
+        step = sim.StepSpec(params.step, xi=params.xi, eps_obs=params.eps_obs)
+        super().__init__(maps, sim_params, step, params.max_steps)
+        self.goal = np.zeros((num_worlds, 2))
+        self.bounds = np.tile(SPEEDS[params.speed].as_array(), (num_worlds, 1))  # per-episode VIS bounds
+        self.potential = np.zeros(num_worlds)
+        top = SPEEDS[params.speed_to or params.speed]
+        diag = float(np.hypot(maps[0].width, maps[0].height))
+        low = np.r_[np.zeros(params.n_sectors), -diag, -diag, min(top.v_min, 0.0), min(top.w_min, SPEEDS[params.speed].w_min)]
+        high = np.r_[np.full(params.n_sectors, params.l_max), diag, diag, max(top.v_max, SPEEDS[params.speed].v_max),
+                     max(top.w_max, SPEEDS[params.speed].w_max)]
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    # ---- curriculum ----------------------------------------------------------------------------
+    def speed_bounds(self, episode: int) -> np.ndarray:
+        p = self.params
+        return vis_bounds(SPEEDS[p.speed], SPEEDS[p.speed_to] if p.speed_to else None, episode, p.vis_episodes)
+
+    # ---- hooks ---------------------------------------------------------------------------------
+    def reset_worlds(self, worlds: np.ndarray) -> None:
+        for i, b in enumerate(worlds):
+            goals = self.maps[b].goals
+            self.goal[b] = goals[int(self.gens[b].integers(len(goals)))]
+            self.bounds[b] = self.speed_bounds(self.episode_count + i)
+        self.potential[worlds] = self._potential()[worlds]
+
+    def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.goal, np.full(self.batch, self.params.eps_goal)
+
+    def render_goal(self, b: int) -> tuple[float, float]:
+        return float(self.goal[b, 0]), float(self.goal[b, 1])
+
+    def commands(self, actions: np.ndarray) -> np.ndarray:
+        """Eq. 3.5–3.8: [−1, 1] → [min, max] of the episode's bounds, then clipped."""
+        a = np.asarray(actions, np.float64).reshape(self.batch, 2)
+        lo, hi = self.bounds[:, [0, 2]], self.bounds[:, [1, 3]]
+        return np.clip(lo + (a + 1.0) * (hi - lo) / 2.0, lo, hi)
+
+    def d_goal(self) -> np.ndarray:
+        return np.hypot(*(self.goal - self.state.robot.pose[:, :2]).T)
+
+    def goal_in_robot_frame(self) -> np.ndarray:
+        pose = self.state.robot.pose
+        d = self.goal - pose[:, :2]
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        return np.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], -1)
+
+    def observe(self) -> np.ndarray:
+        p = self.params
+        sectors = sector_means(self.scan, p.n_sectors, p.l_max)
+        return np.concatenate([sectors, self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
+
+    def _potential(self) -> np.ndarray:
+        """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values."""
+        p = self.params
+        d = sector_means(self.scan, p.n_sectors, p.l_max)
+        u_rep = p.k_rep * (1.0 / (p.c + d) - 1.0 / (p.c + p.l_max)).sum(-1)
+        return p.k_attr * self.d_goal() + u_rep
+
+    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        p = self.params
+        d_obs = self.scan.min(-1)
+        crash = (d_obs < p.eps_obs) | self.state.robot.contact
+        success = ~crash & (self.d_goal() < p.eps_goal)  # Algorithm 3.1 tests the crash first
+        phi = self._potential()
+        if p.reward == "progress":
+            shaped = self.potential - phi
+        else:  # Eq. 3.9 as printed: −U_attr − U_rep − r_{t−1}
+            shaped = -phi - self.prev_reward
+        self.potential[:] = phi
+        reward = np.where(success, p.k_goal, np.where(crash, -p.k_crash, shaped))
+        return reward, crash | success, {"success": success, "crash": crash, "d_goal": self.d_goal(), "d_obs": d_obs}
+
+
+class NavigationEnv(SingleEnv):
+    """Navigate a differential-drive robot to a goal among obstacles (thesis ch. 3).
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``: (v, ω) normalised; mapped to the speed setting's bounds by
+    Eq. 3.5–3.6 and clipped (Eq. 3.7–3.8). Speeds: A v∈[0, 0.4] ω∈[−1.2, 1.2]; B [0, 0.5]
+    [−1.5, 1.5]; C [0, 0.75] [−2, 2]; D [0, 0.75] [−1.2, 1.2]. With ``speed_to`` the bounds grow
+    per episode by VIS (Eq. 3.14–3.15).
+
+    ## Observation Space
+    ``Box(14,) float32``: 10 sector means of the 662-beam laser clipped at l_max = 2 m (Eq. 3.2–
+    3.3), the goal (p_x, p_y) in the robot frame (m), the previous executed command (v m/s, ω rad/s).
+
+    ## Rewards
+    +k_goal (100) when d_goal < ε_goal (0.6 m); −k_crash (100) when the laser minimum
+    d_obs < ε_obs (0.4 m) or the robot touches a body; otherwise, with Φ = k_attr d_goal +
+    k_rep Σ_i (1/(c + d_i) − 1/(c + l_max)): ``reward="progress"`` (default) Φ_{t−1} − Φ_t, or
+    ``reward="literal"`` −Φ_t − r_{t−1} (Eq. 3.9 as printed).
+
+    ## Episode End
+    Terminated on goal or crash; truncated after ``max_steps`` (500) steps. An action that lasts
+    longer than the stall limit (30 s: the ``odometry`` step on a blocked robot) ends the episode
+    too and sets ``info["stall"]`` (terminated when the robot is then in collision, as it usually
+    is, else truncated); a training loop ends the run there, as openai_ros did.
+
+    ## Step procedures
+    ``step="stc"`` (thesis Algorithm 3.1), ``"odometry"`` (openai_ros), ``"fixed"`` (gym-gazebo,
+    0.1 s). ``info["step_time"]`` is the simulated time the action took.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    task_cls = NavigationTask
+
+
+class NavigationVectorEnv(BatchVectorEnv):
+    """``num_envs`` navigation worlds stepped together (see ``NavigationEnv``)."""
+
+    task_cls = NavigationTask

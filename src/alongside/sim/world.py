@@ -1,0 +1,268 @@
+"""Batched world state: parameters, static geometry and dynamic state as arrays.
+
+Every array has a leading world axis ``B``. Worlds may differ (different maps in one batch): a
+world holds up to ``N`` objects of a kind and ``n_<kind>[b]`` says how many of them are real; the
+rest is padding that kernels never read.
+
+Frames: world x right, y up, yaw counter-clockwise from +x; robot frame x forward, y left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "HUMAN_STATIC",
+    "HUMAN_PATH",
+    "HUMAN_APF",
+    "RobotParams",
+    "LaserParams",
+    "SimParams",
+    "Geometry",
+    "Humans",
+    "Robot",
+    "SimState",
+    "beam_angles",
+    "make_geometry",
+    "make_humans",
+    "make_state",
+    "seed_worlds",
+]
+
+HUMAN_STATIC = 0
+HUMAN_PATH = 1
+HUMAN_APF = 2
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The Fetch base: a disc with differential drive and acceleration-limited velocity tracking."""
+
+    radius: float = 0.30  # m
+    max_accel_v: float = 1.0  # m/s², |dv/dt| limit of the velocity tracker
+    max_accel_w: float = 3.0  # rad/s², |dω/dt| limit of the velocity tracker
+    odom_noise_v: float = 0.0  # m/s, std of Gaussian noise on the reported linear velocity
+    odom_noise_w: float = 0.0  # rad/s, std of Gaussian noise on the reported angular velocity
+
+    def __post_init__(self) -> None:
+        _positive(self, "radius", "max_accel_v", "max_accel_w")
+        _non_negative(self, "odom_noise_v", "odom_noise_w")
+
+
+@dataclass(frozen=True)
+class LaserParams:
+    """The SICK TIM571 of the Fetch: beams evenly over the field of view, at the robot centre."""
+
+    n_beams: int = 662  # beams, evenly spaced from -fov/2 to +fov/2
+    fov: float = float(np.deg2rad(220.0))  # rad
+    range_min: float = 0.05  # m
+    range_max: float = 25.0  # m; a beam that hits nothing reads range_max
+    noise_std: float = 0.0  # m, std of Gaussian range noise
+    dropout: float = 0.0  # probability that a beam reads range_max
+
+    def __post_init__(self) -> None:
+        if self.n_beams < 2:
+            raise ValueError(f"LaserParams.n_beams={self.n_beams}: need at least 2 beams. Fix: use 662 (the TIM571).")
+        if not 0.0 < self.fov < 2 * np.pi:
+            raise ValueError(f"LaserParams.fov={self.fov}: must be in (0, 2π) rad. Fix: use np.deg2rad(220).")
+        if not 0.0 <= self.range_min < self.range_max:
+            raise ValueError(
+                f"LaserParams range_min={self.range_min}, range_max={self.range_max}: need 0 ≤ range_min < range_max."
+            )
+        _non_negative(self, "noise_std")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ValueError(f"LaserParams.dropout={self.dropout}: must be in [0, 1). Fix: use 0.0 for none.")
+
+
+@dataclass(frozen=True)
+class SimParams:
+    dt: float = 0.02  # s, physics tick
+    robot: RobotParams = field(default_factory=RobotParams)
+    laser: LaserParams = field(default_factory=LaserParams)
+
+    def __post_init__(self) -> None:
+        _positive(self, "dt")
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value > 0:
+            raise ValueError(f"{type(obj).__name__}.{name}={value}: must be > 0.")
+
+
+def _non_negative(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value >= 0:
+            raise ValueError(f"{type(obj).__name__}.{name}={value}: must be ≥ 0.")
+
+
+def beam_angles(laser: LaserParams) -> np.ndarray:
+    """Beam angles in the robot frame, (n_beams,) float64 rad, from -fov/2 to +fov/2."""
+    return np.linspace(-laser.fov / 2, laser.fov / 2, laser.n_beams)
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Static obstacles of B worlds (float64; kernels cast what they need).
+
+    circles  (B, NC, 3): x, y, r (m)
+    boxes    (B, NB, 6): centre x, y, half extents hx, hy (m), cos(yaw), sin(yaw)
+    segments (B, NS, 4): x0, y0, x1, y1 (m), thin walls
+    n_*      (B,) int32: how many of each are real in world b
+    """
+
+    circles: np.ndarray
+    n_circles: np.ndarray
+    boxes: np.ndarray
+    n_boxes: np.ndarray
+    segments: np.ndarray
+    n_segments: np.ndarray
+
+    @property
+    def batch(self) -> int:
+        return self.circles.shape[0]
+
+
+@dataclass(frozen=True)
+class Humans:
+    """Humans of B worlds: the target person (index 0 when ``has_person``), static models and
+    moving humans. Arrays are mutated in place by the kernels.
+
+    pose   (B, NH, 3): x, y, heading (m, rad)
+    radius (B, NH): m
+    kind   (B, NH) int8: HUMAN_STATIC, HUMAN_PATH or HUMAN_APF
+    speed  (B, NH): m/s along the path
+    path   (B, NH, P, 2): waypoints (m); path_len (B, NH) int32; path_idx (B, NH) int32 next waypoint
+    loop   (B, NH) bool: go back to the first waypoint after the last
+    n      (B,) int32: humans in world b
+    """
+
+    pose: np.ndarray
+    radius: np.ndarray
+    kind: np.ndarray
+    speed: np.ndarray
+    path: np.ndarray
+    path_len: np.ndarray
+    path_idx: np.ndarray
+    loop: np.ndarray
+    n: np.ndarray
+    has_person: np.ndarray  # (B,) bool
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Robot state of B worlds, (B,) float64 arrays mutated in place by the kernels.
+
+    pose (B, 3) x, y, yaw; vel (B, 2) actual (v, ω); cmd (B, 2) commanded (v, ω);
+    odom (B, 2) reported (v, ω) with noise; contact (B,) bool, true while pushed against a body.
+    """
+
+    pose: np.ndarray
+    vel: np.ndarray
+    cmd: np.ndarray
+    odom: np.ndarray
+    contact: np.ndarray
+
+
+@dataclass(frozen=True)
+class SimState:
+    geometry: Geometry
+    humans: Humans
+    robot: Robot
+    rng: np.ndarray  # (B,) uint64: per-world state of the in-kernel generator (splitmix64)
+
+    @property
+    def batch(self) -> int:
+        return self.robot.pose.shape[0]
+
+
+def _pad_stack(rows: list[np.ndarray], width: int, min_len: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    n = np.array([len(r) for r in rows], dtype=np.int32)
+    out = np.zeros((len(rows), max(min_len, int(n.max(initial=0))), width))
+    for b, r in enumerate(rows):
+        if len(r):
+            out[b, : len(r)] = r
+    return out, n
+
+
+def make_geometry(
+    circles: list[np.ndarray], boxes: list[np.ndarray], segments: list[np.ndarray]
+) -> Geometry:
+    """Batch per-world obstacle lists into padded arrays.
+
+    circles[b]: (k, 3) x, y, r; boxes[b]: (k, 5) x, y, w, h (full extents), yaw; segments[b]: (k, 4).
+    """
+    if not len(circles) == len(boxes) == len(segments):
+        raise ValueError("make_geometry: circles, boxes and segments need one entry per world.")
+    c, nc = _pad_stack([np.asarray(x, float).reshape(-1, 3) for x in circles], 3)
+    rows = []
+    for x in boxes:
+        x = np.asarray(x, float).reshape(-1, 5)
+        rows.append(np.column_stack([x[:, 0], x[:, 1], x[:, 2] / 2, x[:, 3] / 2, np.cos(x[:, 4]), np.sin(x[:, 4])]))
+    bx, nb = _pad_stack(rows, 6)
+    s, ns = _pad_stack([np.asarray(x, float).reshape(-1, 4) for x in segments], 4)
+    return Geometry(c, nc, bx, nb, s, ns)
+
+
+def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: np.ndarray | None = None) -> Humans:
+    """Batch per-world human lists. Each human is a dict with keys x, y, heading and optionally
+    radius (0.25 m), kind (HUMAN_*), speed, path ((k, 2) waypoints), loop."""
+    humans = humans if humans is not None else [[] for _ in range(batch)]
+    if len(humans) != batch:
+        raise ValueError(f"make_humans: got {len(humans)} human lists for {batch} worlds.")
+    nh = max(1, max((len(h) for h in humans), default=0))
+    npath = max(1, max((len(np.asarray(x.get("path", ()))) for h in humans for x in h), default=0))
+    pose = np.zeros((batch, nh, 3))
+    radius = np.full((batch, nh), 0.25)
+    kind = np.zeros((batch, nh), np.int8)
+    speed = np.zeros((batch, nh))
+    path = np.zeros((batch, nh, npath, 2))
+    path_len = np.zeros((batch, nh), np.int32)
+    loop = np.zeros((batch, nh), bool)
+    n = np.zeros(batch, np.int32)
+    for b, hs in enumerate(humans):
+        n[b] = len(hs)
+        for i, h in enumerate(hs):
+            pose[b, i] = (h["x"], h["y"], h.get("heading", 0.0))
+            radius[b, i] = h.get("radius", 0.25)
+            kind[b, i] = h.get("kind", HUMAN_STATIC)
+            speed[b, i] = h.get("speed", 0.0)
+            p = np.asarray(h.get("path", ()), float).reshape(-1, 2)
+            path[b, i, : len(p)] = p
+            path_len[b, i] = len(p)
+            loop[b, i] = bool(h.get("loop", False))
+    if np.any(kind == HUMAN_APF):
+        raise NotImplementedError(
+            "APF pedestrians (kind 'apf') are not simulated yet. Fix: use kind 'static' or 'path' for now."
+        )
+    hp = np.zeros(batch, bool) if has_person is None else np.asarray(has_person, bool)
+    return Humans(pose, radius, kind, speed, path, path_len, np.zeros((batch, nh), np.int32), loop, n, hp)
+
+
+def seed_worlds(seed: int | np.random.SeedSequence, batch: int) -> tuple[list[np.random.Generator], np.ndarray]:
+    """Split a run's seed into one numpy Generator per world (resets) and one uint64 kernel
+    generator state per world (in-kernel noise). Same seed, same numbers."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    children = ss.spawn(batch)
+    gens = [np.random.Generator(np.random.PCG64(c)) for c in children]
+    states = np.array([c.generate_state(1, np.uint64)[0] for c in children], dtype=np.uint64)
+    return gens, states
+
+
+def make_state(geometry: Geometry, humans: Humans, rng_state: np.ndarray) -> SimState:
+    """A state with every robot at the origin at rest; place robots with ``robot.pose[:] = ...``."""
+    batch = geometry.batch
+    if humans.pose.shape[0] != batch or rng_state.shape != (batch,):
+        raise ValueError("make_state: geometry, humans and rng_state need the same number of worlds.")
+    robot = Robot(
+        pose=np.zeros((batch, 3)),
+        vel=np.zeros((batch, 2)),
+        cmd=np.zeros((batch, 2)),
+        odom=np.zeros((batch, 2)),
+        contact=np.zeros(batch, bool),
+    )
+    return SimState(geometry, humans, robot, rng_state.astype(np.uint64).copy())

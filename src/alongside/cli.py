@@ -31,6 +31,33 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    from alongside.experiments.config import PRESETS, config_from_args
+    from alongside.experiments.train import train_nav
+
+    if args.preset not in PRESETS:
+        raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
+    cfg = config_from_args(args, PRESETS[args.preset])
+    summary = train_nav(cfg, args.out, progress=not args.no_progress)
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from alongside.experiments.evaluate import eval_run
+
+    result = eval_run(args.run, args.map, args.episodes, args.seed)
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    from alongside.experiments.evaluate import render_run
+
+    print(render_run(args.run, args.map, args.seed, args.out))
+    return 0
+
+
 def _maps(args: argparse.Namespace) -> int:
     from alongside.sim.maps import available_maps, load_map
 
@@ -61,6 +88,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="short measurement (sim, env: < 30 s; learn: < 60 s)")
     p.add_argument("--threads", type=int, default=None, help="threads for the multi-threaded rows (default: all cores)")
     p.set_defaults(func=_bench)
+
+    from alongside.experiments.config import add_config_arguments
+
+    p = sub.add_parser("train", help="train an agent (see `train nav --help`)",
+                       description="Train an agent; a run folder resumes where it stopped when run again.")
+    tsub = p.add_subparsers(dest="task", required=True)
+    t = tsub.add_parser("nav", help="navigation (thesis ch. 3): SAC with stc/odometry/fixed steps and VIS",
+                        description="Train SAC on the navigation task. Every option overrides a field of the preset.")
+    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--preset", default="nav-thesis", help="starting config: nav-thesis (10,000 episodes) or nav-quick")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_config_arguments(t)
+    t.set_defaults(func=_train)
+
+    p = sub.add_parser("eval", help="evaluate a run's final policy on a map",
+                       description="Deterministic episodes of a run's policy; writes eval-<map>/metrics.json and trajectories.png.")
+    p.add_argument("run", help="run folder (holds policy.pt)")
+    p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
+    p.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
+    p.set_defaults(func=_eval)
+
+    p = sub.add_parser("render", help="GIF of a run's policy driving to each goal",
+                       description="Write a GIF of one deterministic episode to each goal of the map.")
+    p.add_argument("run", help="run folder (holds policy.pt)")
+    p.add_argument("--gif", action="store_true", help="write a GIF (the only format for now)")
+    p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
+    p.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
+    p.add_argument("--out", default=None, help="GIF path (default: RUN/render-<map>.gif)")
+    p.set_defaults(func=_render)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
                        description="List the shipped maps, or validate a map (name or YAML path) with --check.")

@@ -523,3 +523,36 @@ def test_docs_list_every_schema_field():
     assert "`x0`, `y0`, `x1`, `y1`" in text
     for name in SHIPPED:
         assert f"img/maps/{name}.png" in text and (DOC.parent / "img" / "maps" / f"{name}.png").exists()
+
+
+# ------------------------------------------------------------------------------ geometry known values
+
+
+def test_box_corners_known_values():
+    b = Box(1.0, 2.0, 2.0, 1.0, math.pi / 2)  # 2 m along its own x, which now points along world +y
+    xs, ys = zip(*b.corners())
+    assert min(xs) == pytest.approx(0.5) and max(xs) == pytest.approx(1.5)
+    assert min(ys) == pytest.approx(1.0) and max(ys) == pytest.approx(3.0)
+
+
+def test_clearance_distances_known_values():
+    from alongside.sim.maps import _dist_poly_poly, _dist_poly_shape, _Shape
+
+    square = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
+    diamond = tuple((3.0 + dx, 0.5 + dy) for dx, dy in ((-1, 0), (0, -1), (1, 0), (0, 1)))  # left tip (2, 0.5)
+    assert _dist_poly_poly(square, diamond) == pytest.approx(1.0)
+    assert _dist_poly_poly(((0.5, 0.5),), square) == 0.0  # a point inside
+    assert _dist_poly_poly(((-1.0, 2.0), (2.0, 2.0)), square) == pytest.approx(1.0)  # a segment above
+    assert _dist_poly_poly(((-1.0, 0.5), (2.0, 0.5)), square) == 0.0  # a segment through
+    circle = _Shape("c", "circle", ((3.0, 0.5),), 0.5)
+    assert _dist_poly_shape(square, circle) == pytest.approx(1.5)
+
+
+def test_touching_is_allowed_overlap_is_not():
+    def at(x: float) -> str:
+        return ("version: 1\nwidth: 10\nheight: 10\ncylinders: [{x: 5, y: 5, r: 0.5}]\n"
+                f"robot_starts: [{{x: {x}, y: 5, yaw_deg: 0}}]\n")
+
+    parse_map(at(5.8))  # 0.30 m from the cylinder's surface: touching
+    with pytest.raises(MapError, match=r"overlaps cylinders\[0\] by 0\.01 m"):
+        parse_map(at(5.79))

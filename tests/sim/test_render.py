@@ -184,6 +184,18 @@ def test_trajectory_plot_saved(tmp_path):
         plot_trajectories(spec, [np.zeros(5)])
 
 
+def test_trajectory_plot_extent():
+    spec = load_map("attend")
+    traj = [np.array([[7.0, 9.0], [10.0, 9.0]])]
+    lo, hi = plot_trajectories(spec, traj).axes[0].get_xlim()
+    assert lo == pytest.approx(5.5) and hi == pytest.approx(11.5)  # content ± 1.5 m, not the 20 m world
+    lo, hi = plot_trajectories(spec, traj, extent="world").axes[0].get_xlim()
+    assert lo < 0.0 and hi > 20.0
+    assert plot_trajectories(spec, traj, extent=(1, 4, 2, 5)).axes[0].get_ylim() == (2.0, 5.0)
+    with pytest.raises(ValueError, match="extent"):
+        plot_trajectories(spec, traj, extent="tight")
+
+
 @pytest.mark.parametrize("name", ["corridor", "follow"])
 def test_draw_map_writes_a_png(tmp_path, name):
     path = tmp_path / f"{name}.png"

@@ -111,25 +111,29 @@ class BatchTask:
         self.reset_worlds(worlds)
         self.episode_count += worlds.size
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """Advance every world by one agent action. Returns (obs, reward, terminated, truncated,
-        info) for the worlds as they are after the action (no autoreset here)."""
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every world (or the ``active`` ones) by one agent action. Returns (obs,
+        reward, terminated, truncated, info) as they are after the action (no autoreset here).
+        Inactive worlds do not move; their entries are not meaningful."""
+        act = np.ones(self.batch, bool) if active is None else np.asarray(active, bool)
         cmd = self.commands(actions)
         r = self.state.robot
-        r.cmd[:] = cmd
+        r.cmd[act] = cmd[act]
         last = self.steps + 1 >= self.max_steps
         xy0 = r.pose[:, :2].copy()
         goal, eps_goal = self.goal_test()
-        duration, stalled = sim.advance(self.state, self.sim_params, self.step_spec, goal, eps_goal, last)
-        sim.scan(self.state, self.sim_params, self.scan)
-        self.steps += 1
+        duration, stalled = sim.advance(self.state, self.sim_params, self.step_spec, goal, eps_goal, last, act)
+        sim.scan(self.state, self.sim_params, self.scan, active=act)
+        self.steps += act
         self.time += duration
         self.path_length += np.hypot(*(r.pose[:, :2] - xy0).T)
-        self.sum_abs_da += np.where(self.steps[:, None] > 1, np.abs(cmd - self.prev_cmd), 0.0)
-        self.prev_cmd[:] = cmd
+        moved = act & (self.steps > 1)
+        self.sum_abs_da += np.where(moved[:, None], np.abs(cmd - self.prev_cmd), 0.0)
+        self.prev_cmd[act] = cmd[act]
         reward, terminated, flags = self.evaluate(stalled)
-        self.prev_reward[:] = reward
-        self.ret += reward
+        self.prev_reward[act] = reward[act]
+        self.ret += np.where(act, reward, 0.0)
         truncated = ~terminated & (last | stalled)
         info = {"step_time": duration, "stall": stalled, **flags}
         done = terminated | truncated

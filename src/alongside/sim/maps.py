@@ -17,6 +17,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
@@ -291,7 +292,9 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
 
     def convert(node: yaml.Node, path: str, depth: int) -> Any:
         if depth > 50:
-            raise MapError(source, path or None, "nesting too deep (recursive alias?)", "flatten the document")
+            top = path.split(".")[0].split("[")[0]
+            raise MapError(source, top or None, "nested more than 50 levels deep (a recursive alias?)",
+                           "remove the alias that refers to itself", node.start_mark.line + 1)
         lines[path] = node.start_mark.line + 1
         if isinstance(node, yaml.MappingNode):
             explicit: set[str] = set()
@@ -301,10 +304,9 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
                 key = loader.construct_object(key_node) if isinstance(key_node, yaml.ScalarNode) else None
                 line = key_node.start_mark.line + 1
                 if not isinstance(key, str):
-                    raise MapError(
-                        source, path or None, f"a key is not a plain name: {key_node.value!r}",
-                        "use plain field names as keys", line,
-                    )
+                    got = repr(key_node.value) if isinstance(key_node, yaml.ScalarNode) else "a list or mapping"
+                    raise MapError(source, path or None, f"a key must be a plain field name, got {got}",
+                                   "use field names such as 'width' or 'x' as keys", line)
                 if key in explicit:
                     raise MapError(source, _join(path, key), "given twice", "keep one of the two entries", line)
                 explicit.add(key)
@@ -313,12 +315,10 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
             loader.flatten_mapping(node)
             out: dict[Any, Any] = {}
             for key_node, value_node in node.value:
-                key = loader.construct_object(key_node)
+                key = loader.construct_object(key_node) if isinstance(key_node, yaml.ScalarNode) else None
                 if not isinstance(key, str):
-                    raise MapError(
-                        source, path or None, f"a merged key is not a plain name: {key_node.value!r}",
-                        "use plain field names as keys", key_node.start_mark.line + 1,
-                    )
+                    raise MapError(source, path or None, "a merged ('<<') mapping has a key that is not a plain name",
+                                   "merge only mappings with field names as keys", key_node.start_mark.line + 1)
                 sub = _join(path, key)
                 out[key] = convert(value_node, sub, depth + 1)
                 lines[sub] = key_node.start_mark.line + 1
@@ -359,7 +359,12 @@ _TOP = {
     "goals": ("[[2.0, 8.0]]", "navigation goal candidates"),
     "person": ("{x: 5.0, y: 5.0, heading_deg: 0}", "the target person"),
 }
-_WALL = {k: ("0.0", f"end point {k[1]} {k[0]} in m") for k in ("x0", "y0", "x1", "y1")}
+_WALL = {
+    "x0": ("0.0", "x of the first end in m"),
+    "y0": ("0.0", "y of the first end in m"),
+    "x1": ("1.0", "x of the second end in m"),
+    "y1": ("0.0", "y of the second end in m"),
+}
 _CYLINDER = {"x": ("1.0", "centre x in m"), "y": ("1.0", "centre y in m"), "r": ("0.5", "radius in m")}
 _BOX = {
     "x": ("1.0", "centre x in m"),
@@ -385,6 +390,9 @@ _HUMAN = {
     "speed": ("0.5", "walking speed in m/s"),
     "loop": ("false", "repeat the path"),
 }
+# YAML 1.1 (PyYAML) reads 1e-1 as a string: only 1.0e-1 is a float.
+_EXPONENT_WITHOUT_DOT = re.compile(r"[-+]?\d+(\.\d*)?[eE][-+]?\d+")
+_NUMBER_WITH_UNIT = re.compile(r"[-+]?\d+(\.\d*)?\s*(m|cm|mm|deg|°|rad|s|m/s)")
 # Radian-looking names users may reach for: the file takes degrees.
 _DEGREE_ALIASES = {"yaw": "yaw_deg", "heading": "heading_deg", "theta": "yaw_deg", "angle": "yaw_deg"}
 # Other natural names that difflib would not match to the short schema names.
@@ -453,14 +461,11 @@ class _Parser:
     def number(self, value: Any, field: str, unit: str, *, positive: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fix = f"write a plain number in {unit}, such as 0.5"
-            if isinstance(value, str):
-                try:
-                    float(value)
-                    fix = (f"PyYAML reads '{value}' as text; write it with a decimal point "
-                           f"(e.g. 1.0e-1 instead of 1e-1) or as a plain decimal")
-                except ValueError:
-                    if value.strip().endswith(("m", "deg", "rad", "s")):
-                        fix = f"drop the unit: numbers in map files are plain ({unit})"
+            if isinstance(value, str) and _EXPONENT_WITHOUT_DOT.fullmatch(value.strip()):
+                fix = (f"PyYAML reads '{value}' as text; write it with a decimal point "
+                       f"(e.g. 1.0e-1 instead of 1e-1) or as a plain decimal")
+            elif isinstance(value, str) and _NUMBER_WITH_UNIT.fullmatch(value.strip()):
+                fix = f"drop the unit: numbers in map files are plain ({unit})"
             self.fail(field, f"expected a number ({unit}), got {_describe(value)}", fix)
         x = float(value)
         if not math.isfinite(x):
@@ -476,7 +481,8 @@ class _Parser:
 
     def string(self, value: Any, field: str) -> str:
         if not isinstance(value, str) or not value.strip():
-            self.fail(field, f"expected a non-empty string, got {_describe(value)}", "write some text, e.g. my-room")
+            self.fail(field, f"expected a non-empty string, got {_describe(value)}",
+                      "write some text, e.g. my-room")
         return value
 
     def sequence(self, value: Any, field: str, what: str, example: str) -> list:
@@ -489,7 +495,8 @@ class _Parser:
 
     def point(self, value: Any, field: str) -> tuple[float, float]:
         if not isinstance(value, list) or len(value) != 2:
-            self.fail(field, f"expected a pair [x, y] in m, got {_describe(value)}", "write it as [x, y], e.g. [2.0, 8.0]")
+            self.fail(field, f"expected a pair [x, y] in m, got {_describe(value)}",
+                      "write it as [x, y], e.g. [2.0, 8.0]")
         return (self.number(value[0], _join(field, 0), "m"), self.number(value[1], _join(field, 1), "m"))
 
     def span(self, value: Any, field: str, unit: str) -> tuple[float, float]:
@@ -570,7 +577,8 @@ class _Parser:
     # ---------------------------------------------------------------- objects
     def items(self, doc: dict, key: str, read: Any, what: str, example: str) -> tuple:
         """``doc[key]``, an optional list, read item by item as ``read(value, "key[i]")``."""
-        return tuple(read(v, f"{key}[{i}]") for i, v in enumerate(self.sequence(doc.get(key), key, what, example)))
+        values = self.sequence(doc.get(key), key, what, example)
+        return tuple(read(v, f"{key}[{i}]") for i, v in enumerate(values))
 
     def wall(self, value: Any, field: str) -> Segment:
         m = self.mapping(value, field, _WALL, "a wall {x0, y0, x1, y1}")
@@ -604,7 +612,8 @@ class _Parser:
         m = self.mapping(value, field, _POSE, "a pose {x, y, yaw_deg}")
         x = self.number(self.required(m, "x", field, _POSE), _join(field, "x"), "m")
         y = self.number(self.required(m, "y", field, _POSE), _join(field, "y"), "m")
-        yaw = math.radians(self.number(self.required(m, "yaw_deg", field, _POSE), _join(field, "yaw_deg"), "degrees"))
+        yaw_deg = self.number(self.required(m, "yaw_deg", field, _POSE), _join(field, "yaw_deg"), "degrees")
+        yaw = math.radians(yaw_deg)
         self.inside(field, [(x, y)], ROBOT_RADIUS, "the robot start")
         return Pose(x, y, yaw)
 
@@ -629,7 +638,8 @@ class _Parser:
             wrong = kind == "static" if owner == "moving" else kind != owner
             if key in m and wrong:
                 allowed = "path and apf" if owner == "moving" else owner
-                self.fail(_join(field, key), f"'{key}' only applies to kind {allowed}, this human is kind '{kind}'",
+                self.fail(_join(field, key),
+                          f"'{key}' only applies to kind {allowed}, this human is kind '{kind}'",
                           f"remove '{key}' or set 'kind: {'path' if owner == 'moving' else owner}'")
         radius = self.number(m.get("radius", HUMAN_RADIUS), _join(field, "radius"), "m", positive=True)
 
@@ -656,7 +666,8 @@ class _Parser:
                 self.inside(_join(_join(field, "goals"), i), [g], radius, "the goal")
         if kind in ("path", "apf"):
             if "speed" not in m:
-                self.fail(_join(field, "speed"), f"missing required field for kind {kind} (walking speed in m/s)",
+                self.fail(_join(field, "speed"),
+                          f"missing required field for kind {kind} (walking speed in m/s)",
                           "add 'speed: 0.5'")
             speed = self.number(m["speed"], _join(field, "speed"), "m/s")
             if speed <= 0.0:
@@ -704,7 +715,8 @@ class _Parser:
                     self.clear_point(f"{label}.{key}[{i}]", p, h.radius, fixed, what)
         everything = fixed + [_Shape(label, "circle", ((h.x, h.y),), h.radius) for label, h in bodies]
         for i, s in enumerate(spec.robot_starts):
-            self.clear_point(f"robot_starts[{i}]", (s.x, s.y), ROBOT_RADIUS, everything, "the robot (r = 0.30 m)")
+            self.clear_point(f"robot_starts[{i}]", (s.x, s.y), ROBOT_RADIUS, everything,
+                             f"the robot (r = {ROBOT_RADIUS:.2f} m)")
         if spec.robot_start_region is not None:
             rg = spec.robot_start_region
             poly = ((rg.x[0], rg.y[0]), (rg.x[1], rg.y[0]), (rg.x[1], rg.y[1]), (rg.x[0], rg.y[1]))
@@ -719,7 +731,10 @@ class _Parser:
         for i, g in enumerate(spec.goals):
             self.clear_point(f"goals[{i}]", g, ROBOT_RADIUS, everything, "a robot standing on the goal")
 
-    def clear_point(self, field: str, p: tuple[float, float], radius: float, shapes: list[_Shape], what: str) -> None:
+    def clear_point(
+        self, field: str, p: tuple[float, float], radius: float, shapes: list[_Shape], what: str
+    ) -> None:
+        """A disc of ``radius`` at ``p`` must not overlap any of ``shapes`` (touching is fine)."""
         for shape in shapes:
             if shape.label == field:
                 continue
@@ -752,8 +767,8 @@ def _fixed_shapes(spec: MapSpec) -> Iterator[_Shape]:
     for i, s in enumerate(spec.walls):
         yield _Shape(f"walls[{i}]", "poly", ((s.x0, s.y0), (s.x1, s.y1)))
     if spec.border_walls:
-        names = ("the bottom border wall", "the right border wall", "the top border wall", "the left border wall")
-        for name, s in zip(names, spec.border_segments()[len(spec.walls):]):
+        for side, s in zip(("bottom", "right", "top", "left"), spec.border_segments()[len(spec.walls):]):
+            name = f"the {side} border wall"
             yield _Shape(name, "poly", ((s.x0, s.y0), (s.x1, s.y1)))
     for i, c in enumerate(spec.cylinders):
         yield _Shape(f"cylinders[{i}]", "circle", ((c.x, c.y),), c.r)

@@ -4,8 +4,8 @@ Two back ends, each for what it is good at:
 
 * :func:`draw_scene` draws one ``(H, W, 3)`` uint8 frame with PIL. The static part of a map
   (floor, walls, cylinders, boxes, static human models) is drawn once per (map, scale) and
-  cached, so a frame costs a copy plus the moving things: about 1 ms for 400 × 400 px with a
-  full 662-beam scan on one core. This is what ``render_mode="rgb_array"`` returns.
+  cached, so a frame costs a copy plus the moving things: 1–2 ms for 400 × 400 px with a full
+  662-beam scan on one core (target < 5 ms). This is what ``render_mode="rgb_array"`` returns.
 * :func:`plot_trajectories` and :func:`draw_map` draw matplotlib figures (Agg, no pyplot
   state), for papers and docs. matplotlib and imageio are imported only when used.
 
@@ -378,6 +378,35 @@ def _legend(ax: Axes, spec: MapSpec) -> None:
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.75), fontsize=8, frameon=False, ncol=6)
 
 
+def _set_extent(ax: Axes, spec: MapSpec, extent, trajectories, goals, person) -> None:
+    if isinstance(extent, str):
+        if extent == "world":
+            return  # _new_figure already shows the whole world
+        if extent != "auto":
+            raise ValueError(f"plot_trajectories: extent must be 'auto', 'world' or (x_min, x_max, y_min, "
+                             f"y_max), got {extent!r}. Fix: pass one of those")
+        pts = [np.asarray(t, dtype=np.float64)[:, :2] for t in trajectories if len(t)]
+        if goals is not None and len(goals):
+            pts.append(np.asarray(goals, dtype=np.float64).reshape(-1, 2))
+        p = person if person is not None else spec.person
+        if p is not None:
+            pts.append(np.array([[p.x, p.y]] if isinstance(p, HumanSpec) else [list(p)[:2]], dtype=np.float64))
+        if not pts:
+            return
+        allp = np.concatenate(pts)
+        lo, hi = allp.min(axis=0) - 1.5, allp.max(axis=0) + 1.5
+        grow = np.maximum(0.0, 6.0 - (hi - lo)) / 2  # at least 6 m across
+        lo, hi = lo - grow, hi + grow
+        world_lo, world_hi = np.array([-0.3, -0.3]), np.array([spec.width + 0.3, spec.height + 0.3])
+        lo, hi = np.maximum(lo, world_lo), np.minimum(hi, world_hi)
+        extent = (lo[0], hi[0], lo[1], hi[1])
+    x0, x1, y0, y1 = (float(v) for v in extent)
+    if not (x1 > x0 and y1 > y0):
+        raise ValueError(f"plot_trajectories: extent {extent} is empty. Fix: pass x_min < x_max, y_min < y_max")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+
+
 def plot_trajectories(
     spec: MapSpec,
     trajectories: Sequence[np.ndarray],
@@ -387,6 +416,7 @@ def plot_trajectories(
     person: HumanSpec | Sequence[float] | None = None,
     title: str | None = None,
     path: str | os.PathLike[str] | None = None,
+    extent: tuple[float, float, float, float] | str = "auto",
 ) -> Figure:
     """Plot robot trajectories over the map, in the style of thesis Fig. 3.9, 4.5 and 5.6.
 
@@ -400,6 +430,10 @@ def plot_trajectories(
             map's person, if it has one.
         title: figure title; defaults to the map's name.
         path: when given, the figure is also saved there (atomically; format from the suffix).
+        extent: the area shown, (x_min, x_max, y_min, y_max) in m; "world" for the whole map;
+            "auto" (default) for the trajectories, goals and person with a 1.5 m margin (at
+            least 6 m across), within the world: the attending runs fill only the middle of
+            their 20 m world.
 
     Returns the matplotlib Figure (not registered with pyplot: no need to close it).
     """
@@ -425,10 +459,11 @@ def plot_trajectories(
         if len(xy) == 0:
             continue
         ax.plot(xy[:, 0], xy[:, 1], color=colors[k], lw=1.4, zorder=4, label=labels[k] if labels else None)
-        ax.plot(xy[0, 0], xy[0, 1], marker="o", ms=7, mfc=_rgb(ROBOT_RGB), mec="0.2", zorder=6,
+        ax.plot(xy[0, 0], xy[0, 1], ls="none", marker="o", ms=7, mfc=_rgb(ROBOT_RGB), mec="0.2", zorder=6,
                 label="robot start" if k == 0 else None)
         ax.plot(xy[-1, 0], xy[-1, 1], marker="o", ms=3, color=colors[k], zorder=6)
     ax.set_title(title if title is not None else spec.name)
+    _set_extent(ax, spec, extent, trajectories, goals, person)
     _legend(ax, spec)
     if path is not None:
         _save_atomic(fig, path)

@@ -58,6 +58,16 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from alongside.experiments.reproduce_nav import reproduce_nav
+
+    summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs)
+    print(f"wrote {args.out}/summary.json and {args.out}/navigation.md ({len(summary['rows'])} rows, "
+          f"{sum(c['held'] for c in summary['claims'])}/{len(summary['claims'])} claims held, "
+          f"{summary['wall_s'] / 60:.1f} min)")
+    return 0
+
+
 def _maps(args: argparse.Namespace) -> int:
     from alongside.sim.maps import available_maps, load_map
 
@@ -118,6 +128,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
     p.add_argument("--out", default=None, help="GIF path (default: RUN/render-<map>.gif)")
     p.set_defaults(func=_render)
+
+    p = sub.add_parser("reproduce", help="reproduce a thesis table/figure set (see `reproduce nav --help`)",
+                       description="Train and evaluate every row of a thesis table; finished runs are not redone.")
+    rsub = p.add_subparsers(dest="what", required=True)
+    r = rsub.add_parser("nav", help="Table 3.2 and Figures 3.7–3.9 (navigation)",
+                        description="Every row of Table 3.2 on nav-train, validated on nav-val, with curves, "
+                                    "trajectories and the chapter's claims.")
+    r.add_argument("--preset", default="quick", help="quick (≈ 30 min on 2 cores) or full (10,000 episodes per run)")
+    r.add_argument("--seeds", type=int, default=1, help="seeds per row (default: 1; the thesis ran one)")
+    r.add_argument("--out", default="results/nav", help="results folder (default: results/nav)")
+    r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.set_defaults(func=_reproduce)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
                        description="List the shipped maps, or validate a map (name or YAML path) with --check.")

@@ -25,6 +25,11 @@ class SpeedRange:
     w_min: float  # rad/s
     w_max: float  # rad/s
 
+    def __post_init__(self) -> None:
+        if not (self.v_min <= self.v_max and self.w_min <= self.w_max and self.v_max > 0 and self.w_max > 0):
+            raise ValueError(f"{self}: need v_min ≤ v_max, ω_min ≤ ω_max and positive maxima. "
+                             "Fix: e.g. SpeedRange(0.0, 0.4, -1.2, 1.2).")
+
     def as_array(self) -> np.ndarray:
         return np.array([self.v_min, self.v_max, self.w_min, self.w_max])
 

@@ -1,0 +1,138 @@
+"""Training configurations as frozen dataclasses; their field docs become ``--help``.
+
+Named configs live in ``PRESETS`` so values can be grepped; the CLI starts from one and
+overrides fields given on the command line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from alongside.envs.navigation import SPEEDS
+from alongside.sim import STEP_MODES
+
+__all__ = ["NavTrainConfig", "PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
+
+
+def field(default: Any, doc: str):
+    """A dataclass field with a one-line doc (shown by ``--help``)."""
+    return dataclasses.field(default=default, metadata={"doc": doc})
+
+
+@dataclass(frozen=True)
+class NavTrainConfig:
+    """Training SAC on the navigation task (thesis ch. 3)."""
+
+    map: str = field("nav-train", "training map (name or YAML path)")
+    eval_map: str = field("nav-val", "map of the periodic evaluation episodes")
+    speed: str = field("A", "speed setting A–D (start of VIS when --to is set)")
+    to: str | None = field(None, "VIS target speed A–D; none: fixed speed")
+    vis_episodes: int | None = field(None, "episodes over which VIS grows the bounds; none: --episodes")
+    step: str = field("stc", "step procedure: stc | odometry | fixed")
+    reward: str = field("progress", "navigation reward: progress | literal")
+    max_steps: int = field(500, "steps per episode (N)")
+    episodes: int = field(10_000, "training episodes")
+    time_limit: float | None = field(None, "stop after this many wall-clock seconds (none: no limit)")
+    algo: str = field("sac-v2", "sac-v1 (thesis: V net, fixed α) | sac-v2 (twin target Q, auto α)")
+    hidden: int = field(256, "width of the two hidden layers of every network")
+    lr: float = field(3e-4, "Adam learning rate (Table 3.1)")
+    gamma: float = field(0.99, "discount (Table 3.1)")
+    tau: float = field(0.01, "soft target update (Table 3.1)")
+    batch_size: int = field(128, "minibatch size (Table 3.1)")
+    buffer_size: int = field(100_000, "replay capacity (Table 3.1)")
+    alpha: float = field(0.2, "entropy temperature (v1: fixed; v2: initial)")
+    num_envs: int = field(8, "worlds stepped together")
+    schedule: str = field("steps", "updates: 'episode' (thesis: at each episode end, one per step) | 'steps' (every update_every vector steps)")
+    update_every: int = field(1, "schedule 'steps': vector steps between update rounds")
+    utd: float = field(0.25, "schedule 'steps': gradient updates per collected transition")
+    learning_starts: int = field(2_000, "transitions collected with uniform random actions before learning")
+    eval_every: int = field(500, "episodes between evaluation rounds (0: never)")
+    eval_episodes: int = field(30, "deterministic episodes per evaluation round")
+    checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
+    stop_on_stall: bool = field(True, "end the run when an action stalls (openai_ros' failure), as the thesis did")
+    threads: int | None = field(None, "torch and numba threads (none: all cores)")
+    seed: int = field(0, "run seed: envs, networks, replay and exploration draw from it")
+
+    def __post_init__(self) -> None:
+        for name in ("speed", "to"):
+            v = getattr(self, name)
+            if v is not None and v not in SPEEDS:
+                raise ValueError(f"config field '{name}'={v!r}: unknown speed. Fix: use one of {sorted(SPEEDS)}.")
+        if self.step not in STEP_MODES:
+            raise ValueError(f"config field 'step'={self.step!r}: unknown. Fix: use one of {sorted(STEP_MODES)}.")
+        if self.reward not in ("progress", "literal"):
+            raise ValueError(f"config field 'reward'={self.reward!r}: unknown. Fix: use progress or literal.")
+        if self.algo not in ("sac-v1", "sac-v2"):
+            raise ValueError(f"config field 'algo'={self.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
+        if self.schedule not in ("episode", "steps"):
+            raise ValueError(f"config field 'schedule'={self.schedule!r}: unknown. Fix: use episode or steps.")
+        for name in ("episodes", "num_envs", "max_steps", "hidden", "batch_size", "buffer_size", "update_every", "eval_episodes"):
+            if not getattr(self, name) >= 1:
+                raise ValueError(f"config field '{name}'={getattr(self, name)}: must be ≥ 1.")
+        for name in ("lr", "utd", "alpha", "checkpoint_every"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"config field '{name}'={getattr(self, name)}: must be > 0.")
+        if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
+            raise ValueError("config fields 'gamma' and 'tau' must be in (0, 1].")
+        if self.learning_starts < 0 or self.eval_every < 0:
+            raise ValueError("config fields 'learning_starts' and 'eval_every' must be ≥ 0.")
+
+
+PRESETS: dict[str, NavTrainConfig] = {
+    # The thesis' proposed setting: stc + VIS A→D over 10,000 episodes.
+    "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
+    # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
+    "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500),
+}
+
+
+def config_from_json(path: str | Path, cls: type = NavTrainConfig) -> Any:
+    """Load a config saved by a run, with a clear error for unknown or bad fields."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc}). Fix: restore the file from the run or start a new run.") from exc
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ValueError(f"{path}: unknown config field(s) {unknown}. Fix: remove them (known: {sorted(names)}).")
+    return cls(**data)
+
+
+def _parse_optional(kind: type):
+    def parse(text: str):
+        return None if text.lower() in ("none", "") else kind(text)
+
+    return parse
+
+
+def add_config_arguments(parser, cls: type = NavTrainConfig, skip: tuple[str, ...] = ()) -> None:
+    """One ``--name`` option per config field, default None (= keep the preset's value)."""
+    for f in dataclasses.fields(cls):
+        if f.name in skip:
+            continue
+        doc = f.metadata.get("doc", "")
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default
+        if isinstance(default, bool):
+            parser.add_argument(flag, type=lambda s: s.lower() in ("1", "true", "yes"), default=None,
+                                metavar="BOOL", help=f"{doc} (default: {default})")
+            continue
+        kind = {int: int, float: float}.get(type(default), str)
+        if f.type in ("int | None",):
+            kind = int
+        elif f.type in ("float | None",):
+            kind = float
+        parser.add_argument(flag, type=_parse_optional(kind), default=None, help=f"{doc} (default: {default})")
+
+
+def config_from_args(args, base: Any) -> Any:
+    """The base config with every option given on the command line applied."""
+    changes = {f.name: getattr(args, f.name) for f in dataclasses.fields(base)
+               if getattr(args, f.name, None) is not None}
+    return dataclasses.replace(base, **changes)

@@ -1,0 +1,195 @@
+"""``alongside reproduce nav``: thesis Table 3.2 and Figures 3.7–3.9 from one command.
+
+Every row of the table is trained on ``nav-train`` and validated on ``nav-val``; runs are
+independent folders under ``OUT/runs/`` and a finished one is not redone. Tables, curves,
+trajectories and the list of the chapter's claims are drawn from the saved results only
+(``alongside.plots.navigation``), so they can be redrawn without training.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import multiprocessing as mp
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.config import NavTrainConfig
+from alongside.experiments.train import git_revision
+
+__all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
+
+
+@dataclass(frozen=True)
+class NavPreset:
+    """How much to train each row of Table 3.2."""
+
+    episodes: int  # training episodes per run
+    vis_fraction: float  # VIS reaches the target speed after this fraction of the episodes
+    val_episodes: int  # validation episodes on nav-val (goals cycle over the three)
+    num_envs: int  # worlds per run
+    utd: float  # gradient updates per transition
+    time_limit: float | None  # s of wall-clock per run (None: none)
+
+
+PRESETS = {
+    "quick": NavPreset(episodes=600, vis_fraction=0.6, val_episodes=99, num_envs=8, utd=0.25, time_limit=240.0),
+    # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
+    "smoke": NavPreset(episodes=2, vis_fraction=1.0, val_episodes=3, num_envs=2, utd=0.25, time_limit=None),
+    "full": NavPreset(episodes=10_000, vis_fraction=1.0, val_episodes=999, num_envs=8, utd=0.25, time_limit=None),
+}
+
+# (framework, speed, VIS target, reward) in the order of Table 3.2, plus the reward ablation.
+ROWS = [
+    ("stc+vis", "A", "C", "progress"),
+    ("stc+vis", "A", "D", "progress"),
+    ("stc", "A", None, "progress"),
+    ("stc", "B", None, "progress"),
+    ("stc", "C", None, "progress"),
+    ("stc", "D", None, "progress"),
+    ("odometry", "A", None, "progress"),
+    ("odometry", "B", None, "progress"),
+    ("odometry", "C", None, "progress"),
+    ("odometry", "D", None, "progress"),
+    ("fixed", "A", None, "progress"),
+    ("fixed", "B", None, "progress"),
+    ("fixed", "C", None, "progress"),
+    ("fixed", "D", None, "progress"),
+    ("stc+vis", "A", "D", "literal"),
+]
+
+# Thesis Table 3.2 (Gazebo): train success %, train time to goal s, episodes run, val success %, val time s.
+THESIS_TABLE_3_2 = {
+    ("stc+vis", "A->C"): (90.08, 26.48, 10_000, 44.39, 19.08),
+    ("stc+vis", "A->D"): (96.79, 23.19, 10_000, 91.10, 16.63),
+    ("stc", "A"): (96.49, 32.92, 10_000, 74.50, 27.47),
+    ("stc", "B"): (88.67, 29.56, 10_000, 62.80, 23.79),
+    ("stc", "C"): (81.38, 20.53, 10_000, 38.55, 19.18),
+    ("stc", "D"): (94.85, 16.77, 10_000, 58.35, 14.20),
+    ("odometry", "A"): (96.55, 28.10, 10_000, 73.09, 21.16),
+    ("odometry", "B"): (36.95, 30.38, 693, None, None),
+    ("odometry", "C"): (0.0, 0.0, 12, None, None),
+    ("odometry", "D"): (6.66, 30.03, 15, None, None),
+    ("fixed", "A"): (2.14, 68.83, 10_000, 0.0, None),
+    ("fixed", "B"): (61.83, 23.8, 10_000, 67.85, 21.89),
+    ("fixed", "C"): (62.41, 15.16, 10_000, 2.20, 15.99),
+    ("fixed", "D"): (89.79, 12.83, 10_000, 32.25, 12.89),
+}
+
+
+def speed_label(speed: str, to: str | None) -> str:
+    return f"{speed}->{to}" if to else speed
+
+
+def run_dir(out: Path, row: tuple, seed: int) -> Path:
+    framework, speed, to, reward = row
+    return out / "runs" / f"{framework.replace('+', '-')}_{speed_label(speed, to).replace('->', 'to')}_{reward}_s{seed}"
+
+
+def row_config(row: tuple, preset: NavPreset, seed: int, threads: int) -> NavTrainConfig:
+    framework, speed, to, reward = row
+    return NavTrainConfig(
+        speed=speed, to=to, step="stc" if framework.startswith("stc") else framework, reward=reward,
+        episodes=preset.episodes, vis_episodes=max(1, int(preset.episodes * preset.vis_fraction)) if to else None,
+        num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
+        threads=threads, seed=seed,
+    )
+
+
+def _run_one(args: tuple) -> str:
+    """Train and validate one (row, seed); skipped when its results exist. Runs in a worker."""
+    row, preset, seed, out, threads = args
+    from alongside.experiments.evaluate import eval_run
+    from alongside.experiments.train import train_nav
+
+    folder = run_dir(out, row, seed)
+    val_path = folder / "eval-nav-val" / "metrics.json"
+    if val_path.exists():
+        return f"{folder.name}: done before"
+    start = time.perf_counter()
+    train_nav(row_config(row, preset, seed, threads), folder, progress=False, tensorboard=False)
+    eval_run(folder, "nav-val", episodes=preset.val_episodes, seed=1_000 + seed)
+    return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def _train_success(folder: Path) -> tuple[float, float, int]:
+    """Success rate and mean time to goal over all training episodes, and episodes run."""
+    data = np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True)
+    data = np.atleast_1d(data)
+    success = data["success"].astype(bool)
+    ttg = data["time"][success]
+    return float(success.mean()) if len(data) else 0.0, float(ttg.mean()) if ttg.size else float("nan"), int(len(data))
+
+
+def collect_rows(out: Path, seeds: list[int]) -> list[dict[str, Any]]:
+    """The summary rows (mean over seeds) from the saved run folders."""
+    rows = []
+    for row in ROWS:
+        framework, speed, to, reward = row
+        per_seed = []
+        for seed in seeds:
+            folder = run_dir(out, row, seed)
+            val_path = folder / "eval-nav-val" / "metrics.json"
+            if not val_path.exists():
+                continue
+            val = json.loads(val_path.read_text())
+            summary = json.loads((folder / "summary.json").read_text())
+            ts, tt, n = _train_success(folder)
+            per_seed.append({"train_success": ts, "train_time_to_goal_s": tt, "episodes_run": n,
+                             "val_success": val["success"], "val_time_to_goal_s": val["time_to_goal_s"],
+                             "val_collision": val["collision"], "stalled": summary["stalled"],
+                             "train_success_last100": summary["train_success_last100"], "wall_s": summary["wall_s"]})
+        if not per_seed:
+            continue
+        entry: dict[str, Any] = {"framework": framework, "speed": speed_label(speed, to), "reward": reward}
+        for key in per_seed[0]:
+            vals = np.array([p[key] for p in per_seed], float)
+            finite = vals[np.isfinite(vals)]
+            entry[key] = float(finite.mean()) if finite.size else None
+            if len(per_seed) > 1:
+                entry[key + "_std"] = float(finite.std()) if finite.size else None
+        entry["episodes_run"] = int(round(entry["episodes_run"]))
+        entry["stalled"] = bool(any(p["stalled"] for p in per_seed))
+        entry["seeds"] = len(per_seed)
+        rows.append(entry)
+    return rows
+
+
+def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "results/nav", jobs: int = 2,
+                  docs: str | Path | None = None) -> dict[str, Any]:
+    """Train every missing run, then write summary.json, navigation.md and the figures."""
+    if preset not in PRESETS:
+        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
+    if seeds < 1 or jobs < 1:
+        raise ValueError("--seeds and --jobs must be ≥ 1.")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = PRESETS[preset]
+    seed_list = list(range(seeds))
+    start = time.perf_counter()
+    wall_path = out / "wall.json"
+    previous_wall = json.loads(wall_path.read_text())["wall_s"] if wall_path.exists() else 0.0
+    tasks = [(row, p, seed, out, 1 if jobs > 1 else 2) for seed in seed_list for row in ROWS]
+    if jobs == 1:
+        for t in tasks:
+            print(_run_one(t), flush=True)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            for msg in pool.map(_run_one, tasks):
+                print(msg, flush=True)
+    wall = previous_wall + time.perf_counter() - start
+    atomic_write_text(wall_path, json.dumps({"wall_s": wall}))
+    from alongside.plots.navigation import claims, write_report
+
+    rows = collect_rows(out, seed_list)
+    summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": seed_list, "git": git_revision(),
+               "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes)}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    write_report(out, summary, docs=Path(docs) if docs else None)
+    return summary

@@ -1,0 +1,337 @@
+"""The one training loop: vector envs, curricula, periodic evaluation, CSV and TensorBoard
+logs, a progress bar, atomic checkpoints and resume after a kill.
+
+A run lives in one folder:
+    config.json      the NavTrainConfig (a rerun with other values is refused)
+    meta.json        seed, git revision, start time
+    episodes.csv     one row per finished training episode
+    eval.csv         one row per evaluation round
+    checkpoint.pt    everything needed to resume (agent, optimizers, replay, curriculum, RNGs)
+    policy.pt        the final agent (what ``alongside eval`` and ``render`` load)
+    summary.json     the run's figures when it ends
+    tb/              TensorBoard scalars
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import subprocess
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+import torch
+
+from alongside.agents.replay import ReplayBuffer
+from alongside.agents.sac import SAC, SACConfig
+from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
+from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
+from alongside.experiments.config import NavTrainConfig, config_from_json
+
+__all__ = ["train_nav", "make_agent", "evaluate_nav", "nav_params", "EPISODE_COLUMNS", "git_revision"]
+
+EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
+                   "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
+
+
+def git_revision() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, timeout=5).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
+    """Env parameters of a run; ``final_speed`` gives the speed the curriculum ends at, fixed."""
+    if final_speed:
+        return NavParams(speed=cfg.to or cfg.speed, step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps)
+    return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes,
+                     step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps)
+
+
+def make_agent(cfg: NavTrainConfig, obs_space, act_space, seed) -> SAC:
+    sac_cfg = SACConfig(variant=cfg.algo.split("-")[1], lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
+                        batch_size=cfg.batch_size, buffer_size=cfg.buffer_size, hidden=cfg.hidden, alpha=cfg.alpha)
+    return SAC(obs_space, act_space, sac_cfg, seed=seed)
+
+
+def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, seed: int,
+                 bounds: np.ndarray | None = None, trajectories: bool = False) -> dict[str, Any]:
+    """Deterministic episodes, one per world, goals cycling over the map's candidates.
+
+    Returns success rate, mean time to goal (s, successes only), collision rate, mean path
+    length and, with ``trajectories``, each episode's (x, y) path and goal.
+    """
+    task = NavigationTask(num_worlds=episodes, map=map_name, params=params)
+    task.seed([seed + b for b in range(episodes)])
+    task.reset(np.arange(episodes))
+    goals = task.maps[0].goals
+    for b in range(episodes):
+        task.goal[b] = goals[b % len(goals)]
+        if bounds is not None:
+            task.bounds[b] = bounds
+    task.potential[:] = task._potential()
+    active = np.ones(episodes, bool)
+    result = {k: np.zeros(episodes) for k in ("success", "crash", "stall", "time", "path_length", "return")}
+    paths = [[task.state.robot.pose[b, :2].copy()] for b in range(episodes)] if trajectories else None
+    while active.any():
+        actions = agent.act(task.observe(), deterministic=True)
+        _, _, term, trunc, info = task.step(actions, active=active)
+        if trajectories:
+            for b in np.nonzero(active)[0]:
+                paths[b].append(task.state.robot.pose[b, :2].copy())
+        done = active & (term | trunc)
+        if done.any():
+            ep = info["episode"]
+            for k in result:
+                result[k][done] = ep[k][done]
+            active &= ~done
+    success = result["success"].astype(bool)
+    out = {
+        "episodes": episodes,
+        "success": float(success.mean()),
+        "collision": float(result["crash"].mean()),
+        "stall": float(result["stall"].mean()),
+        "time_to_goal_s": float(result["time"][success].mean()) if success.any() else float("nan"),
+        "path_length_m": float(result["path_length"].mean()),
+        "return": float(result["return"].mean()),
+        "per_goal_success": {str(tuple(g)): float(success[i::len(goals)].mean()) for i, g in enumerate(goals)},
+    }
+    if trajectories:
+        out["trajectories"] = [{"goal": list(goals[b % len(goals)]), "success": bool(success[b]),
+                                "xy": np.array(paths[b]).round(4).tolist()} for b in range(episodes)]
+    return out
+
+
+class _Csv:
+    """Append-only CSV that can be cut back to a row count (resume)."""
+
+    def __init__(self, path: Path, columns: tuple[str, ...], keep_rows: int | None) -> None:
+        self.path, self.columns = path, columns
+        if keep_rows is None or not path.exists():
+            path.write_text(",".join(columns) + "\n")
+        else:
+            lines = path.read_text().splitlines(keepends=True)[: keep_rows + 1]
+            path.write_text("".join(lines))
+        self.rows = max(0, len(self.path.read_text().splitlines()) - 1)
+        self.fh = open(path, "a", newline="")
+        self.writer = csv.writer(self.fh)
+
+    def write(self, row: dict[str, Any]) -> None:
+        self.writer.writerow([_fmt(row[c]) for c in self.columns])
+        self.rows += 1
+
+    def flush(self) -> None:
+        self.fh.flush()
+
+    def close(self) -> None:
+        self.fh.close()
+
+
+def _fmt(x: Any) -> str:
+    if isinstance(x, (bool, np.bool_)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return "" if math.isnan(x) else f"{x:.6g}"
+    return str(x)
+
+
+def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, tensorboard: bool = True,
+              stop_after_episodes: int | None = None) -> dict[str, Any]:
+    """Train (or resume) a navigation run in ``out``; returns the summary.
+
+    ``stop_after_episodes`` ends this call early (a checkpoint is written), as a kill would; the
+    run resumes on the next call.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg_path, ckpt_path = out / "config.json", out / "checkpoint.pt"
+    if cfg_path.exists():
+        saved = config_from_json(cfg_path)
+        if saved != cfg:
+            diff = {f.name: (getattr(saved, f.name), getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
+                    if getattr(saved, f.name) != getattr(cfg, f.name)}
+            raise ValueError(f"{cfg_path}: the run folder holds a run with other settings {diff} (saved, asked). "
+                             "Fix: use a new --out, or the same settings to resume.")
+    else:
+        atomic_write_text(cfg_path, json.dumps(dataclasses.asdict(cfg), indent=2))
+        atomic_write_text(out / "meta.json", json.dumps({"seed": cfg.seed, "git": git_revision(),
+                                                         "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
+    if (out / "summary.json").exists() and not ckpt_path.exists():
+        return json.loads((out / "summary.json").read_text())
+    threads = cfg.threads or numba.config.NUMBA_NUM_THREADS
+    torch.set_num_threads(threads)
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+    seeds = np.random.SeedSequence(cfg.seed).spawn(4)
+    env = NavigationVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=nav_params(cfg))
+    agent = make_agent(cfg, env.single_observation_space, env.single_action_space,
+                       int(seeds[0].generate_state(1)[0]))
+    buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
+                          rng=np.random.Generator(np.random.PCG64(seeds[1])))
+    explore = np.random.Generator(np.random.PCG64(seeds[2]))
+    counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "evals": 0, "stalled": False}
+    recent: deque = deque(maxlen=100)
+    ep_rows = eval_rows = None
+    if ckpt_path.exists():
+        ck = load_checkpoint(ckpt_path, kind="nav-train")
+        agent.load_state_dict(ck["agent"])
+        buffer.load_state_dict(torch_to_np(ck["buffer"]))
+        explore.bit_generator.state = ck["explore_rng"]
+        counters.update(ck["counters"])
+        recent.extend(ck["recent"])
+        env.task.load_curriculum_state(ck["curriculum"])
+        env.task.episode_count -= cfg.num_envs  # the episodes in flight at the checkpoint restart now
+        for b, st in enumerate(ck["world_rngs"]):
+            env.task.gens[b].bit_generator.state = st
+        env.task.state.rng[:] = torch_to_np(ck["kernel_rng"])
+        ep_rows, eval_rows = ck["csv_rows"], ck["eval_rows"]
+        obs, _ = env.reset()
+    else:
+        obs, _ = env.reset(seed=int(seeds[3].generate_state(1)[0] % 2**31))
+    episodes_csv = _Csv(out / "episodes.csv", EPISODE_COLUMNS, ep_rows)
+    eval_csv = _Csv(out / "eval.csv", ("episode", "env_steps", "wall_s", "success", "collision", "time_to_goal_s",
+                                       "path_length_m", "return", "v_max", "w_max"), eval_rows)
+    writer = None
+    if tensorboard:
+        from torch.utils.tensorboard import SummaryWriter
+
+        writer = SummaryWriter(str(out / "tb"), purge_step=counters["episodes"])
+
+    def checkpoint() -> None:
+        episodes_csv.flush()
+        eval_csv.flush()
+        save_checkpoint(ckpt_path, {
+            "kind": "nav-train", "config": json.dumps(dataclasses.asdict(cfg)),
+            "agent": agent.state_dict(), "buffer": np_to_torch(buffer.state_dict()),
+            "explore_rng": explore.bit_generator.state, "counters": dict(counters), "recent": list(recent),
+            "curriculum": env.task.curriculum_state(),
+            "world_rngs": [g.bit_generator.state for g in env.task.gens],
+            "kernel_rng": np_to_torch(env.task.state.rng.copy()),
+            "csv_rows": episodes_csv.rows, "eval_rows": eval_csv.rows,
+        })
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.episodes, initial=counters["episodes"], unit="ep", dynamic_ncols=True)
+    start_wall = time.perf_counter() - counters["wall_s"]
+    last_ckpt = time.perf_counter()
+    pending_updates = 0.0
+    next_eval = (counters["evals"] + 1) * cfg.eval_every if cfg.eval_every else None
+    stop_at = None if stop_after_episodes is None else counters["episodes"] + stop_after_episodes
+    losses: dict[str, float] = {}
+    while counters["episodes"] < cfg.episodes and not counters["stalled"]:
+        if len(buffer) < cfg.learning_starts:
+            actions = explore.uniform(-1, 1, (cfg.num_envs, 2)).astype(np.float32)
+        else:
+            actions = agent.act(obs)
+        next_obs, reward, term, trunc, info = env.step(actions)
+        done = term | trunc
+        real_next = np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
+        buffer.add(obs, actions, reward, real_next, term, trunc)
+        obs = next_obs
+        counters["env_steps"] += cfg.num_envs
+        ended_steps = 0
+        if done.any():
+            ep = info["episode"]
+            bounds = env.task.bounds
+            for b in np.nonzero(done)[0]:
+                counters["episodes"] += 1
+                ended_steps += int(ep["steps"][b])
+                row = {"episode": counters["episodes"], "world": b, "env_steps": counters["env_steps"],
+                       "wall_s": time.perf_counter() - start_wall, "v_max": bounds[b, 1], "w_max": bounds[b, 3],
+                       **{k: ep[k][b] for k in ("return", "steps", "time", "success", "crash", "stall",
+                                                "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw")}}
+                episodes_csv.write(row)
+                recent.append((bool(ep["success"][b]), float(ep["time"][b])))
+                if ep["stall"][b] and cfg.stop_on_stall:
+                    counters["stalled"] = True
+            rate = float(np.mean([s for s, _ in recent]))
+            ttg = [t for s, t in recent if s]
+            if bar is not None:
+                bar.update(int(done.sum()))
+                bar.set_postfix(success=f"{rate:.2f}", ttg=f"{np.mean(ttg):.1f}s" if ttg else "-",
+                                v_max=f"{env.task.bounds[:, 1].max():.2f}")
+            if writer is not None:
+                writer.add_scalar("train/success_rate_100", rate, counters["episodes"])
+                writer.add_scalar("train/return", float(ep["return"][done].mean()), counters["episodes"])
+                if ttg:
+                    writer.add_scalar("train/time_to_goal_100", float(np.mean(ttg)), counters["episodes"])
+        # Updates (SPEC §5): the thesis' schedule, or every k vector steps at a chosen ratio.
+        if len(buffer) >= max(cfg.learning_starts, cfg.batch_size):
+            if cfg.schedule == "episode":
+                pending_updates += ended_steps
+            elif counters["env_steps"] // cfg.num_envs % cfg.update_every == 0:
+                pending_updates += cfg.utd * cfg.num_envs * cfg.update_every
+            while pending_updates >= 1.0:
+                losses = agent.update(buffer.sample(cfg.batch_size))
+                counters["updates"] += 1
+                pending_updates -= 1.0
+            if writer is not None and losses and counters["updates"] % 1000 < 8:
+                for k, v in losses.items():
+                    writer.add_scalar(f"loss/{k}", v, counters["updates"])
+        if next_eval is not None and counters["episodes"] >= next_eval:
+            counters["evals"] += 1
+            next_eval = (counters["evals"] + 1) * cfg.eval_every
+            ev = evaluate_nav(agent, cfg.eval_map, nav_params(cfg, final_speed=True), cfg.eval_episodes,
+                              seed=10_000 + counters["evals"], bounds=env.task.speed_bounds(env.task.episode_count))
+            b_now = env.task.speed_bounds(env.task.episode_count)
+            eval_csv.write({"episode": counters["episodes"], "env_steps": counters["env_steps"],
+                            "wall_s": time.perf_counter() - start_wall, "success": ev["success"],
+                            "collision": ev["collision"], "time_to_goal_s": ev["time_to_goal_s"],
+                            "path_length_m": ev["path_length_m"], "return": ev["return"],
+                            "v_max": b_now[1], "w_max": b_now[3]})
+            if writer is not None:
+                writer.add_scalar("eval/success", ev["success"], counters["episodes"])
+        counters["wall_s"] = time.perf_counter() - start_wall
+        if cfg.time_limit is not None and counters["wall_s"] >= cfg.time_limit:
+            break
+        if time.perf_counter() - last_ckpt >= cfg.checkpoint_every:
+            checkpoint()
+            last_ckpt = time.perf_counter()
+        if stop_at is not None and counters["episodes"] >= stop_at:
+            checkpoint()
+            episodes_csv.close()
+            eval_csv.close()
+            if bar is not None:
+                bar.close()
+            if writer is not None:
+                writer.close()
+            return {"interrupted": True, **counters}
+    if bar is not None:
+        bar.close()
+    if writer is not None:
+        writer.close()
+    episodes_csv.close()
+    eval_csv.close()
+    save_checkpoint(out / "policy.pt", {"kind": "nav-policy", "config": json.dumps(dataclasses.asdict(cfg)),
+                                        "agent": agent.state_dict()})
+    rate = float(np.mean([s for s, _ in recent])) if recent else 0.0
+    ttg = [t for s, t in recent if s]
+    summary = {"episodes_run": counters["episodes"], "env_steps": counters["env_steps"], "updates": counters["updates"],
+               "wall_s": counters["wall_s"], "stalled": bool(counters["stalled"]),
+               "train_success_last100": rate, "train_time_to_goal_last100_s": float(np.mean(ttg)) if ttg else None,
+               "git": git_revision(), "seed": cfg.seed}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    ckpt_path.unlink(missing_ok=True)  # the run is complete: policy.pt and the logs remain
+    return summary
+
+
+def load_policy(run: str | Path) -> tuple[SAC, NavTrainConfig]:
+    """The final agent of a run folder (policy.pt) and its config."""
+    run = Path(run)
+    ck = load_checkpoint(run / "policy.pt", kind="nav-policy")
+    cfg = NavTrainConfig(**json.loads(ck["config"]))
+    env = NavigationTask(num_worlds=1, map=cfg.map, params=nav_params(cfg, final_speed=True))
+    agent = make_agent(cfg, env.observation_space, env.action_space, 0)
+    agent.load_state_dict(ck["agent"])
+    return agent, cfg

@@ -1,0 +1,258 @@
+"""Table 3.2, Figures 3.7–3.9 and the chapter's claims, drawn from a ``reproduce nav`` folder.
+
+Reads only saved files (summary rows, ``runs/*/episodes.csv``, ``runs/*/eval-nav-val/
+trajectories.json``), so ``alongside plot nav OUT`` redraws everything without training.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.reproduce_nav import ROWS, THESIS_TABLE_3_2, run_dir, speed_label
+
+__all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
+
+FRAMEWORK_TITLES = {"stc+vis": "Ours (stc + VIS)", "stc": "Ours w/o VIS (stc)", "odometry": "openai_ros (odometry)",
+                    "fixed": "gym-gazebo (fixed 0.1 s)"}
+
+
+def _row(rows, framework, speed, reward="progress"):
+    return next((r for r in rows if r["framework"] == framework and r["speed"] == speed and r["reward"] == reward), None)
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
+
+
+def _sec(x) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
+
+
+def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, Any]]:
+    """The chapter's claims, each checked against the rows; evidence quotes the numbers."""
+    out = []
+
+    def add(claim: str, held: bool | None, evidence: str) -> None:
+        out.append({"claim": claim, "held": bool(held) if held is not None else False, "evidence": evidence})
+
+    best = _row(rows, "stc+vis", "A->D")
+    if best is not None:
+        add("STC+VIS A→D validates at ≥ 91.1 % success on nav-val (the thesis' figure)",
+            best["val_success"] >= 0.911, f"val success {_pct(best['val_success'])} %, time to goal "
+            f"{_sec(best['val_time_to_goal_s'])} s")
+        others = [r for r in rows if r["reward"] == "progress" and r is not best]
+        top = max(others, key=lambda r: r["val_success"], default=None)
+        if top is not None:
+            add("STC+VIS A→D gives the best validation success of all frameworks and speeds",
+                best["val_success"] >= top["val_success"],
+                f"A→D {_pct(best['val_success'])} % vs best other {top['framework']} {top['speed']} "
+                f"{_pct(top['val_success'])} %")
+        ac = _row(rows, "stc+vis", "A->C")
+        if ac is not None:
+            add("Scheduling A→D beats A→C (training and validation success)",
+                best["train_success"] >= ac["train_success"] and best["val_success"] >= ac["val_success"],
+                f"train {_pct(best['train_success'])} vs {_pct(ac['train_success'])} %, val "
+                f"{_pct(best['val_success'])} vs {_pct(ac['val_success'])} %")
+        d = _row(rows, "stc", "D")
+        if d is not None:
+            add("VIS raises validation success over training at speed D directly",
+                best["val_success"] > d["val_success"], f"A→D {_pct(best['val_success'])} % vs D {_pct(d['val_success'])} %")
+        a = _row(rows, "stc", "A")
+        if a is not None and a["train_time_to_goal_s"] is not None and best["train_time_to_goal_s"] is not None:
+            add("VIS shortens the time to goal compared with speed A while keeping a high success rate",
+                best["val_time_to_goal_s"] is not None and a["val_time_to_goal_s"] is not None
+                and best["val_time_to_goal_s"] < a["val_time_to_goal_s"] and best["val_success"] >= a["val_success"] - 0.05,
+                f"val time {_sec(best['val_time_to_goal_s'])} s vs {_sec(a['val_time_to_goal_s'])} s at A; "
+                f"val success {_pct(best['val_success'])} vs {_pct(a['val_success'])} %")
+        lit = _row(rows, "stc+vis", "A->D", "literal")
+        if lit is not None:
+            add("The potential-difference reward ('progress') trains at least as well as Eq. 3.9 as printed ('literal')",
+                best["val_success"] >= lit["val_success"],
+                f"progress {_pct(best['val_success'])} % vs literal {_pct(lit['val_success'])} % validation success")
+    stc = [_row(rows, "stc", s) for s in "ABC"]
+    if all(r is not None for r in stc):
+        add("Without VIS, training success falls as the speed rises from A to B to C",
+            stc[0]["train_success"] >= stc[1]["train_success"] >= stc[2]["train_success"],
+            "train success " + ", ".join(f"{s} {_pct(r['train_success'])} %" for s, r in zip("ABC", stc)))
+    odo = {s: _row(rows, "odometry", s) for s in "ABCD"}
+    if all(odo.values()):
+        stalled_fast = [s for s in "BCD" if odo[s]["stalled"]]
+        add("openai_ros (odometry step) stalls at the higher speeds B–D and ends training early, but not at A",
+            bool(stalled_fast) and not odo["A"]["stalled"],
+            "episodes run " + ", ".join(f"{s} {odo[s]['episodes_run']}{' (stalled)' if odo[s]['stalled'] else ''}"
+                                         for s in "ABCD") + f" of {target_episodes}")
+    fixed = [_row(rows, "fixed", s) for s in "ABCD"]
+    if best is not None and all(fixed):
+        f_best = max(fixed, key=lambda r: r["val_success"])
+        add("gym-gazebo (fixed 0.1 s step) validates below STC+VIS A→D at every speed",
+            all(best["val_success"] > f["val_success"] for f in fixed),
+            "fixed val success " + ", ".join(f"{s} {_pct(f['val_success'])} %" for s, f in zip("ABCD", fixed))
+            + f"; best {f_best['speed']}")
+    return out
+
+
+def _rolling(x: np.ndarray, n: int = 100) -> np.ndarray:
+    if x.size == 0:
+        return x
+    c = np.cumsum(np.insert(x.astype(float), 0, 0.0))
+    k = np.minimum(np.arange(1, x.size + 1), n)
+    return (c[1:] - c[np.arange(1, x.size + 1) - k]) / k
+
+
+def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
+    """Fig. 3.7 (metric 'success') or Fig. 3.8 ('time_to_goal'): rolling-100 curves per framework."""
+    fig = Figure(figsize=(12, 8))
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    for ax, framework in zip(axes, FRAMEWORK_TITLES):
+        for row in ROWS:
+            if row[0] != framework or row[3] != "progress":
+                continue
+            folder = run_dir(out, row, seeds[0])
+            if not (folder / "episodes.csv").exists():
+                continue
+            data = np.atleast_1d(np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True))
+            if metric == "success":
+                y = 100 * _rolling(data["success"])
+            else:
+                ttg = np.where(data["success"].astype(bool), data["time"], np.nan)
+                ok = ~np.isnan(ttg)
+                y = np.full(ttg.shape, np.nan)
+                y[ok] = _rolling(ttg[ok])
+            ax.plot(data["episode"], y, label=speed_label(row[1], row[2]) + (" (stalled)" if data["stall"].any() else ""))
+        ax.set_title(FRAMEWORK_TITLES[framework])
+        ax.set_ylabel("success rate, last 100 (%)" if metric == "success" else "time to goal, last 100 successes (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in axes[2:]:
+        ax.set_xlabel("episode")
+    fig.tight_layout()
+    return fig
+
+
+def trajectories_figure(out: Path, seed: int) -> Figure | None:
+    """Fig. 3.9: validation trajectories to (2, 8), (5, 8), (8, 8) for several speed settings."""
+    from alongside.sim.maps import load_map
+    from alongside.sim.render import _plot_map
+
+    spec = load_map("nav-val")
+    shown = [("stc", "C", None), ("stc+vis", "A", "C"), ("stc", "A", None), ("stc+vis", "A", "D")]
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red"]
+    fig = Figure(figsize=(15, 5))
+    axes = fig.subplots(1, len(spec.goals))
+    found = False
+    for ax, goal in zip(np.atleast_1d(axes), spec.goals):
+        _plot_map(ax, spec, starts=True, person=False, goals=False)
+        ax.plot(*goal, marker="*", color="green", markersize=16, zorder=8)
+        for (framework, speed, to), color in zip(shown, colors):
+            path = run_dir(out, (framework, speed, to, "progress"), seed) / "eval-nav-val" / "trajectories.json"
+            if not path.exists():
+                continue
+            found = True
+            trajs = [t for t in json.loads(path.read_text()) if tuple(t["goal"]) == tuple(goal)][:3]
+            for i, t in enumerate(trajs):
+                xy = np.array(t["xy"])
+                ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.4, alpha=0.85,
+                        label=f"{FRAMEWORK_TITLES[framework].split(' (')[0]} {speed_label(speed, to)}" if i == 0 else None)
+        ax.set_title(f"goal {tuple(goal)}")
+        ax.set_xlim(0, spec.width)
+        ax.set_ylim(0, spec.height)
+        ax.set_aspect("equal")
+    np.atleast_1d(axes)[0].legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig if found else None
+
+
+def _table(rows: list[dict[str, Any]]) -> str:
+    head = ("| Framework | Speed | Reward | Train success % (thesis) | Train time to goal s (thesis) | Eps. run (thesis) "
+            "| Val success % (thesis) | Val time to goal s (thesis) |\n|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    for r in rows:
+        th = THESIS_TABLE_3_2.get((r["framework"], r["speed"])) if r["reward"] == "progress" else None
+        th = th or (None,) * 5
+
+        def pm(key, fmt):
+            v = fmt(r[key])
+            std = r.get(key + "_std")
+            return v + (f" ± {fmt(std)}" if std is not None and v != "n/a" else "")
+
+        def t(i, fmt):
+            return "–" if th[i] is None else fmt(th[i])
+
+        eps = f"{r['episodes_run']}{' (stalled)' if r['stalled'] else ''}"
+        lines.append(f"| {FRAMEWORK_TITLES[r['framework']]} | {r['speed']} | {r['reward']} "
+                     f"| {pm('train_success', _pct)} ({t(0, lambda x: f'{x:.2f}')}) "
+                     f"| {pm('train_time_to_goal_s', _sec)} ({t(1, lambda x: f'{x:.2f}')}) "
+                     f"| {eps} ({t(2, lambda x: f'{x:,}')}) "
+                     f"| {pm('val_success', _pct)} ({t(3, lambda x: f'{x:.2f}')}) "
+                     f"| {pm('val_time_to_goal_s', _sec)} ({t(4, lambda x: f'{x:.2f}')}) |")
+    return head + "\n".join(lines) + "\n"
+
+
+def _save(fig: Figure, path: Path) -> None:
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+
+
+def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
+    """navigation.md + PNGs in ``out``; with ``docs``, copies to docs/results/."""
+    out = Path(out)
+    seeds = summary["seeds"]
+    _save(curves_figure(out, seeds, "success"), out / "fig3_7_success.png")
+    _save(curves_figure(out, seeds, "time_to_goal"), out / "fig3_8_time_to_goal.png")
+    traj = trajectories_figure(out, seeds[0])
+    if traj is not None:
+        _save(traj, out / "fig3_9_trajectories.png")
+    claim_lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
+                            for c in summary["claims"])
+    p = summary["preset_config"]
+    md = f"""# Navigation results (thesis ch. 3): Table 3.2, Figures 3.7–3.9
+
+Produced by `alongside reproduce nav --preset {summary['preset']} --seeds {len(seeds)}` at git revision
+`{summary['git']}`; wall time {summary['wall_s'] / 60:.1f} min on this machine (2 cores).
+Preset `{summary['preset']}`: {p['episodes']} training episodes per run (VIS over the first
+{p['vis_fraction']:.0%}), {p['num_envs']} worlds, {p['utd']} updates per transition, wall-clock
+limit {p['time_limit']} s per run, {p['val_episodes']} validation episodes on `nav-val` (goals
+(2,8), (5,8), (8,8) in turn, deterministic policy, final speed). Seeds: {seeds}. Thesis numbers
+(Gazebo, 10,000 episodes) in parentheses. Training success and time to goal are over all
+training episodes of the run (as the thesis' column), validation over the validation episodes.
+"Eps. run" is the number of training episodes completed; "(stalled)" marks a run the odometry
+step ended early because an action never finished (the thesis' openai_ros rows).
+
+{_table(summary['rows'])}
+## Claims of the chapter
+
+{claim_lines}
+
+## Figures
+
+Success rate over training (Fig. 3.7):
+
+![success](fig3_7_success.png)
+
+Time to goal over training (Fig. 3.8):
+
+![time to goal](fig3_8_time_to_goal.png)
+
+Validation trajectories (Fig. 3.9):
+
+![trajectories](fig3_9_trajectories.png)
+"""
+    atomic_write_text(out / "navigation.md", md)
+    if docs is not None:
+        docs.mkdir(parents=True, exist_ok=True)
+        body = md.replace("](fig3_", "](navigation/fig3_")
+        (docs / "navigation").mkdir(exist_ok=True)
+        for png in out.glob("fig3_*.png"):
+            shutil.copy(png, docs / "navigation" / png.name)
+        atomic_write_text(docs / "navigation.md", body)
+        atomic_write_text(docs / "navigation.json", json.dumps(summary, indent=2))
+    return out / "navigation.md"

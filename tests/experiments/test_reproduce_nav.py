@@ -1,0 +1,28 @@
+"""Smoke run of `alongside reproduce nav` (the pipeline, not the numbers)."""
+
+import json
+
+from alongside.cli import main
+from alongside.experiments.reproduce_nav import ROWS
+
+KEYS = {"framework", "speed", "reward", "train_success", "train_time_to_goal_s", "episodes_run", "val_success",
+        "val_time_to_goal_s"}
+
+
+def test_reproduce_nav_smoke(tmp_path):
+    out, docs = tmp_path / "nav", tmp_path / "docs"
+    assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--docs", str(docs)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) >= {"preset", "seeds", "git", "wall_s", "rows", "claims"}
+    assert len(summary["rows"]) == len(ROWS)
+    for row in summary["rows"]:
+        assert KEYS <= set(row)
+        assert 0.0 <= row["train_success"] <= 1.0 and 0.0 <= row["val_success"] <= 1.0
+    assert all({"claim", "held", "evidence"} <= set(c) for c in summary["claims"]) and summary["claims"]
+    assert (out / "navigation.md").exists() and (out / "fig3_7_success.png").exists()
+    assert json.loads((docs / "navigation.json").read_text())["rows"] == summary["rows"]
+    # a second call redoes nothing and gives the same rows
+    mtime = (out / "runs").stat().st_mtime
+    assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0
+    assert json.loads((out / "summary.json").read_text())["rows"] == summary["rows"]
+    assert (out / "runs").stat().st_mtime == mtime

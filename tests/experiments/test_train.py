@@ -1,0 +1,139 @@
+"""The training loop: a tiny run end to end, resume (also after SIGKILL), safe checkpoints."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from alongside.envs.navigation import SpeedRange
+from alongside.experiments.checkpoint import load_checkpoint
+from alongside.experiments.config import NavTrainConfig
+from alongside.experiments.evaluate import eval_run, render_run
+from alongside.experiments.train import train_nav
+
+TINY = NavTrainConfig(speed="A", to="C", episodes=8, vis_episodes=8, num_envs=2, max_steps=25, hidden=16,
+                      batch_size=16, buffer_size=2_000, learning_starts=40, eval_every=4, eval_episodes=3,
+                      checkpoint_every=1e9, threads=1, seed=3)
+
+
+def rows(path):
+    return [line.split(",") for line in Path(path).read_text().splitlines()[1:]]
+
+
+def test_tiny_run_end_to_end(tmp_path):
+    summary = train_nav(TINY, tmp_path / "run", progress=False, tensorboard=True)
+    run = tmp_path / "run"
+    assert summary["episodes_run"] >= 8 and summary["updates"] > 0
+    for name in ("config.json", "meta.json", "episodes.csv", "eval.csv", "policy.pt", "summary.json"):
+        assert (run / name).exists(), name
+    assert not (run / "checkpoint.pt").exists()  # complete runs keep the policy, not the resume state
+    assert len(rows(run / "episodes.csv")) == summary["episodes_run"]
+    assert len(rows(run / "eval.csv")) == 2
+    assert any((run / "tb").iterdir())
+    # VIS: the recorded v_max grows from speed A toward C over the episodes
+    v_max = [float(r[14]) for r in rows(run / "episodes.csv")]
+    assert v_max[0] < v_max[-1] <= 0.75
+    # a finished run is not redone
+    assert train_nav(TINY, run, progress=False) == json.loads((run / "summary.json").read_text())
+    metrics = eval_run(run, "nav-val", episodes=3)
+    assert set(metrics) >= {"success", "collision", "time_to_goal_s", "per_goal_success"}
+    assert (run / "eval-nav-val" / "trajectories.png").exists()
+    assert render_run(run, "nav-train").exists()
+
+
+def test_resume_continues_counters_and_curriculum(tmp_path):
+    run = tmp_path / "run"
+    part = train_nav(TINY, run, progress=False, tensorboard=False, stop_after_episodes=4)
+    assert part["interrupted"] and (run / "checkpoint.pt").exists()
+    ck = load_checkpoint(run / "checkpoint.pt", kind="nav-train")
+    episodes_at_ckpt = ck["counters"]["episodes"]
+    curriculum = ck["curriculum"]["episode_count"]
+    assert episodes_at_ckpt >= 4 and curriculum >= episodes_at_ckpt
+    summary = train_nav(TINY, run, progress=False, tensorboard=False)
+    ep = [int(r[0]) for r in rows(run / "episodes.csv")]
+    assert ep == list(range(1, summary["episodes_run"] + 1))  # no gap, no repeat
+    assert summary["updates"] > ck["counters"]["updates"]
+    v_max = [float(r[14]) for r in rows(run / "episodes.csv")]
+    assert v_max[episodes_at_ckpt] >= v_max[episodes_at_ckpt - 1] - 1e-9  # VIS went on, not back to A
+
+
+def test_sigkill_mid_training_then_resume(tmp_path):
+    run = tmp_path / "run"
+    cfg = dataclasses.replace(TINY, episodes=400, checkpoint_every=0.5, eval_every=0)
+    args = [sys.executable, "-m", "alongside.cli", "train", "nav", "--out", str(run), "--no-progress"]
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        args += [f"--{f.name.replace('_', '-')}", "none" if value is None else str(value)]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (run / "checkpoint.pt").exists():
+        time.sleep(0.2)
+        assert proc.poll() is None, proc.stderr.read().decode()
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    ck = load_checkpoint(run / "checkpoint.pt", kind="nav-train")
+    assert 0 < ck["counters"]["episodes"] < 400
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["episodes_run"] >= 400
+    ep = [int(r[0]) for r in rows(run / "episodes.csv")]
+    assert ep == list(range(1, len(ep) + 1))
+
+
+def test_corrupt_truncated_and_mismatched_checkpoints(tmp_path):
+    run = tmp_path / "run"
+    train_nav(TINY, run, progress=False, tensorboard=False, stop_after_episodes=2)
+    ck = run / "checkpoint.pt"
+    good = ck.read_bytes()
+    ck.write_bytes(good[: len(good) // 2])
+    with pytest.raises(ValueError, match="checkpoint.pt.*truncated, corrupt"):
+        train_nav(TINY, run, progress=False, tensorboard=False)
+    ck.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(ValueError, match="cannot be read"):
+        load_checkpoint(ck)
+    ck.write_bytes(good)
+    with pytest.raises(ValueError, match="other settings"):
+        train_nav(dataclasses.replace(TINY, lr=1e-3), run, progress=False)
+    with pytest.raises(ValueError, match="kind"):
+        load_checkpoint(ck, kind="nav-policy")
+
+
+def test_checkpoint_with_code_is_refused(tmp_path):
+    import torch
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, ("echo pwned",))
+
+    bad = tmp_path / "evil.pt"
+    torch.save({"format": "alongside-checkpoint", "version": 1, "x": Evil()}, bad)
+    with pytest.raises(ValueError, match="cannot be read"):
+        load_checkpoint(bad)
+
+
+def test_bad_config_values():
+    with pytest.raises(ValueError, match="lr"):
+        NavTrainConfig(lr=-1.0)
+    with pytest.raises(ValueError, match="speed"):
+        NavTrainConfig(speed="Z")
+    with pytest.raises(ValueError, match="num_envs"):
+        NavTrainConfig(num_envs=0)
+    with pytest.raises(ValueError, match="v_min"):
+        SpeedRange(0.0, -0.4, -1.2, 1.2)
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    from alongside.cli import main
+
+    assert main(["train", "nav", "--out", str(tmp_path / "x"), "--map", "no-such-map", "--no-progress",
+                 "--episodes", "1"]) == 2
+    assert main(["train", "nav", "--out", str(tmp_path / "y"), "--lr", "-1"]) == 2

@@ -1,0 +1,419 @@
+"""Soft Actor-Critic: the thesis' version (v1) and the modern one (v2).
+
+v1 — Haarnoja et al. 2018, "Soft Actor-Critic: Off-Policy Maximum Entropy Deep Reinforcement
+Learning with a Stochastic Actor" (ICML), as used by the thesis (§3.2.2, Fig. 3.3): a policy π_φ,
+two soft Q functions Q_θ1, Q_θ2, a state value V_ψ and a target value V_ψ̄ (Polyak-averaged
+with τ). The entropy temperature α is fixed; the paper writes it as a reward scale (α = 1/scale,
+scale 5 on most MuJoCo tasks → α = 0.2). Updates per minibatch, in the thesis' order: 1) V,
+2) both Q, 3) π, 4) target V.
+
+v2 — Haarnoja et al. 2019, "Soft Actor-Critic Algorithms and Applications" (arXiv:1812.05905):
+no V network; twin Q with twin target Qs; α tuned automatically towards the target entropy
+H̄ = −|A|. Updates: 1) both Q, 2) π and α, 3) target Qs.
+
+Both use a tanh-squashed Gaussian policy, actions in [−1, 1]^|A| (the env maps them to (v, ω)).
+The file reads config → networks → pure loss functions → :meth:`SAC.update`.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from ._common import (
+    Seed,
+    adam,
+    as_obs_tensor,
+    check_config_fields,
+    check_obs_space,
+    field,
+    is_pos,
+    is_pos_int,
+    resolve_matmul_dtype,
+    soft_update_,
+    spawn_torch_generators,
+)
+from .networks import MLP, ObsLayout
+from .replay import Batch
+
+__all__ = [
+    "SACConfig",
+    "SAC",
+    "squashed_gaussian",
+    "soft_q_target_v1",
+    "soft_q_target_v2",
+    "soft_value_target",
+    "critic_loss",
+    "policy_loss",
+    "temperature_loss",
+]
+
+# log σ bounds of the Gaussian before tanh, as in the authors' code (rlkit/softlearning).
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+
+
+# ----------------------------------------------------------------------------------- config
+@dataclass(frozen=True)
+class SACConfig:
+    """SAC hyperparameters; defaults from thesis Table 3.1 (Adam for all networks)."""
+
+    variant: str = field("v1", "'v1': thesis SAC with V net, fixed α (2018); 'v2': twin target Q, auto α (2019)")
+    lr: float = field(3e-4, "Adam learning rate of all networks (Table 3.1)")
+    gamma: float = field(0.99, "discount γ (Table 3.1)")
+    tau: float = field(0.01, "soft (Polyak) update coefficient τ of the target networks (Table 3.1)")
+    batch_size: int = field(128, "minibatch size of one update (Table 3.1)")
+    buffer_size: int = field(100_000, "replay buffer capacity in transitions (Table 3.1)")
+    hidden: int = field(256, "width of each of the two hidden layers of every network (Fig. 3.6)")
+    alpha: float = field(0.2, "entropy temperature α: fixed in v1 (= 1/reward scale), initial value in v2")
+    target_entropy: float | None = field(None, "v2: target entropy H̄ for α tuning; None → −|A|")
+    laser_features: int = field(64, "output features of the 1D laser CNN (Fig. 4.3), when the layout has a laser")
+    matmul_dtype: str = field("auto", "'auto' | 'float32' | 'bfloat16': dtype of the wide first-layer matmul (auto: bf16 on CPUs with AMX/AVX512-BF16)")
+    compile: bool = field(False, "wrap the update in torch.compile (slow to start; see docs/agents.md)")
+    device: str = field("cpu", "torch device")
+
+    def __post_init__(self) -> None:
+        check_config_fields(self, {
+            "variant": (lambda v: v in ("v1", "v2"), "use 'v1' (thesis) or 'v2' (modern)"),
+            "lr": (is_pos, "use a finite learning rate > 0, e.g. 3e-4"),
+            "gamma": (lambda g: isinstance(g, (int, float)) and 0.0 <= g <= 1.0, "use 0 <= gamma <= 1, e.g. 0.99"),
+            "tau": (lambda t: is_pos(t) and t <= 1.0, "use 0 < tau <= 1, e.g. 0.01"),
+            "batch_size": (is_pos_int, "use an int >= 1, e.g. 128"),
+            "buffer_size": (lambda n: is_pos_int(n) and n >= self.batch_size, "use an int >= batch_size, e.g. 100000"),
+            "hidden": (is_pos_int, "use an int >= 1, e.g. 256"),
+            "alpha": (is_pos, "use a finite temperature > 0, e.g. 0.2"),
+            "target_entropy": (lambda h: h is None or (isinstance(h, (int, float)) and math.isfinite(h)), "use None (→ −|A|) or a finite float"),
+            "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
+            "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"), "use 'auto', 'float32' or 'bfloat16'"),
+            "compile": (lambda c: isinstance(c, bool), "use True or False"),
+            "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
+        })  # fmt: skip
+
+
+# ------------------------------------------------------------------------ pure loss functions
+def squashed_gaussian(
+    mean: torch.Tensor, log_std: torch.Tensor, noise: torch.Tensor | None
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Reparameterised tanh-Gaussian sample a = tanh(μ + σ ε) and its log-density.
+
+    Shapes: mean, log_std, noise (B, A) → action (B, A) in (−1, 1), log π(a|s) (B,) in nats.
+    ``noise=None`` gives the deterministic action tanh(μ) (log-prob of ε = 0).
+
+    Change of variables (Haarnoja et al. 2018, Appendix C, Eq. 21):
+    log π(a|s) = log N(u; μ, σ) − Σ_i log(1 − tanh²(u_i)), with the stable form
+    log(1 − tanh² u) = 2 (log 2 − u − softplus(−2u)).
+    """
+    if noise is None:
+        noise = torch.zeros_like(mean)
+    u = mean + log_std.exp() * noise
+    # log N(u; μ, σ) with (u − μ)/σ = ε.
+    log_normal = (-0.5 * noise.square() - log_std).sum(-1) - 0.5 * math.log(2 * math.pi) * mean.shape[-1]
+    log_det = (2.0 * (math.log(2.0) - u - torch.nn.functional.softplus(-2.0 * u))).sum(-1)
+    return torch.tanh(u), log_normal - log_det
+
+
+def soft_q_target_v1(
+    rew: torch.Tensor, terminated: torch.Tensor, v_next: torch.Tensor, gamma: float
+) -> torch.Tensor:
+    """Q̂(s, a) = r + γ (1 − terminated) V_ψ̄(s')   (Haarnoja 2018, Eq. 8).
+
+    All (B,). Truncation is not an argument: a time-limit cut still bootstraps from V_ψ̄(s').
+    """
+    return rew + gamma * (1.0 - terminated) * v_next
+
+
+def soft_q_target_v2(
+    rew: torch.Tensor,
+    terminated: torch.Tensor,
+    q_next_min: torch.Tensor,
+    logp_next: torch.Tensor,
+    alpha: torch.Tensor | float,
+    gamma: float,
+) -> torch.Tensor:
+    """y = r + γ (1 − terminated) (min_i Q̄_i(s', a') − α log π(a'|s')),  a' ~ π(·|s')
+    (Haarnoja 2019, Eq. 3 with the soft value of Eq. 3's V written out; twin-min per §6).
+
+    All (B,). Truncation still bootstraps.
+    """
+    return rew + gamma * (1.0 - terminated) * (q_next_min - alpha * logp_next)
+
+
+def soft_value_target(
+    q_min: torch.Tensor, logp: torch.Tensor, alpha: torch.Tensor | float
+) -> torch.Tensor:
+    """V target E_{a~π}[min_i Q_θi(s, a) − α log π(a|s)]   (Haarnoja 2018, Eq. 5). (B,)."""
+    return q_min - alpha * logp
+
+
+def critic_loss(q: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Σ_i E[½ (Q_i − Q̂)²]   (Haarnoja 2018, Eq. 7). q (n, B), target (B,) → scalar."""
+    return 0.5 * (q - target).square().mean(-1).sum()
+
+
+def policy_loss(
+    q_min: torch.Tensor, logp: torch.Tensor, alpha: torch.Tensor | float
+) -> torch.Tensor:
+    """J_π = E[α log π(ã|s) − min_i Q_i(s, ã)], ã reparameterised (2018 Eq. 12; 2019 Eq. 7)."""
+    return (alpha * logp - q_min).mean()
+
+
+def temperature_loss(
+    log_alpha: torch.Tensor, logp: torch.Tensor, target_entropy: float
+) -> torch.Tensor:
+    """J(α) = E[−α (log π(a|s) + H̄)]   (Haarnoja 2019, Eq. 18), optimised in log α (so α > 0),
+    as in the authors' softlearning code. ``logp`` must be detached."""
+    return -(log_alpha * (logp + target_entropy)).mean()
+
+
+# ----------------------------------------------------------------------------------- agent
+class SAC:
+    """Soft Actor-Critic agent (v1 thesis / v2 modern), see the module docstring.
+
+    Args:
+        obs_space: ``Box`` of shape (obs_dim,).
+        act_space: ``Box`` of shape (A,) with bounds [−1, 1].
+        config: :class:`SACConfig`.
+        layout: how the observation splits into laser beams and extras; None → plain MLP.
+        seed: int or numpy Generator; network init, acting noise and update noise each get a
+            torch.Generator split from it (the global torch RNG is never used).
+    """
+
+    def __init__(
+        self,
+        obs_space: spaces.Box,
+        act_space: spaces.Box,
+        config: SACConfig = SACConfig(),
+        layout: ObsLayout | None = None,
+        seed: Seed = 0,
+    ) -> None:
+        self.layout = check_obs_space(obs_space, layout, "SAC")
+        if (
+            not isinstance(act_space, spaces.Box)
+            or len(act_space.shape) != 1
+            or not np.all(act_space.low == -1.0)
+            or not np.all(act_space.high == 1.0)
+        ):
+            raise ValueError(
+                f"SAC: act_space must be Box(-1, 1, (A,)), got {act_space!r}; map actions to "
+                "physical units in the env (or gymnasium.wrappers.RescaleAction)"
+            )
+        self.config = cfg = config
+        self.obs_dim, self.act_dim = self.layout.obs_dim, act_space.shape[0]
+        self.device = torch.device(cfg.device)
+        self._mm_dtype = resolve_matmul_dtype(cfg.matmul_dtype, self.device)
+        self.target_entropy = (
+            float(-self.act_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
+        )
+        g_init, self._gen_act, self._gen_update = spawn_torch_generators(seed, 3, self.device)
+
+        def mlp(out_dim: int, act_dim: int = 0, members: int = 1) -> MLP:
+            return MLP(
+                self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
+                laser_features=cfg.laser_features, generator=g_init,
+            ).to(self.device)  # fmt: skip
+
+        # Networks (Fig. 3.6): the actor outputs [μ, log σ] from one fused head.
+        self.actor = mlp(2 * self.act_dim)
+        # Twin soft Q functions as one stacked module (2 members, one batched pass).
+        self.critic = mlp(1, self.act_dim, members=2)
+        self.actor_opt = adam(list(self.actor.parameters()), cfg.lr, self.device)
+        self.critic_opt = adam(list(self.critic.parameters()), cfg.lr, self.device)
+        if cfg.variant == "v1":
+            self.value = mlp(1)
+            self.value_target = _frozen_copy(self.value)
+            self.value_opt = adam(list(self.value.parameters()), cfg.lr, self.device)
+            self.log_alpha = torch.tensor(math.log(cfg.alpha), device=self.device)
+        else:
+            self.critic_target = _frozen_copy(self.critic)
+            self.log_alpha = torch.tensor(
+                math.log(cfg.alpha), device=self.device, requires_grad=True
+            )
+            self.alpha_opt = adam([self.log_alpha], cfg.lr, self.device)
+        self.updates = 0
+        self._update_fn = self._update_v1 if cfg.variant == "v1" else self._update_v2
+        if cfg.compile:
+            self._update_fn = torch.compile(self._update_fn)
+
+    # ---------------------------------------------------------------------------- acting
+    def _policy(
+        self, obs: torch.Tensor, matmul_dtype: torch.dtype | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """obs (B, obs_dim) → μ (B, A), log σ (B, A) clamped to [LOG_STD_MIN, LOG_STD_MAX]."""
+        mean, log_std = self.actor(obs, matmul_dtype=matmul_dtype)[0].chunk(2, dim=-1)
+        return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def _noise(self, like: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        return torch.randn(like.shape, generator=generator, device=self.device)
+
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        """obs (B, obs_dim) → actions (B, A) float32 in [−1, 1].
+
+        ``deterministic=True`` returns tanh(μ) (evaluation, frozen sub-policies); otherwise a
+        sample whose noise comes from the agent's seeded acting generator.
+        """
+        obs_t = as_obs_tensor(obs, self.obs_dim, self.device, "SAC")
+        with torch.inference_mode():
+            mean, log_std = self._policy(obs_t)
+            noise = None if deterministic else self._noise(mean, self._gen_act)
+            a, _ = squashed_gaussian(mean, log_std, noise)
+        return a.cpu().numpy()
+
+    @property
+    def alpha(self) -> float:
+        """Current entropy temperature α."""
+        return float(self.log_alpha.exp())
+
+    # ---------------------------------------------------------------------------- update
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One gradient step of every network on a minibatch; returns scalar diagnostics.
+
+        ``batch``: a :class:`Batch` with obs (B, obs_dim), act (B, A), rew, terminated (B,).
+        """
+        out = self._update_fn(batch)
+        self.updates += 1
+        return dict(zip(out.keys(), torch.stack(list(out.values())).tolist()))
+
+    def _update_v1(self, b: Batch) -> dict[str, torch.Tensor]:
+        cfg, dt = self.config, self._mm_dtype
+        alpha = self.log_alpha.exp()  # fixed in v1 (= 1/reward scale)
+        with torch.no_grad():
+            v_next = self.value_target(b.next_obs, matmul_dtype=dt)[0, :, 0]
+            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
+        # ã ~ π(·|s), reparameterised; reused by the V target (detached) and the policy loss.
+        mean, log_std = self._policy(b.obs, dt)
+        a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
+        pre_q = self.critic.obs_part(b.obs, dt)  # θ before its step, shared by both uses
+        q = self.critic.from_obs_part(pre_q, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
+        with torch.no_grad():
+            q_pi = self.critic.from_obs_part(pre_q.detach(), a_pi.detach(), matmul_dtype=dt)[
+                ..., 0
+            ].min(0).values
+            v_hat = soft_value_target(q_pi, logp.detach(), alpha)
+        v = self.value(b.obs, matmul_dtype=dt)[0, :, 0]
+        loss_v = 0.5 * (v - v_hat).square().mean()  # J_V(ψ), 2018 Eq. 5
+        loss_q = critic_loss(q, q_hat)  # J_Q(θ), 2018 Eq. 7
+        # 1) V and 2) both Q. J_V uses Q_θ before its step and J_Q uses V_ψ̄, not V_ψ, so the
+        # thesis' sequential order is exactly one backward of the sum and two optimizer steps.
+        self.value_opt.zero_grad(set_to_none=True)
+        self.critic_opt.zero_grad(set_to_none=True)
+        (loss_v + loss_q).backward()
+        self.value_opt.step()
+        self.critic_opt.step()
+        # 3) π against the *updated* Q (thesis order); critics frozen: no weight gradients.
+        with torch.no_grad():
+            pre_q_new = self.critic.obs_part(b.obs, dt)
+        q_pi_new = self.critic.from_obs_part(pre_q_new, a_pi, frozen=True, matmul_dtype=dt)[
+            ..., 0
+        ].min(0).values
+        loss_pi = policy_loss(q_pi_new, logp, alpha)
+        self.actor_opt.zero_grad(set_to_none=True)
+        loss_pi.backward()
+        self.actor_opt.step()
+        # 4) target V: ψ̄ ← τ ψ + (1 − τ) ψ̄.
+        soft_update_(list(self.value_target.parameters()), list(self.value.parameters()), cfg.tau)
+        return {
+            "loss_v": loss_v.detach(), "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
+            "alpha": alpha.detach(), "entropy": -logp.detach().mean(), "q": q.detach().mean(),
+        }  # fmt: skip
+
+    def _update_v2(self, b: Batch) -> dict[str, torch.Tensor]:
+        cfg, dt = self.config, self._mm_dtype
+        alpha = self.log_alpha.detach().exp()
+        # 1) both Q towards y = r + γ(1 − d)(min Q̄(s', a') − α log π(a'|s')).
+        with torch.no_grad():
+            mean2, log_std2 = self._policy(b.next_obs, dt)
+            a2, logp2 = squashed_gaussian(mean2, log_std2, self._noise(mean2, self._gen_update))
+            q_next = self.critic_target(b.next_obs, a2, matmul_dtype=dt)[..., 0].min(0).values
+            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp2, alpha, cfg.gamma)
+        q = self.critic(b.obs, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
+        loss_q = critic_loss(q, y)
+        self.critic_opt.zero_grad(set_to_none=True)
+        loss_q.backward()
+        self.critic_opt.step()
+        # 2) π against the updated Q (critics frozen), and α towards the target entropy. The
+        # two losses share no parameters (α enters J_π detached), so one backward serves both.
+        mean, log_std = self._policy(b.obs, dt)
+        a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
+        with torch.no_grad():
+            pre_q = self.critic.obs_part(b.obs, dt)
+        q_pi = self.critic.from_obs_part(pre_q, a_pi, frozen=True, matmul_dtype=dt)[
+            ..., 0
+        ].min(0).values
+        loss_pi = policy_loss(q_pi, logp, alpha)
+        loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
+        self.actor_opt.zero_grad(set_to_none=True)
+        self.alpha_opt.zero_grad(set_to_none=True)
+        (loss_pi + loss_alpha).backward()
+        self.actor_opt.step()
+        self.alpha_opt.step()
+        # 3) target Qs: θ̄ ← τ θ + (1 − τ) θ̄.
+        soft_update_(list(self.critic_target.parameters()), list(self.critic.parameters()), cfg.tau)
+        return {
+            "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
+            "loss_alpha": loss_alpha.detach(), "alpha": alpha, "entropy": -logp.detach().mean(),
+            "q": q.detach().mean(),
+        }  # fmt: skip
+
+    # ---------------------------------------------------------------------- checkpointing
+    def _modules(self) -> dict[str, torch.nn.Module]:
+        if self.config.variant == "v1":
+            return {"actor": self.actor, "critic": self.critic, "value": self.value,
+                    "value_target": self.value_target}  # fmt: skip
+        return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target}
+
+    def _optimizers(self) -> dict[str, torch.optim.Optimizer]:
+        if self.config.variant == "v1":
+            return {"actor": self.actor_opt, "critic": self.critic_opt, "value": self.value_opt}
+        return {"actor": self.actor_opt, "critic": self.critic_opt, "alpha": self.alpha_opt}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume training exactly: networks, targets, optimizers, α,
+        generator states, update count and the config. Tensors, numbers, strings and plain
+        containers only, so ``torch.load(path, weights_only=True)`` reads it."""
+        return {
+            "config": dataclasses.asdict(self.config),
+            "layout": dataclasses.asdict(self.layout),
+            "nets": {k: m.state_dict() for k, m in self._modules().items()},
+            "optimizers": {k: o.state_dict() for k, o in self._optimizers().items()},
+            "log_alpha": self.log_alpha.detach().clone(),
+            "gen_act": self._gen_act.get_state(),
+            "gen_update": self._gen_update.get_state(),
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, sd: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; the agent must have been built with the same config
+        architecture (variant, hidden, layout)."""
+        for key, ours in (("variant", self.config.variant), ("hidden", self.config.hidden)):
+            if sd["config"][key] != ours:
+                raise ValueError(
+                    f"SAC.load_state_dict: checkpoint has {key}={sd['config'][key]!r}, this "
+                    f"agent {ours!r}; build SAC with SACConfig({key}={sd['config'][key]!r})"
+                )
+        if sd["layout"] != dataclasses.asdict(self.layout):
+            raise ValueError(
+                f"SAC.load_state_dict: checkpoint layout {sd['layout']} != {self.layout}; "
+                "build SAC with the checkpoint's ObsLayout"
+            )
+        for k, m in self._modules().items():
+            m.load_state_dict(sd["nets"][k])
+        for k, o in self._optimizers().items():
+            o.load_state_dict(sd["optimizers"][k])
+        with torch.no_grad():
+            self.log_alpha.copy_(sd["log_alpha"])
+        self._gen_act.set_state(sd["gen_act"])
+        self._gen_update.set_state(sd["gen_update"])
+        self.updates = int(sd["updates"])
+
+
+def _frozen_copy(module: MLP) -> MLP:
+    """A target network: same weights, no gradients (updated only by Polyak averaging)."""
+    target = copy.deepcopy(module)
+    target.requires_grad_(False)
+    return target

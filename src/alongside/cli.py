@@ -107,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = tsub.add_parser("nav", help="navigation (thesis ch. 3): SAC with stc/odometry/fixed steps and VIS",
                         description="Train SAC on the navigation task. Every option overrides a field of the preset.")
     t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="nav-thesis", help="starting config: nav-thesis (10,000 episodes) or nav-quick")
+    t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) or nav-thesis (10,000 episodes)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t)
     t.set_defaults(func=_train)

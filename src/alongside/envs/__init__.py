@@ -3,10 +3,13 @@
 - ``alongside/Navigation-v0`` (thesis ch. 3): ``gym.make("alongside/Navigation-v0", map=..., speed=...,
   speed_to=..., step=..., reward=...)``; batch-native vector form through
   ``gym.make_vec("alongside/Navigation-v0", num_envs=B, vectorization_mode="vector_entry_point")``.
+- ``alongside/Attending-v0`` (thesis ch. 4): reach and hold the spot 1 m at the person's left or
+  right side (``side="left" | "right" | "both"``, ``smoothing="none" | "wsas" | "fixed"``).
 """
 
 import gymnasium as gym
 
+from alongside.envs.attending import AttendingEnv, AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv
 from alongside.envs.navigation import (
     SPEEDS,
@@ -20,12 +23,13 @@ from alongside.envs.navigation import (
 )
 
 __all__ = [
-    "EPISODE_KEYS", "BatchTask", "BatchVectorEnv", "SingleEnv", "SPEEDS", "NavigationEnv", "NavigationTask",
+    "AttendingEnv", "AttendingTask", "AttendingVectorEnv", "AttendParams", "EPISODE_KEYS", "BatchTask", "BatchVectorEnv", "SingleEnv", "SPEEDS", "NavigationEnv", "NavigationTask",
     "NavigationVectorEnv", "NavParams", "SpeedRange", "sector_means", "vis_bounds", "ENV_IDS",
 ]
 
 ENV_IDS = {
     "alongside/Navigation-v0": ("alongside.envs.navigation:NavigationEnv", "alongside.envs.navigation:NavigationVectorEnv"),
+    "alongside/Attending-v0": ("alongside.envs.attending:AttendingEnv", "alongside.envs.attending:AttendingVectorEnv"),
 }
 
 for _id, (_entry, _vector_entry) in ENV_IDS.items():

@@ -1,0 +1,400 @@
+"""Attending a person at rest (thesis ch. 4): reach the attending spot at the person's left or
+right side and face his way. The U-shaped position reward and the orientation reward (Fig. 4.2),
+the 667-value observation (§4.2.1.3), the stc step (§4.2.1.4) and weight-scheduled action
+smoothing (WSAS, Eq. 4.1, in ``alongside.envs.smoothing``).
+
+The thesis shows the rewards only as a figure; the formulas below are ours, built to the shape
+SPEC §3 asks for and written out, with plots, in docs/rewards.md. Person frame: x along the
+person's heading, y to his left; the robot's position there in polar form is (ρ, φ), φ = 0 in
+front of him, φ = +π/2 at his left, φ = ±π directly behind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from alongside import sim
+from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps
+from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams, smooth, smoothing_weights
+from alongside.sim.build import sample_start
+from alongside.sim.maps import MapSpec
+
+__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "angular_profile",
+           "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
+           "AttendingVectorEnv"]
+
+SIDES = ("left", "right", "both")
+
+# info["episode"] of the attending task: the common keys and these.
+ATTEND_EPISODE_KEYS = EPISODE_KEYS + ("success_left", "success_right", "time_to_spot", "collision", "hit_person",
+                                      "d_spot", "smoothing_dv", "smoothing_dw")
+
+_MAX_START_DRAWS = 1000  # start poses drawn before giving up on a too-crowded start region
+
+
+@dataclass(frozen=True)
+class AttendParams:
+    """Attending task parameters. Thesis values where the thesis gives them (ch. 4.3: 1,000
+    steps, v ∈ [−0.75, 0.75], ω ∈ [−1.2, 1.2], ε = 10°, Eq. 4.1 constants); the reward's shape
+    constants are ours (docs/rewards.md)."""
+
+    side: str = "both"  # "left" | "right": reward that spot only; "both": the thesis' symmetric reward
+    spot_offset: float = 1.0  # m, the attending spots lie this far to the person's left/right, level with him
+    eps_orient: float = float(np.deg2rad(10.0))  # rad, ε: |α| below this earns the full orientation reward
+    collision_penalty: float = -500.0  # reward of the step that collides or hits the person (replaces the step reward)
+    max_steps: int = 1000  # N, steps per episode (thesis ch. 4.3)
+    # m, laser range counting as a collision. 0.4 (Table 3.1): 0.10 m between the robot's body
+    # (r = 0.30 m) and any surface, the same margin navigation keeps; at a spot the person's
+    # surface is 1.0 − 0.25 = 0.75 m away, so attending is never a collision.
+    eps_obs: float = 0.4
+    xi: float = 0.3  # m/s and rad/s, velocity tolerance of the step procedures (Table 3.1)
+    v_min: float = -0.75  # m/s, linear velocity of action −1 (the attending robot may back up)
+    v_max: float = 0.75  # m/s, of action +1
+    w_min: float = -1.2  # rad/s, angular velocity of action −1
+    w_max: float = 1.2  # rad/s, of action +1
+    step: str = "stc"  # step procedure: "stc" | "odometry" | "fixed"
+    # Eq. 4.1 smoothing: "wsas" (the thesis' method), "none" or "fixed"; a string is taken as
+    # SmoothingParams(kind=that). Off by default, like VIS in navigation: WSAS is a curriculum
+    # over the task's episode counter, so with it two episodes reset with the same seed differ
+    # (and Gymnasium's determinism check fails); training runs switch it on by name.
+    smoothing: SmoothingParams | str = "none"
+    # --- metrics (not the reward): "at a spot" means both of these hold
+    success_radius: float = 0.3  # m, distance from the spot
+    success_alpha: float = float(np.deg2rad(15.0))  # rad, |α| bound
+    # --- starts
+    start_clearance: float = 0.2  # m, a start is redrawn when the robot's body is closer than this to any body or wall
+    # --- shape of the position reward r_pos = w_angle·h(φ) + (1 − w_angle)·k(ρ) (docs/rewards.md)
+    w_angle: float = 0.5  # weight of the angular profile h; the radial profile k gets the rest
+    behind_reward: float = 0.0  # h directly behind the person (h = 1 at a rewarded spot)
+    other_side_reward: float = -0.5  # h at the unrewarded spot (side "left"/"right"); ≤ behind_reward
+    front_band: float = float(np.deg2rad(45.0))  # rad, h falls from 1 to −1 over this angle ahead of a spot
+    ring_out: float = 4.0  # m, beyond the spot ring k falls linearly from 1 to −1 over this distance
+    ring_in: float = 1.0  # m, inside the spot ring k falls linearly from 1 to −1 over this distance
+
+    def __post_init__(self) -> None:
+        if isinstance(self.smoothing, str):
+            if self.smoothing not in SMOOTHING_KINDS:
+                raise ValueError(f"AttendParams.smoothing={self.smoothing!r}: unknown. "
+                                 f"Fix: use one of {list(SMOOTHING_KINDS)} or a SmoothingParams.")
+            object.__setattr__(self, "smoothing", SmoothingParams(kind=self.smoothing))
+        elif not isinstance(self.smoothing, SmoothingParams):
+            raise ValueError(f"AttendParams.smoothing={self.smoothing!r}: need a SmoothingParams or one of "
+                             f"{list(SMOOTHING_KINDS)}. Fix: e.g. SmoothingParams('wsas', episodes=5000).")
+        if self.side not in SIDES:
+            raise ValueError(f"AttendParams.side={self.side!r}: unknown. Fix: use one of {list(SIDES)}.")
+        if self.step not in sim.STEP_MODES:
+            raise ValueError(f"AttendParams.step={self.step!r}: unknown. Fix: use one of {sorted(sim.STEP_MODES)}.")
+        for name in ("spot_offset", "eps_orient", "max_steps", "eps_obs", "xi", "success_radius", "success_alpha",
+                     "ring_out", "ring_in"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"AttendParams.{name}={getattr(self, name)}: must be > 0.")
+        if not self.eps_orient < np.pi:
+            raise ValueError(f"AttendParams.eps_orient={self.eps_orient}: must be < π rad. Fix: use np.deg2rad(10).")
+        if not self.collision_penalty <= 0:
+            raise ValueError(f"AttendParams.collision_penalty={self.collision_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -500.")
+        if not (self.v_min < self.v_max and self.w_min < self.w_max):
+            raise ValueError(f"AttendParams: need v_min < v_max and w_min < w_max, got v [{self.v_min}, {self.v_max}], "
+                             f"ω [{self.w_min}, {self.w_max}]. Fix: use v [-0.75, 0.75], ω [-1.2, 1.2].")
+        if not self.start_clearance >= 0:
+            raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
+        if not 0.0 <= self.w_angle <= 1.0:
+            raise ValueError(f"AttendParams.w_angle={self.w_angle}: must be in [0, 1]. Fix: use 0.5.")
+        if not -1.0 <= self.other_side_reward <= self.behind_reward < 1.0:
+            raise ValueError(f"AttendParams: need −1 ≤ other_side_reward ({self.other_side_reward}) ≤ behind_reward "
+                             f"({self.behind_reward}) < 1, so that the U rises toward the rewarded spot. "
+                             "Fix: use behind_reward=0.0, other_side_reward=-0.5.")
+        if not 0.0 < self.front_band < np.pi / 2:
+            raise ValueError(f"AttendParams.front_band={self.front_band}: must be in (0, π/2) rad. "
+                             "Fix: use np.deg2rad(45).")
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(v_min, v_max, ω_min, ω_max)."""
+        return np.array([self.v_min, self.v_max, self.w_min, self.w_max])
+
+
+# ---- the maths: pure, vectorized --------------------------------------------------------------
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (−π, π] rad."""
+    return np.pi - np.mod(np.pi - np.asarray(a, np.float64), 2 * np.pi)
+
+
+def to_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """World points (..., 2) m → the frame of a pose (x, y, heading) (..., 3): x along the
+    heading, y to its left (the person frame for the person's pose, the robot frame for the
+    robot's)."""
+    d = np.asarray(xy, np.float64) - pose[..., :2]
+    c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
+    return np.stack([c * d[..., 0] + s * d[..., 1], c * d[..., 1] - s * d[..., 0]], -1)
+
+
+def angular_profile(phi: np.ndarray, side: str = "both", behind: float = 0.0, other: float = -0.5,
+                    front_band: float = np.pi / 4) -> np.ndarray:
+    """h(φ) ∈ [−1, 1]: piecewise linear in the robot's bearing φ (rad) around the person.
+
+    1 at a rewarded spot (φ = +π/2 left, −π/2 right), ``behind`` directly behind (φ = ±π),
+    ``other`` at the unrewarded spot (side "left"/"right"), −1 from ``front_band`` ahead of a
+    spot to straight ahead (φ = 0). Linear between these knots, so h rises monotonically along
+    the half-ring behind the person toward the rewarded spot(s), and its peak is a kink: being
+    exactly at the spot pays noticeably more than being near it.
+    """
+    if side not in SIDES:
+        raise ValueError(f"side={side!r}: unknown. Fix: use one of {list(SIDES)}.")
+    left = 1.0 if side in ("left", "both") else other
+    right = 1.0 if side in ("right", "both") else other
+    xp = [-np.pi, -np.pi / 2, -np.pi / 2 + front_band, np.pi / 2 - front_band, np.pi / 2, np.pi]
+    fp = [behind, right, -1.0, -1.0, left, behind]
+    return np.interp(wrap_angle(phi), xp, fp)
+
+
+def radial_profile(rho: np.ndarray, d_spot: float = 1.0, ring_out: float = 4.0, ring_in: float = 1.0) -> np.ndarray:
+    """k(ρ) ∈ [−1, 1]: 1 on the ring of the spots (ρ = d_spot, m), falling linearly to −1 at
+    ``ring_out`` m beyond it and at ``ring_in`` m inside it (steeper: nearer the person is worse
+    than farther away), −1 past those."""
+    rho = np.asarray(rho, np.float64)
+    off = np.where(rho >= d_spot, (rho - d_spot) / ring_out, (d_spot - rho) / ring_in)
+    return 1.0 - 2.0 * np.minimum(off, 1.0)
+
+
+def position_reward(xy_person: np.ndarray, params: AttendParams) -> np.ndarray:
+    """U-shaped position reward r_pos ∈ [−1, 1] of robots at person-frame points (..., 2) m:
+    r_pos = w_angle·h(φ) + (1 − w_angle)·k(ρ), (ρ, φ) the points in polar form (docs/rewards.md).
+    1 exactly at a rewarded spot, less everywhere else."""
+    p = params
+    x, y = xy_person[..., 0], xy_person[..., 1]
+    h = angular_profile(np.arctan2(y, x), p.side, p.behind_reward, p.other_side_reward, p.front_band)
+    k = radial_profile(np.hypot(x, y), p.spot_offset, p.ring_out, p.ring_in)
+    return p.w_angle * h + (1.0 - p.w_angle) * k
+
+
+def orientation_reward(alpha: np.ndarray, eps: float = float(np.deg2rad(10.0))) -> np.ndarray:
+    """r_ori ∈ [−1, 1] from α, the person's heading relative to the robot's (rad): 1 while
+    |α| ≤ ε, then linear down to −1 at |α| = π (the robot faces the opposite way)."""
+    a = np.abs(wrap_angle(alpha))
+    return np.where(a <= eps, 1.0, 1.0 - 2.0 * (a - eps) / (np.pi - eps))
+
+
+# ---- the task ---------------------------------------------------------------------------------
+def _clearance(state: sim.SimState, b: int, xy: np.ndarray) -> float:
+    """Distance (m) from the point xy to the nearest surface of world b: cylinders, boxes,
+    walls and humans (humans at their current poses)."""
+    g, h = state.geometry, state.humans
+    x, y = float(xy[0]), float(xy[1])
+    d = [np.inf]
+    c = g.circles[b, : g.n_circles[b]]
+    d.append(np.min(np.hypot(c[:, 0] - x, c[:, 1] - y) - c[:, 2], initial=np.inf))
+    hp, hr = h.pose[b, : h.n[b]], h.radius[b, : h.n[b]]
+    d.append(np.min(np.hypot(hp[:, 0] - x, hp[:, 1] - y) - hr, initial=np.inf))
+    bx = g.boxes[b, : g.n_boxes[b]]  # centre, half extents, cos, sin
+    if len(bx):
+        dx, dy = x - bx[:, 0], y - bx[:, 1]
+        u, v = bx[:, 4] * dx + bx[:, 5] * dy, bx[:, 4] * dy - bx[:, 5] * dx
+        qx, qy = np.abs(u) - bx[:, 2], np.abs(v) - bx[:, 3]
+        out = np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0)
+        d.append(out.min())
+    sg = g.segments[b, : g.n_segments[b]]
+    if len(sg):
+        e = sg[:, 2:] - sg[:, :2]
+        t = np.clip(((x - sg[:, 0]) * e[:, 0] + (y - sg[:, 1]) * e[:, 1]) / np.maximum((e**2).sum(-1), 1e-12), 0, 1)
+        d.append(np.min(np.hypot(sg[:, 0] + t * e[:, 0] - x, sg[:, 1] + t * e[:, 1] - y)))
+    return float(min(d))
+
+
+class AttendingTask(BatchTask):
+    """B attending worlds. See ``AttendingEnv`` for the spaces, rewards and episode ends."""
+
+    def __init__(self, num_worlds: int = 1, map: str | MapSpec = "attend", params: AttendParams | None = None,
+                 sim_params: sim.SimParams | None = None, **overrides) -> None:
+        params = params or AttendParams()
+        if overrides:
+            params = AttendParams(**{**params.__dict__, **overrides})
+        self.params = p = params
+        maps = resolve_maps(map, num_worlds)
+        if any(m.person is None for m in maps):
+            raise ValueError(f"{maps[0].source}: field 'person': the attending task needs a target person. "
+                             "Fix: add person: {x: 10, y: 10, heading_deg: 0}.")
+        sim_params = sim_params or sim.SimParams()
+        r_person = maps[0].person.radius
+        if p.spot_offset - r_person <= p.eps_obs:
+            raise ValueError(f"AttendParams.spot_offset={p.spot_offset}: a robot at the spot would see the person "
+                             f"(r = {r_person} m) at {p.spot_offset - r_person:.2f} m, within eps_obs = {p.eps_obs} m: "
+                             "attending would be a collision. Fix: raise spot_offset or lower eps_obs.")
+        step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs)
+        super().__init__(maps, sim_params, step, p.max_steps)
+        b = num_worlds
+        self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
+        self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
+        laser = sim_params.laser
+        diag = float(np.hypot(maps[0].width, maps[0].height))
+        low = np.r_[np.full(laser.n_beams, laser.range_min), -diag, -diag, p.v_min, p.w_min, -np.pi]
+        high = np.r_[np.full(laser.n_beams, laser.range_max), diag, diag, p.v_max, p.w_max, np.pi]
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+
+    # ---- geometry of the person and the spots ---------------------------------------------------
+    @property
+    def person_pose(self) -> np.ndarray:
+        """(B, 3) the target person (human 0): x, y (m), heading (rad)."""
+        return self.state.humans.pose[:, 0]
+
+    def spots(self) -> np.ndarray:
+        """(B, 2, 2) world positions (m) of the left [:, 0] and the right [:, 1] attending spot."""
+        pp = self.person_pose
+        lat = self.params.spot_offset * np.stack([-np.sin(pp[:, 2]), np.cos(pp[:, 2])], -1)  # to his left
+        return np.stack([pp[:, :2] + lat, pp[:, :2] - lat], 1)
+
+    def robot_in_person_frame(self) -> np.ndarray:
+        return to_frame(self.state.robot.pose[:, :2], self.person_pose)
+
+    def person_in_robot_frame(self) -> np.ndarray:
+        return to_frame(self.person_pose[:, :2], self.state.robot.pose)
+
+    def alpha(self) -> np.ndarray:
+        """(B,) the person's heading relative to the robot's, rad in (−π, π]."""
+        return wrap_angle(self.person_pose[:, 2] - self.state.robot.pose[:, 2])
+
+    def d_spots(self) -> np.ndarray:
+        """(B, 2) distance (m) from the robot to the left and the right spot."""
+        return np.linalg.norm(self.spots() - self.state.robot.pose[:, None, :2], axis=-1)
+
+    def at_spots(self) -> np.ndarray:
+        """(B, 2) bool: the robot is at the left / right spot (the metrics' success test)."""
+        p = self.params
+        return (self.d_spots() < p.success_radius) & (np.abs(self.alpha()) < p.success_alpha)[:, None]
+
+    def _target(self, at: np.ndarray) -> np.ndarray:
+        side = self.params.side
+        return at[:, 0] if side == "left" else at[:, 1] if side == "right" else at[:, 0] | at[:, 1]
+
+    # ---- hooks ---------------------------------------------------------------------------------
+    def start_pose(self, b: int) -> np.ndarray:
+        """A start from the map's start region (or fixed starts), redrawn while the robot's body
+        would come within ``start_clearance`` of a body or wall, or its laser would read a
+        collision at once."""
+        need = max(self.sim_params.robot.radius + self.params.start_clearance, self.params.eps_obs)
+        for _ in range(_MAX_START_DRAWS):
+            pose = sample_start(self.maps[b], self.gens[b])
+            if _clearance(self.state, b, pose[:2]) >= need:
+                return pose
+        raise RuntimeError(f"{self.maps[b].source}: no start with {self.params.start_clearance} m clearance in "
+                           f"{_MAX_START_DRAWS} draws from the robot start region/starts. Fix: move the start "
+                           "region away from the bodies, or lower AttendParams.start_clearance.")
+
+    def reset_worlds(self, worlds: np.ndarray) -> None:
+        for i, b in enumerate(worlds):
+            # Eq. 4.1: the weights are fixed for an episode, from its index in the run
+            self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
+        self.first_at[worlds] = np.nan
+
+    def render_goal(self, b: int) -> tuple[float, float]:
+        """The rewarded spot (side "both": the nearer one)."""
+        side = self.params.side
+        k = 0 if side == "left" else 1 if side == "right" else int(np.argmin(self.d_spots()[b]))
+        return float(self.spots()[b, k, 0]), float(self.spots()[b, k, 1])
+
+    def commands(self, actions: np.ndarray) -> np.ndarray:
+        """[−1, 1]² → [v_min, v_max] × [ω_min, ω_max] linearly, then Eq. 4.1 smoothing with the
+        previous executed command, clipped to the bounds."""
+        p = self.params
+        a = np.asarray(actions, np.float64).reshape(self.batch, 2)
+        lo, hi = p.bounds[[0, 2]], p.bounds[[1, 3]]
+        a_pi = np.clip(lo + (a + 1.0) * (hi - lo) / 2.0, lo, hi)
+        return np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), lo, hi)
+
+    def observe(self) -> np.ndarray:
+        """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad)."""
+        return np.concatenate([self.scan, self.person_in_robot_frame(), self.prev_cmd, self.alpha()[:, None]],
+                              -1).astype(np.float32)
+
+    def rewards(self) -> tuple[np.ndarray, np.ndarray]:
+        """(r_pos (B,), r_ori (B,)) at the robots' current poses."""
+        return (position_reward(self.robot_in_person_frame(), self.params),
+                orientation_reward(self.alpha(), self.params.eps_orient))
+
+    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        p = self.params
+        d_obs = self.scan.min(-1)
+        crash = (d_obs < p.eps_obs) | self.state.robot.contact
+        d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
+        # the person's surface within eps_obs (seen) or touching the body (behind the laser)
+        hit_person = crash & (d_person - self.state.humans.radius[:, 0] < p.eps_obs + 1e-3)
+        r_pos, r_ori = self.rewards()
+        reward = np.where(crash, p.collision_penalty, r_pos + r_ori)
+        at = self.at_spots() & ~crash[:, None]
+        self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
+        d_spots = self.d_spots()
+        flags = {"success": self._target(at), "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],
+                 "at_right": at[:, 1], "d_spot_left": d_spots[:, 0], "d_spot_right": d_spots[:, 1],
+                 "alpha": self.alpha(), "d_person": d_person, "d_obs": d_obs, "r_pos": r_pos, "r_ori": r_ori}
+        return reward, crash, flags
+
+    def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
+        m = super().episode_metrics(done, flags, stalled)
+        side = self.params.side
+        t_left, t_right = self.first_at[:, 0], self.first_at[:, 1]
+        time_to_spot = t_left if side == "left" else t_right if side == "right" else np.fmin(t_left, t_right)
+        d = flags["d_spot_left"] if side == "left" else flags["d_spot_right"] if side == "right" else \
+            np.minimum(flags["d_spot_left"], flags["d_spot_right"])
+        m.update({
+            "success_left": flags["at_left"] & done,
+            "success_right": flags["at_right"] & done,
+            "time_to_spot": time_to_spot.copy(),
+            "time_to_goal": time_to_spot.copy(),  # for attending: first time at the rewarded spot
+            "collision": m["crash"].copy(),
+            "hit_person": flags["hit_person"] & done,
+            "d_spot": d.copy(),
+            "smoothing_dv": self.smooth_w[:, 0].copy(),
+            "smoothing_dw": self.smooth_w[:, 1].copy(),
+        })
+        return m
+
+
+class AttendingEnv(SingleEnv):
+    """Reach the attending spot at a resting person's left or right side (thesis ch. 4).
+
+    A 20 m open world (map ``attend``) with the target person at rest in the middle, facing +x;
+    the robot starts 1.5–4 m behind him, up to 2 m to either side, heading roughly his way.
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``: (v, ω) normalised, mapped linearly to v ∈ [−0.75, 0.75] m/s
+    and ω ∈ [−1.2, 1.2] rad/s, then smoothed with the previous executed command by Eq. 4.1
+    (``smoothing``: WSAS by default — no smoothing in episode 0, Δ = (0.7, 0.9) from episode
+    N = ``SmoothingParams.episodes`` on; ``"none"``; ``"fixed"``).
+
+    ## Observation Space
+    ``Box(667,) float32``: the 662 laser ranges (m, −110°…+110°), the person (x, y) in the robot
+    frame (m), the previous executed command (v m/s, ω rad/s; 0 at reset), and α, the person's
+    heading relative to the robot's (rad, (−π, π]).
+
+    ## Rewards
+    Per step r = r_pos + r_ori ∈ [−2, 2]. Position, in the person frame (ρ, φ):
+    r_pos = ½ h(φ) + ½ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), 0 directly
+    behind, −0.5 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
+    straight ahead, linear in between; k = 1 on the 1 m ring, linear to −1 at 4 m beyond it and
+    1 m inside it. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
+    A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
+    −500 instead. Formulas and plots: docs/rewards.md.
+
+    ## Episode End
+    Terminated on a collision or hitting the person; truncated after ``max_steps`` (1,000) steps
+    (the last step stops the robot), or at a stalled action (``info["stall"]``). Reaching a spot
+    does not end the episode: the robot must stay there. ``info["episode"]`` adds
+    success_left / success_right (final pose within 0.3 m of that spot and |α| < 15°),
+    time_to_spot (s, first time at the rewarded spot, NaN if never), collision, hit_person,
+    d_spot (final distance to the rewarded spot) and the episode's smoothing weights.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    task_cls = AttendingTask
+
+
+class AttendingVectorEnv(BatchVectorEnv):
+    """``num_envs`` attending worlds stepped together (see ``AttendingEnv``)."""
+
+    task_cls = AttendingTask

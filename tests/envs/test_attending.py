@@ -1,0 +1,361 @@
+"""Attending env (thesis ch. 4): the reward maths at known poses, observation, collisions and
+episode metrics, starts, Gymnasium conformance, and scripted controllers ranked by the reward."""
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from alongside.envs.attending import (
+    ATTEND_EPISODE_KEYS,
+    AttendingEnv,
+    AttendingTask,
+    AttendingVectorEnv,
+    AttendParams,
+    angular_profile,
+    orientation_reward,
+    position_reward,
+    radial_profile,
+    to_frame,
+    wrap_angle,
+)
+from alongside.envs.core import EPISODE_KEYS
+from alongside.sim.maps import Cylinder, HumanSpec, MapSpec, Pose, PoseRegion
+
+DEG = np.pi / 180
+LEFT, RIGHT, BEHIND, FRONT = (0.0, 1.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 0.0)  # person frame, m
+
+
+def person_map(start=(7.0, 10.0, 0.0), region=None, cylinders=()):
+    """20 m open world, person at (10, 10) facing +x, one fixed robot start (or a region)."""
+    return MapSpec(name="test", source="<test>", width=20.0, height=20.0, border_walls=True, walls=(),
+                   cylinders=tuple(Cylinder(*c) for c in cylinders), boxes=(), humans=(),
+                   robot_starts=() if region else (Pose(*start),), robot_start_region=region, goals=(),
+                   person=HumanSpec(10.0, 10.0, 0.0))
+
+
+def make(start=(7.0, 10.0, 0.0), batch=1, **kw):
+    task = AttendingTask(num_worlds=batch, map=person_map(start), **kw)
+    task.reset(np.arange(batch))
+    return task
+
+
+def r_pos(points, side="both"):
+    return position_reward(np.asarray(points, float), AttendParams(side=side))
+
+
+def ring(phi_deg, rho=1.0):
+    phi = np.asarray(phi_deg, float) * DEG
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi)], -1)
+
+
+# ---- frames ------------------------------------------------------------------------------------
+def test_wrap_angle_is_half_open_at_minus_pi():
+    assert wrap_angle(np.array([np.pi, -np.pi, 3 * np.pi, 0.5, -0.5 - 2 * np.pi])) == pytest.approx(
+        [np.pi, np.pi, np.pi, 0.5, -0.5])
+
+
+def test_to_frame_known_values():
+    # a pose at (10, 10) facing +y: the world point (10, 12) is 2 m ahead, (9, 10) 1 m to its left
+    pose = np.array([10.0, 10.0, np.pi / 2])
+    assert to_frame(np.array([[10.0, 12.0], [9.0, 10.0]]), pose) == pytest.approx(np.array([[2.0, 0.0], [0.0, 1.0]]))
+
+
+# ---- position reward -----------------------------------------------------------------------------
+def test_angular_profile_knots():
+    phi = np.array([90, 180, -90, 0, 45, -45, 67.5]) * DEG
+    assert angular_profile(phi, "both") == pytest.approx([1, 0, 1, -1, -1, -1, 0])
+    assert angular_profile(phi, "left") == pytest.approx([1, 0, -0.5, -1, -1, -1, 0])
+    assert angular_profile(phi, "right") == pytest.approx([-0.5, 0, 1, -1, -1, -1, -0.75])
+    assert angular_profile(np.array([135, -135]) * DEG, "left") == pytest.approx([0.5, -0.25])
+
+
+def test_radial_profile_known_values():
+    assert radial_profile(np.array([1.0, 3.0, 5.0, 9.0, 0.5, 0.0])) == pytest.approx([1, 0, -1, -1, 0, -1])
+
+
+def test_position_reward_at_known_poses():
+    for side in ("left", "right", "both"):
+        assert r_pos([BEHIND], side)[0] == pytest.approx(0.5)
+        assert r_pos([FRONT], side)[0] == pytest.approx(0.0)
+    assert r_pos([LEFT, RIGHT], "both") == pytest.approx([1.0, 1.0])
+    assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, 0.25])
+    assert r_pos([LEFT, RIGHT], "right") == pytest.approx([0.25, 1.0])
+    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(0.0)  # 2 m behind the ring: k = 0, h = 0
+
+
+def test_position_reward_ordering_and_bounds_over_a_grid():
+    g = np.linspace(-6, 6, 241)
+    pts = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
+    for side, spots in (("both", [LEFT, RIGHT]), ("left", [LEFT]), ("right", [RIGHT])):
+        r = r_pos(pts, side)
+        assert r.min() >= -1.0 and r.max() <= 1.0 and r.min() == pytest.approx(-1.0)
+        # the maximum 1 is reached only at the rewarded spot(s)
+        best = pts[r > 1 - 1e-9]
+        assert len(best) == len(spots) and {tuple(np.round(b, 6)) for b in best} == set(spots)
+        # the U: along the half-ring behind, r rises from directly behind toward the spot(s)
+        for s in ([+1] if side == "left" else [-1] if side == "right" else [+1, -1]):
+            u = r_pos(ring(s * np.linspace(180, 90, 37)), side)
+            assert np.all(np.diff(u) > 0)
+        # in front of the person (45° or more ahead of the spots' line), anywhere, lower than anywhere on the U
+        u_min = r_pos(ring(np.linspace(90, 270, 181)), side).min()
+        front = pts[np.abs(np.arctan2(pts[:, 1], pts[:, 0])) <= 45 * DEG]
+        assert r_pos(front, side).max() < u_min
+
+
+def test_position_reward_symmetry():
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-5, 5, (500, 2))
+    mirror = pts * [1, -1]
+    assert r_pos(pts, "both") == pytest.approx(r_pos(mirror, "both"))
+    assert r_pos(pts, "left") == pytest.approx(r_pos(mirror, "right"))
+
+
+def test_one_sided_reward_does_not_pay_for_the_other_spot():
+    # for side "left" the right spot earns less than standing directly behind (the U's low end)
+    assert r_pos([RIGHT], "left")[0] < r_pos([BEHIND], "left")[0] < r_pos([LEFT], "left")[0]
+    # and going round the back from the right spot to the left one only ever gains
+    u = r_pos(ring(np.linspace(-90, -270, 73)), "left")
+    assert np.all(np.diff(u) > 0)
+
+
+# ---- orientation reward --------------------------------------------------------------------------
+def test_orientation_reward_known_values():
+    a = np.array([0.0, 5, -10, 95, -95, 180, -180]) * DEG
+    assert orientation_reward(a, 10 * DEG) == pytest.approx([1, 1, 1, 0, 0, -1, -1])
+    r = orientation_reward(np.linspace(0, np.pi, 200))
+    assert np.all(np.diff(r) <= 0) and r.max() == 1.0 and r.min() == pytest.approx(-1.0)
+    assert orientation_reward(np.array([11 * DEG]))[0] < 1.0  # falls right after ε
+
+
+# ---- observation and reward inside the env -------------------------------------------------------
+def test_observation_layout_at_a_known_pose():
+    task = make(start=(10.0, 9.0, np.pi / 2))  # 1 m right of the person, facing +y (his left)
+    obs = task.observe()[0]
+    assert obs.shape == (667,) and obs.dtype == np.float32
+    assert obs[:662] == pytest.approx(task.scan[0])
+    assert obs[662:664] == pytest.approx((1.0, 0.0))  # the person is 1 m straight ahead
+    assert obs[664:666] == pytest.approx((0.0, 0.0))  # previous command: 0 at reset
+    assert obs[666] == pytest.approx(-np.pi / 2)  # his heading is 90° clockwise of the robot's
+    assert task.observation_space.contains(obs)
+    assert obs[331] == pytest.approx(0.75, abs=1e-3)  # the middle beam hits his disc 0.75 m ahead
+
+
+def test_reward_at_the_spot_is_the_maximum():
+    task = make(start=(10.0, 11.0, 0.0), step="fixed", side="left")  # at the left spot, his heading
+    _, r, term, trunc, info = task.step(np.zeros((1, 2)))  # v = ω = 0
+    assert r[0] == pytest.approx(2.0) and not term[0] and not trunc[0]
+    assert info["at_left"][0] and info["success"][0] and info["d_spot_left"][0] == pytest.approx(0.0)
+    assert info["d_spot_right"][0] == pytest.approx(2.0) and info["alpha"][0] == pytest.approx(0.0)
+    task = make(start=(9.0, 10.0, np.pi), step="fixed")  # directly behind, facing away from his heading
+    _, r, *_ = task.step(np.zeros((1, 2)))
+    assert r[0] == pytest.approx(0.5 - 1.0)
+
+
+def test_action_mapping_is_linear_to_the_bounds():
+    task = make()
+    assert task.commands(np.array([[1.0, -1.0]]))[0] == pytest.approx([0.75, -1.2])
+    assert task.commands(np.array([[-1.0, 0.5]]))[0] == pytest.approx([-0.75, 0.6])
+    assert task.commands(np.array([[3.0, 0.0]]))[0] == pytest.approx([0.75, 0.0])  # clipped
+
+
+def test_driving_into_the_person_is_a_terminal_collision():
+    task = make(start=(8.0, 10.0, 0.0))  # 2 m behind him, facing him
+    for _ in range(100):
+        _, r, term, trunc, info = task.step(np.array([[1.0, 0.0]]))
+        if term[0] or trunc[0]:
+            break
+    assert term[0] and not trunc[0] and r[0] == -500.0
+    assert info["crash"][0] and info["hit_person"][0] and info["d_obs"][0] < 0.4
+    ep = info["episode"]
+    assert ep["collision"][0] and ep["hit_person"][0] and not ep["success_left"][0] and not ep["success"][0]
+    assert 10.0 - task.state.robot.pose[0, 0] == pytest.approx(0.65, abs=0.02)  # cut at ε_obs + his radius
+
+
+def test_backing_into_the_person_is_caught_by_contact():
+    # the laser does not see behind the robot: the body contact ends the episode
+    task = make(start=(8.0, 10.0, np.pi))  # facing away from him
+    for _ in range(100):
+        _, r, term, _, info = task.step(np.array([[-1.0, 0.0]]))
+        if term[0]:
+            break
+    assert term[0] and r[0] == -500.0 and info["hit_person"][0] and task.state.robot.contact[0]
+
+
+def test_a_wall_collision_is_not_hitting_the_person():
+    task = make(start=(1.0, 10.0, np.pi))  # 1 m from the x = 0 wall, facing it
+    for _ in range(100):
+        _, r, term, _, info = task.step(np.array([[1.0, 0.0]]))
+        if term[0]:
+            break
+    assert term[0] and r[0] == -500.0 and info["crash"][0] and not info["hit_person"][0]
+
+
+def test_truncation_and_episode_metrics_at_the_spot():
+    task = make(start=(9.5, 11.0, 0.0), step="fixed", max_steps=40)  # 0.5 m behind the left spot
+    infos = []
+    while task.state.robot.pose[0, 0] < 9.95:
+        _, _, term, trunc, info = task.step(np.array([[0.25 / 0.75, 0.0]]))  # 0.25 m/s ahead
+        infos.append(info)
+    first = next(i for i, inf in enumerate(infos) if inf["at_left"][0])
+    assert infos[first]["d_spot_left"][0] < 0.3 <= infos[first - 1]["d_spot_left"][0]
+    while not (term[0] or trunc[0]):
+        _, _, term, trunc, info = task.step(np.zeros((1, 2)))
+    assert trunc[0] and not term[0]
+    ep = info["episode"]
+    assert set(ATTEND_EPISODE_KEYS) <= set(ep) and set(EPISODE_KEYS) <= set(ep)
+    assert ep["success_left"][0] and not ep["success_right"][0] and ep["success"][0] and not ep["collision"][0]
+    assert ep["time_to_spot"][0] == pytest.approx(0.1 * (first + 1))
+    assert ep["time_to_goal"][0] == ep["time_to_spot"][0] and ep["d_spot"][0] < 0.3
+    assert ep["steps"][0] == 40
+
+
+def test_time_to_spot_is_nan_when_never_there():
+    task = make(step="fixed", max_steps=3, side="right")
+    for _ in range(3):
+        _, _, _, trunc, info = task.step(np.zeros((1, 2)))
+    assert trunc[0] and np.isnan(info["episode"]["time_to_spot"][0]) and not info["episode"]["success"][0]
+
+
+# ---- starts --------------------------------------------------------------------------------------
+def test_starts_come_from_the_region_behind_the_person():
+    task = AttendingTask(num_worlds=64)
+    task.seed(list(range(64)))
+    task.reset(np.arange(64))
+    pose = task.state.robot.pose
+    assert np.all((6.0 <= pose[:, 0]) & (pose[:, 0] <= 8.5) & (8.0 <= pose[:, 1]) & (pose[:, 1] <= 12.0))
+    assert np.all(np.abs(pose[:, 2]) <= 30 * DEG + 1e-12)
+    assert np.all(task.robot_in_person_frame()[:, 0] < -1.4)  # all behind him
+
+
+def test_starts_too_close_to_a_body_are_redrawn():
+    region = PoseRegion((6.0, 8.5), (8.0, 12.0), (0.0, 0.0))
+    spec = person_map(region=region, cylinders=[(7.25, 10.0, 0.3)])  # a post in the middle of the region
+    task = AttendingTask(num_worlds=200, map=spec)
+    task.seed(list(range(200)))
+    task.reset(np.arange(200))
+    gap = np.hypot(*(task.state.robot.pose[:, :2] - [7.25, 10.0]).T) - 0.3 - 0.3
+    assert gap.min() >= 0.2 - 1e-9
+    crowded = person_map(region=PoseRegion((7.0, 7.5), (9.8, 10.2), (0.0, 0.0)), cylinders=[(7.25, 10.0, 0.6)])
+    with pytest.raises(RuntimeError, match="start_clearance"):
+        AttendingTask(map=crowded).reset(np.array([0]))
+
+
+# ---- Gymnasium -----------------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore:.*not having a spec")  # made directly, not through gym.make
+@pytest.mark.parametrize("kw", [{}, {"side": "left", "smoothing": "fixed"}])
+def test_check_env_passes(kw):
+    check_env(AttendingEnv(render_mode="rgb_array", **kw), skip_render_check=False)
+
+
+def test_render_rgb_array():
+    env = AttendingEnv(render_mode="rgb_array", side="right")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_vector_env_worlds_equal_single_envs():
+    venv = AttendingVectorEnv(num_envs=3, max_steps=40)
+    singles = [AttendingEnv(max_steps=40) for _ in range(3)]
+    vobs, _ = venv.reset(seed=5)
+    sobs = [e.reset(seed=5 + b)[0] for b, e in enumerate(singles)]
+    assert np.allclose(vobs, np.array(sobs))
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(90):
+        a = rng.uniform(-1, 1, (3, 2)).astype(np.float32)
+        vobs, vr, vterm, vtrunc, vinfo = venv.step(a)
+        for b, e in enumerate(singles):
+            o, r, term, trunc, info = e.step(a[b])
+            if term or trunc:
+                ended += 1
+                assert vinfo["_final_obs"][b] and np.allclose(vinfo["final_obs"][b], o)
+                assert vinfo["episode"]["return"][b] == pytest.approx(info["episode"]["return"])
+                o, _ = e.reset()
+            assert np.allclose(vobs[b], o) and vr[b] == pytest.approx(r)
+            assert (vterm[b], vtrunc[b]) == (term, trunc)
+    assert ended >= 3
+
+
+def test_bad_parameters_get_clear_errors():
+    with pytest.raises(ValueError, match="side"):
+        AttendParams(side="behind")
+    with pytest.raises(ValueError, match="step"):
+        AttendParams(step="gazebo")
+    with pytest.raises(ValueError, match="smoothing"):
+        AttendParams(smoothing="cai")
+    with pytest.raises(ValueError, match="collision_penalty"):
+        AttendParams(collision_penalty=500.0)
+    with pytest.raises(ValueError, match="v_min < v_max"):
+        AttendParams(v_min=1.0)
+    with pytest.raises(ValueError, match="behind_reward"):
+        AttendParams(other_side_reward=0.5)
+    with pytest.raises(ValueError, match="spot_offset"):
+        AttendingTask(spot_offset=0.6)  # a robot at the spot would be in collision
+    no_person = MapSpec(**{**person_map().__dict__, "person": None})
+    with pytest.raises(ValueError, match="person"):
+        AttendingTask(map=no_person)
+
+
+# ---- scripted controllers: the reward ranks the behaviours it should ------------------------------
+def _goto(obs, q, settle):
+    """Drive to the person-frame point q read from the observation; at q turn to his heading."""
+    p, a = obs[662:664].astype(float), float(obs[666])
+    ex, ey = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    s = p + q[0] * ex + q[1] * ey  # q in the robot frame
+    rho, beta = np.hypot(*s), np.arctan2(s[1], s[0])
+    v, w = (0.0, 1.5 * a) if settle and rho < 0.08 else (min(0.5, 0.8 * rho) * max(np.cos(beta), 0.0), 2.0 * beta)
+    return np.array([np.clip(v / 0.75, -1, 1), np.clip(w / 1.2, -1, 1)], np.float32), -p @ ex, -p @ ey
+
+
+def _spot_controller(side):
+    """Go 1 m behind the spot, then forward onto it (so as not to cut past the person)."""
+    state = {"stage": 0}
+
+    def act(obs):
+        a, x, y = _goto(obs, (-1.0, side), settle=False)
+        if state["stage"] == 0 and (np.hypot(x + 1.0, y - side) < 0.3 or (x < -0.3 and side * y > 0.8)):
+            state["stage"] = 1
+        return a if state["stage"] == 0 else _goto(obs, (0.0, side), settle=True)[0]
+    return act
+
+
+def _behind_controller(obs):
+    return _goto(obs, (-1.0, 0.0), settle=True)[0]
+
+
+def _episode(act, side, seed):
+    env = AttendingEnv(side=side, max_steps=1000)
+    obs, _ = env.reset(seed=seed)
+    while True:
+        obs, _, term, trunc, info = env.step(act(obs))
+        if term or trunc:
+            return info["episode"]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_reaching_the_rewarded_spot_beats_stopping_behind(seed):
+    left = _episode(_spot_controller(+1), "left", seed)
+    behind = _episode(_behind_controller, "left", seed)
+    wrong = _episode(_spot_controller(-1), "left", seed)
+    assert left["success_left"] and not left["collision"] and left["time_to_spot"] < 15.0
+    assert wrong["success_right"] and not wrong["success"] and np.isnan(wrong["time_to_spot"])
+    # 1,000 steps: ~2 per step at the spot, 1.5 directly behind, 1.25 at the wrong spot
+    assert left["return"] > behind["return"] + 300
+    assert behind["return"] > wrong["return"] + 100
+    both_l, both_r = _episode(_spot_controller(+1), "both", seed), _episode(_spot_controller(-1), "both", seed)
+    assert min(both_l["return"], both_r["return"]) > _episode(_behind_controller, "both", seed)["return"] + 300
+
+
+# ---- docs ----------------------------------------------------------------------------------------
+def test_reward_plots_are_drawn(tmp_path):
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "scripts" / "plot_rewards.py"
+    spec = importlib.util.spec_from_file_location("plot_rewards", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--out", str(tmp_path)]) == 0
+    names = {"position_both.png", "position_left.png", "position_right.png", "orientation.png", "wsas.png"}
+    assert {f.name for f in tmp_path.iterdir()} == names

@@ -32,13 +32,14 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from alongside.experiments.config import PRESETS, config_from_args
-    from alongside.experiments.train import train_nav
+    from alongside.experiments.config import ATTEND_PRESETS, PRESETS, config_from_args
+    from alongside.experiments.train import train_attend, train_nav
 
-    if args.preset not in PRESETS:
-        raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
-    cfg = config_from_args(args, PRESETS[args.preset])
-    summary = train_nav(cfg, args.out, progress=not args.no_progress)
+    presets, run = (PRESETS, train_nav) if args.task == "nav" else (ATTEND_PRESETS, train_attend)
+    if args.preset not in presets:
+        raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(presets)}.")
+    cfg = config_from_args(args, presets[args.preset])
+    summary = run(cfg, args.out, progress=not args.no_progress)
     print(json.dumps(summary, indent=2))
     return 0
 
@@ -99,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=None, help="threads for the multi-threaded rows (default: all cores)")
     p.set_defaults(func=_bench)
 
-    from alongside.experiments.config import add_config_arguments
+    from alongside.experiments.config import AttendTrainConfig, add_config_arguments
 
     p = sub.add_parser("train", help="train an agent (see `train nav --help`)",
                        description="Train an agent; a run folder resumes where it stopped when run again.")
@@ -110,6 +111,15 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) or nav-thesis (10,000 episodes)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t)
+    t.set_defaults(func=_train)
+    t = tsub.add_parser("attend", help="attending (thesis ch. 4): laser-CNN SAC to the left/right spot with WSAS",
+                        description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
+                                    "a field of the preset.")
+    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (400 × 300 steps) or "
+                                                             "attend-thesis (5,000 × 1,000 steps)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_config_arguments(t, AttendTrainConfig)
     t.set_defaults(func=_train)
 
     p = sub.add_parser("eval", help="evaluate a run's final policy on a map",

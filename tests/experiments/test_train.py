@@ -137,3 +137,22 @@ def test_cli_errors_are_one_line(tmp_path):
     assert main(["train", "nav", "--out", str(tmp_path / "x"), "--map", "no-such-map", "--no-progress",
                  "--episodes", "1"]) == 2
     assert main(["train", "nav", "--out", str(tmp_path / "y"), "--lr", "-1"]) == 2
+
+
+def test_tiny_attend_run_with_laser_cnn(tmp_path):
+    from alongside.experiments.config import AttendTrainConfig
+    from alongside.experiments.train import load_policy, train_attend
+
+    cfg = AttendTrainConfig(episodes=4, max_steps=20, num_envs=2, hidden=16, batch_size=16, buffer_size=1_000,
+                            learning_starts=30, eval_every=2, eval_episodes=3, threads=1, checkpoint_every=1e9)
+    summary = train_attend(cfg, tmp_path / "att", progress=False, tensorboard=False)
+    assert summary["episodes_run"] >= 4 and summary["updates"] > 0
+    head = (tmp_path / "att" / "episodes.csv").read_text().splitlines()[0]
+    assert "success_left" in head and "smoothing_dv" in head
+    wsas = [float(r[16]) for r in rows(tmp_path / "att" / "episodes.csv")]
+    assert wsas[0] < wsas[-1]  # WSAS weights grow over the run's episodes
+    agent, loaded = load_policy(tmp_path / "att", "attend")
+    assert loaded == cfg and agent.layout.laser == 662
+    metrics = eval_run(tmp_path / "att", episodes=12)
+    assert metrics["starts"] == 12 and {"success_left", "success_right", "collisions", "mean_abs_dv"} <= set(metrics)
+    assert render_run(tmp_path / "att").exists()

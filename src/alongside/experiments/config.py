@@ -15,7 +15,7 @@ from typing import Any
 from alongside.envs.navigation import SPEEDS
 from alongside.sim import STEP_MODES
 
-__all__ = ["NavTrainConfig", "PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
+__all__ = ["NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
 
 
 def field(default: Any, doc: str):
@@ -66,20 +66,64 @@ class NavTrainConfig:
             raise ValueError(f"config field 'step'={self.step!r}: unknown. Fix: use one of {sorted(STEP_MODES)}.")
         if self.reward not in ("progress", "literal"):
             raise ValueError(f"config field 'reward'={self.reward!r}: unknown. Fix: use progress or literal.")
-        if self.algo not in ("sac-v1", "sac-v2"):
-            raise ValueError(f"config field 'algo'={self.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
-        if self.schedule not in ("episode", "steps"):
-            raise ValueError(f"config field 'schedule'={self.schedule!r}: unknown. Fix: use episode or steps.")
-        for name in ("episodes", "num_envs", "max_steps", "hidden", "batch_size", "buffer_size", "update_every", "eval_episodes"):
-            if not getattr(self, name) >= 1:
-                raise ValueError(f"config field '{name}'={getattr(self, name)}: must be ≥ 1.")
-        for name in ("lr", "utd", "alpha", "checkpoint_every"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"config field '{name}'={getattr(self, name)}: must be > 0.")
-        if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
-            raise ValueError("config fields 'gamma' and 'tau' must be in (0, 1].")
-        if self.learning_starts < 0 or self.eval_every < 0:
-            raise ValueError("config fields 'learning_starts' and 'eval_every' must be ≥ 0.")
+        _check_common(self)
+
+
+@dataclass(frozen=True)
+class AttendTrainConfig:
+    """Training the laser-CNN SAC on the attending task (thesis ch. 4)."""
+
+    map: str = field("attend", "attending map (name or YAML path)")
+    side: str = field("left", "rewarded side: left | right | both (the thesis' symmetric reward)")
+    smoothing: str = field("wsas", "action smoothing (Eq. 4.1): wsas | none | fixed")
+    max_steps: int = field(1000, "steps per episode (thesis: 1,000)")
+    episodes: int = field(5_000, "training episodes (thesis: 5,000); WSAS schedules over them")
+    time_limit: float | None = field(None, "stop after this many wall-clock seconds (none: no limit)")
+    net: str = field("cnn", "encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | mlp")
+    algo: str = field("sac-v2", "sac-v1 (thesis: V net, fixed α) | sac-v2 (twin target Q, auto α)")
+    hidden: int = field(256, "width of the two hidden layers of every network")
+    lr: float = field(3e-4, "Adam learning rate (Table 3.1)")
+    gamma: float = field(0.99, "discount (Table 3.1)")
+    tau: float = field(0.01, "soft target update (Table 3.1)")
+    batch_size: int = field(128, "minibatch size (Table 3.1)")
+    buffer_size: int = field(100_000, "replay capacity (Table 3.1)")
+    alpha: float = field(0.2, "entropy temperature (v1: fixed; v2: initial)")
+    num_envs: int = field(8, "worlds stepped together")
+    schedule: str = field("steps", "updates: 'episode' (thesis) | 'steps' (every update_every vector steps)")
+    update_every: int = field(1, "schedule 'steps': vector steps between update rounds")
+    utd: float = field(0.25, "schedule 'steps': gradient updates per collected transition")
+    learning_starts: int = field(2_000, "transitions collected with uniform random actions before learning")
+    eval_every: int = field(200, "episodes between evaluation rounds (0: never)")
+    eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
+    checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
+    threads: int | None = field(None, "torch and numba threads (none: all cores)")
+    seed: int = field(0, "run seed")
+
+    def __post_init__(self) -> None:
+        if self.side not in ("left", "right", "both"):
+            raise ValueError(f"config field 'side'={self.side!r}: unknown. Fix: use left, right or both.")
+        if self.smoothing not in ("wsas", "none", "fixed"):
+            raise ValueError(f"config field 'smoothing'={self.smoothing!r}: unknown. Fix: use wsas, none or fixed.")
+        if self.net not in ("cnn", "mlp"):
+            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn or mlp.")
+        _check_common(self)
+
+
+def _check_common(cfg) -> None:
+    if cfg.algo not in ("sac-v1", "sac-v2"):
+        raise ValueError(f"config field 'algo'={cfg.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
+    if cfg.schedule not in ("episode", "steps"):
+        raise ValueError(f"config field 'schedule'={cfg.schedule!r}: unknown. Fix: use episode or steps.")
+    for name in ("episodes", "num_envs", "max_steps", "hidden", "batch_size", "buffer_size", "update_every", "eval_episodes"):
+        if not getattr(cfg, name) >= 1:
+            raise ValueError(f"config field '{name}'={getattr(cfg, name)}: must be ≥ 1.")
+    for name in ("lr", "utd", "alpha", "checkpoint_every"):
+        if not getattr(cfg, name) > 0:
+            raise ValueError(f"config field '{name}'={getattr(cfg, name)}: must be > 0.")
+    if not 0 < cfg.gamma <= 1 or not 0 < cfg.tau <= 1:
+        raise ValueError("config fields 'gamma' and 'tau' must be in (0, 1].")
+    if cfg.learning_starts < 0 or cfg.eval_every < 0:
+        raise ValueError("config fields 'learning_starts' and 'eval_every' must be ≥ 0.")
 
 
 PRESETS: dict[str, NavTrainConfig] = {
@@ -87,6 +131,14 @@ PRESETS: dict[str, NavTrainConfig] = {
     "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
     # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
     "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500),
+}
+
+
+ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
+    # The thesis' setting: 5,000 episodes of 1,000 steps, WSAS over all of them.
+    "attend-thesis": AttendTrainConfig(episodes=5_000),
+    # Shorter episodes and run for a laptop: 400 episodes of 300 steps.
+    "attend-quick": AttendTrainConfig(episodes=400, max_steps=300),
 }
 
 

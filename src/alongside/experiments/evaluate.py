@@ -7,9 +7,18 @@ from pathlib import Path
 
 import numpy as np
 
+from alongside.envs.attending import AttendingTask
 from alongside.envs.navigation import NavigationTask
 from alongside.experiments.checkpoint import atomic_write_text
-from alongside.experiments.train import evaluate_nav, load_policy, nav_params
+from alongside.experiments.train import (
+    ATTEND_EVAL_STARTS,
+    attend_params,
+    evaluate_attend,
+    evaluate_nav,
+    load_policy,
+    nav_params,
+    policy_kind,
+)
 from alongside.sim.maps import load_map
 from alongside.sim.render import draw_scene, plot_trajectories, save_gif
 
@@ -22,6 +31,8 @@ def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, 
     ``eval-<map>/metrics.json`` and ``eval-<map>/trajectories.png`` in the run folder."""
     if episodes < 1:
         raise ValueError(f"--episodes={episodes}: must be ≥ 1.")
+    if policy_kind(run) == "attend":
+        return _eval_attend(run, map_name, episodes, seed, out)
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
@@ -40,8 +51,29 @@ def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, 
     return result
 
 
+def _eval_attend(run, map_name, episodes, seed, out) -> dict:
+    """Attending: deterministic episodes from the grid of starts behind the person (cycled)."""
+    agent, cfg = load_policy(run, "attend")
+    map_name = map_name or cfg.map
+    spec = load_map(map_name)
+    starts = ATTEND_EVAL_STARTS[np.arange(episodes) % len(ATTEND_EVAL_STARTS)]
+    result = evaluate_attend(agent, attend_params(cfg, final=True), starts, seed, map_name, trajectories=True)
+    out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    trajs = result.pop("trajectories")
+    plot_trajectories(spec, [np.array(t["pose"])[:, :2] for t in trajs[: len(ATTEND_EVAL_STARTS)]],
+                      person=spec.person, title=f"{Path(run).name}: left {result['success_left']:.0%}, "
+                      f"right {result['success_right']:.0%}", path=out / "trajectories.png")
+    result.update({"run": str(run), "map": spec.name, "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing})
+    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2))
+    atomic_write_text(out / "trajectories.json", json.dumps(trajs))
+    return result
+
+
 def render_run(run: str | Path, map_name: str | None = None, seed: int = 0, out: str | Path | None = None) -> Path:
     """A GIF of one deterministic episode to each goal of the map."""
+    if policy_kind(run) == "attend":
+        return _render_attend(run, map_name, seed, out)
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
@@ -58,6 +90,28 @@ def render_run(run: str | Path, map_name: str | None = None, seed: int = 0, out:
             trail.append(task.state.robot.pose[0, :2].copy())
             frames.append(draw_scene(spec, tuple(task.state.robot.pose[0]), scan=task.scan[0], goal=tuple(goal),
                                      trail=np.array(trail), size_px=360))
+            if term[0] or trunc[0]:
+                break
+    path = Path(out) if out is not None else Path(run) / f"render-{spec.name}.gif"
+    save_gif(frames, path, fps=15)
+    return path
+
+
+def _render_attend(run, map_name, seed, out) -> Path:
+    agent, cfg = load_policy(run, "attend")
+    spec = load_map(map_name or cfg.map)
+    task = AttendingTask(num_worlds=1, map=spec, params=attend_params(cfg, final=True))
+    task.seed([seed])
+    frames = []
+    for _ in range(3):
+        task.reset(np.array([0]))
+        trail = [task.state.robot.pose[0, :2].copy()]
+        for _ in range(min(cfg.max_steps, 400)):
+            _, _, term, trunc, _ = task.step(agent.act(task.observe(), deterministic=True))
+            trail.append(task.state.robot.pose[0, :2].copy())
+            person = tuple(task.state.humans.pose[0, 0]) + (float(task.state.humans.radius[0, 0]),)
+            frames.append(draw_scene(spec, tuple(task.state.robot.pose[0]), person=person, scan=task.scan[0],
+                                     goal=task.render_goal(0), trail=np.array(trail), size_px=360, view=8.0))
             if term[0] or trunc[0]:
                 break
     path = Path(out) if out is not None else Path(run) / f"render-{spec.name}.gif"

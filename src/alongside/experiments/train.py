@@ -22,7 +22,8 @@ import subprocess
 import time
 from collections import deque
 from pathlib import Path
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numba
 import numpy as np
@@ -30,11 +31,16 @@ import torch
 
 from alongside.agents.replay import ReplayBuffer
 from alongside.agents.sac import SAC, SACConfig
+from alongside import sim
+from alongside.agents.networks import ObsLayout
+from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
+from alongside.envs.smoothing import SmoothingParams
 from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
-from alongside.experiments.config import NavTrainConfig, config_from_json
+from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
 
-__all__ = ["train_nav", "make_agent", "evaluate_nav", "nav_params", "EPISODE_COLUMNS", "git_revision"]
+__all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
+           "attend_params", "load_policy", "policy_kind", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
                    "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
@@ -56,10 +62,10 @@ def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
                      step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps)
 
 
-def make_agent(cfg: NavTrainConfig, obs_space, act_space, seed) -> SAC:
+def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None) -> SAC:
     sac_cfg = SACConfig(variant=cfg.algo.split("-")[1], lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                         batch_size=cfg.batch_size, buffer_size=cfg.buffer_size, hidden=cfg.hidden, alpha=cfg.alpha)
-    return SAC(obs_space, act_space, sac_cfg, seed=seed)
+    return SAC(obs_space, act_space, sac_cfg, layout=layout, seed=seed)
 
 
 def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, seed: int,
@@ -110,6 +116,125 @@ def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, se
     return out
 
 
+ATTEND_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "collision",
+                  "hit_person", "success_left", "success_right", "time_to_spot", "d_spot", "mean_abs_dv",
+                  "mean_abs_dw", "smoothing_dv", "smoothing_dw")
+EVAL_COLUMNS = ("episode", "env_steps", "wall_s", "success", "collision", "time_to_goal_s", "path_length_m",
+                "return", "v_max", "w_max")
+
+
+def attend_params(cfg: AttendTrainConfig, *, final: bool = False) -> AttendParams:
+    """Env parameters of an attending run. ``final``: smoothing at the weights the run ends with
+    (WSAS from episode N on equals fixed smoothing)."""
+    smoothing = SmoothingParams(kind=cfg.smoothing, episodes=cfg.episodes)
+    if final and cfg.smoothing == "wsas":
+        smoothing = SmoothingParams(kind="fixed")
+    return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing)
+
+
+def attend_layout(cfg: AttendTrainConfig) -> ObsLayout:
+    return ObsLayout(laser=662, extra=5) if cfg.net == "cnn" else ObsLayout(extra=667)
+
+
+# Start grid of the attending evaluation (person frame: x ahead of him, y to his left; m, rad):
+# 3 distances behind × 4 lateral offsets, facing the person's heading (thesis Fig. 4.5).
+ATTEND_EVAL_STARTS = np.array([(-dx, dy, 0.0) for dx in (1.5, 2.5, 3.5) for dy in (-1.5, -0.5, 0.5, 1.5)])
+
+
+def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray = ATTEND_EVAL_STARTS, seed: int = 0,
+                    map_name: str = "attend", trajectories: bool = False) -> dict[str, Any]:
+    """Deterministic episodes from given starts (n, 3) in the person frame: success per side
+    (within 0.3 m of the spot and |α| < 15° at the end), time to spot, smoothness, collisions."""
+    n = len(starts)
+    task = AttendingTask(num_worlds=n, map=map_name, params=params)
+    task.seed([seed + b for b in range(n)])
+    task.reset(np.arange(n))
+    person = task.person_pose
+    c, s_ = np.cos(person[:, 2]), np.sin(person[:, 2])
+    task.state.robot.pose[:, 0] = person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1]
+    task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
+    task.state.robot.pose[:, 2] = person[:, 2] + starts[:, 2]
+    sim.scan(task.state, task.sim_params, task.scan)
+    active = np.ones(n, bool)
+    keys = ("success", "success_left", "success_right", "collision", "time_to_spot", "mean_abs_dv", "mean_abs_dw", "return")
+    result = {k: np.zeros(n) for k in keys}
+    paths = [[task.state.robot.pose[b].copy()] for b in range(n)] if trajectories else None
+    while active.any():
+        _, _, term, trunc, info = task.step(agent.act(task.observe(), deterministic=True), active=active)
+        if trajectories:
+            for b in np.nonzero(active)[0]:
+                paths[b].append(task.state.robot.pose[b].copy())
+        done = active & (term | trunc)
+        if done.any():
+            for k in keys:
+                result[k][done] = info["episode"][k][done]
+            active &= ~done
+    ok = ~np.isnan(result["time_to_spot"])
+    out = {"starts": n, "success": float(result["success"].mean()),
+           "success_left": float(result["success_left"].mean()), "success_right": float(result["success_right"].mean()),
+           "collisions": int(result["collision"].sum()), "collision": float(result["collision"].mean()),
+           "time_to_spot_s": float(result["time_to_spot"][ok].mean()) if ok.any() else float("nan"),
+           "mean_abs_dv": float(result["mean_abs_dv"].mean()), "mean_abs_dw": float(result["mean_abs_dw"].mean()),
+           "return": float(result["return"].mean())}
+    if trajectories:
+        out["trajectories"] = [{"start": starts[b].tolist(), "success_left": bool(result["success_left"][b]),
+                                "success_right": bool(result["success_right"][b]),
+                                "pose": np.array(paths[b]).round(4).tolist()} for b in range(n)]
+    return out
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What the training loop needs to know about a task."""
+
+    kind: str  # "nav" | "attend": names the checkpoint kinds
+    config_cls: type
+    make_env: Callable[[Any], Any]  # cfg → batch-native vector env
+    make_agent: Callable[[Any, Any, Any, int], SAC]  # cfg, obs space, act space, seed → agent
+    evaluate: Callable[[SAC, Any, Any, int], dict[str, Any]]  # agent, cfg, env, seed → eval.csv row fields
+    columns: tuple[str, ...]  # episodes.csv
+    row: Callable[[Any, dict, int], dict[str, Any]]  # env, info["episode"], world → task columns
+    stall_ends_run: Callable[[Any], bool]
+
+
+def _nav_eval(agent: SAC, cfg: NavTrainConfig, env, seed: int) -> dict[str, Any]:
+    b_now = env.task.speed_bounds(env.task.episode_count)
+    ev = evaluate_nav(agent, cfg.eval_map, nav_params(cfg, final_speed=True), cfg.eval_episodes, seed=seed, bounds=b_now)
+    return {**{k: ev[k] for k in ("success", "collision", "time_to_goal_s", "path_length_m", "return")},
+            "v_max": b_now[1], "w_max": b_now[3]}
+
+
+def _nav_row(env, ep: dict, b: int) -> dict[str, Any]:
+    return {"v_max": env.task.bounds[b, 1], "w_max": env.task.bounds[b, 3],
+            **{k: ep[k][b] for k in ("return", "steps", "time", "success", "crash", "stall", "time_to_goal",
+                                     "path_length", "mean_abs_dv", "mean_abs_dw")}}
+
+
+def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
+    starts = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
+    ev = evaluate_attend(agent, attend_params(cfg, final=True), starts, seed=seed, map_name=cfg.map)
+    return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
+            "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
+
+
+def _attend_row(env, ep: dict, b: int) -> dict[str, Any]:
+    return {k: ep[k][b] for k in ATTEND_COLUMNS[4:]}
+
+
+NAV = TaskSpec(
+    kind="nav", config_cls=NavTrainConfig,
+    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=nav_params(cfg)),
+    make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
+    evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
+)
+ATTEND = TaskSpec(
+    kind="attend", config_cls=AttendTrainConfig,
+    make_env=lambda cfg: AttendingVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=attend_params(cfg)),
+    make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
+    evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
+)
+
+
 class _Csv:
     """Append-only CSV that can be cut back to a row count (resume)."""
 
@@ -143,9 +268,19 @@ def _fmt(x: Any) -> str:
     return str(x)
 
 
-def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, tensorboard: bool = True,
-              stop_after_episodes: int | None = None) -> dict[str, Any]:
-    """Train (or resume) a navigation run in ``out``; returns the summary.
+def train_nav(cfg: NavTrainConfig, out: str | Path, **kw) -> dict[str, Any]:
+    """Train (or resume) a navigation run in ``out``; returns the summary (see ``train``)."""
+    return train(NAV, cfg, out, **kw)
+
+
+def train_attend(cfg: AttendTrainConfig, out: str | Path, **kw) -> dict[str, Any]:
+    """Train (or resume) an attending run in ``out``; returns the summary (see ``train``)."""
+    return train(ATTEND, cfg, out, **kw)
+
+
+def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensorboard: bool = True,
+          stop_after_episodes: int | None = None) -> dict[str, Any]:
+    """Train (or resume) a run of ``spec``'s task in ``out``; returns the summary.
 
     ``stop_after_episodes`` ends this call early (a checkpoint is written), as a kill would; the
     run resumes on the next call.
@@ -154,7 +289,7 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
     out.mkdir(parents=True, exist_ok=True)
     cfg_path, ckpt_path = out / "config.json", out / "checkpoint.pt"
     if cfg_path.exists():
-        saved = config_from_json(cfg_path)
+        saved = config_from_json(cfg_path, spec.config_cls)
         if saved != cfg:
             diff = {f.name: (getattr(saved, f.name), getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
                     if getattr(saved, f.name) != getattr(cfg, f.name)}
@@ -171,9 +306,9 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
 
     seeds = np.random.SeedSequence(cfg.seed).spawn(4)
-    env = NavigationVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=nav_params(cfg))
-    agent = make_agent(cfg, env.single_observation_space, env.single_action_space,
-                       int(seeds[0].generate_state(1)[0]))
+    env = spec.make_env(cfg)
+    agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space,
+                            int(seeds[0].generate_state(1)[0]))
     buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
                           rng=np.random.Generator(np.random.PCG64(seeds[1])))
     explore = np.random.Generator(np.random.PCG64(seeds[2]))
@@ -181,8 +316,8 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
     recent: deque = deque(maxlen=100)
     ep_rows = eval_rows = None
     if ckpt_path.exists():
-        ck = load_checkpoint(ckpt_path, kind="nav-train")
-        agent.load_state_dict(ck["agent"])
+        ck = load_checkpoint(ckpt_path, kind=f"{spec.kind}-train")
+        _load_agent(agent, ck, ckpt_path)
         buffer.load_state_dict(torch_to_np(ck["buffer"]))
         explore.bit_generator.state = ck["explore_rng"]
         counters.update(ck["counters"])
@@ -196,9 +331,8 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
         obs, _ = env.reset()
     else:
         obs, _ = env.reset(seed=int(seeds[3].generate_state(1)[0] % 2**31))
-    episodes_csv = _Csv(out / "episodes.csv", EPISODE_COLUMNS, ep_rows)
-    eval_csv = _Csv(out / "eval.csv", ("episode", "env_steps", "wall_s", "success", "collision", "time_to_goal_s",
-                                       "path_length_m", "return", "v_max", "w_max"), eval_rows)
+    episodes_csv = _Csv(out / "episodes.csv", spec.columns, ep_rows)
+    eval_csv = _Csv(out / "eval.csv", EVAL_COLUMNS, eval_rows)
     writer = None
     if tensorboard:
         from torch.utils.tensorboard import SummaryWriter
@@ -209,7 +343,7 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
         episodes_csv.flush()
         eval_csv.flush()
         save_checkpoint(ckpt_path, {
-            "kind": "nav-train", "config": json.dumps(dataclasses.asdict(cfg)),
+            "kind": f"{spec.kind}-train", "config": json.dumps(dataclasses.asdict(cfg)),
             "agent": agent.state_dict(), "buffer": np_to_torch(buffer.state_dict()),
             "explore_rng": explore.bit_generator.state, "counters": dict(counters), "recent": list(recent),
             "curriculum": env.task.curriculum_state(),
@@ -243,24 +377,19 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
         ended_steps = 0
         if done.any():
             ep = info["episode"]
-            bounds = env.task.bounds
             for b in np.nonzero(done)[0]:
                 counters["episodes"] += 1
                 ended_steps += int(ep["steps"][b])
-                row = {"episode": counters["episodes"], "world": b, "env_steps": counters["env_steps"],
-                       "wall_s": time.perf_counter() - start_wall, "v_max": bounds[b, 1], "w_max": bounds[b, 3],
-                       **{k: ep[k][b] for k in ("return", "steps", "time", "success", "crash", "stall",
-                                                "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw")}}
-                episodes_csv.write(row)
-                recent.append((bool(ep["success"][b]), float(ep["time"][b])))
-                if ep["stall"][b] and cfg.stop_on_stall:
+                episodes_csv.write({"episode": counters["episodes"], "world": b, "env_steps": counters["env_steps"],
+                                    "wall_s": time.perf_counter() - start_wall, **spec.row(env, ep, b)})
+                recent.append((bool(ep["success"][b]), float(ep["time_to_goal"][b])))
+                if ep["stall"][b] and spec.stall_ends_run(cfg):
                     counters["stalled"] = True
             rate = float(np.mean([s for s, _ in recent]))
             ttg = [t for s, t in recent if s]
             if bar is not None:
                 bar.update(int(done.sum()))
-                bar.set_postfix(success=f"{rate:.2f}", ttg=f"{np.mean(ttg):.1f}s" if ttg else "-",
-                                v_max=f"{env.task.bounds[:, 1].max():.2f}")
+                bar.set_postfix(success=f"{rate:.2f}", ttg=f"{np.mean(ttg):.1f}s" if ttg else "-")
             if writer is not None:
                 writer.add_scalar("train/success_rate_100", rate, counters["episodes"])
                 writer.add_scalar("train/return", float(ep["return"][done].mean()), counters["episodes"])
@@ -282,14 +411,9 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
         if next_eval is not None and counters["episodes"] >= next_eval:
             counters["evals"] += 1
             next_eval = (counters["evals"] + 1) * cfg.eval_every
-            ev = evaluate_nav(agent, cfg.eval_map, nav_params(cfg, final_speed=True), cfg.eval_episodes,
-                              seed=10_000 + counters["evals"], bounds=env.task.speed_bounds(env.task.episode_count))
-            b_now = env.task.speed_bounds(env.task.episode_count)
+            ev = spec.evaluate(agent, cfg, env, 10_000 + counters["evals"])
             eval_csv.write({"episode": counters["episodes"], "env_steps": counters["env_steps"],
-                            "wall_s": time.perf_counter() - start_wall, "success": ev["success"],
-                            "collision": ev["collision"], "time_to_goal_s": ev["time_to_goal_s"],
-                            "path_length_m": ev["path_length_m"], "return": ev["return"],
-                            "v_max": b_now[1], "w_max": b_now[3]})
+                            "wall_s": time.perf_counter() - start_wall, **ev})
             if writer is not None:
                 writer.add_scalar("eval/success", ev["success"], counters["episodes"])
         counters["wall_s"] = time.perf_counter() - start_wall
@@ -313,7 +437,7 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
         writer.close()
     episodes_csv.close()
     eval_csv.close()
-    save_checkpoint(out / "policy.pt", {"kind": "nav-policy", "config": json.dumps(dataclasses.asdict(cfg)),
+    save_checkpoint(out / "policy.pt", {"kind": f"{spec.kind}-policy", "config": json.dumps(dataclasses.asdict(cfg)),
                                         "agent": agent.state_dict()})
     rate = float(np.mean([s for s, _ in recent])) if recent else 0.0
     ttg = [t for s, t in recent if s]
@@ -326,12 +450,27 @@ def train_nav(cfg: NavTrainConfig, out: str | Path, *, progress: bool = True, te
     return summary
 
 
-def load_policy(run: str | Path) -> tuple[SAC, NavTrainConfig]:
-    """The final agent of a run folder (policy.pt) and its config."""
-    run = Path(run)
-    ck = load_checkpoint(run / "policy.pt", kind="nav-policy")
-    cfg = NavTrainConfig(**json.loads(ck["config"]))
-    env = NavigationTask(num_worlds=1, map=cfg.map, params=nav_params(cfg, final_speed=True))
-    agent = make_agent(cfg, env.observation_space, env.action_space, 0)
-    agent.load_state_dict(ck["agent"])
+def _load_agent(agent: SAC, ck: dict, path: Path) -> None:
+    try:
+        agent.load_state_dict(ck["agent"])
+    except (RuntimeError, KeyError, ValueError) as exc:
+        raise ValueError(f"{path}: field 'agent' does not fit this run's networks ({str(exc)[:200]}). "
+                         "Fix: the file comes from another config or release; retrain, or load it with its own config.") from exc
+
+
+def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC, Any]:
+    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend"."""
+    spec = {"nav": NAV, "attend": ATTEND}[kind]
+    path = Path(run) / "policy.pt"
+    ck = load_checkpoint(path, kind=f"{kind}-policy")
+    cfg = spec.config_cls(**json.loads(ck["config"]))
+    env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
+    agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space, 0)
+    _load_agent(agent, ck, path)
     return agent, cfg
+
+
+def policy_kind(run: str | Path) -> str:
+    """"nav" or "attend", read from the run's policy file."""
+    ck = load_checkpoint(Path(run) / "policy.pt")
+    return str(ck.get("kind", "")).removesuffix("-policy")

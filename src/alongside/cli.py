@@ -27,7 +27,7 @@ def _bench(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from alongside.experiments.demo import run_demo
 
-    run_demo(out=args.out, seed=args.seed, map_name=args.map)
+    run_demo(out=args.out, seed=args.seed, map_name=args.map, train_seconds=args.train_seconds)
     return 0
 
 
@@ -86,10 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("demo", help="short end-to-end demo on the built-in simulator",
-                       description="Drive the robot on a navigation map and write a GIF and a trajectory plot.")
+                       description="Drive the robot on a navigation map with a scripted controller, then train SAC "
+                                   "for a couple of minutes, validate it on nav-val and write GIFs and plots.")
     p.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
     p.add_argument("--seed", type=int, default=0, help="run seed (default: 0)")
     p.add_argument("--map", default="nav-train", help="map name or YAML path (default: nav-train)")
+    p.add_argument("--train-seconds", type=float, default=150.0,
+                   help="wall-clock budget of the demo's SAC training (default: 150; 0: scripted drive only)")
     p.set_defaults(func=_demo)
 
     p = sub.add_parser("bench", help="throughput benchmarks, printed as JSON",

@@ -1,8 +1,10 @@
-"""``alongside demo``: a scripted robot drives the navigation map to each of its goals with the
-stc step procedure; writes a GIF, a trajectory plot and a JSON summary.
+"""``alongside demo``: the short end-to-end demo.
 
-The controller is a plain artificial-potential-field rule on the raw laser (no learning): steer
-toward the goal, pushed away from every beam closer than 1.2 m.
+1. A scripted robot drives the navigation map to each of its goals with the stc step procedure
+   (a plain artificial-potential-field rule on the raw laser: steer toward the goal, pushed away
+   from every beam closer than 1.2 m): GIF, trajectory plot, summary.
+2. SAC learns the same task for a couple of minutes, is validated on nav-val, and a GIF of the
+   trained policy is written.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from alongside import sim
 from alongside.envs.navigation import NavigationTask
 from alongside.sim.render import draw_scene, plot_trajectories, save_gif
 
-__all__ = ["apf_action", "run_demo"]
+__all__ = ["apf_action", "run_demo", "run_scripted"]
 
 
 def apf_action(scan: np.ndarray, goal_robot: np.ndarray, bounds: np.ndarray, influence: float = 1.2) -> np.ndarray:
@@ -34,8 +36,39 @@ def apf_action(scan: np.ndarray, goal_robot: np.ndarray, bounds: np.ndarray, inf
     return np.array([2 * (v - v_min) / (v_max - v_min) - 1, 2 * (w - w_min) / (w_max - w_min) - 1], np.float32)
 
 
-def run_demo(out: str | os.PathLike = "runs/demo", seed: int = 0, map_name: str = "nav-train", speed: str = "C") -> dict:
-    """Drive to every goal of the map once; returns and writes the summary."""
+def run_demo(out: str | os.PathLike = "runs/demo", seed: int = 0, map_name: str = "nav-train",
+             train_seconds: float = 150.0) -> dict:
+    """The end-to-end demo: the scripted drive (``scripted/``), then, unless ``train_seconds``
+    is 0, a short SAC training run at speed A on nav-train (``train/``), its validation on
+    nav-val and a GIF of the trained policy."""
+    out = Path(out)
+    summary = {"scripted": run_scripted(out / "scripted", seed, map_name)}
+    if train_seconds > 0:
+        import dataclasses
+
+        from alongside.experiments.config import PRESETS
+        from alongside.experiments.evaluate import eval_run, render_run
+        from alongside.experiments.train import train_nav
+
+        cfg = dataclasses.replace(PRESETS["nav-quick"], to=None, episodes=400, eval_every=0, utd=0.5,
+                                  time_limit=train_seconds, seed=seed, map=map_name)
+        print(f"training SAC (stc, speed A) on {map_name} for up to {train_seconds:.0f} s ...", flush=True)
+        train = train_nav(cfg, out / "train", progress=True, tensorboard=False)
+        val = eval_run(out / "train", "nav-val", episodes=30, seed=seed)
+        gif = render_run(out / "train", "nav-val", seed=seed)
+        print(f"trained {train['episodes_run']} episodes in {train['wall_s']:.0f} s: success over the last 100 "
+              f"training episodes {train['train_success_last100']:.0%}; nav-val success {val['success']:.0%}, "
+              f"time to goal {val['time_to_goal_s']:.1f} s; wrote {gif}")
+        summary.update(train=train, validation={k: val[k] for k in ("success", "collision", "time_to_goal_s")})
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    os.replace(tmp, out / "summary.json")
+    return summary
+
+
+def run_scripted(out: str | os.PathLike = "runs/demo/scripted", seed: int = 0, map_name: str = "nav-train",
+                 speed: str = "C") -> dict:
+    """Drive to every goal of the map once with the APF rule; returns and writes the summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

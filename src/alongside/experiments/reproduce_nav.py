@@ -39,7 +39,8 @@ class NavPreset:
 
 
 PRESETS = {
-    "quick": NavPreset(episodes=600, vis_fraction=0.6, val_episodes=99, num_envs=8, utd=0.25, time_limit=240.0),
+    # ≤ 30 min for the whole table on 2 cores (two runs at a time, one thread each).
+    "quick": NavPreset(episodes=300, vis_fraction=0.75, val_episodes=99, num_envs=8, utd=0.5, time_limit=None),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": NavPreset(episodes=2, vis_fraction=1.0, val_episodes=3, num_envs=2, utd=0.25, time_limit=None),
     "full": NavPreset(episodes=10_000, vis_fraction=1.0, val_episodes=999, num_envs=8, utd=0.25, time_limit=None),

@@ -68,9 +68,17 @@ def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None)
     return SAC(obs_space, act_space, sac_cfg, layout=layout, seed=seed)
 
 
+# Validation starts are jittered around the map's start: the simulator is deterministic, so with
+# a deterministic policy every episode to the same goal would otherwise be the same episode
+# (Gazebo's never were). Uniform in ±0.2 m on x and y and ±10° on the heading.
+START_JITTER = (0.2, float(np.deg2rad(10.0)))
+
+
 def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, seed: int,
-                 bounds: np.ndarray | None = None, trajectories: bool = False) -> dict[str, Any]:
-    """Deterministic episodes, one per world, goals cycling over the map's candidates.
+                 bounds: np.ndarray | None = None, trajectories: bool = False,
+                 start_jitter: tuple[float, float] = START_JITTER) -> dict[str, Any]:
+    """Deterministic-policy episodes, one per world, goals cycling over the map's candidates,
+    starts jittered by ``start_jitter`` (m, rad) with each world's seeded generator.
 
     Returns success rate, mean time to goal (s, successes only), collision rate, mean path
     length and, with ``trajectories``, each episode's (x, y) path and goal.
@@ -79,10 +87,13 @@ def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, se
     task.seed([seed + b for b in range(episodes)])
     task.reset(np.arange(episodes))
     goals = task.maps[0].goals
+    dxy, dyaw = start_jitter
     for b in range(episodes):
         task.goal[b] = goals[b % len(goals)]
+        task.state.robot.pose[b] += task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw])
         if bounds is not None:
             task.bounds[b] = bounds
+    sim.scan(task.state, task.sim_params, task.scan)
     task.potential[:] = task._potential()
     active = np.ones(episodes, bool)
     result = {k: np.zeros(episodes) for k in ("success", "crash", "stall", "time", "path_length", "return")}

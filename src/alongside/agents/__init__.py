@@ -1,1 +1,26 @@
+"""Learning agents (torch): networks, replay, SAC (thesis v1 / modern v2), Double DQN.
 
+Knows torch, numpy and ``gymnasium.spaces`` only — never ``alongside.sim`` or ``alongside.envs``.
+See docs/agents.md for the algorithms, the config fields and the speed measurements.
+"""
+
+from .dqn import DoubleDQN, DQNConfig, double_dqn_target
+from .networks import MLP, LaserEncoder, ObsLayout
+from .replay import Batch, ReplayBuffer
+from .sac import SAC, SACConfig, squashed_gaussian
+from .schedule import UpdateSchedule
+
+__all__ = [
+    "SAC",
+    "SACConfig",
+    "DoubleDQN",
+    "DQNConfig",
+    "ReplayBuffer",
+    "Batch",
+    "UpdateSchedule",
+    "ObsLayout",
+    "MLP",
+    "LaserEncoder",
+    "double_dqn_target",
+    "squashed_gaussian",
+]

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from .networks import ObsLayout
 
-Seed = int | np.random.Generator
+Seed = int | np.random.Generator | torch.Generator
 
 
 def field(default: Any, help: str) -> Any:  # noqa: A002 - "help" is what argparse calls it
@@ -21,33 +21,26 @@ def field(default: Any, help: str) -> Any:  # noqa: A002 - "help" is what argpar
     return dataclasses.field(default=default, metadata={"help": help})
 
 
-def spawn_torch_generators(
-    seed: Seed, n: int, device: torch.device
-) -> list[torch.Generator]:
-    """``n`` independent torch generators split from one seed (numpy SeedSequence.spawn).
+def split_seed(seed: Seed, n: int) -> list[np.random.SeedSequence]:
+    """``n`` independent seed sequences split from one run seed (numpy SeedSequence.spawn).
 
-    ``seed`` may be an int or a numpy Generator (one int is drawn from it). Separate streams
-    for init, acting and updating keep e.g. an evaluation call from shifting the update noise.
+    ``seed`` may be an int, or a numpy or torch Generator (one int is drawn from it). Separate
+    streams (init, acting, updating, exploring) keep e.g. an evaluation call from shifting the
+    update noise.
     """
     if isinstance(seed, np.random.Generator):
         seed = int(seed.integers(0, 2**63))
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(
-            f"seed must be an int or a numpy.random.Generator, got {type(seed).__name__}"
-        )
-    gens = []
-    for child in np.random.SeedSequence(int(seed)).spawn(n):
-        g = torch.Generator(device=device)
-        g.manual_seed(int(child.generate_state(1, np.uint64)[0]))
-        gens.append(g)
-    return gens
+    elif isinstance(seed, torch.Generator):
+        seed = int(torch.randint(0, 2**62, (), generator=seed))
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0 or a numpy/torch Generator, got {seed!r}")
+    return np.random.SeedSequence(int(seed)).spawn(n)
 
 
-def numpy_generator(seed: Seed, key: int) -> np.random.Generator:
-    """A numpy generator for stream ``key`` split from ``seed`` (for ε-greedy draws)."""
-    if isinstance(seed, np.random.Generator):
-        return np.random.default_rng(seed.integers(0, 2**63))
-    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(key,)))
+def torch_generator(ss: np.random.SeedSequence, device: torch.device) -> torch.Generator:
+    g = torch.Generator(device=device)
+    g.manual_seed(int(ss.generate_state(1, np.uint64)[0]))
+    return g
 
 
 def check_obs_space(obs_space: Any, layout: ObsLayout | None, who: str) -> ObsLayout:
@@ -76,7 +69,7 @@ def _cpu_has_fast_bf16() -> bool:
 
 
 def resolve_matmul_dtype(name: str, device: torch.device) -> torch.dtype | None:
-    """Config string → dtype of the wide first-layer matmul (None: plain float32)."""
+    """Config string → dtype of the first- and hidden-layer matmuls (None: plain float32)."""
     if name == "float32":
         return None
     if name == "bfloat16":
@@ -85,9 +78,66 @@ def resolve_matmul_dtype(name: str, device: torch.device) -> torch.dtype | None:
     return torch.bfloat16 if device.type == "cpu" and _cpu_has_fast_bf16() else None
 
 
-def adam(params: list[torch.Tensor], lr: float, device: torch.device) -> torch.optim.Adam:
-    """Adam (thesis Table 3.1) with the fused kernel: one call updates every tensor."""
-    return torch.optim.Adam(params, lr=lr, fused=device.type in ("cpu", "cuda"))
+class Adam:
+    """Adam (Kingma & Ba 2015; thesis Table 3.1) over a fixed list of tensors.
+
+    The arithmetic of ``torch.optim.Adam(fused=True)`` (tests pin it bit for bit): one fused
+    kernel call per step. It takes the gradients as a list (from ``torch.autograd.grad``), so
+    no ``.grad`` attribute is written or zeroed, and it skips ``torch.optim``'s per-call
+    Python machinery (hooks, grouping, profiling): ~0.1 ms per call saved (docs/agents.md).
+    Falls back to the same formula in plain tensor ops where the fused kernel is missing.
+    """
+
+    def __init__(
+        self, params: list[torch.Tensor], lr: float, betas: tuple[float, float] = (0.9, 0.999),
+        eps: float = 1e-8,
+    ) -> None:  # fmt: skip
+        self.params = list(params)
+        self.lr, self.betas, self.eps = float(lr), betas, float(eps)
+        self.exp_avg = [torch.zeros_like(p) for p in self.params]
+        self.exp_avg_sq = [torch.zeros_like(p) for p in self.params]
+        device = self.params[0].device
+        # One step counter for all tensors (float32 scalar, as the fused kernel expects).
+        self.step_count = torch.zeros((), dtype=torch.float32, device=device)
+        self._fused = hasattr(torch, "_fused_adam_") and device.type in ("cpu", "cuda")
+
+    @torch.no_grad()
+    def step(self, grads: list[torch.Tensor] | tuple[torch.Tensor, ...]) -> None:
+        """θ ← θ − lr · m̂ / (√v̂ + ε), with ``grads`` in the order of ``params``."""
+        self.step_count.add_(1)
+        b1, b2 = self.betas
+        if self._fused:
+            torch._fused_adam_(
+                self.params, list(grads), self.exp_avg, self.exp_avg_sq, [],
+                [self.step_count] * len(self.params), lr=self.lr, beta1=b1, beta2=b2,
+                weight_decay=0.0, eps=self.eps, amsgrad=False, maximize=False,
+            )  # fmt: skip
+            return
+        t = float(self.step_count)
+        bc1, bc2 = 1 - b1**t, 1 - b2**t
+        for p, g, m, v in zip(self.params, grads, self.exp_avg, self.exp_avg_sq):
+            m.lerp_(g, 1 - b1)
+            v.mul_(b2).addcmul_(g, g, value=1 - b2)
+            denom = (v.sqrt() / math.sqrt(bc2)).add_(self.eps)
+            p.addcdiv_(m, denom, value=-self.lr / bc1)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "step": self.step_count.clone(),
+            "exp_avg": [m.clone() for m in self.exp_avg],
+            "exp_avg_sq": [v.clone() for v in self.exp_avg_sq],
+        }
+
+    def load_state_dict(self, sd: dict[str, Any]) -> None:
+        if len(sd["exp_avg"]) != len(self.params):
+            raise ValueError(
+                f"Adam.load_state_dict: {len(sd['exp_avg'])} saved tensors, {len(self.params)} "
+                "parameters; the checkpoint belongs to a different network"
+            )
+        with torch.no_grad():
+            self.step_count.copy_(sd["step"])
+            for dst, src in zip(self.exp_avg + self.exp_avg_sq, sd["exp_avg"] + sd["exp_avg_sq"]):
+                dst.copy_(src)
 
 
 def soft_update_(target: list[torch.Tensor], online: list[torch.Tensor], tau: float) -> None:

@@ -6,16 +6,16 @@ remaining state values (thesis §4.2.1.5, Fig. 4.3).
 
 Speed (see docs/agents.md): one :class:`MLP` holds ``members`` independent networks with their
 weights stacked on a leading axis, so SAC's twin Q functions (and their targets) are evaluated by
-one wide matmul on the shared observation followed by batched matmuls (``torch.baddbmm``), not by
-two separate networks. The first layer is split into an observation part and an action part, so a
-caller that needs Q(s, a) for a new action on the same s (the policy loss) can reuse the
-observation part and differentiate only through the small action part.
+one wide matmul on the shared [obs, act] input followed by batched matmuls, not by two separate
+networks; its forward and backward are one autograd node with a hand-written backward that
+computes only the gradients the caller needs.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torch import nn
@@ -23,8 +23,8 @@ from torch.nn import functional as F
 
 __all__ = ["ObsLayout", "LaserEncoder", "MLP"]
 
-# Smallest beam count the two stride-2, kernel-5 convolutions accept (output length >= 1).
-_MIN_BEAMS = 13
+# Smallest beam count the two convolutions accept (output length >= 1).
+_MIN_BEAMS = 20
 
 
 @dataclass(frozen=True)
@@ -68,53 +68,162 @@ def _uniform_(t: torch.Tensor, fan_in: int, generator: torch.Generator) -> None:
         nn.init.uniform_(t, -bound, bound, generator=generator)
 
 
-class _LowPrecisionMatmul(torch.autograd.Function):
-    """``x @ w`` (2-D, or batched 3-D) with both operands rounded to ``dtype`` (bfloat16);
-    result and gradients in float32.
+def _to(t: torch.Tensor, dtype: torch.dtype | None) -> torch.Tensor:
+    return t if dtype is None else t.to(dtype)
 
-    Used for the wide first-layer matmul (e.g. 128 × 667 × 512) and the hidden 256 × 256
-    layers: on CPUs with AMX/AVX512-BF16 these run 2.7–4× faster than in float32 (measured in
-    docs/agents.md), while weights, biases, activations between layers, the output layer,
-    the losses and the optimizer state stay float32 (mixed precision with fp32 master weights).
-    Products accumulate in float32 inside oneDNN; the result is rounded to bf16 (relative
-    error ≤ 2⁻⁹) before it is widened back to float32.
+
+def _up(t: torch.Tensor, dtype: torch.dtype | None, like: torch.Tensor) -> torch.Tensor:
+    """Undo :func:`_to`: back to the weights' dtype after a low-precision matmul."""
+    return t if dtype is None else t.to(like.dtype)
+
+
+_relu_grad = torch.ops.aten.threshold_backward  # grad · 1[x > 0], one fused kernel
+
+
+class _StackedMLPFn(torch.autograd.Function):
+    """Forward and hand-written backward of ``members`` stacked 2-hidden-layer MLPs.
+
+    One autograd node instead of ~15: the backward computes only the gradients the caller
+    needs (``ctx.needs_input_grad``): no weight gradients for frozen critics in the policy loss,
+    no observation gradient in the shared-input layout, only the |A| action columns of the
+    input gradient. Activations are kept contiguous in (n, B, H) so every batched matmul takes
+    the fast path. ``dtype=torch.bfloat16`` runs the first-layer and hidden-layer matmuls in
+    bf16 (fp32 accumulation inside oneDNN) and keeps the first hidden activation in bf16 (its
+    bias + ReLU epilogue too); the second hidden activation, the output layer, the losses and
+    every gradient handed back stay float32 (fp32 master weights, fp32 Adam).
+
+    ``grad_rows=k`` returns two outputs, rows [0, k) (differentiable) and rows [k, B)
+    (marked non-differentiable): one pass serves a batch whose second part is only needed
+    as a constant (SAC's actor on [s; s']), and the backward touches only the first k rows.
+
+    ``w1_lp``, ``b1_lp``, ``w2_lp``: optional ready-made ``dtype`` copies of w1, b1, w2 (see
+    :meth:`MLP.mark_updated`); None casts them here.
+
+    Inputs: x (B, Dx) shared by all members, or (n, B, Dx) one per member (CNN features);
+    act (B, A) or None, appended to every member's input; w1 (Dx+A, n·H) shared / (n, Dx+A, H)
+    per member; b1 (n, 1, H); w2 (n, H, H); b2 (n, 1, H); w3 (n, H, O); b3 (n, 1, O).
+    Output: (n, B, O), or (n, k, O) and (n, B − k, O).
     """
 
     @staticmethod
-    def forward(ctx, x: torch.Tensor, w: torch.Tensor, dtype: torch.dtype) -> torch.Tensor:
-        x_lp, w_lp = x.to(dtype), w.to(dtype)
-        ctx.save_for_backward(x_lp, w_lp)
-        ctx.dtype = dtype
-        return torch.matmul(x_lp, w_lp).float()
+    def forward(  # type: ignore[override]
+        ctx, x, act, w1, b1, w2, b2, w3, b3, dtype, grad_rows, w1_lp, b1_lp, w2_lp
+    ):
+        n, h = w2.shape[0], w2.shape[1]
+        shared = x.dim() == 2
+        b = x.shape[-2]
+        if act is None:
+            xa = _to(x, dtype)
+        elif shared:
+            xa = torch.cat([_to(x, dtype), _to(act, dtype)], dim=1)
+        else:
+            xa = torch.cat([_to(x, dtype), _to(act, dtype).expand(n, *act.shape)], dim=2)
+        if w1_lp is None:
+            w1_lp, b1_lp, w2_lp = _to(w1, dtype), _to(b1, dtype), _to(w2, dtype)
+        z1 = torch.matmul(xa, w1_lp)  # in dtype: the bias + ReLU epilogue stays in it too
+        if shared:  # (B, n·H) → (n, B, H), contiguous for the batched matmuls below
+            z1 = z1.view(b, n, h).transpose(0, 1)
+        h1_lp = torch.relu_(z1 + b1_lp).contiguous()  # h1 itself when dtype is None
+        if dtype is None:
+            h2 = torch.relu_(torch.baddbmm(b2, h1_lp, w2))
+        else:
+            h2 = torch.relu_(_up(torch.bmm(h1_lp, w2_lp), dtype, w2) + b2)
+        if w3.shape[-1] == 1:  # a mat-vec: multiply-and-sum beats baddbmm here
+            out = (h2 * w3.transpose(1, 2)).sum(-1, keepdim=True) + b3
+        else:
+            out = torch.baddbmm(b3, h2, w3)
+        k = b if grad_rows is None else grad_rows
+        xa_k = xa[:k] if shared else xa[:, :k]
+        ctx.save_for_backward(xa_k, w1, h1_lp[:, :k], w2_lp, h2[:, :k], w3)
+        ctx.shared, ctx.dtype, ctx.dx, ctx.b = shared, dtype, x.shape[-1], b
+        if grad_rows is None:
+            return out
+        const = out[:, k:]
+        ctx.mark_non_differentiable(const)
+        return out[:, :k], const
 
     @staticmethod
-    def backward(ctx, grad: torch.Tensor):
-        x_lp, w_lp = ctx.saved_tensors
-        g_lp = grad.to(ctx.dtype)
-        grad_x = grad_w = None
-        if ctx.needs_input_grad[0]:
-            grad_x = torch.matmul(g_lp, w_lp.transpose(-1, -2)).float()
-        if ctx.needs_input_grad[1]:
-            grad_w = torch.matmul(x_lp.transpose(-1, -2), g_lp).float()
-        return grad_x, grad_w, None
+    def backward(ctx, g_out, *_):  # type: ignore[override]
+        xa, w1, h1_lp, w2_lp, h2, w3 = ctx.saved_tensors
+        need_x, need_act, need_w1, need_b1, need_w2, need_b2, need_w3, need_b3 = (
+            ctx.needs_input_grad[:8]
+        )
+        dtype, dx = ctx.dtype, ctx.dx
+        n, k, h = h2.shape
+        g_x = g_act = g_w1 = g_b1 = g_w2 = g_b2 = g_w3 = g_b3 = None
+        # Output layer: out = h2 w3 + b3.
+        if w3.shape[-1] == 1:  # mat-vec / outer products: broadcasts beat bmm here
+            if need_w3:
+                g_w3 = (h2 * g_out).sum(1).unsqueeze(-1)
+            g_h2 = g_out * w3.transpose(1, 2)
+        else:
+            if need_w3:
+                g_w3 = torch.bmm(h2.transpose(1, 2), g_out)
+            g_h2 = torch.bmm(g_out, w3.transpose(1, 2))
+        if need_b3:
+            g_b3 = g_out.sum(1, keepdim=True)
+        g_z2 = _relu_grad(g_h2, h2, 0)
+        # Hidden layer: z2 = h1 w2 + b2.
+        g_z2_lp = _to(g_z2, dtype)
+        if need_w2:
+            g_w2 = _up(torch.bmm(h1_lp.transpose(1, 2), g_z2_lp), dtype, w3)
+        if need_b2:
+            g_b2 = g_z2.sum(1, keepdim=True)
+        if not (need_x or need_act or need_w1 or need_b1):
+            return g_x, g_act, g_w1, g_b1, g_w2, g_b2, g_w3, g_b3, None, None, None, None, None
+        g_h1 = torch.bmm(g_z2_lp, w2_lp.transpose(1, 2))
+        g_z1 = _relu_grad(_up(g_h1, dtype, w3), h1_lp, 0)  # (n, k, H); h1_lp has h1's signs
+        if need_b1:
+            g_b1 = g_z1.sum(1, keepdim=True)
+        # First layer: z1 = [x, act] w1 + b1.
+        if ctx.shared:
+            g_z1 = g_z1.transpose(0, 1).reshape(k, n * h)  # back to (k, n·H)
+            if need_w1:
+                g_w1 = _up(xa.t() @ _to(g_z1, dtype), dtype, w1)
+            if need_x:
+                g_x = g_z1 @ w1[:dx].t()
+            if need_act:  # only the |A| action rows of w1, not the whole input width
+                g_act = g_z1 @ w1[dx:].t()
+        else:
+            if need_w1:
+                g_w1 = _up(torch.bmm(xa.transpose(1, 2), _to(g_z1, dtype)), dtype, w1)
+            if need_x or need_act:
+                g_xa = torch.bmm(g_z1, w1.transpose(1, 2))
+                g_x = g_xa[..., :dx] if need_x else None
+                g_act = g_xa[..., dx:].sum(0) if need_act else None
+        if k < ctx.b:  # rows [k, B) were constants: zero gradient
+            if g_x is not None:
+                g_x = _pad_rows(g_x, ctx.b, dim=0 if ctx.shared else 1)
+            if g_act is not None:
+                g_act = _pad_rows(g_act, ctx.b, dim=0)
+        return g_x, g_act, g_w1, g_b1, g_w2, g_b2, g_w3, g_b3, None, None, None, None, None
 
 
-def _matmul(x: torch.Tensor, w: torch.Tensor, dtype: torch.dtype | None) -> torch.Tensor:
-    """x @ w in float32, or through :class:`_LowPrecisionMatmul` when ``dtype`` is given."""
-    if dtype is None or dtype == w.dtype:
-        return torch.matmul(x, w)
-    return _LowPrecisionMatmul.apply(x, w, dtype)
+def _pad_rows(t: torch.Tensor, rows: int, dim: int) -> torch.Tensor:
+    shape = list(t.shape)
+    shape[dim] = rows - shape[dim]
+    return torch.cat([t, t.new_zeros(shape)], dim=dim)
+
+
+def _conv_len(n: int, kernel: int, stride: int) -> int:
+    return (n - kernel) // stride + 1
 
 
 class LaserEncoder(nn.Module):
     """1D CNN over the laser beams (thesis Fig. 4.3), for ``members`` networks at once.
 
-    conv(1→16, k=5, s=2) → ReLU → conv(16→32, k=5, s=2) → ReLU → adaptive average pool to 16
-    positions → flatten (512) → linear(512→``features``) → ReLU. The members' filters are kept
-    apart with grouped convolutions (``groups=members``), so twin critics cost one conv call.
+    conv(1→8, k=8, s=4) → ReLU → conv(8→16, k=4, s=2) → ReLU → flatten → linear(→``features``)
+    → ReLU. For 662 beams (0.33° apart): 164 then 81 positions, each second-layer unit sees
+    20 beams (6.6°); flatten = 16 × 81 = 1296. The thesis' figure gives no layer sizes; these
+    are chosen for speed (docs/agents.md measures a 16/32-channel, stride-2 variant with
+    adaptive pooling at ~10× the cost). The members' filters stay apart through grouped
+    convolutions (``groups=members``), so twin critics cost one conv call.
 
     Input: laser (B, n_beams) in m. Output: (members, B, features).
     """
+
+    C1, K1, S1 = 8, 8, 4  # conv1 channels, kernel, stride
+    C2, K2, S2 = 16, 4, 2  # conv2
 
     def __init__(
         self, n_beams: int, members: int = 1, features: int = 64, *, generator: torch.Generator
@@ -123,29 +232,29 @@ class LaserEncoder(nn.Module):
         if n_beams < _MIN_BEAMS:
             raise ValueError(f"LaserEncoder needs n_beams >= {_MIN_BEAMS}, got {n_beams}")
         self.n_beams, self.members, self.features = n_beams, members, features
-        m = members
+        m, c1, c2 = members, self.C1, self.C2
+        self.flat = c2 * _conv_len(_conv_len(n_beams, self.K1, self.S1), self.K2, self.S2)
         # Parameters made by hand (not nn.Conv1d) so that no init touches the global torch RNG.
-        self.conv1_w = nn.Parameter(torch.empty(16 * m, 1, 5))
-        self.conv1_b = nn.Parameter(torch.empty(16 * m))
-        self.conv2_w = nn.Parameter(torch.empty(32 * m, 16, 5))
-        self.conv2_b = nn.Parameter(torch.empty(32 * m))
-        self.w = nn.Parameter(torch.empty(m, 32 * 16, features))
+        self.conv1_w = nn.Parameter(torch.empty(c1 * m, 1, self.K1))
+        self.conv1_b = nn.Parameter(torch.empty(c1 * m))
+        self.conv2_w = nn.Parameter(torch.empty(c2 * m, c1, self.K2))
+        self.conv2_b = nn.Parameter(torch.empty(c2 * m))
+        self.w = nn.Parameter(torch.empty(m, self.flat, features))
         self.b = nn.Parameter(torch.empty(m, 1, features))
         for p, fan_in in (
-            (self.conv1_w, 1 * 5), (self.conv1_b, 1 * 5),
-            (self.conv2_w, 16 * 5), (self.conv2_b, 16 * 5),
-            (self.w, 32 * 16), (self.b, 32 * 16),
+            (self.conv1_w, self.K1), (self.conv1_b, self.K1),
+            (self.conv2_w, c1 * self.K2), (self.conv2_b, c1 * self.K2),
+            (self.w, self.flat), (self.b, self.flat),
         ):  # fmt: skip
             _uniform_(p, fan_in, generator)
 
     def forward(self, laser: torch.Tensor) -> torch.Tensor:
         """laser (B, n_beams) → features (members, B, features)."""
-        b = laser.shape[0]
-        x = laser.unsqueeze(1).expand(b, self.members, self.n_beams)
-        m = self.members
-        x = torch.relu(F.conv1d(x, self.conv1_w, self.conv1_b, stride=2, groups=m))
-        x = torch.relu(F.conv1d(x, self.conv2_w, self.conv2_b, stride=2, groups=m))
-        x = F.adaptive_avg_pool1d(x, 16).reshape(b, m, 32 * 16).transpose(0, 1)
+        b, m = laser.shape[0], self.members
+        x = laser.unsqueeze(1).expand(b, m, self.n_beams)
+        x = torch.relu(F.conv1d(x, self.conv1_w, self.conv1_b, stride=self.S1, groups=m))
+        x = torch.relu(F.conv1d(x, self.conv2_w, self.conv2_b, stride=self.S2, groups=m))
+        x = x.reshape(b, m, self.flat).transpose(0, 1)
         return torch.relu(torch.baddbmm(self.b, x, self.w))
 
 
@@ -154,12 +263,10 @@ class MLP(nn.Module):
 
     Each member is Linear → ReLU → Linear → ReLU → Linear with two hidden layers of width
     ``hidden`` (thesis Fig. 3.6). With ``layout.laser > 0`` each member first encodes the beams
-    with its own :class:`LaserEncoder` and reads [features, extras] (thesis Fig. 4.3).
+    with its own :class:`LaserEncoder` and reads [features, extras, act] (thesis Fig. 4.3).
+    Weights are stacked on a leading member axis and evaluated by :class:`_StackedMLPFn`.
 
     Shapes: obs (B, layout.obs_dim), act (B, act_dim) → (members, B, out_dim).
-
-    The first layer is ``obs_part(obs) + act @ w_act + b1``; :meth:`obs_part` is exposed so that
-    callers can evaluate it once and reuse it (see :meth:`from_obs_part`).
     """
 
     def __init__(
@@ -181,73 +288,83 @@ class MLP(nn.Module):
             self.encoder: LaserEncoder | None = LaserEncoder(
                 layout.laser, members, laser_features, generator=generator
             )
-            obs_in = laser_features + layout.extra
-            # Member-specific input (each member has its own CNN features): (n, in, H).
-            self.w_obs = nn.Parameter(torch.empty(n, obs_in, h))
+            fan_in = laser_features + layout.extra + act_dim
+            # Member-specific inputs (each member has its own CNN features): (n, in, H).
+            self.w1 = nn.Parameter(torch.empty(n, fan_in, h))
         else:
             self.encoder = None
-            obs_in = layout.obs_dim
+            fan_in = layout.obs_dim + act_dim
             # Shared input: all members' first layers as one (in, n·H) matrix, one wide matmul.
-            self.w_obs = nn.Parameter(torch.empty(obs_in, n * h))
-        fan_in = obs_in + act_dim
-        self.w_act = nn.Parameter(torch.empty(act_dim, n * h)) if act_dim else None
+            self.w1 = nn.Parameter(torch.empty(fan_in, n * h))
         self.b1 = nn.Parameter(torch.empty(n, 1, h))
         self.w2 = nn.Parameter(torch.empty(n, h, h))
         self.b2 = nn.Parameter(torch.empty(n, 1, h))
         self.w3 = nn.Parameter(torch.empty(n, h, out_dim))
         self.b3 = nn.Parameter(torch.empty(n, 1, out_dim))
-        for p in (self.w_obs, self.w_act, self.b1):
-            if p is not None:
-                _uniform_(p, fan_in, generator)
+        for p in (self.w1, self.b1):
+            _uniform_(p, fan_in, generator)
         for p in (self.w2, self.b2, self.w3, self.b3):
             _uniform_(p, h, generator)
+        # Plain dict, not module attributes: nn.Module.__setattr__ is slow on a hot path.
+        self._lp: dict[str, Any] = {"epoch": 0, "key": None, "weights": None}
 
-    def obs_part(self, obs: torch.Tensor, matmul_dtype: torch.dtype | None = None) -> torch.Tensor:
-        """Observation contribution to the first pre-activation: (B, obs_dim) → (members, B, H).
+    def mark_updated(self) -> None:
+        """Tell the network its weights changed (optimizer step, Polyak average, load).
 
-        ``matmul_dtype=torch.bfloat16`` runs the (B × obs_dim × members·H) matmul in bfloat16
-        (float32 result); None keeps float32. The CNN layout's convolutions stay float32.
+        Low-precision copies of w1, b1 and w2 are cached between such calls: the critic's
+        copies made for the policy loss of one update serve the critic loss of the next one.
+        (Fused Adam writes in place without bumping ``Tensor._version``, hence this explicit
+        call; the version is checked too, for any other in-place edit.)
         """
-        n, h = self.members, self.hidden
-        if self.encoder is None:
-            return _matmul(obs, self.w_obs, matmul_dtype).view(-1, n, h).transpose(0, 1)
-        feats = self.encoder(obs[:, : self.layout.laser])  # (n, B, F)
-        extra = obs[:, self.layout.laser :]
-        z = torch.cat([feats, extra.unsqueeze(0).expand(n, *extra.shape)], dim=-1)
-        return _matmul(z, self.w_obs, matmul_dtype)
+        self._lp["epoch"] += 1
+        self._lp["key"] = self._lp["weights"] = None
 
-    def from_obs_part(
-        self,
-        pre_obs: torch.Tensor,
-        act: torch.Tensor | None = None,
-        *,
-        frozen: bool = False,
-        matmul_dtype: torch.dtype | None = None,
-    ) -> torch.Tensor:
-        """Finish the forward pass from :meth:`obs_part`'s output: → (members, B, out_dim).
-
-        ``frozen=True`` uses detached weights: gradients flow to ``act`` (and ``pre_obs``) only,
-        which is what the policy loss needs from the critics (no wasted weight gradients).
-        ``matmul_dtype`` applies to the hidden H × H layer; the output layer stays float32.
-        """
-
-        def p(t: torch.Tensor) -> torch.Tensor:
-            return t.detach() if frozen else t
-
-        x = pre_obs + p(self.b1)
-        if act is not None:
-            n, h = self.members, self.hidden
-            x = x + (act @ p(self.w_act)).view(-1, n, h).transpose(0, 1)
-        x = torch.relu(x)
-        x = torch.relu(_matmul(x, p(self.w2), matmul_dtype) + p(self.b2))
-        return torch.baddbmm(p(self.b3), x, p(self.w3))
+    def _low_precision_weights(self, dtype: torch.dtype) -> tuple[torch.Tensor, ...]:
+        lp = self._lp
+        key = (dtype, lp["epoch"], self.w1._version, self.b1._version, self.w2._version)
+        if lp["key"] != key:
+            with torch.no_grad():
+                lp["weights"] = (self.w1.to(dtype), self.b1.to(dtype), self.w2.to(dtype))
+            lp["key"] = key
+        return lp["weights"]
 
     def forward(
         self,
         obs: torch.Tensor,
         act: torch.Tensor | None = None,
+        *,
+        frozen: bool = False,
         matmul_dtype: torch.dtype | None = None,
-    ) -> torch.Tensor:
-        """obs (B, obs_dim), act (B, act_dim) or None → (members, B, out_dim)."""
-        pre_obs = self.obs_part(obs, matmul_dtype)
-        return self.from_obs_part(pre_obs, act, matmul_dtype=matmul_dtype)
+        grad_rows: int | None = None,
+    ) -> Any:
+        """obs (B, obs_dim), act (B, act_dim) or None → (members, B, out_dim).
+
+        ``frozen=True`` treats the weights as constants: gradients flow to ``act`` only, which
+        is what the policy loss needs from the critics (no wasted weight gradients).
+        ``matmul_dtype=torch.bfloat16`` runs the first and hidden matmuls in bf16 (see
+        :class:`_StackedMLPFn`); None keeps float32. The CNN's convolutions stay float32.
+        ``grad_rows=k`` returns ``(out[:, :k], out[:, k:])`` where only the first part is
+        differentiable (one pass for a batch whose tail is needed as a constant).
+        """
+        if self.act_dim and (act is None or act.shape[-1] != self.act_dim):
+            raise ValueError(f"MLP expects act of shape (B, {self.act_dim})")
+        if self.encoder is None:
+            x = obs
+        else:
+            laser = obs[:, : self.layout.laser]
+            grad = torch.is_grad_enabled() and not frozen
+            if grad and grad_rows is not None:  # no encoder backward through constant rows
+                with torch.no_grad():
+                    tail = self.encoder(laser[grad_rows:])
+                feats = torch.cat([self.encoder(laser[:grad_rows]), tail], dim=1)
+            else:
+                with torch.set_grad_enabled(grad):
+                    feats = self.encoder(laser)  # (n, B, F)
+            extra = obs[:, self.layout.laser :]
+            x = torch.cat([feats, extra.unsqueeze(0).expand(self.members, *extra.shape)], dim=-1)
+        weights = (self.w1, self.b1, self.w2, self.b2, self.w3, self.b3)
+        if frozen:
+            weights = tuple(w.detach() for w in weights)
+        act = act if self.act_dim else None
+        lp = (None,) * 3 if matmul_dtype is None else self._low_precision_weights(matmul_dtype)
+        return _StackedMLPFn.apply(x, act, *weights, matmul_dtype, grad_rows, *lp)

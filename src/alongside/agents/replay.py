@@ -147,8 +147,11 @@ class ReplayBuffer:
             raise ValueError(f"ReplayBuffer.sample: batch_size must be >= 1, got {batch_size}")
         idx = self.rng.integers(0, self.size, size=batch_size)
 
+        on_cpu = self.device.type == "cpu"
+
         def t(a: np.ndarray) -> torch.Tensor:
-            return torch.from_numpy(a[idx]).to(self.device)
+            x = torch.from_numpy(a[idx])
+            return x if on_cpu else x.to(self.device)
 
         return Batch(
             t(self.obs), t(self.act), t(self.rew), t(self.next_obs),

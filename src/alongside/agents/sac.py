@@ -28,8 +28,8 @@ import torch
 from gymnasium import spaces
 
 from ._common import (
+    Adam,
     Seed,
-    adam,
     as_obs_tensor,
     check_config_fields,
     check_obs_space,
@@ -38,7 +38,8 @@ from ._common import (
     is_pos_int,
     resolve_matmul_dtype,
     soft_update_,
-    spawn_torch_generators,
+    split_seed,
+    torch_generator,
 )
 from .networks import MLP, ObsLayout
 from .replay import Batch
@@ -64,34 +65,37 @@ LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 class SACConfig:
     """SAC hyperparameters; defaults from thesis Table 3.1 (Adam for all networks)."""
 
-    variant: str = field("v1", "'v1': thesis SAC with V net, fixed α (2018); 'v2': twin target Q, auto α (2019)")
+    variant: str = field("v1", "'v1': thesis SAC (V net, fixed α); 'v2': target Qs, tuned α")
     lr: float = field(3e-4, "Adam learning rate of all networks (Table 3.1)")
     gamma: float = field(0.99, "discount γ (Table 3.1)")
-    tau: float = field(0.01, "soft (Polyak) update coefficient τ of the target networks (Table 3.1)")
+    tau: float = field(0.01, "Polyak coefficient τ of the target networks (Table 3.1)")
     batch_size: int = field(128, "minibatch size of one update (Table 3.1)")
-    buffer_size: int = field(100_000, "replay buffer capacity in transitions (Table 3.1)")
-    hidden: int = field(256, "width of each of the two hidden layers of every network (Fig. 3.6)")
-    alpha: float = field(0.2, "entropy temperature α: fixed in v1 (= 1/reward scale), initial value in v2")
-    target_entropy: float | None = field(None, "v2: target entropy H̄ for α tuning; None → −|A|")
-    laser_features: int = field(64, "output features of the 1D laser CNN (Fig. 4.3), when the layout has a laser")
-    matmul_dtype: str = field("auto", "'auto' | 'float32' | 'bfloat16': dtype of the wide first-layer matmul (auto: bf16 on CPUs with AMX/AVX512-BF16)")
-    compile: bool = field(False, "wrap the update in torch.compile (slow to start; see docs/agents.md)")
+    buffer_size: int = field(100_000, "replay capacity in transitions (Table 3.1)")
+    hidden: int = field(256, "width of both hidden layers of every network (Fig. 3.6)")
+    alpha: float = field(0.2, "temperature α: fixed in v1 (= 1/reward scale), initial in v2")
+    target_entropy: float | None = field(None, "v2: target entropy H̄ of the α tuning; None: −|A|")
+    laser_features: int = field(64, "features out of the 1D laser CNN (Fig. 4.3)")
+    matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
     def __post_init__(self) -> None:
+        def real(x: Any) -> bool:
+            return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
         check_config_fields(self, {
             "variant": (lambda v: v in ("v1", "v2"), "use 'v1' (thesis) or 'v2' (modern)"),
             "lr": (is_pos, "use a finite learning rate > 0, e.g. 3e-4"),
-            "gamma": (lambda g: isinstance(g, (int, float)) and 0.0 <= g <= 1.0, "use 0 <= gamma <= 1, e.g. 0.99"),
-            "tau": (lambda t: is_pos(t) and t <= 1.0, "use 0 < tau <= 1, e.g. 0.01"),
+            "gamma": (lambda g: real(g) and 0 <= g <= 1, "use 0 <= gamma <= 1, e.g. 0.99"),
+            "tau": (lambda t: is_pos(t) and t <= 1, "use 0 < tau <= 1, e.g. 0.01"),
             "batch_size": (is_pos_int, "use an int >= 1, e.g. 128"),
-            "buffer_size": (lambda n: is_pos_int(n) and n >= self.batch_size, "use an int >= batch_size, e.g. 100000"),
+            "buffer_size": (lambda n: is_pos_int(n) and n >= self.batch_size,
+                            "use an int >= batch_size, e.g. 100000"),
             "hidden": (is_pos_int, "use an int >= 1, e.g. 256"),
             "alpha": (is_pos, "use a finite temperature > 0, e.g. 0.2"),
-            "target_entropy": (lambda h: h is None or (isinstance(h, (int, float)) and math.isfinite(h)), "use None (→ −|A|) or a finite float"),
+            "target_entropy": (lambda h: h is None or real(h), "use None (→ −|A|) or a float"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
-            "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"), "use 'auto', 'float32' or 'bfloat16'"),
-            "compile": (lambda c: isinstance(c, bool), "use True or False"),
+            "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
+                             "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
         })  # fmt: skip
 
@@ -100,22 +104,46 @@ class SACConfig:
 def squashed_gaussian(
     mean: torch.Tensor, log_std: torch.Tensor, noise: torch.Tensor | None
 ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Reparameterised tanh-Gaussian sample a = tanh(μ + σ ε) and its log-density.
+    """Reparameterised tanh-Gaussian sample a = tanh(u), u = μ + σ ε, and its log-density.
 
     Shapes: mean, log_std, noise (B, A) → action (B, A) in (−1, 1), log π(a|s) (B,) in nats.
-    ``noise=None`` gives the deterministic action tanh(μ) (log-prob of ε = 0).
+    ``noise=None`` gives the deterministic action tanh(μ) (and the log-density at ε = 0).
 
     Change of variables (Haarnoja et al. 2018, Appendix C, Eq. 21):
     log π(a|s) = log N(u; μ, σ) − Σ_i log(1 − tanh²(u_i)), with the stable form
     log(1 − tanh² u) = 2 (log 2 − u − softplus(−2u)).
+    Differentiable in mean and log_std (one fused autograd node, :class:`_SquashedGaussianFn`).
     """
     if noise is None:
         noise = torch.zeros_like(mean)
-    u = mean + log_std.exp() * noise
-    # log N(u; μ, σ) with (u − μ)/σ = ε.
-    log_normal = (-0.5 * noise.square() - log_std).sum(-1) - 0.5 * math.log(2 * math.pi) * mean.shape[-1]
-    log_det = (2.0 * (math.log(2.0) - u - torch.nn.functional.softplus(-2.0 * u))).sum(-1)
-    return torch.tanh(u), log_normal - log_det
+    return _SquashedGaussianFn.apply(mean, log_std, noise)
+
+
+class _SquashedGaussianFn(torch.autograd.Function):
+    """Forward and hand-derived backward of :func:`squashed_gaussian` (one node, not ~15).
+
+    With ε fixed: ∂a/∂u = 1 − a², ∂log π/∂u = 2 tanh u = 2a (derivative of −log(1 − tanh² u)),
+    ∂log π/∂log σ = −1 directly, and ∂u/∂μ = 1, ∂u/∂log σ = σ ε.
+    """
+
+    @staticmethod
+    def forward(ctx, mean, log_std, noise):  # type: ignore[override]
+        sigma_eps = log_std.exp() * noise
+        u = mean + sigma_eps
+        a = torch.tanh(u)
+        # log N(u; μ, σ) with (u − μ)/σ = ε, minus log|det ∂a/∂u|, summed over action dims.
+        const = mean.shape[-1] * (0.5 * math.log(2 * math.pi) + 2.0 * math.log(2.0))
+        softplus = torch.nn.functional.softplus(-2.0 * u)
+        log_p = (2.0 * (u + softplus) - 0.5 * noise.square() - log_std).sum(-1) - const
+        ctx.save_for_backward(a, sigma_eps)
+        return a, log_p
+
+    @staticmethod
+    def backward(ctx, g_a, g_logp):  # type: ignore[override]
+        a, sigma_eps = ctx.saved_tensors
+        g_logp = g_logp.unsqueeze(-1)
+        g_u = g_a * (1.0 - a.square()) + 2.0 * g_logp * a
+        return g_u, g_u * sigma_eps - g_logp, None
 
 
 def soft_q_target_v1(
@@ -137,7 +165,8 @@ def soft_q_target_v2(
     gamma: float,
 ) -> torch.Tensor:
     """y = r + γ (1 − terminated) (min_i Q̄_i(s', a') − α log π(a'|s')),  a' ~ π(·|s')
-    (Haarnoja 2019, Eq. 3 with the soft value of Eq. 3's V written out; twin-min per §6).
+    (Haarnoja 2019: the target of J_Q, Eq. 5, with the soft value V of Eq. 3 written out and
+    the minimum over the two target Q functions of the paper's practical algorithm).
 
     All (B,). Truncation still bootstraps.
     """
@@ -180,8 +209,8 @@ class SAC:
         act_space: ``Box`` of shape (A,) with bounds [−1, 1].
         config: :class:`SACConfig`.
         layout: how the observation splits into laser beams and extras; None → plain MLP.
-        seed: int or numpy Generator; network init, acting noise and update noise each get a
-            torch.Generator split from it (the global torch RNG is never used).
+        seed: int, or a numpy or torch Generator; network init, acting noise and update noise
+            each get a torch.Generator split from it (the global torch RNG is never used).
     """
 
     def __init__(
@@ -210,7 +239,9 @@ class SAC:
         self.target_entropy = (
             float(-self.act_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
         )
-        g_init, self._gen_act, self._gen_update = spawn_torch_generators(seed, 3, self.device)
+        g_init, self._gen_act, self._gen_update = (
+            torch_generator(ss, self.device) for ss in split_seed(seed, 3)
+        )
 
         def mlp(out_dim: int, act_dim: int = 0, members: int = 1) -> MLP:
             return MLP(
@@ -222,31 +253,47 @@ class SAC:
         self.actor = mlp(2 * self.act_dim)
         # Twin soft Q functions as one stacked module (2 members, one batched pass).
         self.critic = mlp(1, self.act_dim, members=2)
-        self.actor_opt = adam(list(self.actor.parameters()), cfg.lr, self.device)
-        self.critic_opt = adam(list(self.critic.parameters()), cfg.lr, self.device)
+        # One Adam per update phase (one fused kernel call): v1 steps V and both Q together,
+        # v2 steps π and log α together. Adam is per-parameter, so this equals one optimizer
+        # per network (see the order notes in _update_v*).
         if cfg.variant == "v1":
             self.value = mlp(1)
             self.value_target = _frozen_copy(self.value)
-            self.value_opt = adam(list(self.value.parameters()), cfg.lr, self.device)
             self.log_alpha = torch.tensor(math.log(cfg.alpha), device=self.device)
+            self._critic_params = [*self.value.parameters(), *self.critic.parameters()]
+            self._actor_params = list(self.actor.parameters())
         else:
             self.critic_target = _frozen_copy(self.critic)
             self.log_alpha = torch.tensor(
                 math.log(cfg.alpha), device=self.device, requires_grad=True
             )
-            self.alpha_opt = adam([self.log_alpha], cfg.lr, self.device)
+            self._critic_params = list(self.critic.parameters())
+            self._actor_params = [*self.actor.parameters(), self.log_alpha]
+        self.critic_opt = Adam(self._critic_params, cfg.lr)
+        self.actor_opt = Adam(self._actor_params, cfg.lr)
         self.updates = 0
+        # (torch.compile was measured slower here and is not offered: docs/agents.md.)
         self._update_fn = self._update_v1 if cfg.variant == "v1" else self._update_v2
-        if cfg.compile:
-            self._update_fn = torch.compile(self._update_fn)
 
     # ---------------------------------------------------------------------------- acting
     def _policy(
-        self, obs: torch.Tensor, matmul_dtype: torch.dtype | None = None
+        self, obs: torch.Tensor, dtype: torch.dtype | None = None, grad_rows: int | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """obs (B, obs_dim) → μ (B, A), log σ (B, A) clamped to [LOG_STD_MIN, LOG_STD_MAX]."""
-        mean, log_std = self.actor(obs, matmul_dtype=matmul_dtype)[0].chunk(2, dim=-1)
+        """obs (B, obs_dim) → μ (B, A), log σ (B, A) clamped to [LOG_STD_MIN, LOG_STD_MAX].
+
+        ``grad_rows=k``: only rows [0, k) are differentiable (see :meth:`MLP.forward`)."""
+        out = self.actor(obs, matmul_dtype=dtype, grad_rows=grad_rows)
+        if grad_rows is not None:
+            out = torch.cat(out, dim=1)
+        mean, log_std = out[0].chunk(2, dim=-1)
         return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
+
+    def _obs_for_mlp(self, obs: torch.Tensor) -> torch.Tensor:
+        """Cast observations once per update to the matmul dtype (plain-MLP layout only; the
+        CNN reads float32), instead of once per network pass."""
+        if self._mm_dtype is None or self.layout.laser > 0:
+            return obs
+        return obs.to(self._mm_dtype)
 
     def _noise(self, like: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         return torch.randn(like.shape, generator=generator, device=self.device)
@@ -283,40 +330,38 @@ class SAC:
         cfg, dt = self.config, self._mm_dtype
         alpha = self.log_alpha.exp()  # fixed in v1 (= 1/reward scale)
         with torch.no_grad():
-            v_next = self.value_target(b.next_obs, matmul_dtype=dt)[0, :, 0]
+            v_next = self.value_target(self._obs_for_mlp(b.next_obs), matmul_dtype=dt)[0, :, 0]
             q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
         # ã ~ π(·|s), reparameterised; reused by the V target (detached) and the policy loss.
-        mean, log_std = self._policy(b.obs, dt)
+        n = b.obs.shape[0]
+        obs = self._obs_for_mlp(b.obs)
+        mean, log_std = self._policy(obs, dt)
         a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
-        pre_q = self.critic.obs_part(b.obs, dt)  # θ before its step, shared by both uses
-        q = self.critic.from_obs_part(pre_q, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
+        # One critic pass (θ before its step) over [(s, a); (s, ã)]: rows [0, B) for J_Q with
+        # gradient, rows [B, 2B) as constants for the V target.
+        q, q_pi = self.critic(
+            torch.cat([obs, obs]), torch.cat([b.act, a_pi.detach()]), matmul_dtype=dt, grad_rows=n
+        )
+        q = q[..., 0]  # (2, B)
         with torch.no_grad():
-            q_pi = self.critic.from_obs_part(pre_q.detach(), a_pi.detach(), matmul_dtype=dt)[
-                ..., 0
-            ].min(0).values
-            v_hat = soft_value_target(q_pi, logp.detach(), alpha)
-        v = self.value(b.obs, matmul_dtype=dt)[0, :, 0]
+            v_hat = soft_value_target(q_pi[..., 0].min(0).values, logp.detach(), alpha)
+        v = self.value(obs, matmul_dtype=dt)[0, :, 0]
         loss_v = 0.5 * (v - v_hat).square().mean()  # J_V(ψ), 2018 Eq. 5
         loss_q = critic_loss(q, q_hat)  # J_Q(θ), 2018 Eq. 7
         # 1) V and 2) both Q. J_V uses Q_θ before its step and J_Q uses V_ψ̄, not V_ψ, so the
-        # thesis' sequential order is exactly one backward of the sum and two optimizer steps.
-        self.value_opt.zero_grad(set_to_none=True)
-        self.critic_opt.zero_grad(set_to_none=True)
-        (loss_v + loss_q).backward()
-        self.value_opt.step()
-        self.critic_opt.step()
+        # thesis' sequential order is exactly one backward of the sum and one Adam step over
+        # V's and both Q's parameters.
+        self.critic_opt.step(torch.autograd.grad(loss_v + loss_q, self._critic_params))
+        self.value.mark_updated()
+        self.critic.mark_updated()
         # 3) π against the *updated* Q (thesis order); critics frozen: no weight gradients.
-        with torch.no_grad():
-            pre_q_new = self.critic.obs_part(b.obs, dt)
-        q_pi_new = self.critic.from_obs_part(pre_q_new, a_pi, frozen=True, matmul_dtype=dt)[
-            ..., 0
-        ].min(0).values
+        q_pi_new = self.critic(obs, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi_new, logp, alpha)
-        self.actor_opt.zero_grad(set_to_none=True)
-        loss_pi.backward()
-        self.actor_opt.step()
+        self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
+        self.actor.mark_updated()
         # 4) target V: ψ̄ ← τ ψ + (1 − τ) ψ̄.
         soft_update_(list(self.value_target.parameters()), list(self.value.parameters()), cfg.tau)
+        self.value_target.mark_updated()
         return {
             "loss_v": loss_v.detach(), "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
             "alpha": alpha.detach(), "entropy": -logp.detach().mean(), "q": q.detach().mean(),
@@ -325,35 +370,33 @@ class SAC:
     def _update_v2(self, b: Batch) -> dict[str, torch.Tensor]:
         cfg, dt = self.config, self._mm_dtype
         alpha = self.log_alpha.detach().exp()
+        n = b.obs.shape[0]
+        obs_all = self._obs_for_mlp(torch.cat([b.obs, b.next_obs]))
+        obs, next_obs = obs_all[:n], obs_all[n:]
+        # π's parameters do not change before step 2, so one actor pass over [s; s'] gives both
+        # ã ~ π(·|s) (policy loss, with gradient) and a' ~ π(·|s') (critic target, detached).
+        mean, log_std = self._policy(obs_all, dt, grad_rows=n)
+        a_all, logp_all = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
+        a_pi, logp = a_all[:n], logp_all[:n]
         # 1) both Q towards y = r + γ(1 − d)(min Q̄(s', a') − α log π(a'|s')).
         with torch.no_grad():
-            mean2, log_std2 = self._policy(b.next_obs, dt)
-            a2, logp2 = squashed_gaussian(mean2, log_std2, self._noise(mean2, self._gen_update))
-            q_next = self.critic_target(b.next_obs, a2, matmul_dtype=dt)[..., 0].min(0).values
+            a2, logp2 = a_all[n:], logp_all[n:]
+            q_next = self.critic_target(next_obs, a2, matmul_dtype=dt)[..., 0].min(0).values
             y = soft_q_target_v2(b.rew, b.terminated, q_next, logp2, alpha, cfg.gamma)
-        q = self.critic(b.obs, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
+        q = self.critic(obs, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
         loss_q = critic_loss(q, y)
-        self.critic_opt.zero_grad(set_to_none=True)
-        loss_q.backward()
-        self.critic_opt.step()
+        self.critic_opt.step(torch.autograd.grad(loss_q, self._critic_params))
+        self.critic.mark_updated()
         # 2) π against the updated Q (critics frozen), and α towards the target entropy. The
         # two losses share no parameters (α enters J_π detached), so one backward serves both.
-        mean, log_std = self._policy(b.obs, dt)
-        a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
-        with torch.no_grad():
-            pre_q = self.critic.obs_part(b.obs, dt)
-        q_pi = self.critic.from_obs_part(pre_q, a_pi, frozen=True, matmul_dtype=dt)[
-            ..., 0
-        ].min(0).values
+        q_pi = self.critic(obs, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi, logp, alpha)
         loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
-        self.actor_opt.zero_grad(set_to_none=True)
-        self.alpha_opt.zero_grad(set_to_none=True)
-        (loss_pi + loss_alpha).backward()
-        self.actor_opt.step()
-        self.alpha_opt.step()
+        self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
+        self.actor.mark_updated()
         # 3) target Qs: θ̄ ← τ θ + (1 − τ) θ̄.
-        soft_update_(list(self.critic_target.parameters()), list(self.critic.parameters()), cfg.tau)
+        soft_update_(list(self.critic_target.parameters()), self._critic_params, cfg.tau)
+        self.critic_target.mark_updated()
         return {
             "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
             "loss_alpha": loss_alpha.detach(), "alpha": alpha, "entropy": -logp.detach().mean(),
@@ -367,10 +410,8 @@ class SAC:
                     "value_target": self.value_target}  # fmt: skip
         return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target}
 
-    def _optimizers(self) -> dict[str, torch.optim.Optimizer]:
-        if self.config.variant == "v1":
-            return {"actor": self.actor_opt, "critic": self.critic_opt, "value": self.value_opt}
-        return {"actor": self.actor_opt, "critic": self.critic_opt, "alpha": self.alpha_opt}
+    def _optimizers(self) -> dict[str, Adam]:
+        return {"actor": self.actor_opt, "critic": self.critic_opt}
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to resume training exactly: networks, targets, optimizers, α,
@@ -403,6 +444,7 @@ class SAC:
             )
         for k, m in self._modules().items():
             m.load_state_dict(sd["nets"][k])
+            m.mark_updated()
         for k, o in self._optimizers().items():
             o.load_state_dict(sd["optimizers"][k])
         with torch.no_grad():

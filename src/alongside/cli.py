@@ -16,7 +16,10 @@ def _bench(args: argparse.Namespace) -> int:
         from alongside.experiments.bench_env import run
     else:
         from alongside.experiments.bench_learn import run
-    result = run(quick=args.quick, threads=args.threads)
+    # The learner is fastest with one torch thread here (docs/agents.md); sim and env rows add
+    # a multi-threaded row of their own.
+    threads = args.threads if args.threads is not None or args.what != "learn" else 1
+    result = run(quick=args.quick, threads=threads)
     if args.json:
         print(json.dumps(result))
     else:
@@ -100,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("what", choices=["sim", "env", "learn"], help="sim: laser and physics; env: env steps; learn: SAC updates")
     p.add_argument("--json", action="store_true", help="compact one-line JSON (default: indented)")
     p.add_argument("--quick", action="store_true", help="short measurement (sim, env: < 30 s; learn: < 60 s)")
-    p.add_argument("--threads", type=int, default=None, help="threads for the multi-threaded rows (default: all cores)")
+    p.add_argument("--threads", type=int, default=None, help="sim/env: threads of the multi-threaded rows (default: all cores); learn: torch threads (default: 1)")
     p.set_defaults(func=_bench)
 
     from alongside.experiments.config import AttendTrainConfig, add_config_arguments

@@ -15,7 +15,7 @@ from typing import Any
 from alongside.envs.navigation import SPEEDS
 from alongside.sim import STEP_MODES
 
-__all__ = ["NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
+__all__ = ["LearnerConfig", "NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
 
 
 def field(default: Any, doc: str):
@@ -24,18 +24,9 @@ def field(default: Any, doc: str):
 
 
 @dataclass(frozen=True)
-class NavTrainConfig:
-    """Training SAC on the navigation task (thesis ch. 3)."""
+class LearnerConfig:
+    """The learner and loop fields every training config shares (SAC defaults: Table 3.1)."""
 
-    map: str = field("nav-train", "training map (name or YAML path)")
-    eval_map: str = field("nav-val", "map of the periodic evaluation episodes")
-    speed: str = field("A", "speed setting A–D (start of VIS when --to is set)")
-    to: str | None = field(None, "VIS target speed A–D; none: fixed speed")
-    vis_episodes: int | None = field(None, "episodes over which VIS grows the bounds; none: --episodes")
-    step: str = field("stc", "step procedure: stc | odometry | fixed")
-    reward: str = field("progress", "navigation reward: progress | literal")
-    max_steps: int = field(500, "steps per episode (N)")
-    episodes: int = field(10_000, "training episodes")
     time_limit: float | None = field(None, "stop after this many wall-clock seconds (none: no limit)")
     algo: str = field("sac-v2", "sac-v1 (thesis: V net, fixed α) | sac-v2 (twin target Q, auto α)")
     hidden: int = field(256, "width of the two hidden layers of every network")
@@ -50,12 +41,27 @@ class NavTrainConfig:
     update_every: int = field(1, "schedule 'steps': vector steps between update rounds")
     utd: float = field(0.25, "schedule 'steps': gradient updates per collected transition")
     learning_starts: int = field(2_000, "transitions collected with uniform random actions before learning")
+    checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
+    threads: int | None = field(1, "torch and numba threads; 1 is fastest for these network sizes (docs/agents.md); none: all cores")
+    seed: int = field(0, "run seed: envs, networks, replay and exploration draw from it")
+
+
+@dataclass(frozen=True)
+class NavTrainConfig(LearnerConfig):
+    """Training SAC on the navigation task (thesis ch. 3)."""
+
+    map: str = field("nav-train", "training map (name or YAML path)")
+    eval_map: str = field("nav-val", "map of the periodic evaluation episodes")
+    speed: str = field("A", "speed setting A–D (start of VIS when --to is set)")
+    to: str | None = field(None, "VIS target speed A–D; none: fixed speed")
+    vis_episodes: int | None = field(None, "episodes over which VIS grows the bounds; none: --episodes")
+    step: str = field("stc", "step procedure: stc | odometry | fixed")
+    reward: str = field("progress", "navigation reward: progress | literal")
+    max_steps: int = field(500, "steps per episode (N)")
+    episodes: int = field(10_000, "training episodes")
     eval_every: int = field(500, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(30, "deterministic episodes per evaluation round")
-    checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
     stop_on_stall: bool = field(True, "end the run when an action stalls (openai_ros' failure), as the thesis did")
-    threads: int | None = field(None, "torch and numba threads (none: all cores)")
-    seed: int = field(0, "run seed: envs, networks, replay and exploration draw from it")
 
     def __post_init__(self) -> None:
         for name in ("speed", "to"):
@@ -70,7 +76,7 @@ class NavTrainConfig:
 
 
 @dataclass(frozen=True)
-class AttendTrainConfig:
+class AttendTrainConfig(LearnerConfig):
     """Training the laser-CNN SAC on the attending task (thesis ch. 4)."""
 
     map: str = field("attend", "attending map (name or YAML path)")
@@ -78,26 +84,9 @@ class AttendTrainConfig:
     smoothing: str = field("wsas", "action smoothing (Eq. 4.1): wsas | none | fixed")
     max_steps: int = field(1000, "steps per episode (thesis: 1,000)")
     episodes: int = field(5_000, "training episodes (thesis: 5,000); WSAS schedules over them")
-    time_limit: float | None = field(None, "stop after this many wall-clock seconds (none: no limit)")
     net: str = field("cnn", "encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | mlp")
-    algo: str = field("sac-v2", "sac-v1 (thesis: V net, fixed α) | sac-v2 (twin target Q, auto α)")
-    hidden: int = field(256, "width of the two hidden layers of every network")
-    lr: float = field(3e-4, "Adam learning rate (Table 3.1)")
-    gamma: float = field(0.99, "discount (Table 3.1)")
-    tau: float = field(0.01, "soft target update (Table 3.1)")
-    batch_size: int = field(128, "minibatch size (Table 3.1)")
-    buffer_size: int = field(100_000, "replay capacity (Table 3.1)")
-    alpha: float = field(0.2, "entropy temperature (v1: fixed; v2: initial)")
-    num_envs: int = field(8, "worlds stepped together")
-    schedule: str = field("steps", "updates: 'episode' (thesis) | 'steps' (every update_every vector steps)")
-    update_every: int = field(1, "schedule 'steps': vector steps between update rounds")
-    utd: float = field(0.25, "schedule 'steps': gradient updates per collected transition")
-    learning_starts: int = field(2_000, "transitions collected with uniform random actions before learning")
     eval_every: int = field(200, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
-    checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
-    threads: int | None = field(None, "torch and numba threads (none: all cores)")
-    seed: int = field(0, "run seed")
 
     def __post_init__(self) -> None:
         if self.side not in ("left", "right", "both"):
@@ -130,7 +119,7 @@ PRESETS: dict[str, NavTrainConfig] = {
     # The thesis' proposed setting: stc + VIS A→D over 10,000 episodes.
     "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
     # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
-    "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500),
+    "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5),
 }
 
 

@@ -39,8 +39,9 @@ class NavPreset:
 
 
 PRESETS = {
-    # ≤ 30 min for the whole table on 2 cores (two runs at a time, one thread each).
-    "quick": NavPreset(episodes=300, vis_fraction=0.75, val_episodes=99, num_envs=8, utd=0.5, time_limit=None),
+    # ≤ 30 min for the whole table on 2 cores (two runs at a time, one thread each); the slowest
+    # rows (speed A, fixed steps: many short steps per episode) hit the 300 s budget first.
+    "quick": NavPreset(episodes=400, vis_fraction=0.75, val_episodes=99, num_envs=8, utd=0.5, time_limit=300.0),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": NavPreset(episodes=2, vis_fraction=1.0, val_episodes=3, num_envs=2, utd=0.25, time_limit=None),
     "full": NavPreset(episodes=10_000, vis_fraction=1.0, val_episodes=999, num_envs=8, utd=0.25, time_limit=None),
@@ -128,8 +129,9 @@ def _train_success(folder: Path) -> tuple[float, float, int]:
     return float(success.mean()) if len(data) else 0.0, float(ttg.mean()) if ttg.size else float("nan"), int(len(data))
 
 
-def collect_rows(out: Path, seeds: list[int]) -> list[dict[str, Any]]:
-    """The summary rows (mean over seeds) from the saved run folders."""
+def collect_rows(out: Path, seeds: list[int], target: int) -> list[dict[str, Any]]:
+    """The summary rows (mean over seeds) from the saved run folders; ``target``: the preset's
+    episodes per run."""
     rows = []
     for row in ROWS:
         framework, speed, to, reward = row
@@ -157,6 +159,8 @@ def collect_rows(out: Path, seeds: list[int]) -> list[dict[str, Any]]:
                 entry[key + "_std"] = float(finite.std()) if finite.size else None
         entry["episodes_run"] = int(round(entry["episodes_run"]))
         entry["stalled"] = bool(any(p["stalled"] for p in per_seed))
+        # ended by the preset's wall-clock budget rather than by its episode count or a stall
+        entry["time_limited"] = bool(any(p["episodes_run"] < target and not p["stalled"] for p in per_seed))
         entry["seeds"] = len(per_seed)
         rows.append(entry)
     return rows
@@ -188,7 +192,7 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     atomic_write_text(wall_path, json.dumps({"wall_s": wall}))
     from alongside.plots.navigation import claims, write_report
 
-    rows = collect_rows(out, seed_list)
+    rows = collect_rows(out, seed_list, p.episodes)
     summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": seed_list, "git": git_revision(),
                "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes)}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))

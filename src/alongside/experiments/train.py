@@ -29,10 +29,8 @@ import numba
 import numpy as np
 import torch
 
-from alongside.agents.replay import ReplayBuffer
-from alongside.agents.sac import SAC, SACConfig
 from alongside import sim
-from alongside.agents.networks import ObsLayout
+from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig
 from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
 from alongside.envs.smoothing import SmoothingParams
@@ -47,9 +45,12 @@ EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps",
 
 
 def git_revision() -> str:
+    """Short revision of the checkout, with "-dirty" when tracked files differ from it."""
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, timeout=5).stdout.strip() or "unknown"
+        run = dict(capture_output=True, text=True, cwd=Path(__file__).parent, timeout=5)
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], **run).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], **run).stdout.strip()
+        return (rev + ("-dirty" if dirty else "")) if rev else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 

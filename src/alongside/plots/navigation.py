@@ -36,12 +36,36 @@ def _sec(x) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
 
 
+# Why a claim can fail in this simulator although it held in Gazebo: shown beside a claim that
+# does not hold. Each names the mechanism and where the evidence is.
+WHY_NOT = {
+    "stall": "A stall needs the robot to touch a body in the middle of an action, before its odometry "
+             "comes within ξ of the command. Here the crash test after every action (laser < 0.4 m, i.e. "
+             "0.1 m from the body) ends the episode first unless one action carries the robot more than "
+             "0.1 m past that line, which only the longest actions (large ω swings at ≥ 0.3 m/s) do. The "
+             "mechanism itself is in place and tested (tests/envs/test_navigation.py::"
+             "test_blocked_robot_stalls_under_odometry_not_under_stc); Gazebo's contacts (bounces, wheel "
+             "slip, real-time jitter lengthening actions) brought bodies together within an action far "
+             "more often.",
+    "fixed": "In Gazebo the fixed 0.1 s step ran against a simulator paced at about real time, so how far "
+             "an action got varied with the real-time factor (the thesis' 'mismatch problem'). Here a fixed "
+             "step is exactly 0.1 s of simulated time, every time: a consistent MDP the agent learns like "
+             "the others.",
+    "noise": "One seed and a few hundred episodes per run (quick preset): differences between rows of a few "
+             "points, and orderings of three rows, are within seed-to-seed variation; rerun with --seeds 3 "
+             "or --preset full to separate them.",
+}
+
+
 def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, Any]]:
     """The chapter's claims, each checked against the rows; evidence quotes the numbers."""
     out = []
 
-    def add(claim: str, held: bool | None, evidence: str) -> None:
-        out.append({"claim": claim, "held": bool(held) if held is not None else False, "evidence": evidence})
+    def add(claim: str, held: bool | None, evidence: str, why: str = "noise") -> None:
+        entry = {"claim": claim, "held": bool(held) if held is not None else False, "evidence": evidence}
+        if not entry["held"]:
+            entry["why_not"] = WHY_NOT[why]
+        out.append(entry)
 
     best = _row(rows, "stc+vis", "A->D")
     if best is not None:
@@ -88,14 +112,14 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
         add("openai_ros (odometry step) stalls at the higher speeds B–D and ends training early, but not at A",
             bool(stalled_fast) and not odo["A"]["stalled"],
             "episodes run " + ", ".join(f"{s} {odo[s]['episodes_run']}{' (stalled)' if odo[s]['stalled'] else ''}"
-                                         for s in "ABCD") + f" of {target_episodes}")
+                                         for s in "ABCD") + f" of {target_episodes}", why="stall")
     fixed = [_row(rows, "fixed", s) for s in "ABCD"]
     if best is not None and all(fixed):
         f_best = max(fixed, key=lambda r: r["val_success"])
         add("gym-gazebo (fixed 0.1 s step) validates below STC+VIS A→D at every speed",
             all(best["val_success"] > f["val_success"] for f in fixed),
             "fixed val success " + ", ".join(f"{s} {_pct(f['val_success'])} %" for s, f in zip("ABCD", fixed))
-            + f"; best {f_best['speed']}")
+            + f"; best {f_best['speed']}", why="fixed")
     return out
 
 
@@ -186,7 +210,7 @@ def _table(rows: list[dict[str, Any]]) -> str:
         def t(i, fmt):
             return "–" if th[i] is None else fmt(th[i])
 
-        eps = f"{r['episodes_run']}{' (stalled)' if r['stalled'] else ''}"
+        eps = f"{r['episodes_run']}{' (stalled)' if r['stalled'] else ' (time limit)' if r.get('time_limited') else ''}"
         lines.append(f"| {FRAMEWORK_TITLES[r['framework']]} | {r['speed']} | {r['reward']} "
                      f"| {pm('train_success', _pct)} ({t(0, lambda x: f'{x:.2f}')}) "
                      f"| {pm('train_time_to_goal_s', _sec)} ({t(1, lambda x: f'{x:.2f}')}) "
@@ -212,6 +236,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     if traj is not None:
         _save(traj, out / "fig3_9_trajectories.png")
     claim_lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
+                            + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c else "")
                             for c in summary["claims"])
     p = summary["preset_config"]
     md = f"""# Navigation results (thesis ch. 3): Table 3.2, Figures 3.7–3.9
@@ -225,7 +250,8 @@ limit {p['time_limit']} s per run, {p['val_episodes']} validation episodes on `n
 (Gazebo, 10,000 episodes) in parentheses. Training success and time to goal are over all
 training episodes of the run (as the thesis' column), validation over the validation episodes.
 "Eps. run" is the number of training episodes completed; "(stalled)" marks a run the odometry
-step ended early because an action never finished (the thesis' openai_ros rows).
+step ended early because an action never finished (the thesis' openai_ros rows), "(time limit)"
+a run the preset's wall-clock budget per run ended first.
 
 {_table(summary['rows'])}
 ## Claims of the chapter

@@ -20,6 +20,7 @@ from alongside.envs.attending import (
 )
 from alongside.envs.core import EPISODE_KEYS
 from alongside.sim.maps import Cylinder, HumanSpec, MapSpec, Pose, PoseRegion
+from tests.envs.helpers import assert_vector_equals_singles
 
 DEG = np.pi / 180
 LEFT, RIGHT, BEHIND, FRONT = (0.0, 1.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 0.0)  # person frame, m
@@ -257,24 +258,7 @@ def test_render_rgb_array():
 def test_vector_env_worlds_equal_single_envs():
     venv = AttendingVectorEnv(num_envs=3, max_steps=40)
     singles = [AttendingEnv(max_steps=40) for _ in range(3)]
-    vobs, _ = venv.reset(seed=5)
-    sobs = [e.reset(seed=5 + b)[0] for b, e in enumerate(singles)]
-    assert np.allclose(vobs, np.array(sobs))
-    rng = np.random.default_rng(0)
-    ended = 0
-    for _ in range(90):
-        a = rng.uniform(-1, 1, (3, 2)).astype(np.float32)
-        vobs, vr, vterm, vtrunc, vinfo = venv.step(a)
-        for b, e in enumerate(singles):
-            o, r, term, trunc, info = e.step(a[b])
-            if term or trunc:
-                ended += 1
-                assert vinfo["_final_obs"][b] and np.allclose(vinfo["final_obs"][b], o)
-                assert vinfo["episode"]["return"][b] == pytest.approx(info["episode"]["return"])
-                o, _ = e.reset()
-            assert np.allclose(vobs[b], o) and vr[b] == pytest.approx(r)
-            assert (vterm[b], vtrunc[b]) == (term, trunc)
-    assert ended >= 3
+    assert assert_vector_equals_singles(venv, singles, seed=5, steps=90) >= 3
 
 
 def test_bad_parameters_get_clear_errors():

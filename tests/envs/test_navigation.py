@@ -9,6 +9,7 @@ import alongside.envs  # noqa: F401  (registers the ids)
 from alongside import sim
 from alongside.envs import ENV_IDS, SPEEDS, NavigationTask, NavigationVectorEnv, NavParams, sector_means, vis_bounds
 from alongside.sim.maps import Cylinder, MapSpec, Pose
+from tests.envs.helpers import assert_vector_equals_singles
 
 
 def open_map(goal=(8.0, 5.0), start=(1.0, 5.0, 0.0), cylinders=()):
@@ -183,24 +184,7 @@ def test_check_env_passes(env_id):
 def test_vector_env_worlds_equal_single_envs(step):
     venv = gym.make_vec("alongside/Navigation-v0", num_envs=3, vectorization_mode="vector_entry_point", step=step)
     singles = [gym.make("alongside/Navigation-v0", step=step) for _ in range(3)]
-    vobs, _ = venv.reset(seed=10)
-    sobs = [e.reset(seed=10 + b)[0] for b, e in enumerate(singles)]
-    assert np.allclose(vobs, np.array(sobs))
-    rng = np.random.default_rng(0)
-    ended = 0
-    for _ in range(150):
-        a = rng.uniform(-1, 1, (3, 2)).astype(np.float32)
-        vobs, vr, vterm, vtrunc, vinfo = venv.step(a)
-        for b, e in enumerate(singles):
-            o, r, term, trunc, info = e.step(a[b])
-            if term or trunc:
-                ended += 1
-                assert vinfo["_final_obs"][b] and np.allclose(vinfo["final_obs"][b], o)
-                assert vinfo["episode"]["return"][b] == pytest.approx(info["episode"]["return"])
-                o, _ = e.reset()
-            assert np.allclose(vobs[b], o) and vr[b] == pytest.approx(r)
-            assert (vterm[b], vtrunc[b]) == (term, trunc)
-    assert ended > 0
+    assert assert_vector_equals_singles(venv, singles, seed=10, steps=150) > 0
 
 
 def test_episode_metrics_are_reported():

@@ -122,7 +122,7 @@ def _toi_rounded_boxes(o, d, ctr, hx, hy, cos, sin, r):
 
 
 def _masked(arr, n):
-    """Padding rows get an object far away so it never matters."""
+    """(B, N) bool: which of the N padded entries of each world are real (the first n[b])."""
     mask = np.arange(arr.shape[1])[None, :] < n[:, None]
     return mask
 

@@ -171,26 +171,27 @@ class NavigationTask(BatchTask):
         sectors = sector_means(self.scan, p.n_sectors, p.l_max)
         return np.concatenate([sectors, self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
 
-    def _potential(self) -> np.ndarray:
+    def _potential(self, d_goal: np.ndarray | None = None) -> np.ndarray:
         """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values."""
         p = self.params
         d = sector_means(self.scan, p.n_sectors, p.l_max)
         u_rep = p.k_rep * (1.0 / (p.c + d) - 1.0 / (p.c + p.l_max)).sum(-1)
-        return p.k_attr * self.d_goal() + u_rep
+        return p.k_attr * (self.d_goal() if d_goal is None else d_goal) + u_rep
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
         d_obs = self.scan.min(-1)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
-        success = ~crash & (self.d_goal() < p.eps_goal)  # Algorithm 3.1 tests the crash first
-        phi = self._potential()
+        d_goal = self.d_goal()
+        success = ~crash & (d_goal < p.eps_goal)  # Algorithm 3.1 tests the crash first
+        phi = self._potential(d_goal)
         if p.reward == "progress":
             shaped = self.potential - phi
         else:  # Eq. 3.9 as printed: −U_attr − U_rep − r_{t−1}
             shaped = -phi - self.prev_reward
         self.potential[:] = phi
         reward = np.where(success, p.k_goal, np.where(crash, -p.k_crash, shaped))
-        return reward, crash | success, {"success": success, "crash": crash, "d_goal": self.d_goal(), "d_obs": d_obs}
+        return reward, crash | success, {"success": success, "crash": crash, "d_goal": d_goal, "d_obs": d_obs}
 
 
 class NavigationEnv(SingleEnv):

@@ -12,15 +12,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from alongside.agents._common import field  # the one documented-field helper (metadata["help"])
 from alongside.envs.navigation import SPEEDS
 from alongside.sim import STEP_MODES
 
-__all__ = ["LearnerConfig", "NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "field", "config_from_json", "add_config_arguments", "config_from_args"]
-
-
-def field(default: Any, doc: str):
-    """A dataclass field with a one-line doc (shown by ``--help``)."""
-    return dataclasses.field(default=default, metadata={"doc": doc})
+__all__ = ["LearnerConfig", "NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "config_from_json", "add_config_arguments", "config_from_args"]
 
 
 @dataclass(frozen=True)
@@ -157,7 +153,7 @@ def add_config_arguments(parser, cls: type = NavTrainConfig, skip: tuple[str, ..
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
-        doc = f.metadata.get("doc", "")
+        doc = f.metadata.get("help", "")
         flag = "--" + f.name.replace("_", "-")
         default = f.default
         if isinstance(default, bool):

@@ -212,26 +212,31 @@ def _conv_len(n: int, kernel: int, stride: int) -> int:
 class LaserEncoder(nn.Module):
     """1D CNN over the laser beams (thesis Fig. 4.3), for ``members`` networks at once.
 
-    conv(1→8, k=8, s=4) → ReLU → conv(8→16, k=4, s=2) → ReLU → flatten → linear(→``features``)
-    → ReLU. For 662 beams (0.33° apart): 164 then 81 positions, each second-layer unit sees
-    20 beams (6.6°); flatten = 16 × 81 = 1296. The thesis' figure gives no layer sizes; these
+    conv(1→8, k=8, s=8) → ReLU → conv(8→16, k=4, s=2) → ReLU → flatten → linear(→``features``)
+    → ReLU. For 662 beams (0.33° apart): 82 then 40 positions, each first-layer unit reads its
+    own 8 beams (2.7°), each second-layer unit 32 beams (10.6°); flatten = 16 × 40 = 640. The
+    thesis' figure gives no layer sizes; these
     are chosen for speed (docs/agents.md measures a 16/32-channel, stride-2 variant with
     adaptive pooling at ~10× the cost). The members' filters stay apart through grouped
     convolutions (``groups=members``), so twin critics cost one conv call.
 
-    Input: laser (B, n_beams) in m. Output: (members, B, features).
+    Input: laser (B, n_beams) in m, read as min(range, ``clip``)/``clip`` ∈ [0, 1].
+    Output: (members, B, features).
     """
 
-    C1, K1, S1 = 8, 8, 4  # conv1 channels, kernel, stride
+    C1, K1, S1 = 8, 8, 8  # conv1 channels, kernel, stride
     C2, K2, S2 = 16, 4, 2  # conv2
 
     def __init__(
-        self, n_beams: int, members: int = 1, features: int = 64, *, generator: torch.Generator
+        self, n_beams: int, members: int = 1, features: int = 64, *, clip: float = 5.0,
+        generator: torch.Generator,
     ) -> None:
         super().__init__()
         if n_beams < _MIN_BEAMS:
             raise ValueError(f"LaserEncoder needs n_beams >= {_MIN_BEAMS}, got {n_beams}")
-        self.n_beams, self.members, self.features = n_beams, members, features
+        if not clip > 0:
+            raise ValueError(f"LaserEncoder needs clip > 0 (m), got {clip}")
+        self.n_beams, self.members, self.features, self.clip = n_beams, members, features, float(clip)
         m, c1, c2 = members, self.C1, self.C2
         self.flat = c2 * _conv_len(_conv_len(n_beams, self.K1, self.S1), self.K2, self.S2)
         # Parameters made by hand (not nn.Conv1d) so that no init touches the global torch RNG.
@@ -251,7 +256,9 @@ class LaserEncoder(nn.Module):
     def forward(self, laser: torch.Tensor) -> torch.Tensor:
         """laser (B, n_beams) → features (members, B, features)."""
         b, m = laser.shape[0], self.members
-        x = laser.unsqueeze(1).expand(b, m, self.n_beams)
+        # ranges beyond `clip` read as `clip`, scaled to [0, 1]: the near field matters, and raw
+        # ranges (up to 25 m) would drown the few other inputs next to the CNN features
+        x = (laser.clamp(max=self.clip) * (1.0 / self.clip)).unsqueeze(1).expand(b, m, self.n_beams)
         x = torch.relu(F.conv1d(x, self.conv1_w, self.conv1_b, stride=self.S1, groups=m))
         x = torch.relu(F.conv1d(x, self.conv2_w, self.conv2_b, stride=self.S2, groups=m))
         x = x.reshape(b, m, self.flat).transpose(0, 1)
@@ -278,6 +285,7 @@ class MLP(nn.Module):
         hidden: int = 256,
         members: int = 1,
         laser_features: int = 64,
+        laser_clip: float = 5.0,
         generator: torch.Generator,
     ) -> None:
         super().__init__()
@@ -286,7 +294,7 @@ class MLP(nn.Module):
         n, h = members, hidden
         if layout.laser > 0:
             self.encoder: LaserEncoder | None = LaserEncoder(
-                layout.laser, members, laser_features, generator=generator
+                layout.laser, members, laser_features, clip=laser_clip, generator=generator
             )
             fan_in = laser_features + layout.extra + act_dim
             # Member-specific inputs (each member has its own CNN features): (n, in, H).

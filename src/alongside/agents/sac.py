@@ -75,6 +75,7 @@ class SACConfig:
     alpha: float = field(0.2, "temperature α: fixed in v1 (= 1/reward scale), initial in v2")
     target_entropy: float | None = field(None, "v2: target entropy H̄ of the α tuning; None: −|A|")
     laser_features: int = field(64, "features out of the 1D laser CNN (Fig. 4.3)")
+    laser_clip: float = field(5.0, "m: the CNN reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -94,6 +95,7 @@ class SACConfig:
             "alpha": (is_pos, "use a finite temperature > 0, e.g. 0.2"),
             "target_entropy": (lambda h: h is None or real(h), "use None (→ −|A|) or a float"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
+            "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -246,7 +248,7 @@ class SAC:
         def mlp(out_dim: int, act_dim: int = 0, members: int = 1) -> MLP:
             return MLP(
                 self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
-                laser_features=cfg.laser_features, generator=g_init,
+                laser_features=cfg.laser_features, laser_clip=cfg.laser_clip, generator=g_init,
             ).to(self.device)  # fmt: skip
 
         # Networks (Fig. 3.6): the actor outputs [μ, log σ] from one fused head.

@@ -64,24 +64,26 @@ def test_to_frame_known_values():
 # ---- position reward -----------------------------------------------------------------------------
 def test_angular_profile_knots():
     phi = np.array([90, 180, -90, 0, 45, -45, 67.5]) * DEG
-    assert angular_profile(phi, "both") == pytest.approx([1, 0, 1, -1, -1, -1, 0])
-    assert angular_profile(phi, "left") == pytest.approx([1, 0, -0.5, -1, -1, -1, 0])
-    assert angular_profile(phi, "right") == pytest.approx([-0.5, 0, 1, -1, -1, -1, -0.75])
-    assert angular_profile(np.array([135, -135]) * DEG, "left") == pytest.approx([0.5, -0.25])
+    assert angular_profile(phi, "both") == pytest.approx([1, -0.5, 1, -1, -1, -1, 0])
+    assert angular_profile(phi, "left") == pytest.approx([1, -0.5, -0.75, -1, -1, -1, 0])
+    assert angular_profile(phi, "right") == pytest.approx([-0.75, -0.5, 1, -1, -1, -1, -0.875])
+    assert angular_profile(np.array([135, -135]) * DEG, "left") == pytest.approx([0.25, -0.625])
 
 
 def test_radial_profile_known_values():
-    assert radial_profile(np.array([1.0, 3.0, 5.0, 9.0, 0.5, 0.0])) == pytest.approx([1, 0, -1, -1, 0, -1])
+    # inward it reaches −1 at 0.65 m, where the laser reads a collision with the person
+    assert radial_profile(np.array([1.0, 3.0, 5.0, 9.0, 0.825, 0.65, 0.5, 0.0])) == pytest.approx(
+        [1, 0, -1, -1, 0, -1, -1, -1])
 
 
 def test_position_reward_at_known_poses():
     for side in ("left", "right", "both"):
-        assert r_pos([BEHIND], side)[0] == pytest.approx(0.5)
+        assert r_pos([BEHIND], side)[0] == pytest.approx(0.25)
         assert r_pos([FRONT], side)[0] == pytest.approx(0.0)
     assert r_pos([LEFT, RIGHT], "both") == pytest.approx([1.0, 1.0])
-    assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, 0.25])
-    assert r_pos([LEFT, RIGHT], "right") == pytest.approx([0.25, 1.0])
-    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(0.0)  # 2 m behind the ring: k = 0, h = 0
+    assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, 0.125])
+    assert r_pos([LEFT, RIGHT], "right") == pytest.approx([0.125, 1.0])
+    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(-0.25)  # 2 m behind the ring: k = 0, h = −0.5
 
 
 def test_position_reward_ordering_and_bounds_over_a_grid():
@@ -149,7 +151,7 @@ def test_reward_at_the_spot_is_the_maximum():
     assert info["d_spot_right"][0] == pytest.approx(2.0) and info["alpha"][0] == pytest.approx(0.0)
     task = make(start=(9.0, 10.0, np.pi), step="fixed")  # directly behind, facing away from his heading
     _, r, *_ = task.step(np.zeros((1, 2)))
-    assert r[0] == pytest.approx(0.5 - 1.0)
+    assert r[0] == pytest.approx(0.25 - 1.0)
 
 
 def test_action_mapping_is_linear_to_the_bounds():
@@ -324,9 +326,9 @@ def test_reaching_the_rewarded_spot_beats_stopping_behind(seed):
     wrong = _episode(_spot_controller(-1), "left", seed)
     assert left["success_left"] and not left["collision"] and left["time_to_spot"] < 15.0
     assert wrong["success_right"] and not wrong["success"] and np.isnan(wrong["time_to_spot"])
-    # 1,000 steps: ~2 per step at the spot, 1.5 directly behind, 1.25 at the wrong spot
+    # 1,000 steps: ~2 per step at the spot, 1.25 directly behind, 1.125 at the wrong spot
     assert left["return"] > behind["return"] + 300
-    assert behind["return"] > wrong["return"] + 100
+    assert behind["return"] > wrong["return"] + 50
     both_l, both_r = _episode(_spot_controller(+1), "both", seed), _episode(_spot_controller(-1), "both", seed)
     assert min(both_l["return"], both_r["return"]) > _episode(_behind_controller, "both", seed)["return"] + 300
 

@@ -68,11 +68,13 @@ class AttendParams:
     start_clearance: float = 0.2  # m, a start is redrawn when the robot's body is closer than this to any body or wall
     # --- shape of the position reward r_pos = w_angle·h(φ) + (1 − w_angle)·k(ρ) (docs/rewards.md)
     w_angle: float = 0.5  # weight of the angular profile h; the radial profile k gets the rest
-    behind_reward: float = 0.0  # h directly behind the person (h = 1 at a rewarded spot)
-    other_side_reward: float = -0.5  # h at the unrewarded spot (side "left"/"right"); ≤ behind_reward
+    behind_reward: float = -0.5  # h directly behind the person (h = 1 at a rewarded spot)
+    other_side_reward: float = -0.75  # h at the unrewarded spot (side "left"/"right"); ≤ behind_reward
     front_band: float = float(np.deg2rad(45.0))  # rad, h falls from 1 to −1 over this angle ahead of a spot
     ring_out: float = 4.0  # m, beyond the spot ring k falls linearly from 1 to −1 over this distance
-    ring_in: float = 1.0  # m, inside the spot ring k falls linearly from 1 to −1 over this distance
+    # m, inside the spot ring k falls linearly from 1 to −1 over this distance: 0.35 puts −1 where
+    # the laser would read a collision with the person (ρ = 0.25 + eps_obs = 0.65 m)
+    ring_in: float = 0.35
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -106,7 +108,7 @@ class AttendParams:
         if not -1.0 <= self.other_side_reward <= self.behind_reward < 1.0:
             raise ValueError(f"AttendParams: need −1 ≤ other_side_reward ({self.other_side_reward}) ≤ behind_reward "
                              f"({self.behind_reward}) < 1, so that the U rises toward the rewarded spot. "
-                             "Fix: use behind_reward=0.0, other_side_reward=-0.5.")
+                             "Fix: use behind_reward=-0.5, other_side_reward=-0.75.")
         if not 0.0 < self.front_band < np.pi / 2:
             raise ValueError(f"AttendParams.front_band={self.front_band}: must be in (0, π/2) rad. "
                              "Fix: use np.deg2rad(45).")
@@ -132,7 +134,7 @@ def to_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.stack([c * d[..., 0] + s * d[..., 1], c * d[..., 1] - s * d[..., 0]], -1)
 
 
-def angular_profile(phi: np.ndarray, side: str = "both", behind: float = 0.0, other: float = -0.5,
+def angular_profile(phi: np.ndarray, side: str = "both", behind: float = -0.5, other: float = -0.75,
                     front_band: float = np.pi / 4) -> np.ndarray:
     """h(φ) ∈ [−1, 1]: piecewise linear in the robot's bearing φ (rad) around the person.
 
@@ -151,7 +153,7 @@ def angular_profile(phi: np.ndarray, side: str = "both", behind: float = 0.0, ot
     return np.interp(wrap_angle(phi), xp, fp)
 
 
-def radial_profile(rho: np.ndarray, d_spot: float = 1.0, ring_out: float = 4.0, ring_in: float = 1.0) -> np.ndarray:
+def radial_profile(rho: np.ndarray, d_spot: float = 1.0, ring_out: float = 4.0, ring_in: float = 0.35) -> np.ndarray:
     """k(ρ) ∈ [−1, 1]: 1 on the ring of the spots (ρ = d_spot, m), falling linearly to −1 at
     ``ring_out`` m beyond it and at ``ring_in`` m inside it (steeper: nearer the person is worse
     than farther away), −1 past those."""
@@ -372,10 +374,10 @@ class AttendingEnv(SingleEnv):
 
     ## Rewards
     Per step r = r_pos + r_ori ∈ [−2, 2]. Position, in the person frame (ρ, φ):
-    r_pos = ½ h(φ) + ½ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), 0 directly
-    behind, −0.5 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
+    r_pos = ½ h(φ) + ½ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), −0.5 directly
+    behind, −0.75 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
     straight ahead, linear in between; k = 1 on the 1 m ring, linear to −1 at 4 m beyond it and
-    1 m inside it. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
+    0.35 m inside it (where the laser reads a collision). Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
     A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
     −500 instead. Formulas and plots: docs/rewards.md.
 

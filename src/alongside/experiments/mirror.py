@@ -1,0 +1,49 @@
+"""``alongside mirror RUN --out RUN2``: an attending run's policy made into the other side's
+(thesis ch. 6.1) by inverting its input and output (``alongside.envs.mirror``).
+
+RUN2 is a run folder like any other (``eval``, ``render`` and the person-following work load it):
+its policy.pt holds the source's weights, the config with the side swapped, and a ``mirror``
+field listing the inversions applied, so mirroring a mirrored run stacks (full ∘ full is the
+original policy). Nothing is retrained.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+from alongside.envs.mirror import MIRROR_VARIANTS, mirrored_side
+from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from alongside.experiments.config import AttendTrainConfig
+from alongside.experiments.train import git_revision
+
+__all__ = ["mirror_run"]
+
+
+def mirror_run(run: str | Path, out: str | Path, variant: str = "full") -> dict:
+    """Write the mirrored run folder ``out`` from the attending run ``run``; returns its meta."""
+    if variant not in MIRROR_VARIANTS:
+        raise ValueError(f"--variant {variant!r}: unknown. Fix: use one of {list(MIRROR_VARIANTS)}.")
+    run, out = Path(run), Path(out)
+    src = run / "policy.pt"
+    ck = load_checkpoint(src)
+    if ck.get("kind") != "attend-policy":
+        raise ValueError(f"{src}: field 'kind' is {ck.get('kind')!r}; only attending policies can be mirrored "
+                         "(the attending world is symmetric about the person's heading). "
+                         "Fix: pass a run made by `alongside train attend`.")
+    if out.resolve() == run.resolve():
+        raise ValueError(f"--out {out}: is the source run itself. Fix: choose another folder.")
+    if (out / "policy.pt").exists():
+        raise ValueError(f"{out / 'policy.pt'}: exists. Fix: remove {out} or choose another --out.")
+    cfg = AttendTrainConfig(**json.loads(ck["config"]))
+    mirrored = dataclasses.replace(cfg, side=mirrored_side(cfg.side))
+    variants = list((ck.get("mirror") or {}).get("variants", [])) + [variant]
+    meta = {"source": str(run), "variant": variant, "variants": variants, "source_side": cfg.side,
+            "side": mirrored.side, "git": git_revision()}
+    out.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(out / "policy.pt", {**ck, "config": json.dumps(dataclasses.asdict(mirrored)),
+                                        "mirror": {"variants": variants, "source": str(run)}})
+    atomic_write_text(out / "config.json", json.dumps(dataclasses.asdict(mirrored), indent=2))
+    atomic_write_text(out / "meta.json", json.dumps(meta, indent=2))
+    return meta

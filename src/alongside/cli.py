@@ -62,11 +62,28 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _reproduce(args: argparse.Namespace) -> int:
-    from alongside.experiments.reproduce_nav import reproduce_nav
+def _mirror(args: argparse.Namespace) -> int:
+    from alongside.experiments.mirror import mirror_run
 
-    summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs)
-    print(f"wrote {args.out}/summary.json and {args.out}/navigation.md ({len(summary['rows'])} rows, "
+    meta = mirror_run(args.run, args.out, args.variant)
+    print(f"wrote {args.out}/policy.pt: the {meta['source_side']} policy of {args.run} mirrored "
+          f"({'+'.join(meta['variants'])}) into a {meta['side']} one")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    if args.what in ("attend", "mirror"):
+        from alongside.experiments.reproduce_attend import reproduce_attend, reproduce_mirror
+
+        run = reproduce_attend if args.what == "attend" else reproduce_mirror
+        summary = run(args.preset, args.seeds, args.out, args.jobs, args.docs)
+        report = "attending.md"
+    else:
+        from alongside.experiments.reproduce_nav import reproduce_nav
+
+        summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs)
+        report = "navigation.md"
+    print(f"wrote {args.out}/summary.json and {args.out}/{report} ({len(summary['rows'])} rows, "
           f"{sum(c['held'] for c in summary['claims'])}/{len(summary['claims'])} claims held, "
           f"{summary['wall_s'] / 60:.1f} min)")
     return 0
@@ -145,6 +162,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="GIF path (default: RUN/render-<map>.gif)")
     p.set_defaults(func=_render)
 
+    p = sub.add_parser("mirror", help="make a right attending policy from a left one (and back)",
+                       description="Mirror an attending run's policy into the other side's by inverting its input "
+                                   "(beams reversed; person y, α and the previous ω negated) and output (ω negated), "
+                                   "thesis ch. 6.1. Writes a run folder that eval and render load.")
+    p.add_argument("run", help="attending run folder (holds policy.pt)")
+    p.add_argument("--out", required=True, help="folder of the mirrored run")
+    p.add_argument("--variant", default="full", choices=["full", "pose"],
+                   help="full: the thesis' method (default); pose: invert only the person's pose (y, α) and the "
+                        "output ω, the variant the thesis shows to be insufficient")
+    p.set_defaults(func=_mirror)
+
     p = sub.add_parser("reproduce", help="reproduce a thesis table/figure set (see `reproduce nav --help`)",
                        description="Train and evaluate every row of a thesis table; finished runs are not redone.")
     rsub = p.add_subparsers(dest="what", required=True)
@@ -157,6 +185,24 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
     r.set_defaults(func=_reproduce)
+    for what, title, desc in (
+        ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",
+         "Train the laser-CNN SAC on the attending task with WSAS (left, right, symmetric reward over several "
+         "seeds), no smoothing and fixed smoothing; mirror the WSAS policies (full and pose-only inversion); "
+         "validate all from one grid of starts and check the chapters' claims."),
+        ("mirror", "Fig. 6.2–6.3 (mirroring attending policies)",
+         "The WSAS left and right runs (trained if missing) and their full and pose-only mirrors, validated "
+         "from one grid of starts; shares the results folder of `reproduce attend`."),
+    ):
+        r = rsub.add_parser(what, help=title, description=desc)
+        r.add_argument("--preset", default="quick", help="quick (≈ 30–40 min on 2 cores), smoke (seconds, numbers "
+                                                         "meaningless) or full (5,000 × 1,000 steps per run)")
+        r.add_argument("--seeds", type=int, default=1, help="seeds per run (default: 1; side 'both' uses at least "
+                                                            "the preset's both_seeds)")
+        r.add_argument("--out", default="results/attend", help="results folder (default: results/attend)")
+        r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+        r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+        r.set_defaults(func=_reproduce)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
                        description="List the shipped maps, or validate a map (name or YAML path) with --check.")

@@ -18,6 +18,7 @@ from alongside.experiments.train import (
     load_policy,
     nav_params,
     policy_kind,
+    trained_episodes,
 )
 from alongside.sim.maps import load_map
 from alongside.sim.render import draw_scene, plot_trajectories, save_gif
@@ -57,7 +58,8 @@ def _eval_attend(run, map_name, episodes, seed, out) -> dict:
     map_name = map_name or cfg.map
     spec = load_map(map_name)
     starts = ATTEND_EVAL_STARTS[np.arange(episodes) % len(ATTEND_EVAL_STARTS)]
-    result = evaluate_attend(agent, attend_params(cfg, final=True), starts, seed, map_name, trajectories=True)
+    params = attend_params(cfg, final=True, episodes_run=trained_episodes(run))
+    result = evaluate_attend(agent, params, starts, seed, map_name, trajectories=True)
     out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
@@ -100,7 +102,7 @@ def render_run(run: str | Path, map_name: str | None = None, seed: int = 0, out:
 def _render_attend(run, map_name, seed, out) -> Path:
     agent, cfg = load_policy(run, "attend")
     spec = load_map(map_name or cfg.map)
-    task = AttendingTask(num_worlds=1, map=spec, params=attend_params(cfg, final=True))
+    task = AttendingTask(num_worlds=1, map=spec, params=attend_params(cfg, final=True, episodes_run=trained_episodes(run)))
     task.seed([seed])
     frames = []
     for _ in range(3):

@@ -33,12 +33,13 @@ from alongside import sim
 from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig
 from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
-from alongside.envs.smoothing import SmoothingParams
+from alongside.envs.mirror import MirroredPolicy
+from alongside.envs.smoothing import SmoothingParams, smoothing_weights
 from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
-           "attend_params", "load_policy", "policy_kind", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
+           "attend_params", "load_policy", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
                    "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
@@ -135,13 +136,22 @@ EVAL_COLUMNS = ("episode", "env_steps", "wall_s", "success", "collision", "time_
                 "return", "v_max", "w_max")
 
 
-def attend_params(cfg: AttendTrainConfig, *, final: bool = False) -> AttendParams:
-    """Env parameters of an attending run. ``final``: smoothing at the weights the run ends with
-    (WSAS from episode N on equals fixed smoothing)."""
+def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: int | None = None) -> AttendParams:
+    """Env parameters of an attending run. ``final``: smoothing held at the weights of the
+    run's last episode, ``episodes_run`` (None: the run's full ``episodes``, where WSAS equals
+    fixed smoothing) — a run stopped early by its time limit is evaluated as it was trained."""
     smoothing = SmoothingParams(kind=cfg.smoothing, episodes=cfg.episodes)
     if final and cfg.smoothing == "wsas":
-        smoothing = SmoothingParams(kind="fixed")
+        w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
+        smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing)
+
+
+def trained_episodes(run: str | Path) -> int | None:
+    """Training episodes behind a run's policy.pt (None for files written before this was kept)."""
+    ck = load_checkpoint(Path(run) / "policy.pt")
+    n = ck.get("episodes_run")
+    return None if n is None else int(n)
 
 
 def attend_layout(cfg: AttendTrainConfig) -> ObsLayout:
@@ -224,7 +234,8 @@ def _nav_row(env, ep: dict, b: int) -> dict[str, Any]:
 
 def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
     starts = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
-    ev = evaluate_attend(agent, attend_params(cfg, final=True), starts, seed=seed, map_name=cfg.map)
+    ev = evaluate_attend(agent, attend_params(cfg, final=True, episodes_run=env.task.episode_count), starts,
+                         seed=seed, map_name=cfg.map)
     return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
 
@@ -450,7 +461,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     episodes_csv.close()
     eval_csv.close()
     save_checkpoint(out / "policy.pt", {"kind": f"{spec.kind}-policy", "config": json.dumps(dataclasses.asdict(cfg)),
-                                        "agent": agent.state_dict()})
+                                        "agent": agent.state_dict(), "episodes_run": counters["episodes"]})
     rate = float(np.mean([s for s, _ in recent])) if recent else 0.0
     ttg = [t for s, t in recent if s]
     summary = {"episodes_run": counters["episodes"], "env_steps": counters["env_steps"], "updates": counters["updates"],
@@ -479,6 +490,13 @@ def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC, Any]:
     env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
     agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space, 0)
     _load_agent(agent, ck, path)
+    mirror = ck.get("mirror")
+    if mirror:  # a run made by `alongside mirror`: the source's agent acting in the mirror image
+        try:
+            return MirroredPolicy(agent, list(mirror["variants"])), cfg
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{path}: field 'mirror' is malformed ({exc}). Fix: remake the run with "
+                             "`alongside mirror SOURCE --out RUN`.") from exc
     return agent, cfg
 
 

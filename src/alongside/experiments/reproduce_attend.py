@@ -1,0 +1,250 @@
+"""``alongside reproduce attend`` (thesis Fig. 4.5) and ``alongside reproduce mirror`` (Fig. 6.2–6.3).
+
+attend: the laser-CNN SAC trained on the attending task with WSAS, with no smoothing and with
+fixed smoothing, each validated from the same grid of starts behind the person; WSAS for both
+sides, and the thesis' symmetric reward (side "both") over several seeds to see which side each
+run settles on. mirror: the WSAS left and right policies mirrored into the other side (the full
+inversion and the pose-only one), validated from the same starts as the originals; it trains
+only what ``reproduce attend`` has not trained already (the two WSAS runs).
+
+Runs are folders under ``OUT/runs/``; a finished one is not redone. The report, tables, figures
+and claims are drawn from the saved results only (``alongside.plots.attending``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import multiprocessing as mp
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.config import AttendTrainConfig
+from alongside.experiments.train import git_revision
+
+__all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
+           "reproduce_mirror", "collect_rows"]
+
+
+@dataclass(frozen=True)
+class AttendPreset:
+    """How much to train each attending run."""
+
+    episodes: int  # training episodes per run (WSAS schedules over them)
+    max_steps: int  # steps per episode
+    num_envs: int  # worlds per run
+    utd: float  # gradient updates per transition
+    both_seeds: int  # seeds of the side="both" run (which side does each settle on?)
+    time_limit: float | None  # s of wall-clock per run (None: none)
+
+
+PRESETS = {
+    # About 50 min for the whole set on 2 cores (three rounds of two runs, one thread each); the
+    # time limit is a safety net: a run normally ends at its episode count, WSAS complete.
+    "quick": AttendPreset(episodes=450, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=1080.0),
+    # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
+    "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None),
+    # The thesis' 5,000 episodes of 1,000 steps.
+    "full": AttendPreset(episodes=5_000, max_steps=1_000, num_envs=8, utd=0.25, both_seeds=3, time_limit=None),
+}
+
+# (smoothing, side) of the trained runs, in the order of the report.
+TRAINED = [("wsas", "left"), ("wsas", "right"), ("none", "left"), ("fixed", "left"), ("wsas", "both")]
+# (policy name, source run (smoothing, side), mirror variant)
+MIRRORED = [("mirrored-right", ("wsas", "left"), "full"), ("pose-only-right", ("wsas", "left"), "pose"),
+            ("mirrored-left", ("wsas", "right"), "full"), ("pose-only-left", ("wsas", "right"), "pose")]
+
+# Validation starts in the person frame (x ahead of him, y to his left; m, rad): 4 distances
+# behind × 5 lateral offsets, facing his heading — inside the training start region.
+VAL_STARTS = np.array([(-dx, dy, 0.0) for dx in (1.5, 2.3, 3.1, 3.9) for dy in (-1.6, -0.8, 0.0, 0.8, 1.6)])
+VAL_SEED = 1_000
+
+
+def policy_name(smoothing: str, side: str) -> str:
+    return f"{smoothing}-{side}"
+
+
+def run_dir(out: Path, name: str, seed: int) -> Path:
+    return Path(out) / "runs" / f"{name}_s{seed}"
+
+
+def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, threads: int) -> AttendTrainConfig:
+    return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
+                             num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
+                             threads=threads, seed=seed)
+
+
+def validate(folder: Path, max_steps: int) -> dict[str, Any]:
+    """Deterministic episodes of the run's policy from ``VAL_STARTS``; writes val/metrics.json
+    and val/trajectories.json in the folder."""
+    from alongside.experiments.train import attend_params, evaluate_attend, load_policy, trained_episodes
+
+    agent, cfg = load_policy(folder, "attend")
+    params = dataclasses.replace(attend_params(cfg, final=True, episodes_run=trained_episodes(folder)),
+                                 max_steps=max_steps)
+    result = evaluate_attend(agent, params, VAL_STARTS, seed=VAL_SEED, map_name=cfg.map, trajectories=True)
+    trajs = result.pop("trajectories")
+    result.update({"side": cfg.side, "smoothing": cfg.smoothing, "seed": cfg.seed, "max_steps": max_steps})
+    (folder / "val").mkdir(exist_ok=True)
+    atomic_write_text(folder / "val" / "trajectories.json", json.dumps(trajs))
+    atomic_write_text(folder / "val" / "metrics.json", json.dumps(result, indent=2))
+    return result
+
+
+def _run_one(args: tuple) -> str:
+    """Train and validate one run; skipped when its results exist. Runs in a worker."""
+    smoothing, side, preset, seed, out, threads = args
+    from alongside.experiments.train import train_attend
+
+    folder = run_dir(out, policy_name(smoothing, side), seed)
+    if (folder / "val" / "metrics.json").exists():
+        return f"{folder.name}: done before"
+    start = time.perf_counter()
+    train_attend(row_config(smoothing, side, preset, seed, threads), folder, progress=False, tensorboard=False)
+    validate(folder, preset.max_steps)
+    return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, seed: int, max_steps: int) -> None:
+    from alongside.experiments.mirror import mirror_run
+
+    folder = run_dir(out, name, seed)
+    if (folder / "val" / "metrics.json").exists():
+        return
+    if not (folder / "policy.pt").exists():
+        mirror_run(run_dir(out, policy_name(*source), seed), folder, variant)
+    validate(folder, max_steps)
+
+
+def _train_all(tasks: list[tuple], jobs: int) -> None:
+    if jobs == 1 or len(tasks) <= 1:
+        for t in tasks:
+            print(_run_one(t), flush=True)
+        return
+    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn")) as pool:
+        for msg in pool.map(_run_one, tasks):
+            print(msg, flush=True)
+
+
+def _seeds(preset: AttendPreset, seeds: int, side: str) -> list[int]:
+    return list(range(max(seeds, preset.both_seeds) if side == "both" else seeds))
+
+
+def _val(folder: Path) -> dict[str, Any] | None:
+    path = folder / "val" / "metrics.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _row(name: str, per_seed: list[dict[str, Any]], seeds: list[int]) -> dict[str, Any]:
+    """One table row: success and collisions over all validation episodes of all seeds, the
+    other figures as means over the seeds."""
+    starts = sum(v["starts"] for v in per_seed)
+    ttg = [v["time_to_spot_s"] for v in per_seed if v["time_to_spot_s"] is not None and np.isfinite(v["time_to_spot_s"])]
+    row = {"policy": name, "starts": starts,
+           "success": float(sum(v["success"] * v["starts"] for v in per_seed) / starts),
+           "collisions": int(sum(v["collisions"] for v in per_seed)),
+           "time_to_spot_s": float(np.mean(ttg)) if ttg else None,
+           "mean_abs_dv": float(np.mean([v["mean_abs_dv"] for v in per_seed])),
+           "mean_abs_dw": float(np.mean([v["mean_abs_dw"] for v in per_seed])),
+           "success_left": float(sum(v["success_left"] * v["starts"] for v in per_seed) / starts),
+           "success_right": float(sum(v["success_right"] * v["starts"] for v in per_seed) / starts),
+           "seeds": seeds}
+    if name.endswith("-both"):
+        row["settled"] = [_settled(v) for v in per_seed]
+    return row
+
+
+def _settled(val: dict[str, Any]) -> str:
+    """Which side a side="both" run settled on: the side of ≥ 90 % of its successes."""
+    left, right = val["success_left"], val["success_right"]
+    if left + right == 0:
+        return "none"
+    return "left" if left >= 0.9 * (left + right) else "right" if right >= 0.9 * (left + right) else "both"
+
+
+def collect_rows(out: Path, seeds: int, preset: AttendPreset, mirrored: bool) -> list[dict[str, Any]]:
+    """The summary rows from the saved run folders (runs not yet validated are left out)."""
+    out = Path(out)
+    rows = []
+    for smoothing, side in TRAINED:
+        name = policy_name(smoothing, side)
+        found = [(s, v) for s in _seeds(preset, seeds, side) if (v := _val(run_dir(out, name, s))) is not None]
+        if found:
+            rows.append(_row(name, [v for _, v in found], [s for s, _ in found]))
+    if mirrored:
+        for name, _, _ in MIRRORED:
+            found = [(s, v) for s in range(seeds) if (v := _val(run_dir(out, name, s))) is not None]
+            if found:
+                rows.append(_row(name, [v for _, v in found], [s for s, _ in found]))
+    return rows
+
+
+def _check(preset: str, seeds: int, jobs: int) -> AttendPreset:
+    if preset not in PRESETS:
+        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
+    if seeds < 1 or jobs < 1:
+        raise ValueError("--seeds and --jobs must be ≥ 1.")
+    return PRESETS[preset]
+
+
+def _wall(out: Path, name: str, start: float) -> float:
+    path = out / f"wall-{name}.json"
+    previous = json.loads(path.read_text())["wall_s"] if path.exists() else 0.0
+    wall = previous + time.perf_counter() - start
+    atomic_write_text(path, json.dumps({"wall_s": wall}))
+    return wall
+
+
+def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "results/attend", jobs: int = 2,
+                     docs: str | Path | None = None, mirrored: bool = True) -> dict[str, Any]:
+    """Train and validate every missing run of Fig. 4.5 (and, with ``mirrored``, the mirrored
+    policies of Fig. 6.2–6.3, which need no training), then write summary.json, attending.md
+    and the figures."""
+    p = _check(preset, seeds, jobs)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    threads = 1 if jobs > 1 else 2
+    tasks = [(smoothing, side, p, s, out, threads) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
+    _train_all(tasks, jobs)
+    if mirrored:
+        for s in range(seeds):
+            for name, source, variant in MIRRORED:
+                _mirror_one(out, name, source, variant, s, p.max_steps)
+    wall = _wall(out, "attend", start)
+    return _report(out, preset, p, seeds, wall, docs, mirrored)
+
+
+def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "results/attend", jobs: int = 2,
+                     docs: str | Path | None = None) -> dict[str, Any]:
+    """Fig. 6.2–6.3: the WSAS left and right runs (trained if missing) and their full and
+    pose-only mirrors, validated from the same starts; writes the same report."""
+    p = _check(preset, seeds, jobs)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    threads = 1 if jobs > 1 else 2
+    _train_all([(sm, side, p, s, out, threads) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
+    for s in range(seeds):
+        for name, source, variant in MIRRORED:
+            _mirror_one(out, name, source, variant, s, p.max_steps)
+    wall = _wall(out, "attend", start)
+    return _report(out, preset, p, seeds, wall, docs, True)
+
+
+def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, docs, mirrored: bool) -> dict[str, Any]:
+    from alongside.plots.attending import claims, write_report
+
+    rows = collect_rows(out, seeds, p, mirrored)
+    summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
+               "git": git_revision(), "wall_s": wall, "val_starts": VAL_STARTS.tolist(), "rows": rows,
+               "claims": claims(rows)}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    write_report(out, summary, docs=Path(docs) if docs else None)
+    return summary

@@ -1,0 +1,264 @@
+"""Fig. 4.5, Fig. 6.2–6.3, the training curves, the table and the claims of the attending and
+mirroring chapters, drawn from a ``reproduce attend`` folder.
+
+Reads only saved files (the summary rows, ``runs/*/val/trajectories.json``,
+``runs/*/episodes.csv``), so the report can be redrawn without training.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.reproduce_attend import run_dir
+
+__all__ = ["claims", "write_report", "trajectories_figure", "curves_figure"]
+
+TITLES = {"wsas-left": "WSAS, left", "wsas-right": "WSAS, right", "none-left": "no smoothing, left",
+          "fixed-left": "fixed smoothing, left", "wsas-both": "WSAS, symmetric reward (both)",
+          "mirrored-right": "left policy, fully inverted → right", "pose-only-right": "left policy, pose only → right",
+          "mirrored-left": "right policy, fully inverted → left", "pose-only-left": "right policy, pose only → left"}
+
+SUCCESS_BAR = 0.9  # the issue's bar: a policy reaches its spot from ≥ 90 % of the starts
+
+
+def _get(rows, name):
+    return next((r for r in rows if r["policy"] == name), None)
+
+
+def _pct(x) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
+
+
+def _num(x, fmt=".2f") -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, fmt)
+
+
+def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The chapters' claims, each checked against the rows; evidence quotes the numbers."""
+    out = []
+
+    def add(claim: str, held: bool, evidence: str) -> None:
+        out.append({"claim": claim, "held": bool(held), "evidence": evidence})
+
+    for side in ("left", "right"):
+        r = _get(rows, f"wsas-{side}")
+        if r is not None:
+            add(f"The U-shaped reward with WSAS trains a {side} policy that reaches the {side} spot from ≥ 90 % of "
+                "the validation starts with no collision",
+                r["success"] >= SUCCESS_BAR and r["collisions"] == 0,
+                f"success {_pct(r['success'])} % of {r['starts']} starts, {r['collisions']} collisions, time to spot "
+                f"{_num(r['time_to_spot_s'])} s")
+    wsas, none, fixed = _get(rows, "wsas-left"), _get(rows, "none-left"), _get(rows, "fixed-left")
+    if wsas is not None and none is not None:
+        add("Without smoothing the paths are shakier than with WSAS (larger mean |Δv| and |Δω| per step)",
+            none["mean_abs_dv"] > wsas["mean_abs_dv"] and none["mean_abs_dw"] > wsas["mean_abs_dw"],
+            f"|Δv| {_num(none['mean_abs_dv'], '.3f')} vs {_num(wsas['mean_abs_dv'], '.3f')} m/s, |Δω| "
+            f"{_num(none['mean_abs_dw'], '.3f')} vs {_num(wsas['mean_abs_dw'], '.3f')} rad/s (none vs WSAS)")
+    if wsas is not None and fixed is not None:
+        add("Fixed smoothing from the first episode keeps the robot from finding the spot (success below WSAS)",
+            fixed["success"] < wsas["success"],
+            f"success {_pct(fixed['success'])} % (fixed) vs {_pct(wsas['success'])} % (WSAS)")
+        add("Fixed smoothing gives smooth paths too (mean |Δω| no larger than WSAS')",
+            fixed["mean_abs_dw"] <= wsas["mean_abs_dw"],
+            f"|Δω| {_num(fixed['mean_abs_dw'], '.3f')} (fixed) vs {_num(wsas['mean_abs_dw'], '.3f')} rad/s (WSAS)")
+    both = _get(rows, "wsas-both")
+    if both is not None:
+        settled = both.get("settled", [])
+        add("With the symmetric reward each training run settles on one side",
+            bool(settled) and all(s in ("left", "right") for s in settled),
+            "seeds " + ", ".join(f"{seed}: {s}" for seed, s in zip(both["seeds"], settled))
+            + f"; success left {_pct(both['success_left'])} %, right {_pct(both['success_right'])} %")
+    for side, other in (("right", "left"), ("left", "right")):
+        full, pose = _get(rows, f"mirrored-{side}"), _get(rows, f"pose-only-{side}")
+        if full is not None:
+            add(f"The fully inverted {other} policy reaches the {side} spot from ≥ 90 % of the starts",
+                full["success"] >= SUCCESS_BAR and full["collisions"] == 0,
+                f"success {_pct(full['success'])} %, {full['collisions']} collisions")
+        if full is not None and pose is not None:
+            add(f"Inverting only the person's pose is not enough ({other} → {side}: success below the full "
+                "inversion, or shakier)",
+                pose["success"] < full["success"] or pose["mean_abs_dw"] > full["mean_abs_dw"],
+                f"pose only {_pct(pose['success'])} % (|Δω| {_num(pose['mean_abs_dw'], '.3f')}) vs full "
+                f"{_pct(full['success'])} % (|Δω| {_num(full['mean_abs_dw'], '.3f')})")
+    return out
+
+
+# ---- figures -------------------------------------------------------------------------------------
+def _person_frame(pose: np.ndarray, person=(10.0, 10.0, 0.0)) -> np.ndarray:
+    d = pose[:, :2] - np.asarray(person[:2])
+    c, s = math.cos(person[2]), math.sin(person[2])
+    return np.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], -1)
+
+
+def _draw_person(ax) -> None:
+    from matplotlib.patches import Circle
+
+    ax.add_patch(Circle((0, 0), 0.25, color="tab:blue", zorder=5))
+    ax.annotate("", xy=(0.6, 0), xytext=(0, 0), arrowprops={"arrowstyle": "->", "color": "tab:blue"}, zorder=6)
+    for y in (1.0, -1.0):
+        ax.add_patch(Circle((0, y), 0.3, color="tab:green", alpha=0.35, zorder=4))
+
+
+def _panel(ax, trajs: list[dict], title: str, color="tab:red") -> None:
+    _draw_person(ax)
+    for t in trajs:
+        xy = _person_frame(np.array(t["pose"]))
+        ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.0, alpha=0.8)
+        ax.plot(*xy[0], "o", color=color, ms=4, alpha=0.9)
+        ax.plot(*xy[-1], "x", color="k", ms=4)
+    ax.set_title(title, fontsize=9)
+    ax.set_xlim(-5.0, 2.0)
+    ax.set_ylim(-3.0, 3.0)
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.set_xlabel("x ahead of the person (m)", fontsize=8)
+
+
+def _trajs(out: Path, name: str, seed: int) -> list[dict] | None:
+    path = run_dir(out, name, seed) / "val" / "trajectories.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def trajectories_figure(out: Path, names: list[str], seed: int = 0, seeds: list[int] | None = None) -> Figure | None:
+    """One panel per policy name (or, for a single name with ``seeds``, per seed): the
+    validation trajectories in the person frame (thesis Fig. 4.5, 6.2, 6.3)."""
+    panels = [(n, s) for n in names for s in (seeds if seeds is not None else [seed])]
+    panels = [(n, s, t) for n, s in panels if (t := _trajs(out, n, s)) is not None]
+    if not panels:
+        return None
+    fig = Figure(figsize=(4.2 * len(panels), 4.0))
+    axes = np.atleast_1d(fig.subplots(1, len(panels)))
+    for ax, (n, s, t) in zip(axes, panels):
+        ok = sum(1 for x in t if x["success_left"] or x["success_right"])
+        _panel(ax, t, f"{TITLES.get(n, n)} (seed {s})\n{ok}/{len(t)} starts end at a spot")
+    axes[0].set_ylabel("y to his left (m)", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def _rolling(x: np.ndarray, n: int = 50) -> np.ndarray:
+    c = np.cumsum(np.insert(x.astype(float), 0, 0.0))
+    k = np.minimum(np.arange(1, x.size + 1), n)
+    return (c[1:] - c[np.arange(1, x.size + 1) - k]) / k
+
+
+def curves_figure(out: Path, runs: list[tuple[str, int]]) -> Figure | None:
+    """Training curves of the trained runs: rolling-50 return and final distance to the spot."""
+    fig = Figure(figsize=(12, 4))
+    ax_r, ax_d = fig.subplots(1, 2)
+    found = False
+    for name, seed in runs:
+        path = run_dir(out, name, seed) / "episodes.csv"
+        if not path.exists():
+            continue
+        with open(path, newline="") as fh:
+            data = list(csv.DictReader(fh))
+        if len(data) < 2:
+            continue
+        found = True
+        col = {k: np.array([float(r[k]) for r in data]) for k in ("episode", "return", "d_spot")}
+        ax_r.plot(col["episode"], _rolling(col["return"]), label=f"{name} s{seed}")
+        ax_d.plot(col["episode"], _rolling(col["d_spot"]), label=f"{name} s{seed}")
+    if not found:
+        return None
+    ax_r.set_ylabel("episode return, rolling 50")
+    ax_d.set_ylabel("final distance to the rewarded spot (m), rolling 50")
+    for ax in (ax_r, ax_d):
+        ax.set_xlabel("episode")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+# ---- report --------------------------------------------------------------------------------------
+def _table(rows: list[dict[str, Any]]) -> str:
+    head = ("| Policy | Starts | Success % | Left % | Right % | Collisions | Time to spot s | Mean abs Δv m/s "
+            "| Mean abs Δω rad/s | Seeds |\n|---|---|---|---|---|---|---|---|---|---|\n")
+    lines = [f"| {r['policy']} | {r['starts']} | {_pct(r['success'])} | {_pct(r['success_left'])} | "
+             f"{_pct(r['success_right'])} | {r['collisions']} | {_num(r['time_to_spot_s'])} | "
+             f"{_num(r['mean_abs_dv'], '.3f')} | {_num(r['mean_abs_dw'], '.3f')} | "
+             f"{', '.join(map(str, r['seeds']))}{' → ' + ', '.join(r['settled']) if 'settled' in r else ''} |"
+             for r in rows]
+    return head + "\n".join(lines) + "\n"
+
+
+def _save(fig: Figure | None, path: Path) -> bool:
+    if fig is None:
+        return False
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+    return True
+
+
+def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
+    """attending.md, attending.json and the PNGs in ``out`` (and copies in ``docs``)."""
+    out = Path(out)
+    rows, seeds = summary["rows"], summary["seeds"]
+    both_seeds = next((r["seeds"] for r in rows if r["policy"] == "wsas-both"), [])
+    figs = {
+        "attending_fig4_5.png": trajectories_figure(out, ["wsas-left", "none-left", "fixed-left", "wsas-right"], seeds[0]),
+        "attending_both_sides.png": trajectories_figure(out, ["wsas-both"], seeds=both_seeds) if both_seeds else None,
+        "mirror_fig6_2.png": trajectories_figure(out, ["wsas-right", "mirrored-left", "pose-only-left"], seeds[0]),
+        "mirror_fig6_3.png": trajectories_figure(out, ["wsas-left", "mirrored-right", "pose-only-right"], seeds[0]),
+        "attending_curves.png": curves_figure(out, [(r["policy"], s) for r in rows for s in r["seeds"]
+                                                    if not r["policy"].startswith(("mirrored", "pose-only"))]),
+    }
+    drawn = [name for name, fig in figs.items() if _save(fig, out / name)]
+    held = sum(c["held"] for c in summary["claims"])
+    cfg = summary["preset_config"]
+    md = [
+        "# Attending and mirroring (thesis Fig. 4.5, Fig. 6.2–6.3)",
+        "",
+        f"Produced by `alongside reproduce attend --preset {summary['preset']} --seeds {len(seeds)}` "
+        f"(git `{summary['git']}`, wall time {summary['wall_s'] / 60:.1f} min on this machine). "
+        f"Preset: {cfg['episodes']} episodes × {cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, "
+        f"utd {cfg['utd']}, per-run budget {cfg['time_limit']} s; side \"both\" over {cfg['both_seeds']} seeds. "
+        "Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
+        "",
+        f"Validation: deterministic episodes of {cfg['max_steps']} steps from {len(summary['val_starts'])} starts "
+        "behind the person (4 distances 1.5–3.9 m × 5 lateral offsets ±1.6 m, facing his way), with the "
+        "smoothing weights the run ended with. Success: the last pose within 0.3 m of the rewarded spot and "
+        "|α| < 15°; time to spot: first time there, over the episodes that got there; smoothness: mean |Δv|, "
+        "|Δω| between consecutive executed commands.",
+        "",
+        "The thesis reports these experiments as trajectory plots only (no numbers); its claims are checked below.",
+        "",
+        _table(rows),
+        f"## Claims ({held}/{len(summary['claims'])} held)",
+        "",
+    ]
+    for c in summary["claims"]:
+        md.append(f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}.")
+    md += ["", "## Figures", ""]
+    captions = {
+        "attending_fig4_5.png": "Fig. 4.5: validation trajectories (person frame; blue: the person and his "
+                                "heading, green: the spots, dots: starts, crosses: final poses).",
+        "attending_both_sides.png": "The symmetric reward: one panel per seed.",
+        "mirror_fig6_2.png": "Fig. 6.2: the right policy, and the left policies made from it by full and "
+                             "pose-only inversion.",
+        "mirror_fig6_3.png": "Fig. 6.3: the left policy, and the right policies made from it.",
+        "attending_curves.png": "Training curves: episode return and final distance to the rewarded spot "
+                                "(rolling 50 episodes).",
+    }
+    for name in drawn:
+        md += [f"{captions[name]}", "", f"![{name}]({name})", ""]
+    text = "\n".join(md)
+    atomic_write_text(out / "attending.md", text)
+    atomic_write_text(out / "attending.json", json.dumps(summary, indent=2))
+    if docs is not None:
+        docs = Path(docs)
+        docs.mkdir(parents=True, exist_ok=True)
+        for name in ["attending.md", "attending.json", *drawn]:
+            shutil.copyfile(out / name, docs / name)
+    return out / "attending.md"

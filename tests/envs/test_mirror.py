@@ -104,8 +104,16 @@ def test_mirror_command_writes_a_run_that_eval_loads(tmp_path):
     assert bcfg.side == "left" and np.allclose(back.act(obs, deterministic=True), agent.act(obs, deterministic=True),
                                                atol=1e-5)
     assert eval_run(tmp_path / "right", episodes=2)["starts"] == 2
-    # clear errors: an existing target, a navigation run, an unknown variant
+    # clear errors: an existing run as the target, a file as the target, a navigation run, an unknown variant
+    from alongside.experiments.mirror import mirror_run
     assert main(["mirror", str(tmp_path / "left"), "--out", str(tmp_path / "right")]) == 2
+    (tmp_path / "file").write_text("x")
+    assert main(["mirror", str(tmp_path / "left"), "--out", str(tmp_path / "file")]) == 2
     with pytest.raises(ValueError, match="variant"):
-        from alongside.experiments.mirror import mirror_run
         mirror_run(tmp_path / "left", tmp_path / "x", "half")
+    from alongside.experiments.checkpoint import load_checkpoint, save_checkpoint
+    nav = tmp_path / "nav"
+    nav.mkdir()
+    save_checkpoint(nav / "policy.pt", {**load_checkpoint(tmp_path / "left" / "policy.pt"), "kind": "nav-policy"})
+    with pytest.raises(ValueError, match="only attending policies"):
+        mirror_run(nav, tmp_path / "y")

@@ -23,11 +23,15 @@ def test_reproduce_attend_smoke(tmp_path):
     assert summary["claims"] and all({"claim", "held", "evidence"} <= set(c) for c in summary["claims"])
     assert (docs / "attending.md").exists() and (out / "attending_fig4_5.png").exists()
     assert (out / "mirror_fig6_3.png").exists()
-    # reproduce mirror shares the folder: nothing is retrained, the same rows come back
-    mtime = (out / "runs").stat().st_mtime
+    # reproduce mirror shares the folder: nothing is retrained or revalidated, the same rows come back
+    files = sorted((out / "runs").glob("*/policy.pt")) + sorted((out / "runs").glob("*/val/metrics.json"))
+    mtimes = [f.stat().st_mtime_ns for f in files]
     assert main(["reproduce", "mirror", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0
-    assert (out / "runs").stat().st_mtime == mtime
+    assert [f.stat().st_mtime_ns for f in files] == mtimes
     assert json.loads((out / "attending.json").read_text())["rows"] == summary["rows"]
+    assert "reproduce mirror" in (out / "attending.md").read_text()
+    # a folder made with another preset is not passed off as this one
+    assert main(["reproduce", "attend", "--preset", "quick", "--out", str(out), "--jobs", "1"]) == 2
 
 
 def _row(policy, success, collisions=0, dv=0.1, dw=0.1, **kw):
@@ -39,9 +43,15 @@ def test_claims_follow_the_numbers():
     rows = [_row("wsas-left", 0.95), _row("none-left", 0.6, dv=0.3, dw=0.4), _row("fixed-left", 0.1, dw=0.05),
             _row("wsas-both", 0.9, seeds=[0, 1], settled=["left", "right"]), _row("mirrored-right", 0.95),
             _row("pose-only-right", 0.3)]
+    assert len(claims(rows)) == 8
     held = {c["claim"][:40]: c["held"] for c in claims(rows)}
     assert all(held.values()), held
-    rows[0] = _row("wsas-left", 0.85)  # below the bar
+    rows[0] = _row("wsas-left", 0.85)  # below the bar, and 10 points below its mirror
     rows[3]["settled"] = ["left", "both"]  # one seed did not settle
+    rows[5] = _row("pose-only-right", 0.95, dw=0.105)  # as good as the full inversion, barely shakier
     result = claims(rows)
-    assert not result[0]["held"] and not next(c for c in result if "settles" in c["claim"])["held"]
+
+    def held(prefix):
+        return next(c["held"] for c in result if c["claim"].startswith(prefix))
+    assert not held("The U-shaped reward with WSAS trains a left") and not held("With the symmetric reward")
+    assert not held("The fully inverted policy does as well") and not held("Inverting only the person's pose")

@@ -122,8 +122,8 @@ PRESETS: dict[str, NavTrainConfig] = {
 ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # The thesis' setting: 5,000 episodes of 1,000 steps, WSAS over all of them.
     "attend-thesis": AttendTrainConfig(episodes=5_000),
-    # Shorter episodes and run for a laptop: 400 episodes of 300 steps.
-    "attend-quick": AttendTrainConfig(episodes=400, max_steps=300),
+    # Shorter episodes and run for a laptop: 450 episodes of 300 steps (≈ 10–15 min on 2 cores).
+    "attend-quick": AttendTrainConfig(episodes=450, max_steps=300),
 }
 
 

@@ -32,18 +32,25 @@ def mirror_run(run: str | Path, out: str | Path, variant: str = "full") -> dict:
         raise ValueError(f"{src}: field 'kind' is {ck.get('kind')!r}; only attending policies can be mirrored "
                          "(the attending world is symmetric about the person's heading). "
                          "Fix: pass a run made by `alongside train attend`.")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     if out.resolve() == run.resolve():
         raise ValueError(f"--out {out}: is the source run itself. Fix: choose another folder.")
-    if (out / "policy.pt").exists():
-        raise ValueError(f"{out / 'policy.pt'}: exists. Fix: remove {out} or choose another --out.")
-    cfg = AttendTrainConfig(**json.loads(ck["config"]))
+    taken = [name for name in ("policy.pt", "checkpoint.pt", "episodes.csv") if (out / name).exists()]
+    if taken:
+        raise ValueError(f"{out}: holds a run already ({', '.join(taken)}). Fix: remove {out} or choose another --out.")
+    try:
+        cfg = AttendTrainConfig(**json.loads(ck["config"]))
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"{src}: field 'config' does not fit this release ({exc}). Fix: retrain the source run.") from exc
     mirrored = dataclasses.replace(cfg, side=mirrored_side(cfg.side))
     variants = list((ck.get("mirror") or {}).get("variants", [])) + [variant]
     meta = {"source": str(run), "variant": variant, "variants": variants, "source_side": cfg.side,
             "side": mirrored.side, "git": git_revision()}
     out.mkdir(parents=True, exist_ok=True)
-    save_checkpoint(out / "policy.pt", {**ck, "config": json.dumps(dataclasses.asdict(mirrored)),
-                                        "mirror": {"variants": variants, "source": str(run)}})
+    # policy.pt last: its presence is what marks the folder complete
     atomic_write_text(out / "config.json", json.dumps(dataclasses.asdict(mirrored), indent=2))
     atomic_write_text(out / "meta.json", json.dumps(meta, indent=2))
+    save_checkpoint(out / "policy.pt", {**ck, "config": json.dumps(dataclasses.asdict(mirrored)),
+                                        "mirror": {"variants": variants, "source": str(run)}})
     return meta

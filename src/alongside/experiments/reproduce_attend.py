@@ -45,8 +45,8 @@ class AttendPreset:
 
 
 PRESETS = {
-    # About 50 min for the whole set on 2 cores (three rounds of two runs, one thread each); the
-    # time limit is a safety net: a run normally ends at its episode count, WSAS complete.
+    # About 40–50 min for the whole set on 2 cores (three rounds of two runs, one thread each);
+    # the time limit is a safety net: a run normally ends at its episode count, WSAS complete.
     "quick": AttendPreset(episodes=450, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=1080.0),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None),
@@ -80,6 +80,29 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, threa
                              threads=threads, seed=seed)
 
 
+def _json_safe(x: Any) -> Any:
+    """NaN → None (JSON has no NaN)."""
+    if isinstance(x, float) and x != x:
+        return None
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_json_safe(v) for v in x]
+    return x
+
+
+def _check_folder(folder: Path, want: AttendTrainConfig) -> None:
+    """Refuse to reuse a run folder trained with other settings (another preset or seed)."""
+    path = folder / "config.json"
+    if not path.exists():
+        return
+    have = json.loads(path.read_text())
+    diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if k != "threads" and have.get(k) != v}
+    if diff:
+        raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
+                         "Fix: use a new --out, or remove the folder.")
+
+
 def validate(folder: Path, max_steps: int) -> dict[str, Any]:
     """Deterministic episodes of the run's policy from ``VAL_STARTS``; writes val/metrics.json
     and val/trajectories.json in the folder."""
@@ -93,7 +116,7 @@ def validate(folder: Path, max_steps: int) -> dict[str, Any]:
     result.update({"side": cfg.side, "smoothing": cfg.smoothing, "seed": cfg.seed, "max_steps": max_steps})
     (folder / "val").mkdir(exist_ok=True)
     atomic_write_text(folder / "val" / "trajectories.json", json.dumps(trajs))
-    atomic_write_text(folder / "val" / "metrics.json", json.dumps(result, indent=2))
+    atomic_write_text(folder / "val" / "metrics.json", json.dumps(_json_safe(result), indent=2))
     return result
 
 
@@ -103,23 +126,28 @@ def _run_one(args: tuple) -> str:
     from alongside.experiments.train import train_attend
 
     folder = run_dir(out, policy_name(smoothing, side), seed)
+    cfg = row_config(smoothing, side, preset, seed, threads)
+    _check_folder(folder, cfg)
     if (folder / "val" / "metrics.json").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
-    train_attend(row_config(smoothing, side, preset, seed, threads), folder, progress=False, tensorboard=False)
+    train_attend(cfg, folder, progress=False, tensorboard=False)
     validate(folder, preset.max_steps)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
-def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, seed: int, max_steps: int) -> None:
+def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, preset: AttendPreset, seed: int) -> None:
+    from alongside.envs.mirror import mirrored_side
     from alongside.experiments.mirror import mirror_run
 
     folder = run_dir(out, name, seed)
+    want = row_config(*source, preset, seed, 1)
+    _check_folder(folder, dataclasses.replace(want, side=mirrored_side(want.side)))
     if (folder / "val" / "metrics.json").exists():
         return
     if not (folder / "policy.pt").exists():
         mirror_run(run_dir(out, policy_name(*source), seed), folder, variant)
-    validate(folder, max_steps)
+    validate(folder, preset.max_steps)
 
 
 def _train_all(tasks: list[tuple], jobs: int) -> None:
@@ -193,8 +221,9 @@ def _check(preset: str, seeds: int, jobs: int) -> AttendPreset:
     return PRESETS[preset]
 
 
-def _wall(out: Path, name: str, start: float) -> float:
-    path = out / f"wall-{name}.json"
+def _wall(out: Path, preset: str, start: float) -> float:
+    """Wall time of all calls of this preset into this folder (runs resumed count once)."""
+    path = out / f"wall-{preset}.json"
     previous = json.loads(path.read_text())["wall_s"] if path.exists() else 0.0
     wall = previous + time.perf_counter() - start
     atomic_write_text(path, json.dumps({"wall_s": wall}))
@@ -207,18 +236,18 @@ def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     policies of Fig. 6.2–6.3, which need no training), then write summary.json, attending.md
     and the figures."""
     p = _check(preset, seeds, jobs)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(out)
     start = time.perf_counter()
-    threads = 1 if jobs > 1 else 2
-    tasks = [(smoothing, side, p, s, out, threads) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
+    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
+    # interrupted under one --jobs resumes under another
+    tasks = [(smoothing, side, p, s, out, 1) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
     _train_all(tasks, jobs)
     if mirrored:
         for s in range(seeds):
             for name, source, variant in MIRRORED:
-                _mirror_one(out, name, source, variant, s, p.max_steps)
-    wall = _wall(out, "attend", start)
-    return _report(out, preset, p, seeds, wall, docs, mirrored)
+                _mirror_one(out, name, source, variant, p, s)
+    wall = _wall(out, preset, start)
+    return _report(out, preset, p, seeds, wall, docs, mirrored, "attend")
 
 
 def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "results/attend", jobs: int = 2,
@@ -226,23 +255,33 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     """Fig. 6.2–6.3: the WSAS left and right runs (trained if missing) and their full and
     pose-only mirrors, validated from the same starts; writes the same report."""
     p = _check(preset, seeds, jobs)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(out)
     start = time.perf_counter()
-    threads = 1 if jobs > 1 else 2
-    _train_all([(sm, side, p, s, out, threads) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
+    _train_all([(sm, side, p, s, out, 1) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
     for s in range(seeds):
         for name, source, variant in MIRRORED:
-            _mirror_one(out, name, source, variant, s, p.max_steps)
-    wall = _wall(out, "attend", start)
-    return _report(out, preset, p, seeds, wall, docs, True)
+            _mirror_one(out, name, source, variant, p, s)
+    wall = _wall(out, preset, start)
+    return _report(out, preset, p, seeds, wall, docs, True, "mirror")
 
 
-def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, docs, mirrored: bool) -> dict[str, Any]:
+def _out_dir(out: str | Path) -> Path:
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, docs, mirrored: bool,
+            command: str) -> dict[str, Any]:
     from alongside.plots.attending import claims, write_report
 
+    if docs is not None and Path(docs).exists() and not Path(docs).is_dir():
+        raise ValueError(f"--docs {docs}: is a file. Fix: choose a folder.")
     rows = collect_rows(out, seeds, p, mirrored)
-    summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
+    summary = {"preset": preset, "command": f"alongside reproduce {command} --preset {preset} --seeds {seeds}",
+               "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
                "git": git_revision(), "wall_s": wall, "val_starts": VAL_STARTS.tolist(), "rows": rows,
                "claims": claims(rows)}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))

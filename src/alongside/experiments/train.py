@@ -137,9 +137,10 @@ EVAL_COLUMNS = ("episode", "env_steps", "wall_s", "success", "collision", "time_
 
 
 def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: int | None = None) -> AttendParams:
-    """Env parameters of an attending run. ``final``: smoothing held at the weights of the
-    run's last episode, ``episodes_run`` (None: the run's full ``episodes``, where WSAS equals
-    fixed smoothing) — a run stopped early by its time limit is evaluated as it was trained."""
+    """Env parameters of an attending run. ``final``: smoothing held at the weights the WSAS
+    schedule had reached after ``episodes_run`` training episodes (None: the run's full
+    ``episodes``, where WSAS equals fixed smoothing), so a run stopped early by its time limit
+    is evaluated as it was trained."""
     smoothing = SmoothingParams(kind=cfg.smoothing, episodes=cfg.episodes)
     if final and cfg.smoothing == "wsas":
         w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
@@ -171,7 +172,7 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray = ATTEN
     task = AttendingTask(num_worlds=n, map=map_name, params=params)
     task.seed([seed + b for b in range(n)])
     task.reset(np.arange(n))
-    person = task.person_pose
+    person = task.person_pose.copy()
     c, s_ = np.cos(person[:, 2]), np.sin(person[:, 2])
     task.state.robot.pose[:, 0] = person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1]
     task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
@@ -199,7 +200,8 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray = ATTEN
            "mean_abs_dv": float(result["mean_abs_dv"].mean()), "mean_abs_dw": float(result["mean_abs_dw"].mean()),
            "return": float(result["return"].mean())}
     if trajectories:
-        out["trajectories"] = [{"start": starts[b].tolist(), "success_left": bool(result["success_left"][b]),
+        out["trajectories"] = [{"start": starts[b].tolist(), "person": person[b].tolist(),
+                                "success_left": bool(result["success_left"][b]),
                                 "success_right": bool(result["success_right"][b]),
                                 "pose": np.array(paths[b]).round(4).tolist()} for b in range(n)]
     return out
@@ -481,12 +483,16 @@ def _load_agent(agent: SAC, ck: dict, path: Path) -> None:
                          "Fix: the file comes from another config or release; retrain, or load it with its own config.") from exc
 
 
-def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC, Any]:
-    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend"."""
+def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC | MirroredPolicy, Any]:
+    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend".
+    A run made by ``alongside mirror`` gives a :class:`MirroredPolicy` (it has ``act`` only)."""
     spec = {"nav": NAV, "attend": ATTEND}[kind]
     path = Path(run) / "policy.pt"
     ck = load_checkpoint(path, kind=f"{kind}-policy")
-    cfg = spec.config_cls(**json.loads(ck["config"]))
+    try:
+        cfg = spec.config_cls(**json.loads(ck["config"]))
+    except (TypeError, KeyError) as exc:
+        raise ValueError(f"{path}: field 'config' does not fit this release ({exc}). Fix: retrain the run.") from exc
     env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
     agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space, 0)
     _load_agent(agent, ck, path)

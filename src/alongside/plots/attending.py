@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -64,8 +65,9 @@ def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             f"|Δv| {_num(none['mean_abs_dv'], '.3f')} vs {_num(wsas['mean_abs_dv'], '.3f')} m/s, |Δω| "
             f"{_num(none['mean_abs_dw'], '.3f')} vs {_num(wsas['mean_abs_dw'], '.3f')} rad/s (none vs WSAS)")
     if wsas is not None and fixed is not None:
-        add("Fixed smoothing from the first episode keeps the robot from finding the spot (success below WSAS)",
-            fixed["success"] < wsas["success"],
+        add("Fixed smoothing from the first episode keeps the robot from finding the spot (below the 90 % bar "
+            "and below WSAS)",
+            fixed["success"] < SUCCESS_BAR and fixed["success"] < wsas["success"],
             f"success {_pct(fixed['success'])} % (fixed) vs {_pct(wsas['success'])} % (WSAS)")
         add("Fixed smoothing gives smooth paths too (mean |Δω| no larger than WSAS')",
             fixed["mean_abs_dw"] <= wsas["mean_abs_dw"],
@@ -78,22 +80,29 @@ def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "seeds " + ", ".join(f"{seed}: {s}" for seed, s in zip(both["seeds"], settled))
             + f"; success left {_pct(both['success_left'])} %, right {_pct(both['success_right'])} %")
     for side, other in (("right", "left"), ("left", "right")):
-        full, pose = _get(rows, f"mirrored-{side}"), _get(rows, f"pose-only-{side}")
+        full, pose, source = _get(rows, f"mirrored-{side}"), _get(rows, f"pose-only-{side}"), _get(rows, f"wsas-{other}")
         if full is not None:
-            add(f"The fully inverted {other} policy reaches the {side} spot from ≥ 90 % of the starts",
+            add(f"The fully inverted {other} policy reaches the {side} spot from ≥ 90 % of the starts with no collision",
                 full["success"] >= SUCCESS_BAR and full["collisions"] == 0,
                 f"success {_pct(full['success'])} %, {full['collisions']} collisions")
+        if full is not None and source is not None:
+            # the start grid is symmetric in y, so a mirrored policy meets its source's scenes reflected
+            add(f"The fully inverted policy does as well at the {side} spot as the {other} policy at its own "
+                "(success within one start)",
+                abs(full["success"] - source["success"]) <= 1.0 / full["starts"] + 1e-9,
+                f"{_pct(full['success'])} % vs {_pct(source['success'])} %")
         if full is not None and pose is not None:
-            add(f"Inverting only the person's pose is not enough ({other} → {side}: success below the full "
-                "inversion, or shakier)",
-                pose["success"] < full["success"] or pose["mean_abs_dw"] > full["mean_abs_dw"],
+            add(f"Inverting only the person's pose is not enough ({other} → {side}: success lower by at least one "
+                "start than the full inversion, or |Δω| at least 10 % larger)",
+                pose["success"] <= full["success"] - 1.0 / full["starts"] + 1e-9
+                or pose["mean_abs_dw"] >= 1.1 * full["mean_abs_dw"],
                 f"pose only {_pct(pose['success'])} % (|Δω| {_num(pose['mean_abs_dw'], '.3f')}) vs full "
                 f"{_pct(full['success'])} % (|Δω| {_num(full['mean_abs_dw'], '.3f')})")
     return out
 
 
 # ---- figures -------------------------------------------------------------------------------------
-def _person_frame(pose: np.ndarray, person=(10.0, 10.0, 0.0)) -> np.ndarray:
+def _person_frame(pose: np.ndarray, person) -> np.ndarray:
     d = pose[:, :2] - np.asarray(person[:2])
     c, s = math.cos(person[2]), math.sin(person[2])
     return np.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], -1)
@@ -111,7 +120,7 @@ def _draw_person(ax) -> None:
 def _panel(ax, trajs: list[dict], title: str, color="tab:red") -> None:
     _draw_person(ax)
     for t in trajs:
-        xy = _person_frame(np.array(t["pose"]))
+        xy = _person_frame(np.array(t["pose"]), t["person"])
         ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.0, alpha=0.8)
         ax.plot(*xy[0], "o", color=color, ms=4, alpha=0.9)
         ax.plot(*xy[-1], "x", color="k", ms=4)
@@ -124,8 +133,18 @@ def _panel(ax, trajs: list[dict], title: str, color="tab:red") -> None:
 
 
 def _trajs(out: Path, name: str, seed: int) -> list[dict] | None:
-    path = run_dir(out, name, seed) / "val" / "trajectories.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    folder = run_dir(out, name, seed)
+    path = folder / "val" / "trajectories.json"
+    if not path.exists():
+        return None
+    trajs = json.loads(path.read_text())
+    if trajs and "person" not in trajs[0]:  # written before trajectories carried the person's pose
+        from alongside.sim.maps import load_map
+
+        p = load_map(json.loads((folder / "config.json").read_text())["map"]).person
+        for t in trajs:
+            t["person"] = (p.x, p.y, p.heading)
+    return trajs
 
 
 def trajectories_figure(out: Path, names: list[str], seed: int = 0, seeds: list[int] | None = None) -> Figure | None:
@@ -197,8 +216,18 @@ def _save(fig: Figure | None, path: Path) -> bool:
         return False
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
+    os.replace(tmp, path)
     return True
+
+
+def _copy_atomic(src: Path, dst: Path) -> None:
+    tmp = dst.with_name(dst.name + ".tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def _time_limit(summary: dict[str, Any]) -> float | None:
+    return summary["preset_config"].get("time_limit")
 
 
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
@@ -206,6 +235,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     out = Path(out)
     rows, seeds = summary["rows"], summary["seeds"]
     both_seeds = next((r["seeds"] for r in rows if r["policy"] == "wsas-both"), [])
+    command = summary.get("command", f"alongside reproduce attend --preset {summary['preset']} --seeds {len(seeds)}")
+    limit = "none" if _time_limit(summary) is None else f"{_time_limit(summary):.0f} s"
     figs = {
         "attending_fig4_5.png": trajectories_figure(out, ["wsas-left", "none-left", "fixed-left", "wsas-right"], seeds[0]),
         "attending_both_sides.png": trajectories_figure(out, ["wsas-both"], seeds=both_seeds) if both_seeds else None,
@@ -220,11 +251,10 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     md = [
         "# Attending and mirroring (thesis Fig. 4.5, Fig. 6.2–6.3)",
         "",
-        f"Produced by `alongside reproduce attend --preset {summary['preset']} --seeds {len(seeds)}` "
-        f"(git `{summary['git']}`, wall time {summary['wall_s'] / 60:.1f} min on this machine). "
-        f"Preset: {cfg['episodes']} episodes × {cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, "
-        f"utd {cfg['utd']}, per-run budget {cfg['time_limit']} s; side \"both\" over {cfg['both_seeds']} seeds. "
-        "Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
+        f"Produced by `{command}` (git `{summary['git']}`, wall time {summary['wall_s'] / 60:.1f} min on this "
+        f"machine, all calls into this folder). Preset `{summary['preset']}`: {cfg['episodes']} episodes × "
+        f"{cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, utd {cfg['utd']}, per-run time limit {limit}; "
+        f"side \"both\" over {len(both_seeds)} seeds. Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
         "",
         f"Validation: deterministic episodes of {cfg['max_steps']} steps from {len(summary['val_starts'])} starts "
         "behind the person (4 distances 1.5–3.9 m × 5 lateral offsets ±1.6 m, facing his way), with the "
@@ -260,5 +290,5 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         docs = Path(docs)
         docs.mkdir(parents=True, exist_ok=True)
         for name in ["attending.md", "attending.json", *drawn]:
-            shutil.copyfile(out / name, docs / name)
+            _copy_atomic(out / name, docs / name)
     return out / "attending.md"

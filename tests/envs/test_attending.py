@@ -78,12 +78,12 @@ def test_radial_profile_known_values():
 
 def test_position_reward_at_known_poses():
     for side in ("left", "right", "both"):
-        assert r_pos([BEHIND], side)[0] == pytest.approx(0.25)
-        assert r_pos([FRONT], side)[0] == pytest.approx(0.0)
+        assert r_pos([BEHIND], side)[0] == pytest.approx(-0.125)
+        assert r_pos([FRONT], side)[0] == pytest.approx(-0.5)
     assert r_pos([LEFT, RIGHT], "both") == pytest.approx([1.0, 1.0])
-    assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, 0.125])
-    assert r_pos([LEFT, RIGHT], "right") == pytest.approx([0.125, 1.0])
-    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(-0.25)  # 2 m behind the ring: k = 0, h = −0.5
+    assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, -0.3125])
+    assert r_pos([LEFT, RIGHT], "right") == pytest.approx([-0.3125, 1.0])
+    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(-0.375)  # 2 m behind the ring: k = 0, h = −0.5
 
 
 def test_position_reward_ordering_and_bounds_over_a_grid():
@@ -151,7 +151,7 @@ def test_reward_at_the_spot_is_the_maximum():
     assert info["d_spot_right"][0] == pytest.approx(2.0) and info["alpha"][0] == pytest.approx(0.0)
     task = make(start=(9.0, 10.0, np.pi), step="fixed")  # directly behind, facing away from his heading
     _, r, *_ = task.step(np.zeros((1, 2)))
-    assert r[0] == pytest.approx(0.25 - 1.0)
+    assert r[0] == pytest.approx(-0.125 - 1.0)
 
 
 def test_action_mapping_is_linear_to_the_bounds():
@@ -326,7 +326,7 @@ def test_reaching_the_rewarded_spot_beats_stopping_behind(seed):
     wrong = _episode(_spot_controller(-1), "left", seed)
     assert left["success_left"] and not left["collision"] and left["time_to_spot"] < 15.0
     assert wrong["success_right"] and not wrong["success"] and np.isnan(wrong["time_to_spot"])
-    # 1,000 steps: ~2 per step at the spot, 1.25 directly behind, 1.125 at the wrong spot
+    # 1,000 steps: ~2 per step at the spot, 0.875 directly behind, 0.6875 at the wrong spot
     assert left["return"] > behind["return"] + 300
     assert behind["return"] > wrong["return"] + 50
     both_l, both_r = _episode(_spot_controller(+1), "both", seed), _episode(_spot_controller(-1), "both", seed)

@@ -56,6 +56,7 @@ class AttendParams:
     w_min: float = -1.2  # rad/s, angular velocity of action −1
     w_max: float = 1.2  # rad/s, of action +1
     step: str = "stc"  # step procedure: "stc" | "odometry" | "fixed"
+    min_duration: float = 0.1  # s, shortest stc/odometry action before the velocity test may end it
     # Eq. 4.1 smoothing: "wsas" (the thesis' method), "none" or "fixed"; a string is taken as
     # SmoothingParams(kind=that). Off by default, like VIS in navigation: WSAS is a curriculum
     # over the task's episode counter, so with it two episodes reset with the same seed differ
@@ -67,7 +68,7 @@ class AttendParams:
     # --- starts
     start_clearance: float = 0.2  # m, a start is redrawn when the robot's body is closer than this to any body or wall
     # --- shape of the position reward r_pos = w_angle·h(φ) + (1 − w_angle)·k(ρ) (docs/rewards.md)
-    w_angle: float = 0.5  # weight of the angular profile h; the radial profile k gets the rest
+    w_angle: float = 0.75  # weight of the angular profile h; the radial profile k gets the rest
     behind_reward: float = -0.5  # h directly behind the person (h = 1 at a rewarded spot)
     other_side_reward: float = -0.75  # h at the unrewarded spot (side "left"/"right"); ≤ behind_reward
     front_band: float = float(np.deg2rad(45.0))  # rad, h falls from 1 to −1 over this angle ahead of a spot
@@ -104,7 +105,7 @@ class AttendParams:
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
-            raise ValueError(f"AttendParams.w_angle={self.w_angle}: must be in [0, 1]. Fix: use 0.5.")
+            raise ValueError(f"AttendParams.w_angle={self.w_angle}: must be in [0, 1]. Fix: use 0.75.")
         if not -1.0 <= self.other_side_reward <= self.behind_reward < 1.0:
             raise ValueError(f"AttendParams: need −1 ≤ other_side_reward ({self.other_side_reward}) ≤ behind_reward "
                              f"({self.behind_reward}) < 1, so that the U rises toward the rewarded spot. "
@@ -225,7 +226,7 @@ class AttendingTask(BatchTask):
             raise ValueError(f"AttendParams.spot_offset={p.spot_offset}: a robot at the spot would see the person "
                              f"(r = {r_person} m) at {p.spot_offset - r_person:.2f} m, within eps_obs = {p.eps_obs} m: "
                              "attending would be a collision. Fix: raise spot_offset or lower eps_obs.")
-        step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs)
+        step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs, min_duration=p.min_duration)
         super().__init__(maps, sim_params, step, p.max_steps)
         b = num_worlds
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
@@ -374,7 +375,7 @@ class AttendingEnv(SingleEnv):
 
     ## Rewards
     Per step r = r_pos + r_ori ∈ [−2, 2]. Position, in the person frame (ρ, φ):
-    r_pos = ½ h(φ) + ½ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), −0.5 directly
+    r_pos = ¾ h(φ) + ¼ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), −0.5 directly
     behind, −0.75 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
     straight ahead, linear in between; k = 1 on the 1 m ring, linear to −1 at 4 m beyond it and
     0.35 m inside it (where the laser reads a collision). Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.

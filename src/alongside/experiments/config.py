@@ -81,6 +81,8 @@ class AttendTrainConfig(LearnerConfig):
     max_steps: int = field(1000, "steps per episode (thesis: 1,000)")
     episodes: int = field(5_000, "training episodes (thesis: 5,000); WSAS schedules over them")
     net: str = field("cnn", "encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | mlp")
+    collision_penalty: float = field(-500.0, "reward of a collision or of hitting the person (SPEC default -500; "
+                                             "attend-quick: -100, docs/attending.md)")
     eval_every: int = field(200, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
 
@@ -91,6 +93,9 @@ class AttendTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'smoothing'={self.smoothing!r}: unknown. Fix: use wsas, none or fixed.")
         if self.net not in ("cnn", "mlp"):
             raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn or mlp.")
+        if not self.collision_penalty <= 0:
+            raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -500 or -100.")
         _check_common(self)
 
 
@@ -122,8 +127,9 @@ PRESETS: dict[str, NavTrainConfig] = {
 ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # The thesis' setting: 5,000 episodes of 1,000 steps, WSAS over all of them.
     "attend-thesis": AttendTrainConfig(episodes=5_000),
-    # Shorter episodes and run for a laptop: 450 episodes of 300 steps (≈ 10–15 min on 2 cores).
-    "attend-quick": AttendTrainConfig(episodes=450, max_steps=300),
+    # Shorter episodes and run for a laptop: 450 episodes of 300 steps (≈ 10–15 min on 2 cores),
+    # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
+    "attend-quick": AttendTrainConfig(episodes=450, max_steps=300, collision_penalty=-100.0),
 }
 
 

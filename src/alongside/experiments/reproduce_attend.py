@@ -42,16 +42,21 @@ class AttendPreset:
     utd: float  # gradient updates per transition
     both_seeds: int  # seeds of the side="both" run (which side does each settle on?)
     time_limit: float | None  # s of wall-clock per run (None: none)
+    collision_penalty: float  # reward of a collision (SPEC default −500)
 
 
 PRESETS = {
     # About 40–50 min for the whole set on 2 cores (three rounds of two runs, one thread each);
     # the time limit is a safety net: a run normally ends at its episode count, WSAS complete.
-    "quick": AttendPreset(episodes=450, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=1080.0),
+    # Collision penalty −100: with −500 runs of this length learn to keep back (docs/attending.md).
+    "quick": AttendPreset(episodes=450, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=1080.0,
+                          collision_penalty=-100.0),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
-    "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None),
+    "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None,
+                          collision_penalty=-100.0),
     # The thesis' 5,000 episodes of 1,000 steps.
-    "full": AttendPreset(episodes=5_000, max_steps=1_000, num_envs=8, utd=0.25, both_seeds=3, time_limit=None),
+    "full": AttendPreset(episodes=5_000, max_steps=1_000, num_envs=8, utd=0.25, both_seeds=3, time_limit=None,
+                         collision_penalty=-500.0),
 }
 
 # (smoothing, side) of the trained runs, in the order of the report.
@@ -77,7 +82,7 @@ def run_dir(out: Path, name: str, seed: int) -> Path:
 def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, threads: int) -> AttendTrainConfig:
     return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
                              num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-                             threads=threads, seed=seed)
+                             collision_penalty=preset.collision_penalty, threads=threads, seed=seed)
 
 
 def _json_safe(x: Any) -> Any:

@@ -145,7 +145,8 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
     if final and cfg.smoothing == "wsas":
         w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
-    return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing)
+    return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
+                        collision_penalty=cfg.collision_penalty)
 
 
 def trained_episodes(run: str | Path) -> int | None:

@@ -254,7 +254,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"Produced by `{command}` (git `{summary['git']}`, wall time {summary['wall_s'] / 60:.1f} min on this "
         f"machine, all calls into this folder). Preset `{summary['preset']}`: {cfg['episodes']} episodes × "
         f"{cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, utd {cfg['utd']}, per-run time limit {limit}; "
-        f"side \"both\" over {len(both_seeds)} seeds. Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
+        f"collision penalty {cfg.get('collision_penalty', -500.0):g}; side \"both\" over {len(both_seeds)} seeds. "
+        "Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
         "",
         f"Validation: deterministic episodes of {cfg['max_steps']} steps from {len(summary['val_starts'])} starts "
         "behind the person (4 distances 1.5–3.9 m × 5 lateral offsets ±1.6 m, facing his way), with the "

@@ -50,6 +50,20 @@ def test_laser_encoder_shapes():
     assert torch.all(out >= 0)  # ReLU features
 
 
+def test_laser_encoder_reads_ranges_clipped_and_scaled():
+    enc = LaserEncoder(662, members=1, features=16, clip=5.0, generator=_gen())
+    near = torch.rand(3, 662) * 4.0
+    far_a, far_b = near.clone(), near.clone()
+    far_a[:, 300:] = 6.0
+    far_b[:, 300:] = 25.0  # beyond the clip: reads the same as 6 m
+    assert torch.equal(enc(far_a), enc(far_b))
+    assert not torch.equal(enc(near), enc(far_a))  # inside the clip ranges matter
+    twice = LaserEncoder(662, members=1, features=16, clip=10.0, generator=_gen())
+    assert torch.allclose(twice(2 * near), enc(near), atol=1e-6)  # the input is r / clip
+    with pytest.raises(ValueError, match="clip"):
+        LaserEncoder(662, clip=0.0, generator=_gen())
+
+
 @pytest.mark.parametrize("members,act_dim,out_dim", [(1, 0, 4), (2, 2, 1)])
 def test_mlp_shapes_for_both_layouts(members, act_dim, out_dim):
     for layout in (ObsLayout(extra=667), ObsLayout(laser=662, extra=5), ObsLayout(extra=14)):

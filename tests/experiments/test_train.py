@@ -153,6 +153,24 @@ def test_tiny_attend_run_with_laser_cnn(tmp_path):
     assert wsas[0] < wsas[-1]  # WSAS weights grow over the run's episodes
     agent, loaded = load_policy(tmp_path / "att", "attend")
     assert loaded == cfg and agent.layout.laser == 662
+    from alongside.experiments.train import trained_episodes
+    assert trained_episodes(tmp_path / "att") == summary["episodes_run"]  # kept for the evaluation's smoothing
     metrics = eval_run(tmp_path / "att", episodes=12)
     assert metrics["starts"] == 12 and {"success_left", "success_right", "collisions", "mean_abs_dv"} <= set(metrics)
     assert render_run(tmp_path / "att").exists()
+
+
+def test_attend_evaluation_uses_the_smoothing_the_run_reached():
+    from alongside.experiments.config import AttendTrainConfig
+    from alongside.experiments.train import attend_params
+
+    cfg = AttendTrainConfig(episodes=400, smoothing="wsas", collision_penalty=-100.0)
+    assert attend_params(cfg).collision_penalty == -100.0
+    half = attend_params(cfg, final=True, episodes_run=200).smoothing
+    assert half.kind == "fixed" and (half.c_v, half.c_w) == pytest.approx((0.35, 0.45))
+    full = attend_params(cfg, final=True).smoothing  # a completed run: the final weights
+    assert (full.c_v, full.c_w) == pytest.approx((0.7, 0.9))
+    none = attend_params(dataclasses.replace(cfg, smoothing="none"), final=True, episodes_run=200).smoothing
+    assert none.kind == "none"
+    with pytest.raises(ValueError, match="collision_penalty"):
+        AttendTrainConfig(collision_penalty=5.0)

@@ -71,9 +71,10 @@ def test_angular_profile_knots():
 
 
 def test_radial_profile_known_values():
-    # inward it reaches −1 at 0.65 m, where the laser reads a collision with the person
-    assert radial_profile(np.array([1.0, 3.0, 5.0, 9.0, 0.825, 0.65, 0.5, 0.0])) == pytest.approx(
-        [1, 0, -1, -1, 0, -1, -1, -1])
+    # outward: steeply to 0 within 0.5 m, then gently to −1 at 4 m; inward it reaches −1 at
+    # 0.65 m, where the laser reads a collision with the person
+    assert radial_profile(np.array([1.0, 1.25, 1.5, 3.25, 5.0, 9.0, 0.825, 0.65, 0.5, 0.0])) == pytest.approx(
+        [1, 0.5, 0, -0.5, -1, -1, 0, -1, -1, -1], abs=1e-12)
 
 
 def test_position_reward_at_known_poses():
@@ -83,7 +84,7 @@ def test_position_reward_at_known_poses():
     assert r_pos([LEFT, RIGHT], "both") == pytest.approx([1.0, 1.0])
     assert r_pos([LEFT, RIGHT], "left") == pytest.approx([1.0, -0.3125])
     assert r_pos([LEFT, RIGHT], "right") == pytest.approx([-0.3125, 1.0])
-    assert r_pos([(-3.0, 0.0)], "both")[0] == pytest.approx(-0.375)  # 2 m behind the ring: k = 0, h = −0.5
+    assert r_pos([(-3.25, 0.0)], "both")[0] == pytest.approx(-0.5)  # 2.25 m behind the ring: k = −0.5, h = −0.5
 
 
 def test_position_reward_ordering_and_bounds_over_a_grid():

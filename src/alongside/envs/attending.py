@@ -72,7 +72,8 @@ class AttendParams:
     behind_reward: float = -0.5  # h directly behind the person (h = 1 at a rewarded spot)
     other_side_reward: float = -0.75  # h at the unrewarded spot (side "left"/"right"); ≤ behind_reward
     front_band: float = float(np.deg2rad(45.0))  # rad, h falls from 1 to −1 over this angle ahead of a spot
-    ring_out: float = 4.0  # m, beyond the spot ring k falls linearly from 1 to −1 over this distance
+    ring_near: float = 0.5  # m, beyond the spot ring k falls steeply from 1 to 0 over this distance ...
+    ring_out: float = 4.0  # m, ... and on to −1 at this distance from the ring
     # m, inside the spot ring k falls linearly from 1 to −1 over this distance: 0.35 puts −1 where
     # the laser would read a collision with the person (ρ = 0.25 + eps_obs = 0.65 m)
     ring_in: float = 0.35
@@ -91,7 +92,7 @@ class AttendParams:
         if self.step not in sim.STEP_MODES:
             raise ValueError(f"AttendParams.step={self.step!r}: unknown. Fix: use one of {sorted(sim.STEP_MODES)}.")
         for name in ("spot_offset", "eps_orient", "max_steps", "eps_obs", "xi", "success_radius", "success_alpha",
-                     "ring_out", "ring_in"):
+                     "ring_out", "ring_in", "ring_near"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"AttendParams.{name}={getattr(self, name)}: must be > 0.")
         if not self.eps_orient < np.pi:
@@ -102,6 +103,9 @@ class AttendParams:
         if not (self.v_min < self.v_max and self.w_min < self.w_max):
             raise ValueError(f"AttendParams: need v_min < v_max and w_min < w_max, got v [{self.v_min}, {self.v_max}], "
                              f"ω [{self.w_min}, {self.w_max}]. Fix: use v [-0.75, 0.75], ω [-1.2, 1.2].")
+        if not self.ring_near < self.ring_out:
+            raise ValueError(f"AttendParams: need ring_near ({self.ring_near}) < ring_out ({self.ring_out}). "
+                             "Fix: use ring_near=0.5, ring_out=4.0.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -154,13 +158,18 @@ def angular_profile(phi: np.ndarray, side: str = "both", behind: float = -0.5, o
     return np.interp(wrap_angle(phi), xp, fp)
 
 
-def radial_profile(rho: np.ndarray, d_spot: float = 1.0, ring_out: float = 4.0, ring_in: float = 0.35) -> np.ndarray:
-    """k(ρ) ∈ [−1, 1]: 1 on the ring of the spots (ρ = d_spot, m), falling linearly to −1 at
-    ``ring_out`` m beyond it and at ``ring_in`` m inside it (steeper: nearer the person is worse
-    than farther away), −1 past those."""
+def radial_profile(rho: np.ndarray, d_spot: float = 1.0, ring_out: float = 4.0, ring_in: float = 0.35,
+                   ring_near: float = 0.5) -> np.ndarray:
+    """k(ρ) ∈ [−1, 1]: 1 on the ring of the spots (ρ = d_spot, m). Outward it falls steeply to 0
+    at ``ring_near`` m beyond the ring (being a little off the spot costs), then gently to −1 at
+    ``ring_out`` m beyond it (a gradient over the whole start region); inward linearly to −1 at
+    ``ring_in`` m inside it (where the laser would read a collision with the person); −1 past
+    those."""
     rho = np.asarray(rho, np.float64)
-    off = np.where(rho >= d_spot, (rho - d_spot) / ring_out, (d_spot - rho) / ring_in)
-    return 1.0 - 2.0 * np.minimum(off, 1.0)
+    out = rho - d_spot
+    k_out = np.where(out <= ring_near, 1.0 - out / ring_near, -(out - ring_near) / (ring_out - ring_near))
+    k_in = 1.0 - 2.0 * (d_spot - rho) / ring_in
+    return np.maximum(np.where(rho >= d_spot, k_out, k_in), -1.0)
 
 
 def position_reward(xy_person: np.ndarray, params: AttendParams) -> np.ndarray:
@@ -170,7 +179,7 @@ def position_reward(xy_person: np.ndarray, params: AttendParams) -> np.ndarray:
     p = params
     x, y = xy_person[..., 0], xy_person[..., 1]
     h = angular_profile(np.arctan2(y, x), p.side, p.behind_reward, p.other_side_reward, p.front_band)
-    k = radial_profile(np.hypot(x, y), p.spot_offset, p.ring_out, p.ring_in)
+    k = radial_profile(np.hypot(x, y), p.spot_offset, p.ring_out, p.ring_in, p.ring_near)
     return p.w_angle * h + (1.0 - p.w_angle) * k
 
 
@@ -377,8 +386,8 @@ class AttendingEnv(SingleEnv):
     Per step r = r_pos + r_ori ∈ [−2, 2]. Position, in the person frame (ρ, φ):
     r_pos = ¾ h(φ) + ¼ k(ρ), with h = 1 at a rewarded spot (1 m to his left/right), −0.5 directly
     behind, −0.75 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
-    straight ahead, linear in between; k = 1 on the 1 m ring, linear to −1 at 4 m beyond it and
-    0.35 m inside it (where the laser reads a collision). Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
+    straight ahead, linear in between; k = 1 on the 1 m ring, 0 at 0.5 m beyond it, −1 at 4 m
+    beyond it and at 0.35 m inside it (where the laser reads a collision), linear in between. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
     A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
     −500 instead. Formulas and plots: docs/rewards.md.
 

@@ -251,8 +251,9 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     md = [
         "# Attending and mirroring (thesis Fig. 4.5, Fig. 6.2–6.3)",
         "",
-        f"Produced by `{command}` (git `{summary['git']}`, wall time {summary['wall_s'] / 60:.1f} min on this "
-        f"machine, all calls into this folder). Preset `{summary['preset']}`: {cfg['episodes']} episodes × "
+        f"Produced by `{command}` (git `{summary['git']}`; runs trained at "
+        f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
+        f"{summary['wall_s'] / 60:.1f} min on this machine, all calls into this folder). Preset `{summary['preset']}`: {cfg['episodes']} episodes × "
         f"{cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, utd {cfg['utd']}, per-run time limit {limit}; "
         f"collision penalty {cfg.get('collision_penalty', -500.0):g}; side \"both\" over {len(both_seeds)} seeds. "
         "Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",

@@ -5,19 +5,10 @@ import pathlib
 import re
 
 import pytest
-import torch
 
 from alongside.agents import DQNConfig, SACConfig
 
 DOC = pathlib.Path(__file__).parents[2] / "docs" / "agents.md"
-
-
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
 
 
 def test_minimal_loop_example_runs():

@@ -15,16 +15,6 @@ ACT = spaces.Discrete(2)  # 0: left, 1: right
 SMALL = dict(hidden=32, batch_size=16)
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """Tiny networks: one thread is fastest, and immune to a busy neighbour on a shared CPU
-    (two OpenMP threads stall whenever one of them is descheduled; docs/agents.md)."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def test_double_dqn_target_known_value_differs_from_plain_max():
     r = torch.tensor([1.0, 1.0])
     terminated = torch.tensor([0.0, 1.0])

@@ -12,16 +12,6 @@ from alongside.agents.networks import _StackedMLPFn
 AGENTS_DIR = pathlib.Path(__file__).parents[2] / "src" / "alongside" / "agents"
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """Tiny networks: one thread is fastest, and immune to a busy neighbour on a shared CPU
-    (two OpenMP threads stall whenever one of them is descheduled; docs/agents.md)."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def _gen(seed: int = 0) -> torch.Generator:
     return torch.Generator().manual_seed(seed)
 

@@ -27,16 +27,6 @@ ACT = spaces.Box(-1.0, 1.0, (A,), np.float32)
 SMALL = dict(hidden=32, batch_size=16)
 
 
-@pytest.fixture(autouse=True)
-def _one_torch_thread():
-    """Tiny networks: one thread is fastest, and immune to a busy neighbour on a shared CPU
-    (two OpenMP threads stall whenever one of them is descheduled; docs/agents.md)."""
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def _batch(seed: int = 0, n: int = 16, terminated=None, truncated=None) -> Batch:
     g = torch.Generator().manual_seed(seed)
     rand = lambda *s: torch.rand(*s, generator=g) * 2 - 1  # noqa: E731

@@ -273,10 +273,13 @@ class AttendingTask(BatchTask):
         """(B, 2) distance (m) from the robot to the left and the right spot."""
         return np.linalg.norm(self.spots() - self.state.robot.pose[:, None, :2], axis=-1)
 
-    def at_spots(self) -> np.ndarray:
-        """(B, 2) bool: the robot is at the left / right spot (the metrics' success test)."""
+    def at_spots(self, d_spots: np.ndarray | None = None, alpha: np.ndarray | None = None) -> np.ndarray:
+        """(B, 2) bool: the robot is at the left / right spot (the metrics' success test);
+        ``d_spots``, ``alpha``: those already computed this step."""
         p = self.params
-        return (self.d_spots() < p.success_radius) & (np.abs(self.alpha()) < p.success_alpha)[:, None]
+        d_spots = self.d_spots() if d_spots is None else d_spots
+        alpha = self.alpha() if alpha is None else alpha
+        return (d_spots < p.success_radius) & (np.abs(alpha) < p.success_alpha)[:, None]
 
     def _target(self, at: np.ndarray) -> np.ndarray:
         side = self.params.side
@@ -322,10 +325,11 @@ class AttendingTask(BatchTask):
         return np.concatenate([self.scan, self.person_in_robot_frame(), self.prev_cmd, self.alpha()[:, None]],
                               -1).astype(np.float32)
 
-    def rewards(self) -> tuple[np.ndarray, np.ndarray]:
-        """(r_pos (B,), r_ori (B,)) at the robots' current poses."""
+    def rewards(self, alpha: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(r_pos (B,), r_ori (B,)) at the robots' current poses; ``alpha``: α if already computed."""
+        alpha = self.alpha() if alpha is None else alpha
         return (position_reward(self.robot_in_person_frame(), self.params),
-                orientation_reward(self.alpha(), self.params.eps_orient))
+                orientation_reward(alpha, self.params.eps_orient))
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
@@ -334,14 +338,15 @@ class AttendingTask(BatchTask):
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
         # the person's surface within eps_obs (seen) or touching the body (behind the laser)
         hit_person = crash & (d_person - self.state.humans.radius[:, 0] < p.eps_obs + 1e-3)
-        r_pos, r_ori = self.rewards()
+        alpha = self.alpha()
+        r_pos, r_ori = self.rewards(alpha)
         reward = np.where(crash, p.collision_penalty, r_pos + r_ori)
-        at = self.at_spots() & ~crash[:, None]
-        self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
         d_spots = self.d_spots()
+        at = self.at_spots(d_spots, alpha) & ~crash[:, None]
+        self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
         flags = {"success": self._target(at), "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],
                  "at_right": at[:, 1], "d_spot_left": d_spots[:, 0], "d_spot_right": d_spots[:, 1],
-                 "alpha": self.alpha(), "d_person": d_person, "d_obs": d_obs, "r_pos": r_pos, "r_ori": r_ori}
+                 "alpha": alpha, "d_person": d_person, "d_obs": d_obs, "r_pos": r_pos, "r_ori": r_ori}
         return reward, crash, flags
 
     def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:

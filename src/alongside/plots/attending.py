@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.reproduce_attend import run_dir
+from alongside.plots._common import rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "trajectories_figure", "curves_figure"]
 
@@ -164,12 +165,6 @@ def trajectories_figure(out: Path, names: list[str], seed: int = 0, seeds: list[
     return fig
 
 
-def _rolling(x: np.ndarray, n: int = 50) -> np.ndarray:
-    c = np.cumsum(np.insert(x.astype(float), 0, 0.0))
-    k = np.minimum(np.arange(1, x.size + 1), n)
-    return (c[1:] - c[np.arange(1, x.size + 1) - k]) / k
-
-
 def curves_figure(out: Path, runs: list[tuple[str, int]]) -> Figure | None:
     """Training curves of the trained runs: rolling-50 return and final distance to the spot."""
     fig = Figure(figsize=(12, 4))
@@ -185,8 +180,8 @@ def curves_figure(out: Path, runs: list[tuple[str, int]]) -> Figure | None:
             continue
         found = True
         col = {k: np.array([float(r[k]) for r in data]) for k in ("episode", "return", "d_spot")}
-        ax_r.plot(col["episode"], _rolling(col["return"]), label=f"{name} s{seed}")
-        ax_d.plot(col["episode"], _rolling(col["d_spot"]), label=f"{name} s{seed}")
+        ax_r.plot(col["episode"], rolling_mean(col["return"], 50), label=f"{name} s{seed}")
+        ax_d.plot(col["episode"], rolling_mean(col["d_spot"], 50), label=f"{name} s{seed}")
     if not found:
         return None
     ax_r.set_ylabel("episode return, rolling 50")
@@ -214,9 +209,7 @@ def _table(rows: list[dict[str, Any]]) -> str:
 def _save(fig: Figure | None, path: Path) -> bool:
     if fig is None:
         return False
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    save_png(fig, path)
     return True
 
 

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.reproduce_nav import ROWS, THESIS_TABLE_3_2, run_dir, speed_label
+from alongside.plots._common import rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
 
@@ -123,14 +124,6 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
     return out
 
 
-def _rolling(x: np.ndarray, n: int = 100) -> np.ndarray:
-    if x.size == 0:
-        return x
-    c = np.cumsum(np.insert(x.astype(float), 0, 0.0))
-    k = np.minimum(np.arange(1, x.size + 1), n)
-    return (c[1:] - c[np.arange(1, x.size + 1) - k]) / k
-
-
 def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
     """Fig. 3.7 (metric 'success') or Fig. 3.8 ('time_to_goal'): rolling-100 curves per framework."""
     fig = Figure(figsize=(12, 8))
@@ -144,12 +137,12 @@ def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
                 continue
             data = np.atleast_1d(np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True))
             if metric == "success":
-                y = 100 * _rolling(data["success"])
+                y = 100 * rolling_mean(data["success"], 100)
             else:
                 ttg = np.where(data["success"].astype(bool), data["time"], np.nan)
                 ok = ~np.isnan(ttg)
                 y = np.full(ttg.shape, np.nan)
-                y[ok] = _rolling(ttg[ok])
+                y[ok] = rolling_mean(ttg[ok], 100)
             ax.plot(data["episode"], y, label=speed_label(row[1], row[2]) + (" (stalled)" if data["stall"].any() else ""))
         ax.set_title(FRAMEWORK_TITLES[framework])
         ax.set_ylabel("success rate, last 100 (%)" if metric == "success" else "time to goal, last 100 successes (s)")
@@ -220,21 +213,15 @@ def _table(rows: list[dict[str, Any]]) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def _save(fig: Figure, path: Path) -> None:
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
-
-
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     """navigation.md + PNGs in ``out``; with ``docs``, copies to docs/results/."""
     out = Path(out)
     seeds = summary["seeds"]
-    _save(curves_figure(out, seeds, "success"), out / "fig3_7_success.png")
-    _save(curves_figure(out, seeds, "time_to_goal"), out / "fig3_8_time_to_goal.png")
+    save_png(curves_figure(out, seeds, "success"), out / "fig3_7_success.png")
+    save_png(curves_figure(out, seeds, "time_to_goal"), out / "fig3_8_time_to_goal.png")
     traj = trajectories_figure(out, seeds[0])
     if traj is not None:
-        _save(traj, out / "fig3_9_trajectories.png")
+        save_png(traj, out / "fig3_9_trajectories.png")
     claim_lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
                             + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c else "")
                             for c in summary["claims"])

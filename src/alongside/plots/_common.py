@@ -1,0 +1,25 @@
+"""Helpers shared by the report modules."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+
+def rolling_mean(x: np.ndarray, n: int) -> np.ndarray:
+    """Mean over the last ``n`` values at each index (fewer at the start)."""
+    if x.size == 0:
+        return x
+    c = np.cumsum(np.insert(x.astype(float), 0, 0.0))
+    k = np.minimum(np.arange(1, x.size + 1), n)
+    return (c[1:] - c[np.arange(1, x.size + 1) - k]) / k
+
+
+def save_png(fig: Figure, path: Path) -> None:
+    """Write a figure atomically (a temporary file, then a rename)."""
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)

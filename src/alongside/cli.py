@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
                                     "a field of the preset.")
     t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (450 × 300 steps) or "
+    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, AttendTrainConfig)

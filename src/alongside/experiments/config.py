@@ -127,9 +127,9 @@ PRESETS: dict[str, NavTrainConfig] = {
 ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # The thesis' setting: 5,000 episodes of 1,000 steps, WSAS over all of them.
     "attend-thesis": AttendTrainConfig(episodes=5_000),
-    # Shorter episodes and run for a laptop: 450 episodes of 300 steps (≈ 10–15 min on 2 cores),
+    # Shorter episodes and run for a laptop: 900 episodes of 300 steps (≈ 20–25 min on 2 cores),
     # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
-    "attend-quick": AttendTrainConfig(episodes=450, max_steps=300, collision_penalty=-100.0),
+    "attend-quick": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0),
 }
 
 

@@ -46,10 +46,10 @@ class AttendPreset:
 
 
 PRESETS = {
-    # About 40–50 min for the whole set on 2 cores (three rounds of two runs, one thread each);
+    # About 70–80 min for the whole set on 2 cores (three rounds of two runs, one thread each);
     # the time limit is a safety net: a run normally ends at its episode count, WSAS complete.
     # Collision penalty −100: with −500 runs of this length learn to keep back (docs/attending.md).
-    "quick": AttendPreset(episodes=450, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=1080.0,
+    "quick": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=2700.0,
                           collision_penalty=-100.0),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None,

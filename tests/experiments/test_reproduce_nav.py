@@ -21,6 +21,8 @@ def test_reproduce_nav_smoke(tmp_path):
     assert all({"claim", "held", "evidence"} <= set(c) for c in summary["claims"]) and summary["claims"]
     assert (out / "navigation.md").exists() and (out / "fig3_7_success.png").exists()
     assert json.loads((docs / "navigation.json").read_text())["rows"] == summary["rows"]
+    # one thread per run whatever --jobs, so a run cut off under --jobs 1 resumes under --jobs 2
+    assert {json.loads(c.read_text())["threads"] for c in (out / "runs").glob("*/config.json")} == {1}
     # a second call redoes nothing and gives the same rows
     mtime = (out / "runs").stat().st_mtime
     assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0

@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import multiprocessing as mp
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,6 +24,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.config import AttendTrainConfig
+from alongside.experiments.pool import run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
@@ -155,16 +154,6 @@ def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, pre
     validate(folder, preset.max_steps)
 
 
-def _train_all(tasks: list[tuple], jobs: int) -> None:
-    if jobs == 1 or len(tasks) <= 1:
-        for t in tasks:
-            print(_run_one(t), flush=True)
-        return
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn")) as pool:
-        for msg in pool.map(_run_one, tasks):
-            print(msg, flush=True)
-
-
 def _seeds(preset: AttendPreset, seeds: int, side: str) -> list[int]:
     return list(range(max(seeds, preset.both_seeds) if side == "both" else seeds))
 
@@ -246,7 +235,7 @@ def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
     # interrupted under one --jobs resumes under another
     tasks = [(smoothing, side, p, s, out, 1) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
-    _train_all(tasks, jobs)
+    run_tasks(_run_one, tasks, jobs)
     if mirrored:
         for s in range(seeds):
             for name, source, variant in MIRRORED:
@@ -262,7 +251,7 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     p = _check(preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
-    _train_all([(sm, side, p, s, out, 1) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
+    run_tasks(_run_one, [(sm, side, p, s, out, 1) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
     for s in range(seeds):
         for name, source, variant in MIRRORED:
             _mirror_one(out, name, source, variant, p, s)

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import multiprocessing as mp
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,6 +19,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.config import NavTrainConfig
+from alongside.experiments.pool import run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
@@ -180,14 +179,10 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     start = time.perf_counter()
     wall_path = out / "wall.json"
     previous_wall = json.loads(wall_path.read_text())["wall_s"] if wall_path.exists() else 0.0
-    tasks = [(row, p, seed, out, 1 if jobs > 1 else 2) for seed in seed_list for row in ROWS]
-    if jobs == 1:
-        for t in tasks:
-            print(_run_one(t), flush=True)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-            for msg in pool.map(_run_one, tasks):
-                print(msg, flush=True)
+    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
+    # interrupted under one --jobs resumes under another (its config.json must match)
+    tasks = [(row, p, seed, out, 1) for seed in seed_list for row in ROWS]
+    run_tasks(_run_one, tasks, jobs)
     wall = previous_wall + time.perf_counter() - start
     atomic_write_text(wall_path, json.dumps({"wall_s": wall}))
     from alongside.plots.navigation import claims, write_report

@@ -195,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
          "from one grid of starts; shares the results folder of `reproduce attend`."),
     ):
         r = rsub.add_parser(what, help=title, description=desc)
-        r.add_argument("--preset", default="quick", help="quick (≈ 40 min on 2 cores), smoke (seconds, numbers "
+        r.add_argument("--preset", default="quick", help="quick (≈ 75 min on 2 cores), smoke (seconds, numbers "
                                                          "meaningless) or full (5,000 × 1,000 steps per run)")
         r.add_argument("--seeds", type=int, default=1, help="seeds per run (default: 1; side 'both' uses at least "
                                                             "the preset's both_seeds)")

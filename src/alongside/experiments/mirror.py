@@ -16,7 +16,7 @@ from pathlib import Path
 from alongside.envs.mirror import MIRROR_VARIANTS, mirrored_side
 from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
 from alongside.experiments.config import AttendTrainConfig
-from alongside.experiments.train import git_revision
+from alongside.experiments.train import checkpoint_config, git_revision
 
 __all__ = ["mirror_run"]
 
@@ -39,10 +39,7 @@ def mirror_run(run: str | Path, out: str | Path, variant: str = "full") -> dict:
     taken = [name for name in ("policy.pt", "checkpoint.pt", "episodes.csv") if (out / name).exists()]
     if taken:
         raise ValueError(f"{out}: holds a run already ({', '.join(taken)}). Fix: remove {out} or choose another --out.")
-    try:
-        cfg = AttendTrainConfig(**json.loads(ck["config"]))
-    except (TypeError, ValueError, KeyError) as exc:
-        raise ValueError(f"{src}: field 'config' does not fit this release ({exc}). Fix: retrain the source run.") from exc
+    cfg = checkpoint_config(ck, AttendTrainConfig, src)
     mirrored = dataclasses.replace(cfg, side=mirrored_side(cfg.side))
     variants = list((ck.get("mirror") or {}).get("variants", [])) + [variant]
     meta = {"source": str(run), "variant": variant, "variants": variants, "source_side": cfg.side,

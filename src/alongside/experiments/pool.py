@@ -1,12 +1,18 @@
-"""Run a reproduction's independent training tasks, in worker processes when ``jobs`` > 1."""
+"""What the reproductions share: running their independent training tasks (in worker processes
+when ``jobs`` > 1) and adding up their wall time over calls."""
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
+import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
-__all__ = ["run_tasks"]
+from alongside.experiments.checkpoint import atomic_write_text
+
+__all__ = ["run_tasks", "add_wall_time"]
 
 
 def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> None:
@@ -20,3 +26,13 @@ def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> None
     with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn")) as pool:
         for msg in pool.map(fn, tasks):
             print(msg, flush=True)
+
+
+def add_wall_time(path: Path, start: float) -> float:
+    """Add the seconds since ``start`` (``time.perf_counter``) to the total kept in ``path``
+    (``{"wall_s": ...}``, written atomically) and return the new total: the wall time of all
+    calls into one results folder, a resumed run counted once."""
+    previous = json.loads(path.read_text())["wall_s"] if path.exists() else 0.0
+    wall = previous + time.perf_counter() - start
+    atomic_write_text(path, json.dumps({"wall_s": wall}))
+    return wall

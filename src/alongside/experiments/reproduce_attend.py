@@ -24,7 +24,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.config import AttendTrainConfig
-from alongside.experiments.pool import run_tasks
+from alongside.experiments.pool import add_wall_time, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
@@ -78,10 +78,12 @@ def run_dir(out: Path, name: str, seed: int) -> Path:
     return Path(out) / "runs" / f"{name}_s{seed}"
 
 
-def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, threads: int) -> AttendTrainConfig:
+def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int) -> AttendTrainConfig:
+    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
+    # interrupted under one --jobs resumes under another
     return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
                              num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-                             collision_penalty=preset.collision_penalty, threads=threads, seed=seed)
+                             collision_penalty=preset.collision_penalty, threads=1, seed=seed)
 
 
 def _json_safe(x: Any) -> Any:
@@ -126,11 +128,11 @@ def validate(folder: Path, max_steps: int) -> dict[str, Any]:
 
 def _run_one(args: tuple) -> str:
     """Train and validate one run; skipped when its results exist. Runs in a worker."""
-    smoothing, side, preset, seed, out, threads = args
+    smoothing, side, preset, seed, out = args
     from alongside.experiments.train import train_attend
 
     folder = run_dir(out, policy_name(smoothing, side), seed)
-    cfg = row_config(smoothing, side, preset, seed, threads)
+    cfg = row_config(smoothing, side, preset, seed)
     _check_folder(folder, cfg)
     if (folder / "val" / "metrics.json").exists():
         return f"{folder.name}: done before"
@@ -145,7 +147,7 @@ def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, pre
     from alongside.experiments.mirror import mirror_run
 
     folder = run_dir(out, name, seed)
-    want = row_config(*source, preset, seed, 1)
+    want = row_config(*source, preset, seed)
     _check_folder(folder, dataclasses.replace(want, side=mirrored_side(want.side)))
     if (folder / "val" / "metrics.json").exists():
         return
@@ -215,15 +217,6 @@ def _check(preset: str, seeds: int, jobs: int) -> AttendPreset:
     return PRESETS[preset]
 
 
-def _wall(out: Path, preset: str, start: float) -> float:
-    """Wall time of all calls of this preset into this folder (runs resumed count once)."""
-    path = out / f"wall-{preset}.json"
-    previous = json.loads(path.read_text())["wall_s"] if path.exists() else 0.0
-    wall = previous + time.perf_counter() - start
-    atomic_write_text(path, json.dumps({"wall_s": wall}))
-    return wall
-
-
 def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "results/attend", jobs: int = 2,
                      docs: str | Path | None = None, mirrored: bool = True) -> dict[str, Any]:
     """Train and validate every missing run of Fig. 4.5 (and, with ``mirrored``, the mirrored
@@ -232,15 +225,13 @@ def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     p = _check(preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
-    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
-    # interrupted under one --jobs resumes under another
-    tasks = [(smoothing, side, p, s, out, 1) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
+    tasks = [(smoothing, side, p, s, out) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
     run_tasks(_run_one, tasks, jobs)
     if mirrored:
         for s in range(seeds):
             for name, source, variant in MIRRORED:
                 _mirror_one(out, name, source, variant, p, s)
-    wall = _wall(out, preset, start)
+    wall = add_wall_time(out / f"wall-{preset}.json", start)
     return _report(out, preset, p, seeds, wall, docs, mirrored, "attend")
 
 
@@ -251,11 +242,11 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     p = _check(preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
-    run_tasks(_run_one, [(sm, side, p, s, out, 1) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
+    run_tasks(_run_one, [(sm, side, p, s, out) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
     for s in range(seeds):
         for name, source, variant in MIRRORED:
             _mirror_one(out, name, source, variant, p, s)
-    wall = _wall(out, preset, start)
+    wall = add_wall_time(out / f"wall-{preset}.json", start)
     return _report(out, preset, p, seeds, wall, docs, True, "mirror")
 
 

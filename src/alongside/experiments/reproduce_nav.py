@@ -19,7 +19,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.config import NavTrainConfig
-from alongside.experiments.pool import run_tasks
+from alongside.experiments.pool import add_wall_time, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
@@ -93,19 +93,21 @@ def run_dir(out: Path, row: tuple, seed: int) -> Path:
     return out / "runs" / f"{framework.replace('+', '-')}_{speed_label(speed, to).replace('->', 'to')}_{reward}_s{seed}"
 
 
-def row_config(row: tuple, preset: NavPreset, seed: int, threads: int) -> NavTrainConfig:
+def row_config(row: tuple, preset: NavPreset, seed: int) -> NavTrainConfig:
+    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
+    # interrupted under one --jobs resumes under another (its config.json must match)
     framework, speed, to, reward = row
     return NavTrainConfig(
         speed=speed, to=to, step="stc" if framework.startswith("stc") else framework, reward=reward,
         episodes=preset.episodes, vis_episodes=max(1, int(preset.episodes * preset.vis_fraction)) if to else None,
         num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-        threads=threads, seed=seed,
+        threads=1, seed=seed,
     )
 
 
 def _run_one(args: tuple) -> str:
     """Train and validate one (row, seed); skipped when its results exist. Runs in a worker."""
-    row, preset, seed, out, threads = args
+    row, preset, seed, out = args
     from alongside.experiments.evaluate import eval_run
     from alongside.experiments.train import train_nav
 
@@ -114,7 +116,7 @@ def _run_one(args: tuple) -> str:
     if val_path.exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
-    train_nav(row_config(row, preset, seed, threads), folder, progress=False, tensorboard=False)
+    train_nav(row_config(row, preset, seed), folder, progress=False, tensorboard=False)
     eval_run(folder, "nav-val", episodes=preset.val_episodes, seed=1_000 + seed)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
@@ -177,14 +179,9 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     p = PRESETS[preset]
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    wall_path = out / "wall.json"
-    previous_wall = json.loads(wall_path.read_text())["wall_s"] if wall_path.exists() else 0.0
-    # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
-    # interrupted under one --jobs resumes under another (its config.json must match)
-    tasks = [(row, p, seed, out, 1) for seed in seed_list for row in ROWS]
+    tasks = [(row, p, seed, out) for seed in seed_list for row in ROWS]
     run_tasks(_run_one, tasks, jobs)
-    wall = previous_wall + time.perf_counter() - start
-    atomic_write_text(wall_path, json.dumps({"wall_s": wall}))
+    wall = add_wall_time(out / "wall.json", start)
     from alongside.plots.navigation import claims, write_report
 
     rows = collect_rows(out, seed_list, p.episodes)

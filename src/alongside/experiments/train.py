@@ -39,7 +39,7 @@ from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint,
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
-           "attend_params", "load_policy", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
+           "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
                    "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
@@ -484,16 +484,21 @@ def _load_agent(agent: SAC, ck: dict, path: Path) -> None:
                          "Fix: the file comes from another config or release; retrain, or load it with its own config.") from exc
 
 
+def checkpoint_config(ck: dict, cls: type, path: Path) -> Any:
+    """The training config a checkpoint or policy file ``path`` was written with."""
+    try:
+        return cls(**json.loads(ck["config"]))
+    except (TypeError, KeyError) as exc:
+        raise ValueError(f"{path}: field 'config' does not fit this release ({exc}). Fix: retrain the run.") from exc
+
+
 def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC | MirroredPolicy, Any]:
     """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend".
     A run made by ``alongside mirror`` gives a :class:`MirroredPolicy` (it has ``act`` only)."""
     spec = {"nav": NAV, "attend": ATTEND}[kind]
     path = Path(run) / "policy.pt"
     ck = load_checkpoint(path, kind=f"{kind}-policy")
-    try:
-        cfg = spec.config_cls(**json.loads(ck["config"]))
-    except (TypeError, KeyError) as exc:
-        raise ValueError(f"{path}: field 'config' does not fit this release ({exc}). Fix: retrain the run.") from exc
+    cfg = checkpoint_config(ck, spec.config_cls, path)
     env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
     agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space, 0)
     _load_agent(agent, ck, path)

@@ -2,11 +2,26 @@
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+
+
+def _missing(x) -> bool:
+    return x is None or (isinstance(x, float) and math.isnan(x))
+
+
+def fmt_pct(x) -> str:
+    """A fraction as a percentage with one decimal ("n/a" for None or NaN)."""
+    return "n/a" if _missing(x) else f"{100 * x:.1f}"
+
+
+def fmt_num(x, fmt: str = ".2f") -> str:
+    """A number in ``fmt`` ("n/a" for None or NaN)."""
+    return "n/a" if _missing(x) else format(x, fmt)
 
 
 def rolling_mean(x: np.ndarray, n: int) -> np.ndarray:

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.reproduce_attend import run_dir
-from alongside.plots._common import rolling_mean, save_png
+from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "trajectories_figure", "curves_figure"]
 
@@ -36,14 +36,6 @@ def _get(rows, name):
     return next((r for r in rows if r["policy"] == name), None)
 
 
-def _pct(x) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
-
-
-def _num(x, fmt=".2f") -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, fmt)
-
-
 def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The chapters' claims, each checked against the rows; evidence quotes the numbers."""
     out = []
@@ -57,48 +49,48 @@ def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             add(f"The U-shaped reward with WSAS trains a {side} policy that reaches the {side} spot from ≥ 90 % of "
                 "the validation starts with no collision",
                 r["success"] >= SUCCESS_BAR and r["collisions"] == 0,
-                f"success {_pct(r['success'])} % of {r['starts']} starts, {r['collisions']} collisions, time to spot "
-                f"{_num(r['time_to_spot_s'])} s")
+                f"success {fmt_pct(r['success'])} % of {r['starts']} starts, {r['collisions']} collisions, time to spot "
+                f"{fmt_num(r['time_to_spot_s'])} s")
     wsas, none, fixed = _get(rows, "wsas-left"), _get(rows, "none-left"), _get(rows, "fixed-left")
     if wsas is not None and none is not None:
         add("Without smoothing the paths are shakier than with WSAS (larger mean |Δv| and |Δω| per step)",
             none["mean_abs_dv"] > wsas["mean_abs_dv"] and none["mean_abs_dw"] > wsas["mean_abs_dw"],
-            f"|Δv| {_num(none['mean_abs_dv'], '.3f')} vs {_num(wsas['mean_abs_dv'], '.3f')} m/s, |Δω| "
-            f"{_num(none['mean_abs_dw'], '.3f')} vs {_num(wsas['mean_abs_dw'], '.3f')} rad/s (none vs WSAS)")
+            f"|Δv| {fmt_num(none['mean_abs_dv'], '.3f')} vs {fmt_num(wsas['mean_abs_dv'], '.3f')} m/s, |Δω| "
+            f"{fmt_num(none['mean_abs_dw'], '.3f')} vs {fmt_num(wsas['mean_abs_dw'], '.3f')} rad/s (none vs WSAS)")
     if wsas is not None and fixed is not None:
         add("Fixed smoothing from the first episode keeps the robot from finding the spot (below the 90 % bar "
             "and below WSAS)",
             fixed["success"] < SUCCESS_BAR and fixed["success"] < wsas["success"],
-            f"success {_pct(fixed['success'])} % (fixed) vs {_pct(wsas['success'])} % (WSAS)")
+            f"success {fmt_pct(fixed['success'])} % (fixed) vs {fmt_pct(wsas['success'])} % (WSAS)")
         add("Fixed smoothing gives smooth paths too (mean |Δω| no larger than WSAS')",
             fixed["mean_abs_dw"] <= wsas["mean_abs_dw"],
-            f"|Δω| {_num(fixed['mean_abs_dw'], '.3f')} (fixed) vs {_num(wsas['mean_abs_dw'], '.3f')} rad/s (WSAS)")
+            f"|Δω| {fmt_num(fixed['mean_abs_dw'], '.3f')} (fixed) vs {fmt_num(wsas['mean_abs_dw'], '.3f')} rad/s (WSAS)")
     both = _get(rows, "wsas-both")
     if both is not None:
         settled = both.get("settled", [])
         add("With the symmetric reward each training run settles on one side",
             bool(settled) and all(s in ("left", "right") for s in settled),
             "seeds " + ", ".join(f"{seed}: {s}" for seed, s in zip(both["seeds"], settled))
-            + f"; success left {_pct(both['success_left'])} %, right {_pct(both['success_right'])} %")
+            + f"; success left {fmt_pct(both['success_left'])} %, right {fmt_pct(both['success_right'])} %")
     for side, other in (("right", "left"), ("left", "right")):
         full, pose, source = _get(rows, f"mirrored-{side}"), _get(rows, f"pose-only-{side}"), _get(rows, f"wsas-{other}")
         if full is not None:
             add(f"The fully inverted {other} policy reaches the {side} spot from ≥ 90 % of the starts with no collision",
                 full["success"] >= SUCCESS_BAR and full["collisions"] == 0,
-                f"success {_pct(full['success'])} %, {full['collisions']} collisions")
+                f"success {fmt_pct(full['success'])} %, {full['collisions']} collisions")
         if full is not None and source is not None:
             # the start grid is symmetric in y, so a mirrored policy meets its source's scenes reflected
             add(f"The fully inverted policy does as well at the {side} spot as the {other} policy at its own "
                 "(success within one start)",
                 abs(full["success"] - source["success"]) <= 1.0 / full["starts"] + 1e-9,
-                f"{_pct(full['success'])} % vs {_pct(source['success'])} %")
+                f"{fmt_pct(full['success'])} % vs {fmt_pct(source['success'])} %")
         if full is not None and pose is not None:
             add(f"Inverting only the person's pose is not enough ({other} → {side}: success lower by at least one "
                 "start than the full inversion, or |Δω| at least 10 % larger)",
                 pose["success"] <= full["success"] - 1.0 / full["starts"] + 1e-9
                 or pose["mean_abs_dw"] >= 1.1 * full["mean_abs_dw"],
-                f"pose only {_pct(pose['success'])} % (|Δω| {_num(pose['mean_abs_dw'], '.3f')}) vs full "
-                f"{_pct(full['success'])} % (|Δω| {_num(full['mean_abs_dw'], '.3f')})")
+                f"pose only {fmt_pct(pose['success'])} % (|Δω| {fmt_num(pose['mean_abs_dw'], '.3f')}) vs full "
+                f"{fmt_pct(full['success'])} % (|Δω| {fmt_num(full['mean_abs_dw'], '.3f')})")
     return out
 
 
@@ -198,9 +190,9 @@ def curves_figure(out: Path, runs: list[tuple[str, int]]) -> Figure | None:
 def _table(rows: list[dict[str, Any]]) -> str:
     head = ("| Policy | Starts | Success % | Left % | Right % | Collisions | Time to spot s | Mean abs Δv m/s "
             "| Mean abs Δω rad/s | Seeds |\n|---|---|---|---|---|---|---|---|---|---|\n")
-    lines = [f"| {r['policy']} | {r['starts']} | {_pct(r['success'])} | {_pct(r['success_left'])} | "
-             f"{_pct(r['success_right'])} | {r['collisions']} | {_num(r['time_to_spot_s'])} | "
-             f"{_num(r['mean_abs_dv'], '.3f')} | {_num(r['mean_abs_dw'], '.3f')} | "
+    lines = [f"| {r['policy']} | {r['starts']} | {fmt_pct(r['success'])} | {fmt_pct(r['success_left'])} | "
+             f"{fmt_pct(r['success_right'])} | {r['collisions']} | {fmt_num(r['time_to_spot_s'])} | "
+             f"{fmt_num(r['mean_abs_dv'], '.3f')} | {fmt_num(r['mean_abs_dw'], '.3f')} | "
              f"{', '.join(map(str, r['seeds']))}{' → ' + ', '.join(r['settled']) if 'settled' in r else ''} |"
              for r in rows]
     return head + "\n".join(lines) + "\n"

@@ -7,7 +7,6 @@ trajectories.json``), so ``alongside plot nav OUT`` redraws everything without t
 from __future__ import annotations
 
 import json
-import math
 import shutil
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_text
 from alongside.experiments.reproduce_nav import ROWS, THESIS_TABLE_3_2, run_dir, speed_label
-from alongside.plots._common import rolling_mean, save_png
+from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
 
@@ -27,14 +26,6 @@ FRAMEWORK_TITLES = {"stc+vis": "Ours (stc + VIS)", "stc": "Ours w/o VIS (stc)", 
 
 def _row(rows, framework, speed, reward="progress"):
     return next((r for r in rows if r["framework"] == framework and r["speed"] == speed and r["reward"] == reward), None)
-
-
-def _pct(x) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{100 * x:.1f}"
-
-
-def _sec(x) -> str:
-    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
 
 
 # Why a claim can fail in this simulator although it held in Gazebo: shown beside a claim that
@@ -71,42 +62,42 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
     best = _row(rows, "stc+vis", "A->D")
     if best is not None:
         add("STC+VIS A→D validates at ≥ 91.1 % success on nav-val (the thesis' figure)",
-            best["val_success"] >= 0.911, f"val success {_pct(best['val_success'])} %, time to goal "
-            f"{_sec(best['val_time_to_goal_s'])} s")
+            best["val_success"] >= 0.911, f"val success {fmt_pct(best['val_success'])} %, time to goal "
+            f"{fmt_num(best['val_time_to_goal_s'])} s")
         others = [r for r in rows if r["reward"] == "progress" and r is not best]
         top = max(others, key=lambda r: r["val_success"], default=None)
         if top is not None:
             add("STC+VIS A→D gives the best validation success of all frameworks and speeds",
                 best["val_success"] >= top["val_success"],
-                f"A→D {_pct(best['val_success'])} % vs best other {top['framework']} {top['speed']} "
-                f"{_pct(top['val_success'])} %")
+                f"A→D {fmt_pct(best['val_success'])} % vs best other {top['framework']} {top['speed']} "
+                f"{fmt_pct(top['val_success'])} %")
         ac = _row(rows, "stc+vis", "A->C")
         if ac is not None:
             add("Scheduling A→D beats A→C (training and validation success)",
                 best["train_success"] >= ac["train_success"] and best["val_success"] >= ac["val_success"],
-                f"train {_pct(best['train_success'])} vs {_pct(ac['train_success'])} %, val "
-                f"{_pct(best['val_success'])} vs {_pct(ac['val_success'])} %")
+                f"train {fmt_pct(best['train_success'])} vs {fmt_pct(ac['train_success'])} %, val "
+                f"{fmt_pct(best['val_success'])} vs {fmt_pct(ac['val_success'])} %")
         d = _row(rows, "stc", "D")
         if d is not None:
             add("VIS raises validation success over training at speed D directly",
-                best["val_success"] > d["val_success"], f"A→D {_pct(best['val_success'])} % vs D {_pct(d['val_success'])} %")
+                best["val_success"] > d["val_success"], f"A→D {fmt_pct(best['val_success'])} % vs D {fmt_pct(d['val_success'])} %")
         a = _row(rows, "stc", "A")
         if a is not None and a["train_time_to_goal_s"] is not None and best["train_time_to_goal_s"] is not None:
             add("VIS shortens the time to goal compared with speed A while keeping a high success rate",
                 best["val_time_to_goal_s"] is not None and a["val_time_to_goal_s"] is not None
                 and best["val_time_to_goal_s"] < a["val_time_to_goal_s"] and best["val_success"] >= a["val_success"] - 0.05,
-                f"val time {_sec(best['val_time_to_goal_s'])} s vs {_sec(a['val_time_to_goal_s'])} s at A; "
-                f"val success {_pct(best['val_success'])} vs {_pct(a['val_success'])} %")
+                f"val time {fmt_num(best['val_time_to_goal_s'])} s vs {fmt_num(a['val_time_to_goal_s'])} s at A; "
+                f"val success {fmt_pct(best['val_success'])} vs {fmt_pct(a['val_success'])} %")
         lit = _row(rows, "stc+vis", "A->D", "literal")
         if lit is not None:
             add("The potential-difference reward ('progress') trains at least as well as Eq. 3.9 as printed ('literal')",
                 best["val_success"] >= lit["val_success"],
-                f"progress {_pct(best['val_success'])} % vs literal {_pct(lit['val_success'])} % validation success")
+                f"progress {fmt_pct(best['val_success'])} % vs literal {fmt_pct(lit['val_success'])} % validation success")
     stc = [_row(rows, "stc", s) for s in "ABC"]
     if all(r is not None for r in stc):
         add("Without VIS, training success falls as the speed rises from A to B to C",
             stc[0]["train_success"] >= stc[1]["train_success"] >= stc[2]["train_success"],
-            "train success " + ", ".join(f"{s} {_pct(r['train_success'])} %" for s, r in zip("ABC", stc)))
+            "train success " + ", ".join(f"{s} {fmt_pct(r['train_success'])} %" for s, r in zip("ABC", stc)))
     odo = {s: _row(rows, "odometry", s) for s in "ABCD"}
     if all(odo.values()):
         stalled_fast = [s for s in "BCD" if odo[s]["stalled"]]
@@ -119,7 +110,7 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
         f_best = max(fixed, key=lambda r: r["val_success"])
         add("gym-gazebo (fixed 0.1 s step) validates below STC+VIS A→D at every speed",
             all(best["val_success"] > f["val_success"] for f in fixed),
-            "fixed val success " + ", ".join(f"{s} {_pct(f['val_success'])} %" for s, f in zip("ABCD", fixed))
+            "fixed val success " + ", ".join(f"{s} {fmt_pct(f['val_success'])} %" for s, f in zip("ABCD", fixed))
             + f"; best {f_best['speed']}", why="fixed")
     return out
 
@@ -205,11 +196,11 @@ def _table(rows: list[dict[str, Any]]) -> str:
 
         eps = f"{r['episodes_run']}{' (stalled)' if r['stalled'] else ' (time limit)' if r.get('time_limited') else ''}"
         lines.append(f"| {FRAMEWORK_TITLES[r['framework']]} | {r['speed']} | {r['reward']} "
-                     f"| {pm('train_success', _pct)} ({t(0, lambda x: f'{x:.2f}')}) "
-                     f"| {pm('train_time_to_goal_s', _sec)} ({t(1, lambda x: f'{x:.2f}')}) "
+                     f"| {pm('train_success', fmt_pct)} ({t(0, lambda x: f'{x:.2f}')}) "
+                     f"| {pm('train_time_to_goal_s', fmt_num)} ({t(1, lambda x: f'{x:.2f}')}) "
                      f"| {eps} ({t(2, lambda x: f'{x:,}')}) "
-                     f"| {pm('val_success', _pct)} ({t(3, lambda x: f'{x:.2f}')}) "
-                     f"| {pm('val_time_to_goal_s', _sec)} ({t(4, lambda x: f'{x:.2f}')}) |")
+                     f"| {pm('val_success', fmt_pct)} ({t(3, lambda x: f'{x:.2f}')}) "
+                     f"| {pm('val_time_to_goal_s', fmt_num)} ({t(4, lambda x: f'{x:.2f}')}) |")
     return head + "\n".join(lines) + "\n"
 
 

@@ -35,10 +35,15 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from alongside.experiments.config import ATTEND_PRESETS, PRESETS, config_from_args
+    from alongside.experiments.config import ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS, config_from_args
     from alongside.experiments.train import train_attend, train_nav
 
-    presets, run = (PRESETS, train_nav) if args.task == "nav" else (ATTEND_PRESETS, train_attend)
+    if args.task == "follow":
+        from alongside.experiments.follow import train_follow
+
+        presets, run = FOLLOW_PRESETS, train_follow
+    else:
+        presets, run = (PRESETS, train_nav) if args.task == "nav" else (ATTEND_PRESETS, train_attend)
     if args.preset not in presets:
         raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(presets)}.")
     cfg = config_from_args(args, presets[args.preset])
@@ -86,6 +91,20 @@ def _reproduce(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}/summary.json and {args.out}/{report} ({len(summary['rows'])} rows, "
           f"{sum(c['held'] for c in summary['claims'])}/{len(summary['claims'])} claims held, "
           f"{summary['wall_s'] / 60:.1f} min)")
+    return 0
+
+
+def _follow(args: argparse.Namespace) -> int:
+    from alongside.experiments.follow import follow_run
+
+    result = follow_run(args.map, args.policies, args.out, args.episodes, args.seed, gif=not args.no_gif,
+                        max_steps=args.max_steps)
+    fb = result["follow_bench"]
+    print(f"{result['map']}: {result['episodes']} episodes, collision {result['collision']:.0%}, reached and held "
+          f"{result['reached_and_held']:.0%} of the rest, time to a spot "
+          f"{result['time_to_spot_s'] if result['time_to_spot_s'] is None else round(result['time_to_spot_s'], 1)} s, "
+          f"Follow-Bench success {fb['success']:.0%}; wrote {args.out}/metrics.json"
+          + (f" and {result['gif']}" if "gif" in result else ""))
     return 0
 
 
@@ -144,6 +163,35 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, AttendTrainConfig)
     t.set_defaults(func=_train)
+
+    from alongside.experiments.config import FollowTrainConfig
+
+    t = tsub.add_parser("follow", help="person following (thesis ch. 5): Double-DQN meta-agent over frozen "
+                                       "sub-policies, or a SAC baseline",
+                        description="Train the person-following agent: the Double-DQN meta-agent that picks the "
+                                    "left attending, navigation or right attending policy each step (--method "
+                                    "proposed|full|half), or a SAC baseline of Table 5.2. --nav/--left/--right "
+                                    "name the sub-policies' run folders (default: the shipped ones). Every option "
+                                    "overrides a field of the preset.")
+    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--preset", default="follow-quick", help="starting config: follow-quick (320 × 600 steps) or "
+                                                             "follow-thesis (1,000 × 1,500 steps)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_config_arguments(t, FollowTrainConfig)
+    t.set_defaults(func=_train)
+
+    p = sub.add_parser("follow", help="run a follower (policy set) on a map: GIF and metrics",
+                       description="Run a person-following policy set (the shipped one, or a folder with nav/, "
+                                   "left/, right/ and meta/) on any map with a target person; writes metrics.json, "
+                                   "trajectories.json and a GIF of the first episode.")
+    p.add_argument("--map", default="follow", help="map name or YAML path with a person (default: follow)")
+    p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
+    p.add_argument("--out", default="runs/follow", help="output folder (default: runs/follow)")
+    p.add_argument("--episodes", type=int, default=20, help="episodes from the map's starts (default: 20)")
+    p.add_argument("--max-steps", type=int, default=None, help="steps per episode (default: the policy's training length)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts (default: 0)")
+    p.add_argument("--no-gif", action="store_true", help="no GIF")
+    p.set_defaults(func=_follow)
 
     p = sub.add_parser("eval", help="evaluate a run's final policy on a map",
                        description="Deterministic episodes of a run's policy; writes eval-<map>/metrics.json and trajectories.png.")

@@ -175,9 +175,14 @@ def test_vis_is_driven_by_the_episode_counter_and_resumes():
 
 
 # ---- Gymnasium -----------------------------------------------------------------------------------------
+# the following env's default (discrete) interface runs the shipped policy set: tested with it in
+# tests/experiments/test_shipped.py; here its continuous interface
+KWARGS = {"alongside/Following-v0": {"interface": "continuous"}}
+
+
 @pytest.mark.parametrize("env_id", sorted(ENV_IDS))
 def test_check_env_passes(env_id):
-    check_env(gym.make(env_id).unwrapped, skip_render_check=False)
+    check_env(gym.make(env_id, **KWARGS.get(env_id, {})).unwrapped, skip_render_check=False)
 
 
 @pytest.mark.parametrize("step", ["stc", "odometry", "fixed"])

@@ -59,7 +59,9 @@ class DQNConfig:
     eps_decay_steps: int = field(10_000, "env steps (actions drawn by act) of the linear ε decay")
     target_update_every: int = field(1_000, "C: copy θ⁻ ← θ every C updates (Alg. 5.1 line 29)")
     loss: str = field("mse", "'mse': squared TD error (Alg. 5.1 line 28), or 'huber' (δ = 1)")
-    laser_features: int = field(64, "features out of the 1D laser CNN, if the layout has one")
+    laser_features: int = field(64, "features out of the 1D laser CNN (or sectors of 'sectors'), if the layout has a laser")
+    laser_clip: float = field(5.0, "m: the encoder reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
+    laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -81,6 +83,8 @@ class DQNConfig:
             "target_update_every": (is_pos_int, "use an int >= 1, e.g. 1000"),
             "loss": (lambda v: v in ("mse", "huber"), "use 'mse' or 'huber'"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
+            "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
+            "laser_encoder": (lambda e: e in ("cnn", "sectors"), "use 'cnn' or 'sectors'"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -151,6 +155,7 @@ class DoubleDQN:
         ss_init, ss_explore = split_seed(seed, 2)
         self.q_net = MLP(
             self.layout, self.n_actions, hidden=cfg.hidden, laser_features=cfg.laser_features,
+            laser_clip=cfg.laser_clip, laser_encoder=cfg.laser_encoder,
             generator=torch_generator(ss_init, self.device),
         ).to(self.device)  # fmt: skip
         self.q_target = copy.deepcopy(self.q_net).requires_grad_(False)  # θ⁻ = θ (line 3)
@@ -159,6 +164,7 @@ class DoubleDQN:
         self.rng = np.random.default_rng(ss_explore)
         self.env_steps = 0  # actions drawn by act(deterministic=False): drives ε
         self.updates = 0
+        self.acting_only = False  # loaded from an acting-only file: no updates
 
     @property
     def epsilon(self) -> float:
@@ -190,6 +196,9 @@ class DoubleDQN:
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One gradient step on a minibatch (act (B,) int64); hard target copy every C updates."""
+        if self.acting_only:
+            raise ValueError("DoubleDQN.update: this agent was loaded from an acting-only file; it can act but not "
+                             "learn. Fix: train from the full run folder's policy.pt.")
         cfg, dt, b = self.config, self._mm_dtype, batch
         n = b.obs.shape[0]
         obs_all = torch.cat([b.obs, b.next_obs])
@@ -213,8 +222,12 @@ class DoubleDQN:
         return {"loss": stats[0], "q": stats[1], "epsilon": self.epsilon}
 
     # ---------------------------------------------------------------------- checkpointing
-    def state_dict(self) -> dict[str, Any]:
-        """Networks, optimizer, ε-greedy RNG state and counters (``weights_only``-loadable)."""
+    def state_dict(self, acting_only: bool = False) -> dict[str, Any]:
+        """Networks, optimizer, ε-greedy RNG state and counters (``weights_only``-loadable);
+        ``acting_only=True``: the config, layout and online Q network only (a policy to ship)."""
+        if acting_only:
+            return {"config": dataclasses.asdict(self.config), "layout": dataclasses.asdict(self.layout),
+                    "nets": {"q_net": self.q_net.state_dict()}, "acting_only": True}
         return {
             "config": dataclasses.asdict(self.config),
             "layout": dataclasses.asdict(self.layout),
@@ -236,6 +249,10 @@ class DoubleDQN:
                 "with the checkpoint's DQNConfig(hidden=...) and ObsLayout"
             )
         self.q_net.load_state_dict(sd["nets"]["q_net"])
+        if sd.get("acting_only"):  # a shipped policy: greedy acting only
+            self.q_net.mark_updated()
+            self.acting_only = True
+            return
         self.q_target.load_state_dict(sd["nets"]["q_target"])
         self.q_net.mark_updated()
         self.q_target.mark_updated()

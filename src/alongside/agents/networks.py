@@ -21,7 +21,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-__all__ = ["ObsLayout", "LaserEncoder", "MLP"]
+__all__ = ["ObsLayout", "LaserEncoder", "SectorPool", "sector_bounds", "MLP"]
 
 # Smallest beam count the two convolutions accept (output length >= 1).
 _MIN_BEAMS = 20
@@ -265,6 +265,39 @@ class LaserEncoder(nn.Module):
         return torch.relu(torch.baddbmm(self.b, x, self.w))
 
 
+def sector_bounds(n_beams: int, sectors: int) -> list[int]:
+    """Beam index where each of ``sectors`` consecutive sectors starts, and ``n_beams`` at the end:
+    ⌊i·n/M⌋ for the first half, mirrored (n − b_{M−i}) for the second, so that reversing the
+    beams (a mirrored scene, thesis ch. 6.1) reverses the sectors exactly (n even)."""
+    b = [(i * n_beams) // sectors for i in range(sectors + 1)]
+    for i in range(sectors // 2 + 1, sectors + 1):
+        b[i] = n_beams - b[sectors - i]
+    return b
+
+
+class SectorPool(nn.Module):
+    """A parameter-free laser encoder: the nearest range in each of ``sectors`` consecutive
+    sectors of the beams, clipped at ``clip`` m and scaled to [0, 1]. Sector boundaries are
+    mirror-symmetric (:func:`sector_bounds`). Input (B, n_beams) m → (B, sectors)."""
+
+    def __init__(self, n_beams: int, sectors: int = 30, clip: float = 5.0) -> None:
+        super().__init__()
+        if not 2 <= sectors <= n_beams:
+            raise ValueError(f"SectorPool needs 2 <= sectors <= n_beams ({n_beams}), got {sectors}")
+        if not clip > 0:
+            raise ValueError(f"SectorPool needs clip > 0 (m), got {clip}")
+        bounds = sector_bounds(n_beams, sectors)
+        width = max(b - a for a, b in zip(bounds, bounds[1:]))
+        # (sectors, width) beam indices, each row padded by repeating its first beam (min unchanged)
+        idx = torch.tensor([list(range(a, b)) + [a] * (width - (b - a)) for a, b in zip(bounds, bounds[1:])])
+        self.register_buffer("index", idx, persistent=False)
+        self.n_beams, self.sectors, self.clip = n_beams, sectors, float(clip)
+
+    def forward(self, laser: torch.Tensor) -> torch.Tensor:
+        x = laser.clamp(max=self.clip) * (1.0 / self.clip)
+        return x[:, self.index].amin(-1)
+
+
 class MLP(nn.Module):
     """``members`` independent MLPs  [obs (, act)] → hidden → hidden → ``out_dim``, stacked.
 
@@ -286,13 +319,23 @@ class MLP(nn.Module):
         members: int = 1,
         laser_features: int = 64,
         laser_clip: float = 5.0,
+        laser_encoder: str = "cnn",
         generator: torch.Generator,
     ) -> None:
         super().__init__()
         self.layout, self.out_dim, self.act_dim = layout, out_dim, act_dim
         self.hidden, self.members = hidden, members
         n, h = members, hidden
-        if layout.laser > 0:
+        if laser_encoder not in ("cnn", "sectors"):
+            raise ValueError(f"MLP: laser_encoder={laser_encoder!r}: use 'cnn' or 'sectors'")
+        self.pool: SectorPool | None = None
+        if layout.laser > 0 and laser_encoder == "sectors":
+            # parameter-free features shared by all members: the shared-input first layer
+            self.pool = SectorPool(layout.laser, laser_features, laser_clip)
+            self.encoder = None
+            fan_in = laser_features + layout.extra + act_dim
+            self.w1 = nn.Parameter(torch.empty(fan_in, n * h))
+        elif layout.laser > 0:
             self.encoder: LaserEncoder | None = LaserEncoder(
                 layout.laser, members, laser_features, clip=laser_clip, generator=generator
             )
@@ -356,7 +399,10 @@ class MLP(nn.Module):
         """
         if self.act_dim and (act is None or act.shape[-1] != self.act_dim):
             raise ValueError(f"MLP expects act of shape (B, {self.act_dim})")
-        if self.encoder is None:
+        if self.pool is not None:
+            laser = obs[:, : self.layout.laser].float()
+            x = torch.cat([self.pool(laser).to(obs.dtype), obs[:, self.layout.laser :]], dim=-1)
+        elif self.encoder is None:
             x = obs
         else:
             laser = obs[:, : self.layout.laser]

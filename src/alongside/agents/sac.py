@@ -74,8 +74,9 @@ class SACConfig:
     hidden: int = field(256, "width of both hidden layers of every network (Fig. 3.6)")
     alpha: float = field(0.2, "temperature α: fixed in v1 (= 1/reward scale), initial in v2")
     target_entropy: float | None = field(None, "v2: target entropy H̄ of the α tuning; None: −|A|")
-    laser_features: int = field(64, "features out of the 1D laser CNN (Fig. 4.3)")
-    laser_clip: float = field(5.0, "m: the CNN reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
+    laser_features: int = field(64, "features out of the 1D laser CNN (Fig. 4.3), or sectors of 'sectors'")
+    laser_clip: float = field(5.0, "m: the encoder reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
+    laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -96,6 +97,7 @@ class SACConfig:
             "target_entropy": (lambda h: h is None or real(h), "use None (→ −|A|) or a float"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
+            "laser_encoder": (lambda e: e in ("cnn", "sectors"), "use 'cnn' or 'sectors'"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -248,7 +250,8 @@ class SAC:
         def mlp(out_dim: int, act_dim: int = 0, members: int = 1) -> MLP:
             return MLP(
                 self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
-                laser_features=cfg.laser_features, laser_clip=cfg.laser_clip, generator=g_init,
+                laser_features=cfg.laser_features, laser_clip=cfg.laser_clip,
+                laser_encoder=cfg.laser_encoder, generator=g_init,
             ).to(self.device)  # fmt: skip
 
         # Networks (Fig. 3.6): the actor outputs [μ, log σ] from one fused head.
@@ -405,6 +408,10 @@ class SAC:
             "q": q.detach().mean(),
         }  # fmt: skip
 
+    def _acting_only(self, b: Batch) -> dict[str, torch.Tensor]:
+        raise ValueError("SAC.update: this agent was loaded from an acting-only file (the actor without its "
+                         "critics); it can act but not learn. Fix: train from the full run folder's policy.pt.")
+
     # ---------------------------------------------------------------------- checkpointing
     def _modules(self) -> dict[str, torch.nn.Module]:
         if self.config.variant == "v1":
@@ -415,10 +422,16 @@ class SAC:
     def _optimizers(self) -> dict[str, Adam]:
         return {"actor": self.actor_opt, "critic": self.critic_opt}
 
-    def state_dict(self) -> dict[str, Any]:
+    def state_dict(self, acting_only: bool = False) -> dict[str, Any]:
         """Everything needed to resume training exactly: networks, targets, optimizers, α,
         generator states, update count and the config. Tensors, numbers, strings and plain
-        containers only, so ``torch.load(path, weights_only=True)`` reads it."""
+        containers only, so ``torch.load(path, weights_only=True)`` reads it.
+
+        ``acting_only=True``: the config, layout and actor only (a few hundred kB: a policy to
+        ship); an agent loaded from it acts but cannot be trained on."""
+        if acting_only:
+            return {"config": dataclasses.asdict(self.config), "layout": dataclasses.asdict(self.layout),
+                    "nets": {"actor": self.actor.state_dict()}, "acting_only": True}
         return {
             "config": dataclasses.asdict(self.config),
             "layout": dataclasses.asdict(self.layout),
@@ -444,6 +457,11 @@ class SAC:
                 f"SAC.load_state_dict: checkpoint layout {sd['layout']} != {self.layout}; "
                 "build SAC with the checkpoint's ObsLayout"
             )
+        if sd.get("acting_only"):  # a shipped policy: the actor alone
+            self.actor.load_state_dict(sd["nets"]["actor"])
+            self.actor.mark_updated()
+            self._update_fn = self._acting_only
+            return
         for k, m in self._modules().items():
             m.load_state_dict(sd["nets"][k])
             m.mark_updated()

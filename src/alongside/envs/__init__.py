@@ -5,6 +5,9 @@
   ``gym.make_vec("alongside/Navigation-v0", num_envs=B, vectorization_mode="vector_entry_point")``.
 - ``alongside/Attending-v0`` (thesis ch. 4): reach and hold the spot 1 m at the person's left or
   right side (``side="left" | "right" | "both"``, ``smoothing="none" | "wsas" | "fixed"``).
+- ``alongside/Following-v0`` (thesis ch. 5): reach the person among obstacles and walk at his side;
+  ``interface="discrete"`` (the meta-agent's choice of sub-policy, ``policies="shipped"`` or a
+  policy-set folder) or ``"continuous"`` (``obs_mode="attending" | "navigation" | "sectors"``).
 """
 
 import gymnasium as gym
@@ -30,6 +33,9 @@ __all__ = [
 ENV_IDS = {
     "alongside/Navigation-v0": ("alongside.envs.navigation:NavigationEnv", "alongside.envs.navigation:NavigationVectorEnv"),
     "alongside/Attending-v0": ("alongside.envs.attending:AttendingEnv", "alongside.envs.attending:AttendingVectorEnv"),
+    # the following env lives above the envs (it combines trained policies): alongside.integration;
+    # this entry point also resolves policies="shipped" or a policy-set folder
+    "alongside/Following-v0": ("alongside.experiments.follow:FollowEnv", "alongside.experiments.follow:FollowVectorEnv"),
 }
 
 for _id, (_entry, _vector_entry) in ENV_IDS.items():

@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from alongside import sim
-from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps
+from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams, smooth, smoothing_weights
 from alongside.sim.build import sample_start
 from alongside.sim.maps import MapSpec
@@ -219,13 +219,15 @@ def _clearance(state: sim.SimState, b: int, xy: np.ndarray) -> float:
 class AttendingTask(BatchTask):
     """B attending worlds. See ``AttendingEnv`` for the spaces, rewards and episode ends."""
 
+    room_task = "attend"  # what procedural rooms (map="random") hold for this task
+
     def __init__(self, num_worlds: int = 1, map: str | MapSpec = "attend", params: AttendParams | None = None,
                  sim_params: sim.SimParams | None = None, **overrides) -> None:
         params = params or AttendParams()
         if overrides:
             params = AttendParams(**{**params.__dict__, **overrides})
         self.params = p = params
-        maps = resolve_maps(map, num_worlds)
+        maps, rooms = resolve_maps(map, num_worlds, self.room_task)
         if any(m.person is None for m in maps):
             raise ValueError(f"{maps[0].source}: field 'person': the attending task needs a target person. "
                              "Fix: add person: {x: 10, y: 10, heading_deg: 0}.")
@@ -236,12 +238,12 @@ class AttendingTask(BatchTask):
                              f"(r = {r_person} m) at {p.spot_offset - r_person:.2f} m, within eps_obs = {p.eps_obs} m: "
                              "attending would be a collision. Fix: raise spot_offset or lower eps_obs.")
         step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs, min_duration=p.min_duration)
-        super().__init__(maps, sim_params, step, p.max_steps)
+        super().__init__(maps, sim_params, step, p.max_steps, rooms)
         b = num_worlds
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
         laser = sim_params.laser
-        diag = float(np.hypot(maps[0].width, maps[0].height))
+        diag = world_diagonal(maps, rooms)
         low = np.r_[np.full(laser.n_beams, laser.range_min), -diag, -diag, p.v_min, p.w_min, -np.pi]
         high = np.r_[np.full(laser.n_beams, laser.range_max), diag, diag, p.v_max, p.w_max, np.pi]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
@@ -290,14 +292,19 @@ class AttendingTask(BatchTask):
         """A start from the map's start region (or fixed starts), redrawn while the robot's body
         would come within ``start_clearance`` of a body or wall, or its laser would read a
         collision at once."""
-        need = max(self.sim_params.robot.radius + self.params.start_clearance, self.params.eps_obs)
         for _ in range(_MAX_START_DRAWS):
             pose = sample_start(self.maps[b], self.gens[b])
-            if _clearance(self.state, b, pose[:2]) >= need:
+            if self.start_clear(b, pose[:2]):
                 return pose
         raise RuntimeError(f"{self.maps[b].source}: no start with {self.params.start_clearance} m clearance in "
                            f"{_MAX_START_DRAWS} draws from the robot start region/starts. Fix: move the start "
                            "region away from the bodies, or lower AttendParams.start_clearance.")
+
+    def start_clear(self, b: int, xy: np.ndarray) -> bool:
+        """A robot at xy (m) in world b keeps ``start_clearance`` from every body and wall (and its
+        laser reads no collision): the rule every start obeys, drawn or given."""
+        need = max(self.sim_params.robot.radius + self.params.start_clearance, self.params.eps_obs)
+        return _clearance(self.state, b, xy) >= need
 
     def reset_worlds(self, worlds: np.ndarray) -> None:
         for i, b in enumerate(worlds):
@@ -315,10 +322,8 @@ class AttendingTask(BatchTask):
         """[−1, 1]² → [v_min, v_max] × [ω_min, ω_max] linearly, then Eq. 4.1 smoothing with the
         previous executed command, clipped to the bounds."""
         p = self.params
-        a = np.asarray(actions, np.float64).reshape(self.batch, 2)
-        lo, hi = p.bounds[[0, 2]], p.bounds[[1, 3]]
-        a_pi = np.clip(lo + (a + 1.0) * (hi - lo) / 2.0, lo, hi)
-        return np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), lo, hi)
+        a_pi = scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), p.bounds)
+        return np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), p.bounds[[0, 2]], p.bounds[[1, 3]])
 
     def observe(self) -> np.ndarray:
         """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad)."""

@@ -9,6 +9,7 @@ compiled scan for all B worlds; the rest is vectorized numpy over the world axis
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -16,14 +17,25 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from alongside import sim
-from alongside.sim.build import reset_humans, sample_start, state_from_maps
+from alongside.sim.build import load_world, reset_humans, sample_start, state_from_maps
 from alongside.sim.maps import MapSpec, load_map
+from alongside.sim.procgen import RoomParams, generate_room, room_capacity, room_params
 
-__all__ = ["BatchTask", "SingleEnv", "BatchVectorEnv", "EPISODE_KEYS"]
+__all__ = ["BatchTask", "SingleEnv", "BatchVectorEnv", "EPISODE_KEYS", "scale_action", "resolve_maps", "world_diagonal"]
 
 # Per-episode metrics reported in info["episode"] when an episode ends (SPEC §3, issue "metrics").
 EPISODE_KEYS = ("return", "steps", "time", "success", "crash", "stall", "time_to_goal", "path_length",
                 "mean_abs_dv", "mean_abs_dw")
+
+
+def scale_action(actions: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """Normalised actions (B, 2) in [−1, 1] → commands (v m/s, ω rad/s) in the bounds
+    (v_min, v_max, ω_min, ω_max), (4,) or (B, 4): linear (thesis Eq. 3.5–3.6), then clipped
+    (Eq. 3.7–3.8). float64."""
+    a = np.asarray(actions, np.float64)
+    b = np.asarray(bounds, np.float64)
+    lo, hi = b[..., [0, 2]], b[..., [1, 3]]
+    return np.clip(lo + (a + 1.0) * (hi - lo) / 2.0, lo, hi)
 
 
 def world_seed(seed: int) -> tuple[np.random.Generator, np.uint64]:
@@ -39,15 +51,18 @@ class BatchTask:
     observation_space: gym.spaces.Box
     action_space: gym.spaces.Space
 
-    def __init__(self, maps: list[MapSpec], sim_params: sim.SimParams, step: sim.StepSpec, max_steps: int) -> None:
+    def __init__(self, maps: list[MapSpec], sim_params: sim.SimParams, step: sim.StepSpec, max_steps: int,
+                 rooms: RoomParams | None = None) -> None:
         if max_steps < 1:
             raise ValueError(f"max_steps={max_steps}: must be ≥ 1. Fix: use e.g. 500.")
-        self.maps = maps
+        self.maps = list(maps)
         self.batch = len(maps)
         self.sim_params = sim_params
         self.step_spec = step
         self.max_steps = int(max_steps)
-        self.state, _ = state_from_maps(maps, 0)
+        # procedural worlds: a new room per episode, drawn at reset (``maps[b]`` is the current one)
+        self.rooms = rooms
+        self.state, _ = state_from_maps(self.maps, 0, room_capacity(rooms) if rooms is not None else None)
         self.gens = [world_seed(b)[0] for b in range(self.batch)]
         self.episode_count = 0  # episodes started across all worlds: drives curricula
         b = self.batch
@@ -98,6 +113,11 @@ class BatchTask:
         if worlds.size == 0:
             return
         r = self.state.robot
+        if self.rooms is not None:
+            for i, b in enumerate(worlds):
+                density = self.rooms.density(self.episode_count + i)
+                self.maps[b] = generate_room(self.rooms, self.gens[b], density, name=f"random-{self.episode_count + i}")
+                load_world(self.state, int(b), self.maps[b])
         reset_humans(self.state, self.maps, worlds)
         for b in worlds:
             r.pose[b] = self.start_pose(int(b))
@@ -167,9 +187,36 @@ class BatchTask:
         self.episode_count = int(state["episode_count"])
 
 
-def resolve_maps(map_name: str | MapSpec, n: int) -> list[MapSpec]:
+def resolve_maps(map_name: str | MapSpec | RoomParams | list[MapSpec], n: int, task: str = "nav"
+                 ) -> tuple[list[MapSpec], RoomParams | None]:
+    """The worlds of a task: (one map per world, the room distribution or None).
+
+    ``map_name``: a shipped map's name or a map file (every world), a MapSpec, a list of n
+    MapSpecs (one per world: a validation suite), or procedural rooms — ``"random"``,
+    ``"random:<preset>"`` (``alongside.sim.procgen.ROOM_PRESETS``) or a RoomParams — with a new
+    room per episode (the first ones drawn from seed 0 until the worlds are seeded and reset).
+    """
+    rooms = None
+    if isinstance(map_name, RoomParams):
+        rooms = map_name if map_name.task == task else dataclasses.replace(map_name, task=task)
+    elif isinstance(map_name, str) and (map_name == "random" or map_name.startswith("random:")):
+        rooms = room_params(map_name.partition(":")[2] or "random", task=task)
+    if rooms is not None:
+        gen = np.random.default_rng(0)
+        return [generate_room(rooms, gen, rooms.density(0)) for _ in range(n)], rooms
+    if isinstance(map_name, (list, tuple)):
+        if len(map_name) != n or not all(isinstance(m, MapSpec) for m in map_name):
+            raise ValueError(f"map: a list of maps needs one MapSpec per world ({n}), got {len(map_name)} items.")
+        return list(map_name), None
     spec = map_name if isinstance(map_name, MapSpec) else load_map(map_name)
-    return [spec] * n
+    return [spec] * n, None
+
+
+def world_diagonal(maps: list[MapSpec], rooms: RoomParams | None) -> float:
+    """m: the longest distance inside any of the worlds (observation bounds)."""
+    if rooms is not None:
+        return float(np.hypot(rooms.width[1], rooms.height[1]))
+    return float(max(np.hypot(m.width, m.height) for m in maps))
 
 
 class SingleEnv(gym.Env):

@@ -9,10 +9,10 @@ import gymnasium as gym
 import numpy as np
 
 from alongside import sim
-from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps
+from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.sim.maps import MapSpec
 
-__all__ = ["SPEEDS", "SpeedRange", "NavParams", "vis_bounds", "sector_means", "NavigationTask",
+__all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "NavigationTask",
            "NavigationEnv", "NavigationVectorEnv"]
 
 
@@ -62,6 +62,11 @@ class NavParams:
     speed_to: str | None = None  # VIS target speed; None: no curriculum
     vis_episodes: int = 10_000  # N of Eq. 3.14–3.15: episodes over which VIS grows the bounds
     step: str = "stc"  # step procedure: "stc" | "odometry" | "fixed"
+    # The observation's laser sectors (the reward keeps Eq. 3.2–3.3's n_sectors means at l_max):
+    # None keeps the thesis' observation; the robust presets see more, nearer detail (docs/navigation.md)
+    obs_sectors: int | None = None  # sectors in the observation; None: n_sectors
+    obs_stat: str = "mean"  # "mean" (Eq. 3.3) | "min" (the nearest range of each sector)
+    obs_l_max: float | None = None  # m, the observation's laser clip; None: l_max
 
     def __post_init__(self) -> None:
         for name in ("n_sectors", "eps_goal", "eps_obs", "l_max", "xi", "max_steps", "vis_episodes"):
@@ -77,6 +82,37 @@ class NavParams:
                 raise ValueError(f"NavParams.{name}={value!r}: unknown speed. Fix: use one of {sorted(SPEEDS)}.")
         if self.step not in sim.STEP_MODES:
             raise ValueError(f"NavParams.step={self.step!r}: unknown. Fix: use one of {sorted(sim.STEP_MODES)}.")
+        _ = self.view  # validates the observation's sectors
+
+    @property
+    def view(self) -> "SectorView":
+        """The laser sectors of the observation."""
+        return SectorView(self.obs_sectors or self.n_sectors, self.obs_l_max or self.l_max, self.obs_stat)
+
+
+@dataclass(frozen=True)
+class SectorView:
+    """How the navigation observation reads the laser: ``n`` consecutive sectors of the beams,
+    each the mean (Eq. 3.3) or the minimum of its ranges clipped at ``l_max`` m."""
+
+    n: int = 10
+    l_max: float = 2.0  # m
+    stat: str = "mean"  # "mean" | "min"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.n, (int, np.integer)) and self.n >= 1):
+            raise ValueError(f"SectorView.n={self.n}: need an int ≥ 1 sectors. Fix: use 10.")
+        if not (np.isfinite(self.l_max) and self.l_max > 0):
+            raise ValueError(f"SectorView.l_max={self.l_max}: must be a range > 0 m. Fix: use 2.0.")
+        if self.stat not in ("mean", "min"):
+            raise ValueError(f"SectorView.stat={self.stat!r}: unknown. Fix: use 'mean' or 'min'.")
+
+    def __call__(self, scan: np.ndarray) -> np.ndarray:
+        """scan (B, n_beams) m → (B, n) sectors."""
+        if self.stat == "mean":
+            return sector_means(scan, self.n, self.l_max)
+        n = scan.shape[-1]
+        return np.minimum.reduceat(np.minimum(scan, self.l_max), (np.arange(self.n) * n) // self.n, axis=-1)
 
 
 def vis_bounds(speed_from: SpeedRange, speed_to: SpeedRange | None, episode: int, n_episodes: int) -> np.ndarray:
@@ -106,6 +142,13 @@ def sector_means(scan: np.ndarray, n_sectors: int, l_max: float) -> np.ndarray:
     return np.add.reduceat(np.minimum(scan, l_max), starts, axis=-1) / counts
 
 
+def apf_potential(d_goal: np.ndarray, sectors: np.ndarray, params: NavParams) -> np.ndarray:
+    """Φ = U_attr + U_rep (Eq. 3.10–3.11): U_attr = k_attr·d_goal, U_rep = k_rep Σ_i (1/(c + d_i)
+    − 1/(c + l_max)) over the clipped sector values d_i (B, M) m. (B,)."""
+    p = params
+    return p.k_attr * d_goal + p.k_rep * (1.0 / (p.c + sectors) - 1.0 / (p.c + p.l_max)).sum(-1)
+
+
 class NavigationTask(BatchTask):
     """B navigation worlds. See ``NavigationEnv`` for the spaces, rewards and episode ends."""
 
@@ -115,19 +158,22 @@ class NavigationTask(BatchTask):
         if overrides:
             params = NavParams(**{**params.__dict__, **overrides})
         self.params = params
-        maps = resolve_maps(map, num_worlds)
-        if not maps[0].goals:
-            raise ValueError(f"{maps[0].source}: field 'goals': a navigation map needs goal candidates. Fix: add goals: [[x, y], ...].")
+        maps, rooms = resolve_maps(map, num_worlds, "nav")
+        for m in maps:
+            if not m.goals:
+                raise ValueError(f"{m.source}: field 'goals': a navigation map needs goal candidates. "
+                                 "Fix: add goals: [[x, y], ...].")
         sim_params = sim_params or sim.SimParams()
         step = sim.StepSpec(params.step, xi=params.xi, eps_obs=params.eps_obs)
-        super().__init__(maps, sim_params, step, params.max_steps)
+        super().__init__(maps, sim_params, step, params.max_steps, rooms)
         self.goal = np.zeros((num_worlds, 2))
         self.bounds = np.tile(SPEEDS[params.speed].as_array(), (num_worlds, 1))  # per-episode VIS bounds
         self.potential = np.zeros(num_worlds)
         top = SPEEDS[params.speed_to or params.speed]
-        diag = float(np.hypot(maps[0].width, maps[0].height))
-        low = np.r_[np.zeros(params.n_sectors), -diag, -diag, min(top.v_min, 0.0), min(top.w_min, SPEEDS[params.speed].w_min)]
-        high = np.r_[np.full(params.n_sectors, params.l_max), diag, diag, max(top.v_max, SPEEDS[params.speed].v_max),
+        diag = world_diagonal(maps, rooms)
+        view = params.view
+        low = np.r_[np.zeros(view.n), -diag, -diag, min(top.v_min, 0.0), min(top.w_min, SPEEDS[params.speed].w_min)]
+        high = np.r_[np.full(view.n, view.l_max), diag, diag, max(top.v_max, SPEEDS[params.speed].v_max),
                      max(top.w_max, SPEEDS[params.speed].w_max)]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
@@ -153,9 +199,7 @@ class NavigationTask(BatchTask):
 
     def commands(self, actions: np.ndarray) -> np.ndarray:
         """Eq. 3.5–3.8: [−1, 1] → [min, max] of the episode's bounds, then clipped."""
-        a = np.asarray(actions, np.float64).reshape(self.batch, 2)
-        lo, hi = self.bounds[:, [0, 2]], self.bounds[:, [1, 3]]
-        return np.clip(lo + (a + 1.0) * (hi - lo) / 2.0, lo, hi)
+        return scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), self.bounds)
 
     def d_goal(self) -> np.ndarray:
         return np.hypot(*(self.goal - self.state.robot.pose[:, :2]).T)
@@ -168,15 +212,12 @@ class NavigationTask(BatchTask):
 
     def observe(self) -> np.ndarray:
         p = self.params
-        sectors = sector_means(self.scan, p.n_sectors, p.l_max)
-        return np.concatenate([sectors, self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
+        return np.concatenate([p.view(self.scan), self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
 
     def _potential(self, d_goal: np.ndarray | None = None) -> np.ndarray:
         """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values."""
         p = self.params
-        d = sector_means(self.scan, p.n_sectors, p.l_max)
-        u_rep = p.k_rep * (1.0 / (p.c + d) - 1.0 / (p.c + p.l_max)).sum(-1)
-        return p.k_attr * (self.d_goal() if d_goal is None else d_goal) + u_rep
+        return apf_potential(self.d_goal() if d_goal is None else d_goal, sector_means(self.scan, p.n_sectors, p.l_max), p)
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params

@@ -16,7 +16,8 @@ from alongside.agents._common import field  # the one documented-field helper (m
 from alongside.envs.navigation import SPEEDS
 from alongside.sim import STEP_MODES
 
-__all__ = ["LearnerConfig", "NavTrainConfig", "AttendTrainConfig", "PRESETS", "ATTEND_PRESETS", "config_from_json", "add_config_arguments", "config_from_args"]
+__all__ = ["LearnerConfig", "NavTrainConfig", "AttendTrainConfig", "FollowTrainConfig", "FOLLOW_METHODS", "PRESETS",
+           "ATTEND_PRESETS", "FOLLOW_PRESETS", "config_from_json", "add_config_arguments", "config_from_args"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,10 @@ class NavTrainConfig(LearnerConfig):
     eval_every: int = field(500, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(30, "deterministic episodes per evaluation round")
     stop_on_stall: bool = field(True, "end the run when an action stalls (openai_ros' failure), as the thesis did")
+    obs_sectors: int | None = field(None, "laser sectors in the observation; none: the thesis' 10 (Eq. 3.3)")
+    obs_stat: str = field("mean", "each sector's value: mean (Eq. 3.3) | min (its nearest range)")
+    obs_clip: float | None = field(None, "m, the observation's laser clip; none: the thesis' 2 m (Eq. 3.2)")
+    clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
 
     def __post_init__(self) -> None:
         for name in ("speed", "to"):
@@ -68,6 +73,10 @@ class NavTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'step'={self.step!r}: unknown. Fix: use one of {sorted(STEP_MODES)}.")
         if self.reward not in ("progress", "literal"):
             raise ValueError(f"config field 'reward'={self.reward!r}: unknown. Fix: use progress or literal.")
+        if self.obs_stat not in ("mean", "min"):
+            raise ValueError(f"config field 'obs_stat'={self.obs_stat!r}: unknown. Fix: use mean or min.")
+        if self.clutter_episodes < 0:
+            raise ValueError(f"config field 'clutter_episodes'={self.clutter_episodes}: must be ≥ 0.")
         _check_common(self)
 
 
@@ -80,7 +89,10 @@ class AttendTrainConfig(LearnerConfig):
     smoothing: str = field("wsas", "action smoothing (Eq. 4.1): wsas | none | fixed")
     max_steps: int = field(1000, "steps per episode (thesis: 1,000)")
     episodes: int = field(5_000, "training episodes (thesis: 5,000); WSAS schedules over them")
-    net: str = field("cnn", "encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | mlp")
+    net: str = field("cnn", "laser encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | sectors (nearest range "
+                            "per sector, then the MLP) | mlp (no encoder)")
+    laser_sectors: int = field(30, "net sectors: how many sectors")
+    clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
     collision_penalty: float = field(-500.0, "reward of a collision or of hitting the person (SPEC default -500; "
                                              "attend-quick: -100, docs/attending.md)")
     eval_every: int = field(200, "episodes between evaluation rounds (0: never)")
@@ -91,12 +103,69 @@ class AttendTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'side'={self.side!r}: unknown. Fix: use left, right or both.")
         if self.smoothing not in ("wsas", "none", "fixed"):
             raise ValueError(f"config field 'smoothing'={self.smoothing!r}: unknown. Fix: use wsas, none or fixed.")
-        if self.net not in ("cnn", "mlp"):
-            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn or mlp.")
+        if self.net not in ("cnn", "sectors", "mlp"):
+            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn, sectors or mlp.")
+        if self.laser_sectors < 2:
+            raise ValueError(f"config field 'laser_sectors'={self.laser_sectors}: must be ≥ 2. Fix: use 30.")
         if not self.collision_penalty <= 0:
             raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -500 or -100.")
         _check_common(self)
+
+
+# Table 5.2's methods: the meta-agent with the proposed, full or half smoothing, and SAC trained
+# on the following task itself (attending mode: with α; navigation mode: without; transfer: the
+# navigation policy's weights and observation as the start).
+FOLLOW_METHODS = ("proposed", "full", "half", "sac-attending", "sac-navigation", "sac-transfer")
+
+
+@dataclass(frozen=True)
+class FollowTrainConfig(LearnerConfig):
+    """Training the person-following agent (thesis ch. 5): the Double-DQN meta-agent over the
+    frozen sub-policies, or a SAC baseline of Table 5.2."""
+
+    method: str = field("proposed", "proposed | full | half (Double DQN over the sub-policies, Fig. 5.3 smoothing "
+                                    "variants) | sac-attending | sac-navigation | sac-transfer (SAC baselines)")
+    nav: str | None = field(None, "navigation run folder (policy.pt); none: the shipped policy")
+    left: str | None = field(None, "left attending run folder; none: the shipped policy")
+    right: str | None = field(None, "right attending run folder (e.g. made by `alongside mirror`); none: shipped")
+    map: str = field("follow", "following map (name or YAML path)")
+    max_steps: int = field(1500, "steps per episode (thesis: 1,500)")
+    episodes: int = field(1000, "training episodes (thesis: 1,000)")
+    collision_penalty: float = field(-500.0, "reward of a collision within 2 m of the person (r_att; beyond: -100)")
+    eps_start: float = field(1.0, "Double DQN: ε at the start (Alg. 5.1 line 20)")
+    eps_end: float = field(0.05, "Double DQN: final ε")
+    eps_decay: float = field(0.3, "Double DQN: share of the run's env steps over which ε decays")
+    target_update_every: int = field(1000, "Double DQN: updates between target-network copies (C)")
+    dqn_loss: str = field("huber", "Double DQN loss: huber | mse (Alg. 5.1 line 28)")
+    net: str = field("cnn", "laser encoder of the meta-agent and the SAC baselines: cnn (Fig. 4.3) | sectors")
+    laser_sectors: int = field(30, "net sectors: how many sectors")
+    eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
+    eval_episodes: int = field(16, "episodes per evaluation round")
+
+    def __post_init__(self) -> None:
+        if self.method not in FOLLOW_METHODS:
+            raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
+        if not self.collision_penalty <= 0:
+            raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -500.")
+        if not 0.0 <= self.eps_end <= self.eps_start <= 1.0:
+            raise ValueError(f"config fields eps_start={self.eps_start}, eps_end={self.eps_end}: need "
+                             "0 ≤ eps_end ≤ eps_start ≤ 1. Fix: use 1.0 and 0.05.")
+        if not 0.0 < self.eps_decay <= 1.0:
+            raise ValueError(f"config field 'eps_decay'={self.eps_decay}: must be in (0, 1]. Fix: use 0.3.")
+        if self.target_update_every < 1:
+            raise ValueError(f"config field 'target_update_every'={self.target_update_every}: must be ≥ 1.")
+        if self.dqn_loss not in ("huber", "mse"):
+            raise ValueError(f"config field 'dqn_loss'={self.dqn_loss!r}: unknown. Fix: use huber or mse.")
+        if self.net not in ("cnn", "sectors"):
+            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn or sectors.")
+        _check_common(self)
+
+    @property
+    def meta(self) -> bool:
+        """The Double-DQN meta-agent (not a SAC baseline)."""
+        return self.method in ("proposed", "full", "half")
 
 
 def _check_common(cfg) -> None:
@@ -130,6 +199,14 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # Shorter episodes and run for a laptop: 900 episodes of 300 steps (≈ 20–25 min on 2 cores),
     # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
     "attend-quick": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0),
+}
+
+
+FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
+    # The thesis' setting: 1,000 episodes of 1,500 steps.
+    "follow-thesis": FollowTrainConfig(episodes=1000, max_steps=1500),
+    # Minutes on a laptop (docs/following.md): 320 episodes of 600 steps over 16 worlds.
+    "follow-quick": FollowTrainConfig(episodes=320, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000),
 }
 
 

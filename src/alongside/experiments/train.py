@@ -25,6 +25,7 @@ from pathlib import Path
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import gymnasium as gym
 import numba
 import numpy as np
 import torch
@@ -39,7 +40,8 @@ from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint,
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
-           "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND", "EPISODE_COLUMNS", "git_revision"]
+           "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
+           "TASKS", "task_spec", "use_threads", "EPISODE_COLUMNS", "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
                    "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
@@ -58,15 +60,39 @@ def git_revision() -> str:
 
 def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
     """Env parameters of a run; ``final_speed`` gives the speed the curriculum ends at, fixed."""
+    common = dict(step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps, obs_sectors=cfg.obs_sectors,
+                  obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip)
     if final_speed:
-        return NavParams(speed=cfg.to or cfg.speed, step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps)
-    return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes,
-                     step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps)
+        return NavParams(speed=cfg.to or cfg.speed, **common)
+    return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes, **common)
+
+
+def room_map(name: str, task: str, clutter_episodes: int = 0):
+    """A run's map: the name itself, or for procedural rooms (``random``, ``random:<preset>``)
+    their distribution for ``task`` with the run's clutter curriculum."""
+    if isinstance(name, str) and (name == "random" or name.startswith("random:")):
+        from alongside.sim.procgen import room_params
+
+        return room_params(name.partition(":")[2] or "random", task, density_episodes=clutter_episodes)
+    return name
+
+
+def nav_map(cfg: NavTrainConfig):
+    """The training map of a navigation run (see ``room_map``)."""
+    return room_map(cfg.map, "nav", cfg.clutter_episodes)
+
+
+def laser_net(cfg) -> dict[str, Any]:
+    """The laser encoder fields of an agent config from a run config's ``net`` (cnn | sectors)."""
+    if getattr(cfg, "net", "cnn") == "sectors":
+        return {"laser_encoder": "sectors", "laser_features": cfg.laser_sectors}
+    return {}
 
 
 def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None) -> SAC:
     sac_cfg = SACConfig(variant=cfg.algo.split("-")[1], lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
-                        batch_size=cfg.batch_size, buffer_size=cfg.buffer_size, hidden=cfg.hidden, alpha=cfg.alpha)
+                        batch_size=cfg.batch_size, buffer_size=cfg.buffer_size, hidden=cfg.hidden, alpha=cfg.alpha,
+                        **laser_net(cfg))
     return SAC(obs_space, act_space, sac_cfg, layout=layout, seed=seed)
 
 
@@ -76,23 +102,30 @@ def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None)
 START_JITTER = (0.2, float(np.deg2rad(10.0)))
 
 
-def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, seed: int,
+def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: int,
                  bounds: np.ndarray | None = None, trajectories: bool = False,
                  start_jitter: tuple[float, float] = START_JITTER) -> dict[str, Any]:
     """Deterministic-policy episodes, one per world, goals cycling over the map's candidates,
     starts jittered by ``start_jitter`` (m, rad) with each world's seeded generator.
+    ``map_name`` may be a list of maps (a suite of rooms): one episode in each, to its first
+    goal, from its start unjittered.
 
     Returns success rate, mean time to goal (s, successes only), collision rate, mean path
     length and, with ``trajectories``, each episode's (x, y) path and goal.
     """
+    suite = isinstance(map_name, (list, tuple))
+    if suite:
+        episodes, start_jitter = len(map_name), (0.0, 0.0)
     task = NavigationTask(num_worlds=episodes, map=map_name, params=params)
     task.seed([seed + b for b in range(episodes)])
     task.reset(np.arange(episodes))
     goals = task.maps[0].goals
     dxy, dyaw = start_jitter
     for b in range(episodes):
-        task.goal[b] = goals[b % len(goals)]
-        task.state.robot.pose[b] += task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw])
+        own = task.maps[b].goals
+        task.goal[b] = own[b % len(own)] if not suite else own[0]
+        if dxy or dyaw:
+            task.state.robot.pose[b] += task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw])
         if bounds is not None:
             task.bounds[b] = bounds
     sim.scan(task.state, task.sim_params, task.scan)
@@ -121,10 +154,15 @@ def evaluate_nav(agent: SAC, map_name: str, params: NavParams, episodes: int, se
         "time_to_goal_s": float(result["time"][success].mean()) if success.any() else float("nan"),
         "path_length_m": float(result["path_length"].mean()),
         "return": float(result["return"].mean()),
-        "per_goal_success": {str(tuple(g)): float(success[i::len(goals)].mean()) for i, g in enumerate(goals)},
     }
+    if suite:
+        cats = np.array([str(m.name.rsplit("-", 1)[0]) for m in task.maps])
+        out["per_category_success"] = {str(c): float(success[cats == c].mean()) for c in sorted(set(cats))}
+        out["per_category_collision"] = {str(c): float(result["crash"][cats == c].mean()) for c in sorted(set(cats))}
+    else:
+        out["per_goal_success"] = {str(tuple(g)): float(success[i::len(goals)].mean()) for i, g in enumerate(goals)}
     if trajectories:
-        out["trajectories"] = [{"goal": list(goals[b % len(goals)]), "success": bool(success[b]),
+        out["trajectories"] = [{"goal": task.goal[b].tolist(), "success": bool(success[b]),
                                 "xy": np.array(paths[b]).round(4).tolist()} for b in range(episodes)]
     return out
 
@@ -157,7 +195,7 @@ def trained_episodes(run: str | Path) -> int | None:
 
 
 def attend_layout(cfg: AttendTrainConfig) -> ObsLayout:
-    return ObsLayout(laser=662, extra=5) if cfg.net == "cnn" else ObsLayout(extra=667)
+    return ObsLayout(extra=667) if cfg.net == "mlp" else ObsLayout(laser=662, extra=5)
 
 
 # Start grid of the attending evaluation (person frame: x ahead of him, y to his left; m, rad):
@@ -165,26 +203,45 @@ def attend_layout(cfg: AttendTrainConfig) -> ObsLayout:
 ATTEND_EVAL_STARTS = np.array([(-dx, dy, 0.0) for dx in (1.5, 2.5, 3.5) for dy in (-1.5, -0.5, 0.5, 1.5)])
 
 
-def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray = ATTEND_EVAL_STARTS, seed: int = 0,
-                    map_name: str = "attend", trajectories: bool = False) -> dict[str, Any]:
-    """Deterministic episodes from given starts (n, 3) in the person frame: success per side
-    (within 0.3 m of the spot and |α| < 15° at the end), time to spot, smoothness, collisions."""
-    n = len(starts)
+def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None = ATTEND_EVAL_STARTS, seed: int = 0,
+                    map_name="attend", trajectories: bool = False) -> dict[str, Any]:
+    """Deterministic episodes from given starts (n, 3) in the person frame, or (``starts=None``)
+    from each world's own start (the map's starts or start region; one world per room when
+    ``map_name`` is a list of rooms, a suite). Given starts that break the start rule (a body or
+    wall within the robot's radius + ``start_clearance``: inside a wall beside the person, say)
+    are skipped and counted in ``skipped``.
+
+    Returns success per side (within 0.3 m of the spot and |α| < 15° at the end), time to spot,
+    smoothness, collisions, and ``side_time``: the share of the time the robot spent within 2 m
+    of the person on the rewarded side (his left or right half-plane)."""
+    n = len(map_name) if isinstance(map_name, (list, tuple)) else len(starts)
     task = AttendingTask(num_worlds=n, map=map_name, params=params)
     task.seed([seed + b for b in range(n)])
     task.reset(np.arange(n))
     person = task.person_pose.copy()
-    c, s_ = np.cos(person[:, 2]), np.sin(person[:, 2])
-    task.state.robot.pose[:, 0] = person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1]
-    task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
-    task.state.robot.pose[:, 2] = person[:, 2] + starts[:, 2]
+    keep = np.ones(n, bool)
+    if starts is not None:
+        starts = np.asarray(starts, np.float64)
+        c, s_ = np.cos(person[:, 2]), np.sin(person[:, 2])
+        task.state.robot.pose[:, 0] = person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1]
+        task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
+        task.state.robot.pose[:, 2] = person[:, 2] + starts[:, 2]
+        keep = np.array([task.start_clear(b, task.state.robot.pose[b, :2]) for b in range(n)])
     sim.scan(task.state, task.sim_params, task.scan)
-    active = np.ones(n, bool)
-    keys = ("success", "success_left", "success_right", "collision", "time_to_spot", "mean_abs_dv", "mean_abs_dw", "return")
+    active = keep.copy()
+    keys = ("success", "success_left", "success_right", "collision", "time_to_spot", "mean_abs_dv", "mean_abs_dw",
+            "return", "time")
     result = {k: np.zeros(n) for k in keys}
+    side_t = np.zeros(n)
+    sign = {"left": 1.0, "right": -1.0}.get(params.side, 0.0)
     paths = [[task.state.robot.pose[b].copy()] for b in range(n)] if trajectories else None
+    t_prev = task.time.copy()
     while active.any():
         _, _, term, trunc, info = task.step(agent.act(task.observe(), deterministic=True), active=active)
+        rp = task.robot_in_person_frame()
+        on_side = (np.hypot(rp[:, 0], rp[:, 1]) < 2.0) & ((rp[:, 1] * sign > 0) if sign else True)
+        side_t += (task.time - t_prev) * on_side
+        t_prev = task.time.copy()
         if trajectories:
             for b in np.nonzero(active)[0]:
                 paths[b].append(task.state.robot.pose[b].copy())
@@ -193,18 +250,27 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray = ATTEN
             for k in keys:
                 result[k][done] = info["episode"][k][done]
             active &= ~done
-    ok = ~np.isnan(result["time_to_spot"])
-    out = {"starts": n, "success": float(result["success"].mean()),
-           "success_left": float(result["success_left"].mean()), "success_right": float(result["success_right"].mean()),
-           "collisions": int(result["collision"].sum()), "collision": float(result["collision"].mean()),
+    m = keep
+    ok = m & ~np.isnan(result["time_to_spot"])
+    out = {"starts": int(m.sum()), "skipped": int((~m).sum()), "success": float(result["success"][m].mean()),
+           "success_left": float(result["success_left"][m].mean()), "success_right": float(result["success_right"][m].mean()),
+           "collisions": int(result["collision"][m].sum()), "collision": float(result["collision"][m].mean()),
            "time_to_spot_s": float(result["time_to_spot"][ok].mean()) if ok.any() else float("nan"),
-           "mean_abs_dv": float(result["mean_abs_dv"].mean()), "mean_abs_dw": float(result["mean_abs_dw"].mean()),
-           "return": float(result["return"].mean())}
+           "mean_abs_dv": float(result["mean_abs_dv"][m].mean()), "mean_abs_dw": float(result["mean_abs_dw"][m].mean()),
+           "return": float(result["return"][m].mean()),
+           "side_time": float((side_t[m] / np.maximum(result["time"][m], 1e-9)).mean())}
+    if isinstance(map_name, (list, tuple)):
+        cats = np.array([str(mp.name.rsplit("-", 1)[0]) for mp in task.maps])
+        out["per_category"] = {str(c): {"success": float(result["success"][m & (cats == c)].mean()),
+                                        "collision": float(result["collision"][m & (cats == c)].mean()),
+                                        "side_time": float((side_t / np.maximum(result["time"], 1e-9))[m & (cats == c)].mean())}
+                               for c in sorted(set(cats))}
     if trajectories:
-        out["trajectories"] = [{"start": starts[b].tolist(), "person": person[b].tolist(),
+        out["trajectories"] = [{"start": starts[b].tolist() if starts is not None else None, "room": task.maps[b].name,
+                                "person": person[b].tolist(),
                                 "success_left": bool(result["success_left"][b]),
                                 "success_right": bool(result["success_right"][b]),
-                                "pose": np.array(paths[b]).round(4).tolist()} for b in range(n)]
+                                "pose": np.array(paths[b]).round(4).tolist()} for b in range(n) if m[b]]
     return out
 
 
@@ -220,6 +286,9 @@ class TaskSpec:
     columns: tuple[str, ...]  # episodes.csv
     row: Callable[[Any, dict, int], dict[str, Any]]  # env, info["episode"], world → task columns
     stall_ends_run: Callable[[Any], bool]
+    # cfg → (single obs space, single action space) without building the env (loading a policy);
+    # None: from a one-world env
+    spaces: Callable[[Any], tuple[Any, Any]] | None = None
 
 
 def _nav_eval(agent: SAC, cfg: NavTrainConfig, env, seed: int) -> dict[str, Any]:
@@ -249,16 +318,20 @@ def _attend_row(env, ep: dict, b: int) -> dict[str, Any]:
 
 NAV = TaskSpec(
     kind="nav", config_cls=NavTrainConfig,
-    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=nav_params(cfg)),
+    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg), params=nav_params(cfg)),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
     evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
 )
 ATTEND = TaskSpec(
     kind="attend", config_cls=AttendTrainConfig,
-    make_env=lambda cfg: AttendingVectorEnv(num_envs=cfg.num_envs, map=cfg.map, params=attend_params(cfg)),
+    make_env=lambda cfg: AttendingVectorEnv(num_envs=cfg.num_envs, map=room_map(cfg.map, "attend", cfg.clutter_episodes),
+                                            params=attend_params(cfg)),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
 )
+# Every task by its kind (the checkpoint kinds "<kind>-train" / "<kind>-policy"); the following
+# task registers itself from alongside.experiments.follow.
+TASKS: dict[str, TaskSpec] = {"nav": NAV, "attend": ATTEND}
 
 
 class _Csv:
@@ -294,6 +367,22 @@ def _fmt(x: Any) -> str:
     return str(x)
 
 
+def use_threads(threads: int | None = 1) -> None:
+    """Torch and numba threads of this process (None: all cores). One is fastest for these
+    network sizes (docs/agents.md), and numba's pool must match torch's: with numba at two threads
+    its idle workers spin through torch's calls and every forward pass gets several times slower."""
+    n = threads or numba.config.NUMBA_NUM_THREADS
+    torch.set_num_threads(n)
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+
+
+def _random_actions(space, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n uniform random actions of a single-world space: Box(-1, 1, (A,)) or Discrete(k)."""
+    if isinstance(space, gym.spaces.Discrete):
+        return rng.integers(0, int(space.n), n).astype(np.int64)
+    return rng.uniform(-1, 1, (n, *space.shape)).astype(np.float32)
+
+
 def train_nav(cfg: NavTrainConfig, out: str | Path, **kw) -> dict[str, Any]:
     """Train (or resume) a navigation run in ``out``; returns the summary (see ``train``)."""
     return train(NAV, cfg, out, **kw)
@@ -327,9 +416,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                                                          "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
     if (out / "summary.json").exists() and not ckpt_path.exists():
         return json.loads((out / "summary.json").read_text())
-    threads = cfg.threads or numba.config.NUMBA_NUM_THREADS
-    torch.set_num_threads(threads)
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    use_threads(cfg.threads)
 
     seeds = np.random.SeedSequence(cfg.seed).spawn(4)
     env = spec.make_env(cfg)
@@ -391,7 +478,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     losses: dict[str, float] = {}
     while counters["episodes"] < cfg.episodes and not counters["stalled"]:
         if len(buffer) < cfg.learning_starts:
-            actions = explore.uniform(-1, 1, (cfg.num_envs, 2)).astype(np.float32)
+            actions = _random_actions(env.single_action_space, explore, cfg.num_envs)
         else:
             actions = agent.act(obs)
         next_obs, reward, term, trunc, info = env.step(actions)
@@ -492,15 +579,29 @@ def checkpoint_config(ck: dict, cls: type, path: Path) -> Any:
         raise ValueError(f"{path}: field 'config' does not fit this release ({exc}). Fix: retrain the run.") from exc
 
 
-def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC | MirroredPolicy, Any]:
-    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend".
-    A run made by ``alongside mirror`` gives a :class:`MirroredPolicy` (it has ``act`` only)."""
-    spec = {"nav": NAV, "attend": ATTEND}[kind]
+def task_spec(kind: str) -> TaskSpec:
+    """The TaskSpec of a kind ("nav", "attend", "follow")."""
+    if kind == "follow" and kind not in TASKS:
+        import alongside.experiments.follow  # noqa: F401 - registers the following task
+    if kind not in TASKS:
+        raise ValueError(f"policy kind {kind!r} is unknown. Fix: use one of {sorted(TASKS) + ['follow']}.")
+    return TASKS[kind]
+
+
+def load_policy(run: str | Path, kind: str = "nav") -> tuple[Any, Any]:
+    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend" |
+    "follow". A run made by ``alongside mirror`` gives a :class:`MirroredPolicy` (it has ``act``
+    only); a following meta-agent run a DoubleDQN."""
+    spec = task_spec(kind)
     path = Path(run) / "policy.pt"
     ck = load_checkpoint(path, kind=f"{kind}-policy")
     cfg = checkpoint_config(ck, spec.config_cls, path)
-    env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
-    agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space, 0)
+    if spec.spaces is not None:
+        obs_space, act_space = spec.spaces(cfg)
+    else:
+        env = spec.make_env(dataclasses.replace(cfg, num_envs=1))
+        obs_space, act_space = env.single_observation_space, env.single_action_space
+    agent = spec.make_agent(cfg, obs_space, act_space, 0)
     _load_agent(agent, ck, path)
     mirror = ck.get("mirror")
     if mirror:  # a run made by `alongside mirror`: the source's agent acting in the mirror image
@@ -513,6 +614,6 @@ def load_policy(run: str | Path, kind: str = "nav") -> tuple[SAC | MirroredPolic
 
 
 def policy_kind(run: str | Path) -> str:
-    """"nav" or "attend", read from the run's policy file."""
+    """"nav", "attend" or "follow", read from the run's policy file."""
     ck = load_checkpoint(Path(run) / "policy.pt")
     return str(ck.get("kind", "")).removesuffix("-policy")

@@ -13,23 +13,28 @@ from alongside.sim.world import (
     HUMAN_STATIC,
     Geometry,
     SimState,
+    box_rows,
     make_geometry,
     make_humans,
     make_state,
     seed_worlds,
 )
 
-__all__ = ["geometry_from_maps", "humans_from_maps", "state_from_maps", "sample_start", "reset_humans"]
+__all__ = ["geometry_from_maps", "humans_from_maps", "state_from_maps", "sample_start", "reset_humans", "load_world"]
 
 _KINDS = {"static": HUMAN_STATIC, "path": HUMAN_PATH, "apf": HUMAN_APF}
 
 
-def geometry_from_maps(specs: Sequence[MapSpec]) -> Geometry:
-    """Static obstacles of one world per map."""
-    circles = [np.array([(c.x, c.y, c.r) for c in s.cylinders], float).reshape(-1, 3) for s in specs]
-    boxes = [np.array([(b.x, b.y, b.w, b.h, b.yaw) for b in s.boxes], float).reshape(-1, 5) for s in specs]
-    segments = [np.array([(w.x0, w.y0, w.x1, w.y1) for w in s.border_segments()], float).reshape(-1, 4) for s in specs]
-    return make_geometry(circles, boxes, segments)
+def _arrays(s: MapSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (np.array([(c.x, c.y, c.r) for c in s.cylinders], float).reshape(-1, 3),
+            np.array([(b.x, b.y, b.w, b.h, b.yaw) for b in s.boxes], float).reshape(-1, 5),
+            np.array([(w.x0, w.y0, w.x1, w.y1) for w in s.border_segments()], float).reshape(-1, 4))
+
+
+def geometry_from_maps(specs: Sequence[MapSpec], capacity: dict[str, int] | None = None) -> Geometry:
+    """Static obstacles of one world per map (``capacity``: see ``make_geometry``)."""
+    circles, boxes, segments = zip(*(_arrays(s) for s in specs)) if specs else ((), (), ())
+    return make_geometry(list(circles), list(boxes), list(segments), capacity)
 
 
 def _human_dict(h: HumanSpec) -> dict:
@@ -37,14 +42,43 @@ def _human_dict(h: HumanSpec) -> dict:
                 path=np.asarray(h.path, float).reshape(-1, 2), loop=h.loop)
 
 
-def humans_from_maps(specs: Sequence[MapSpec]):
+def humans_from_maps(specs: Sequence[MapSpec], capacity: dict[str, int] | None = None):
     """Humans of one world per map; the target person, where a map has one, is human 0."""
     lists, has_person = [], []
     for s in specs:
         hs = ([s.person] if s.person is not None else []) + list(s.humans)
         lists.append([_human_dict(h) for h in hs])
         has_person.append(s.person is not None)
-    return make_humans(len(specs), lists, np.array(has_person))
+    return make_humans(len(specs), lists, np.array(has_person), capacity)
+
+
+def load_world(state: SimState, b: int, spec: MapSpec) -> None:
+    """Rewrite world b of ``state`` in place with the map ``spec`` (obstacles and humans, at
+    their initial poses): a procedural room drawn for a new episode. The state's arrays must
+    have room for it (``state_from_maps(..., capacity=...)``)."""
+    g, h = state.geometry, state.humans
+    circles, boxes, segments = _arrays(spec)
+    fresh = humans_from_maps([spec])
+    nh, npath = fresh.pose.shape[1], fresh.path.shape[2]
+    for name, have, need in (("circles", g.circles.shape[1], len(circles)), ("boxes", g.boxes.shape[1], len(boxes)),
+                             ("segments", g.segments.shape[1], len(segments)), ("humans", h.pose.shape[1], fresh.n[0]),
+                             ("path", h.path.shape[2], int(fresh.path_len[0].max(initial=0)))):
+        if need > have:
+            raise ValueError(f"{spec.source}: {need} {name} do not fit the state's {have}. Fix: build the state "
+                             f"with state_from_maps(..., capacity={{'{name}': {need}}}) or more.")
+    g.circles[b, : len(circles)] = circles
+    g.n_circles[b] = len(circles)
+    g.boxes[b, : len(boxes)] = box_rows(boxes)
+    g.n_boxes[b] = len(boxes)
+    g.segments[b, : len(segments)] = segments
+    g.n_segments[b] = len(segments)
+    k = int(fresh.n[0])
+    for name in ("pose", "radius", "kind", "speed", "path_len", "path_idx", "loop"):
+        getattr(h, name)[b, :k] = getattr(fresh, name)[0, :k]
+    h.path[b, :k] = 0.0
+    h.path[b, :k, : min(npath, h.path.shape[2])] = fresh.path[0, :k, : h.path.shape[2]]
+    h.n[b] = k
+    h.has_person[b] = fresh.has_person[0]
 
 
 def reset_humans(state: SimState, specs: Sequence[MapSpec], worlds: np.ndarray) -> None:
@@ -65,11 +99,14 @@ def sample_start(spec: MapSpec, gen: np.random.Generator) -> np.ndarray:
     return np.array([p.x, p.y, p.yaw])
 
 
-def state_from_maps(specs: Sequence[MapSpec], seed: int | np.random.SeedSequence = 0) -> tuple[SimState, list[np.random.Generator]]:
+def state_from_maps(specs: Sequence[MapSpec], seed: int | np.random.SeedSequence = 0,
+                    capacity: dict[str, int] | None = None) -> tuple[SimState, list[np.random.Generator]]:
     """A fresh state with one world per map and the robots at a sampled start; also returns the
-    per-world numpy generators split from ``seed`` (for later resets)."""
+    per-world numpy generators split from ``seed`` (for later resets). ``capacity``: room for at
+    least this many circles, boxes, segments, humans and path waypoints per world, for worlds
+    rewritten later by ``load_world``."""
     gens, rng_state = seed_worlds(seed, len(specs))
-    state = make_state(geometry_from_maps(specs), humans_from_maps(specs), rng_state)
+    state = make_state(geometry_from_maps(specs, capacity), humans_from_maps(specs, capacity), rng_state)
     for b, s in enumerate(specs):
         state.robot.pose[b] = sample_start(s, gens[b])
     return state, gens

@@ -25,6 +25,7 @@ __all__ = [
     "Robot",
     "SimState",
     "beam_angles",
+    "box_rows",
     "make_geometry",
     "make_humans",
     "make_state",
@@ -189,33 +190,43 @@ def _pad_stack(rows: list[np.ndarray], width: int, min_len: int = 1) -> tuple[np
     return out, n
 
 
+def box_rows(boxes: np.ndarray) -> np.ndarray:
+    """Boxes (k, 5) x, y, w, h (full extents), yaw → the kernels' rows (k, 6): centre, half
+    extents, cos(yaw), sin(yaw)."""
+    x = np.asarray(boxes, float).reshape(-1, 5)
+    return np.column_stack([x[:, 0], x[:, 1], x[:, 2] / 2, x[:, 3] / 2, np.cos(x[:, 4]), np.sin(x[:, 4])])
+
+
 def make_geometry(
-    circles: list[np.ndarray], boxes: list[np.ndarray], segments: list[np.ndarray]
+    circles: list[np.ndarray], boxes: list[np.ndarray], segments: list[np.ndarray],
+    capacity: dict[str, int] | None = None,
 ) -> Geometry:
     """Batch per-world obstacle lists into padded arrays.
 
     circles[b]: (k, 3) x, y, r; boxes[b]: (k, 5) x, y, w, h (full extents), yaw; segments[b]: (k, 4).
+    ``capacity``: room for at least this many "circles", "boxes", "segments" per world (worlds
+    rewritten later, e.g. procedural rooms).
     """
     if not len(circles) == len(boxes) == len(segments):
         raise ValueError("make_geometry: circles, boxes and segments need one entry per world.")
-    c, nc = _pad_stack([np.asarray(x, float).reshape(-1, 3) for x in circles], 3)
-    rows = []
-    for x in boxes:
-        x = np.asarray(x, float).reshape(-1, 5)
-        rows.append(np.column_stack([x[:, 0], x[:, 1], x[:, 2] / 2, x[:, 3] / 2, np.cos(x[:, 4]), np.sin(x[:, 4])]))
-    bx, nb = _pad_stack(rows, 6)
-    s, ns = _pad_stack([np.asarray(x, float).reshape(-1, 4) for x in segments], 4)
+    cap = capacity or {}
+    c, nc = _pad_stack([np.asarray(x, float).reshape(-1, 3) for x in circles], 3, cap.get("circles", 1))
+    bx, nb = _pad_stack([box_rows(x) for x in boxes], 6, cap.get("boxes", 1))
+    s, ns = _pad_stack([np.asarray(x, float).reshape(-1, 4) for x in segments], 4, cap.get("segments", 1))
     return Geometry(c, nc, bx, nb, s, ns)
 
 
-def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: np.ndarray | None = None) -> Humans:
+def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: np.ndarray | None = None,
+                capacity: dict[str, int] | None = None) -> Humans:
     """Batch per-world human lists. Each human is a dict with keys x, y, heading and optionally
-    radius (0.25 m), kind (HUMAN_*), speed, path ((k, 2) waypoints), loop."""
+    radius (0.25 m), kind (HUMAN_*), speed, path ((k, 2) waypoints), loop. ``capacity``: room
+    for at least this many "humans" per world and "path" waypoints per human."""
     humans = humans if humans is not None else [[] for _ in range(batch)]
     if len(humans) != batch:
         raise ValueError(f"make_humans: got {len(humans)} human lists for {batch} worlds.")
-    nh = max(1, max((len(h) for h in humans), default=0))
-    npath = max(1, max((len(np.asarray(x.get("path", ()))) for h in humans for x in h), default=0))
+    cap = capacity or {}
+    nh = max(1, cap.get("humans", 1), max((len(h) for h in humans), default=0))
+    npath = max(1, cap.get("path", 1), max((len(np.asarray(x.get("path", ()))) for h in humans for x in h), default=0))
     pose = np.zeros((batch, nh, 3))
     radius = np.full((batch, nh), 0.25)
     kind = np.zeros((batch, nh), np.int8)

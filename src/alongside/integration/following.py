@@ -1,0 +1,357 @@
+"""Person following (thesis ch. 5.2.2): navigate to the person among obstacles, then walk at his
+left or right side.
+
+The world is a map with a target person (``follow``: 16 m room, person at rest; ``corridor``: a
+narrow corridor, the person walks). The state is the union of the navigation and attending
+states (Eq. 5.6), laid out as the attending observation; the reward is the attending reward
+within ξ = 2 m of the person and the navigation reward, with the person as the goal, beyond it
+(Eq. 5.8). Two action interfaces:
+
+- ``interface="discrete"``: ``Discrete(3)``, the meta-agent's choice of a frozen sub-policy
+  (0 left attending, 1 navigation, 2 right attending), turned into (v, ω) by the
+  :class:`~alongside.integration.generator.ActionGenerator` (needs ``policies``);
+- ``interface="continuous"``: ``Box(-1, 1, (2,))`` mapped to the following range (Table 5.1),
+  for the SAC baselines, with the observation in ``obs_mode`` "attending" (the union state),
+  "navigation" (without α) or "sectors" (the navigation policy's own 14 values, for transfer).
+
+The task is the attending task (spots, α, starts with clearance, the union observation) in
+another world with another reward and action; ``self.params`` stays the attending parameters
+the inherited geometry reads, ``self.follow`` holds the following ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+from alongside import sim
+from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams, orientation_reward, position_reward, to_frame
+from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
+from alongside.envs.navigation import NavParams, apf_potential, sector_means
+from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
+                                             SubPolicies, sigma_nav)
+from alongside.sim.maps import MapSpec
+
+__all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
+           "FollowingVectorEnv"]
+
+INTERFACES = ("discrete", "continuous")
+OBS_MODES = ("attending", "navigation", "sectors")
+
+# info["episode"] of the following task: the attending keys and these (docs/following.md).
+FOLLOW_EPISODE_KEYS = ATTEND_EPISODE_KEYS + (
+    "collision_obstacle", "reached", "time_at_spot", "held", "reached_and_held", "min_d_person", "min_gap",
+    "choice_left", "choice_nav", "choice_right", "fb_success", "fb_visibility", "fb_gap_in_range",
+    "fb_other_close", "fb_max_lost_s", "mean_jerk",
+)
+
+
+@dataclass(frozen=True)
+class FollowParams:
+    """Person-following task parameters (thesis ch. 5.2.2, 5.3; Table 5.1)."""
+
+    interface: str = "discrete"  # "discrete": Discrete(3) through the action generator | "continuous": (v, ω)
+    obs_mode: str = "attending"  # continuous: "attending" (667) | "navigation" (666, no α) | "sectors" (14)
+    smoothing: str = "proposed"  # discrete: the generator's variant "proposed" | "full" | "half" (Table 5.2)
+    xi: float = 2.0  # m, ξ: r_att within it, r_nav beyond (Eq. 5.8); the generator smooths within it (Fig. 5.3)
+    max_steps: int = 1500  # N, steps per episode (thesis §5.3.1)
+    collision_penalty: float = -500.0  # r_att of a collision or of hitting the person (within ξ)
+    k_crash: float = 100.0  # r_nav's collision penalty (−k_crash, beyond ξ; Table 3.1)
+    v_min: float = -0.75  # m/s, continuous action −1 (Table 5.1: the following range)
+    v_max: float = 0.75  # m/s, continuous action +1
+    w_min: float = -1.2  # rad/s
+    w_max: float = 1.2  # rad/s
+    hold_radius: float = 0.5  # m: "holding a side" means within this of the left or right spot ...
+    hold_share: float = 0.75  # ... for at least this share of the time after first reaching a spot
+    gap_range: tuple[float, float] = (0.45, 1.2)  # m, Follow-Bench's comfortable gap to the target (edge to edge)
+    other_close: float = 0.45  # m, Follow-Bench: another person closer than this (edge to edge)
+    visibility_tol: float = 0.05  # m: the beam toward the person reads at least his distance minus this
+    # the attending reward (side "both": either spot), spots, collision range, starts and step
+    attend: AttendParams = field(default_factory=lambda: AttendParams(side="both"))
+    nav: NavParams = field(default_factory=NavParams)  # r_nav's APF constants (Table 3.1)
+    k1: tuple[float, float] = (0.3, 0.1)  # the generator's K1 (Eq. 5.11)
+    k2: tuple[float, float] = (0.7, 0.9)  # and K2
+
+    def __post_init__(self) -> None:
+        if self.interface not in INTERFACES:
+            raise ValueError(f"FollowParams.interface={self.interface!r}: unknown. Fix: use one of {list(INTERFACES)}.")
+        if self.obs_mode not in OBS_MODES:
+            raise ValueError(f"FollowParams.obs_mode={self.obs_mode!r}: unknown. Fix: use one of {list(OBS_MODES)}.")
+        if self.interface == "discrete" and self.obs_mode != "attending":
+            raise ValueError("FollowParams: the discrete interface observes the union state (obs_mode 'attending'). "
+                             "Fix: drop obs_mode, or use interface='continuous'.")
+        if self.smoothing not in SMOOTHING_VARIANTS:
+            raise ValueError(f"FollowParams.smoothing={self.smoothing!r}: unknown. Fix: use one of "
+                             f"{list(SMOOTHING_VARIANTS)}.")
+        _ = self.generator  # validates k1, k2, xi
+        for name in ("xi", "max_steps", "k_crash", "hold_radius", "visibility_tol", "other_close"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"FollowParams.{name}={v}: must be finite and > 0.")
+        if not (np.isfinite(self.collision_penalty) and self.collision_penalty <= 0):
+            raise ValueError(f"FollowParams.collision_penalty={self.collision_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -500.")
+        if not 0.0 < self.hold_share <= 1.0:
+            raise ValueError(f"FollowParams.hold_share={self.hold_share}: must be in (0, 1]. Fix: use 0.75.")
+        if not (self.v_min < self.v_max and self.w_min < self.w_max):
+            raise ValueError(f"FollowParams: need v_min < v_max and w_min < w_max. Fix: use v [-0.75, 0.75], "
+                             "ω [-1.2, 1.2].")
+        if not 0 <= self.gap_range[0] < self.gap_range[1]:
+            raise ValueError(f"FollowParams.gap_range={self.gap_range}: need 0 ≤ low < high (m). Fix: (0.45, 1.2).")
+        if not isinstance(self.attend, AttendParams) or not isinstance(self.nav, NavParams):
+            raise ValueError("FollowParams: 'attend' must be an AttendParams and 'nav' a NavParams.")
+
+    @property
+    def generator(self) -> GeneratorParams:
+        return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(v_min, v_max, ω_min, ω_max) of the continuous interface and of every executed command."""
+        return np.array([self.v_min, self.v_max, self.w_min, self.w_max])
+
+
+class FollowingTask(AttendingTask):
+    """B person-following worlds. See ``FollowingEnv`` for the spaces, rewards and episode ends."""
+
+    room_task = "follow"
+
+    def __init__(self, num_worlds: int = 1, map: str | MapSpec = "follow", params: FollowParams | None = None,
+                 policies: SubPolicies | None = None, sim_params: sim.SimParams | None = None, **overrides) -> None:
+        fp = params or FollowParams()
+        if overrides:
+            fp = FollowParams(**{**fp.__dict__, **overrides})
+        self.follow = fp
+        # the attending task carries the episode length, collision range and step of following
+        att = dataclasses.replace(fp.attend, max_steps=fp.max_steps, collision_penalty=fp.collision_penalty,
+                                  smoothing="none")
+        super().__init__(num_worlds, map, att, sim_params)
+        if fp.interface == "discrete":
+            if policies is None:
+                raise ValueError("FollowingTask: the discrete interface needs the sub-policies. Fix: pass "
+                                 "policies=alongside.experiments.follow.load_subpolicies(...) (or use "
+                                 "gym.make('alongside/Following-v0'), which loads the shipped set).")
+            self.generator: ActionGenerator | None = ActionGenerator(policies, fp.generator)
+            self.action_space = gym.spaces.Discrete(3)
+        else:
+            self.generator = None
+            self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        box = self.observation_space  # the union state (attending layout, 667)
+        if fp.obs_mode == "navigation":
+            self.observation_space = gym.spaces.Box(box.low[:-1], box.high[:-1], dtype=np.float32)
+        elif fp.obs_mode == "sectors":
+            view, diag = fp.nav.view, world_diagonal(self.maps, self.rooms)
+            low = np.r_[np.zeros(view.n), -diag, -diag, fp.v_min, fp.w_min].astype(np.float32)
+            high = np.r_[np.full(view.n, view.l_max), diag, diag, fp.v_max, fp.w_max].astype(np.float32)
+            self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        b = self.batch
+        self.potential = np.zeros(b)  # Φ of r_nav (Eq. 3.10–3.11), the person as the goal
+        self.choice = np.full(b, NAV, np.int64)  # the meta-agent's last choice
+        self.candidates = np.zeros((b, 3, 2))  # the sub-policies' last (v, ω)
+        self._acc = {k: np.zeros(b) for k in ("t_at", "t_after", "t_held", "t_visible", "lost", "max_lost",
+                                              "t_gap_ok", "t_other", "jerk", "n_jerk", "prev_t")}
+        self._counts = np.zeros((b, 3))
+        self._min_d = np.full(b, np.inf)
+        self._v_prev = np.zeros(b)  # actual linear velocity at the last step end (m/s)
+        self._a_prev = np.full(b, np.nan)  # and the acceleration before it (m/s²)
+
+    # ---- geometry ---------------------------------------------------------------------------
+    def d_person(self) -> np.ndarray:
+        """(B,) m: d_tgt of Eq. 5.9, centre to centre."""
+        return np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
+
+    def union_state(self) -> np.ndarray:
+        """(B, 667) the union state of Eq. 5.6 (the attending observation's layout)."""
+        return AttendingTask.observe(self)
+
+    def person_visible(self, d_tgt: np.ndarray) -> np.ndarray:
+        """(B,) bool: the person is in the laser's field of view and the beam toward his centre
+        first hits him (no obstacle in the line of sight)."""
+        laser = self.sim_params.laser
+        rel = self.person_in_robot_frame()
+        bearing = np.arctan2(rel[:, 1], rel[:, 0])
+        half = laser.fov / 2
+        j = np.clip(np.rint((bearing + half) / laser.fov * (laser.n_beams - 1)).astype(np.int64), 0, laser.n_beams - 1)
+        seen = self.scan[np.arange(self.batch), j] >= d_tgt - self.state.humans.radius[:, 0] - self.follow.visibility_tol
+        return (np.abs(bearing) <= half) & seen
+
+    def other_gap(self) -> np.ndarray:
+        """(B,) m: edge-to-edge gap from the robot to the nearest human other than the target (inf: none)."""
+        h = self.state.humans
+        if h.pose.shape[1] < 2:
+            return np.full(self.batch, np.inf)
+        d = np.hypot(*(h.pose[:, 1:, :2] - self.state.robot.pose[:, None, :2]).transpose(2, 0, 1))
+        gap = d - h.radius[:, 1:] - self.sim_params.robot.radius
+        real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
+        return np.where(real, gap, np.inf).min(-1)
+
+    # ---- hooks ------------------------------------------------------------------------------
+    def reset_worlds(self, worlds: np.ndarray) -> None:
+        super().reset_worlds(worlds)
+        d = self.d_person()
+        self.potential[worlds] = self._phi(d)[worlds]
+        for a in self._acc.values():
+            a[worlds] = 0.0
+        self._counts[worlds] = 0.0
+        self._min_d[worlds] = d[worlds]
+        self._v_prev[worlds] = 0.0
+        self._a_prev[worlds] = np.nan
+        self.choice[worlds] = NAV
+
+    def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros((self.batch, 2)), np.full(self.batch, -1.0)  # no goal ends an action
+
+    def commands(self, actions: np.ndarray) -> np.ndarray:
+        fp = self.follow
+        if self.generator is None:
+            return scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), fp.bounds)
+        idx = np.asarray(actions).reshape(self.batch).astype(np.int64)
+        if np.any((idx < 0) | (idx > 2)):
+            raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
+                             "0 (left attending), 1 (navigation) or 2 (right attending).")
+        cmd, self.candidates = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person())
+        self.choice = idx
+        return np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]])
+
+    def observe(self) -> np.ndarray:
+        union = self.union_state()
+        mode = self.follow.obs_mode
+        if mode == "navigation":
+            return np.ascontiguousarray(union[:, :-1])
+        if mode == "sectors":
+            return sigma_nav(union, self.follow.nav.view)
+        return union
+
+    def _phi(self, d_tgt: np.ndarray) -> np.ndarray:
+        nav = self.follow.nav
+        return apf_potential(d_tgt, sector_means(self.scan, nav.n_sectors, nav.l_max), nav)
+
+    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        fp, p, acc = self.follow, self.params, self._acc
+        d_obs = self.scan.min(-1)
+        crash = (d_obs < p.eps_obs) | self.state.robot.contact
+        d_tgt = self.d_person()
+        r_person = self.state.humans.radius[:, 0]
+        hit_person = crash & (d_tgt - r_person < p.eps_obs + 1e-3)
+        alpha = self.alpha()
+        # Eq. 5.8: the attending reward near the person, the navigation reward (progress toward
+        # him, Φ_{t−1} − Φ_t) beyond; Φ is tracked at every step so that leaving ξ and coming
+        # back nets nothing
+        r_pos, r_ori = self.rewards(alpha)
+        phi = self._phi(d_tgt)
+        r_nav = self.potential - phi
+        self.potential[:] = phi
+        near = d_tgt < fp.xi
+        reward = np.where(crash, np.where(near, fp.collision_penalty, -fp.k_crash), np.where(near, r_pos + r_ori, r_nav))
+        # metrics, weighted by each step's simulated duration
+        dt = self.time - acc["prev_t"]
+        acc["prev_t"][:] = self.time
+        d_spots = self.d_spots()
+        at = self.at_spots(d_spots, alpha) & ~crash[:, None]
+        self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
+        at_any = at.any(-1)
+        reached = ~np.isnan(self.first_at).all(-1)
+        acc["t_at"] += dt * at_any
+        acc["t_after"] += dt * reached
+        acc["t_held"] += dt * (reached & (d_spots.min(-1) < fp.hold_radius))
+        visible = self.person_visible(d_tgt)
+        acc["t_visible"] += dt * visible
+        acc["lost"] = np.where(visible, 0.0, acc["lost"] + dt)
+        acc["max_lost"] = np.maximum(acc["max_lost"], acc["lost"])
+        gap = d_tgt - r_person - self.sim_params.robot.radius
+        acc["t_gap_ok"] += dt * ((gap >= fp.gap_range[0]) & (gap <= fp.gap_range[1]))
+        acc["t_other"] += dt * (self.other_gap() < fp.other_close)
+        v = self.state.robot.vel[:, 0]
+        a = (v - self._v_prev) / np.maximum(dt, 1e-9)
+        ok = (dt > 0) & ~np.isnan(self._a_prev)
+        acc["jerk"] += np.where(ok, np.abs(a - np.nan_to_num(self._a_prev)) / np.maximum(dt, 1e-9), 0.0)
+        acc["n_jerk"] += ok
+        self._v_prev = np.where(dt > 0, v, self._v_prev)
+        self._a_prev = np.where(dt > 0, a, self._a_prev)
+        self._min_d = np.minimum(self._min_d, d_tgt)
+        if self.generator is not None:
+            self._counts[np.arange(self.batch), self.choice] += dt > 0
+        held = reached & (acc["t_held"] >= fp.hold_share * acc["t_after"])
+        flags = {"success": held & ~crash, "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],
+                 "at_right": at[:, 1], "d_spot_left": d_spots[:, 0], "d_spot_right": d_spots[:, 1], "alpha": alpha,
+                 "d_person": d_tgt, "d_obs": d_obs, "near": near, "visible": visible, "choice": self.choice.copy()}
+        return reward, crash, flags
+
+    def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
+        m = super().episode_metrics(done, flags, stalled)
+        fp, acc = self.follow, self._acc
+        t = np.maximum(self.time, 1e-9)
+        first = np.fmin(self.first_at[:, 0], self.first_at[:, 1])
+        reached = ~np.isnan(first)
+        held = reached & (acc["t_held"] >= fp.hold_share * acc["t_after"])
+        counts = self._counts / np.maximum(self._counts.sum(-1, keepdims=True), 1.0)
+        nominal = fp.max_steps * 0.1  # s, Follow-Bench's episode length on 0.1 s steps
+        m.update({
+            "time_to_spot": first, "time_to_goal": first,
+            "collision_obstacle": m["crash"] & ~m["hit_person"],
+            "reached": reached & done,
+            "time_at_spot": acc["t_at"] / t,
+            "held": held & done,
+            "reached_and_held": held & done & ~m["crash"],
+            "min_d_person": self._min_d.copy(),
+            "min_gap": self._min_d - self.state.humans.radius[:, 0] - self.sim_params.robot.radius,
+            "choice_left": counts[:, LEFT], "choice_nav": counts[:, NAV], "choice_right": counts[:, RIGHT],
+            "fb_success": ~m["crash"] & (acc["max_lost"] <= 0.5 * nominal) & done,
+            "fb_visibility": acc["t_visible"] / t,
+            "fb_gap_in_range": acc["t_gap_ok"] / t,
+            "fb_other_close": acc["t_other"] / t,
+            "fb_max_lost_s": acc["max_lost"].copy(),
+            "mean_jerk": acc["jerk"] / np.maximum(acc["n_jerk"], 1.0),
+        })
+        m["success"] = m["reached_and_held"].copy()
+        return m
+
+
+class FollowingEnv(SingleEnv):
+    """Reach a person among obstacles and walk at his left or right side (thesis ch. 5).
+
+    Map ``follow`` (default): a 16 m room with cylinders and boxes, the person at rest at
+    (11, 8) facing +x, the robot starting 6–9 m behind him. Map ``corridor``: a 54 m × 4 m
+    corridor; the person walks from x = 25 m to x = 16 m, the robot starts at x = 48 m.
+
+    ## Action Space
+    ``interface="discrete"`` (default): ``Discrete(3)``, the frozen sub-policy that acts — 0 left
+    attending, 1 navigation, 2 right attending — through the action generator (σ_nav/σ_att, each
+    output in its own range, smoothed a = K1 a_t + K2 a_{t−1} with K1 = diag(0.3, 0.1),
+    K2 = diag(0.7, 0.9) when an attending policy is chosen or the person is nearer than 2 m;
+    ``smoothing="full"``: always; ``"half"``: attending choices only). Needs ``policies``.
+    ``interface="continuous"``: ``Box(-1, 1, (2,))`` mapped linearly to v ∈ [−0.75, 0.75] m/s,
+    ω ∈ [−1.2, 1.2] rad/s (Table 5.1), no smoothing: the SAC baselines.
+
+    ## Observation Space
+    ``Box(667,) float32``, the union state (Eq. 5.6): 662 laser ranges (m), the person (x, y) in
+    the robot frame (m), the previous executed (v m/s, ω rad/s), α (rad). Continuous interface
+    only: ``obs_mode="navigation"`` drops α (666); ``"sectors"`` gives the navigation policy's
+    own 14 values (10 sector means of the laser clipped at 2 m, person (x, y), previous (v, ω)).
+
+    ## Rewards
+    Eq. 5.8: within ξ = 2 m of the person the attending reward r_pos + r_ori with both spots
+    rewarded (docs/rewards.md), a collision −500; beyond it the navigation reward Φ_{t−1} − Φ_t
+    with the person as the goal (Eq. 3.9–3.11), a collision −100.
+
+    ## Episode End
+    Terminated on a collision with an obstacle or the person (laser minimum < 0.4 m, or body
+    contact); truncated after ``max_steps`` (1,500). ``info["episode"]`` carries the following
+    metrics (docs/following.md): collision with obstacles / the person, reached, time to spot,
+    time at a spot, reached-and-held, minimum distance, policy choices, smoothness and the
+    Follow-Bench metrics.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    task_cls = FollowingTask
+
+
+class FollowingVectorEnv(BatchVectorEnv):
+    """``num_envs`` following worlds stepped together (see ``FollowingEnv``)."""
+
+    task_cls = FollowingTask

@@ -1,0 +1,169 @@
+"""The action generator of the policy integration (thesis §5.2.2.2, Fig. 5.2–5.3).
+
+The person-following state (Eq. 5.6) is the union of the sub-tasks' states. The generator turns
+it into each frozen sub-policy's own state (σ_nav, σ_att), runs the three sub-policies batched
+over all worlds (one forward pass per policy per step), scales each output from [−1, 1] into
+that policy's own velocity range, and hands back the action of the policy the meta-agent chose,
+smoothed with the previous executed action when the rule of Fig. 5.3 says so:
+
+    a_adj = K1 a_t + K2 a_{t−1},   K1 = diag(0.3, 0.1), K2 = diag(0.7, 0.9)   (Eq. 5.10–5.11)
+
+Smoothing rule (``variant``): ``"proposed"`` (Fig. 5.3) when an attending policy is chosen
+(idx 0 left, 2 right) or the person is nearer than ξ = 2 m; ``"full"`` always; ``"half"`` only
+when an attending policy is chosen (the thesis' two baselines of Table 5.2).
+
+Layout of the union state, the attending observation's (so σ_att is the identity):
+``[662 laser ranges (m), person x, y in the robot frame (m), previous v (m/s), ω (rad/s), α (rad)]``.
+σ_nav: the 10 sector means of the laser clipped at 2 m (Eq. 3.2–3.3), the person as the goal
+(x, y), the previous (v, ω): the navigation observation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from alongside.envs.core import scale_action
+from alongside.envs.navigation import SectorView
+
+__all__ = ["LEFT", "NAV", "RIGHT", "POLICY_NAMES", "SMOOTHING_VARIANTS", "UNION_EXTRA", "Policy", "SubPolicies",
+           "GeneratorParams", "ActionGenerator", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action"]
+
+LEFT, NAV, RIGHT = 0, 1, 2  # the meta-agent's actions (thesis Fig. 5.6: policy 0, 1, 2)
+POLICY_NAMES = ("left", "nav", "right")
+SMOOTHING_VARIANTS = ("proposed", "full", "half")
+UNION_EXTRA = 5  # after the beams: person x, y, previous v, ω, α
+
+
+class Policy(Protocol):
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray: ...
+
+
+@dataclass
+class SubPolicies:
+    """The three frozen sub-policies and the velocity range each was trained in.
+
+    ``left`` and ``right`` read the attending observation (667 values), ``nav`` the navigation
+    one (``nav_view.n`` sectors + 4 values). Each ``act(obs (B, d), deterministic=True)`` returns
+    normalised actions (B, 2) in [−1, 1]; ``*_bounds`` are (v_min, v_max, ω_min, ω_max) in m/s
+    and rad/s, the range its −1…1 was mapped to in training.
+    """
+
+    left: Policy
+    nav: Policy
+    right: Policy
+    nav_bounds: np.ndarray
+    att_bounds: np.ndarray
+    nav_view: SectorView = SectorView()  # the laser sectors of the navigation observation (thesis: Eq. 3.2–3.3)
+    sources: dict[str, str] = field(default_factory=dict)  # where each policy came from (reports)
+
+    def __post_init__(self) -> None:
+        for name in ("nav_bounds", "att_bounds"):
+            b = np.asarray(getattr(self, name), np.float64)
+            if b.shape != (4,) or not np.all(np.isfinite(b)) or not (b[0] < b[1] and b[2] < b[3]):
+                raise ValueError(f"SubPolicies.{name}={b.tolist()}: need finite (v_min, v_max, ω_min, ω_max) with "
+                                 "v_min < v_max and ω_min < ω_max. Fix: e.g. (0, 0.75, -1.2, 1.2).")
+            setattr(self, name, b)
+
+
+@dataclass(frozen=True)
+class GeneratorParams:
+    """The action adjustment of Fig. 5.3 (Eq. 5.10–5.11)."""
+
+    variant: str = "proposed"  # "proposed" | "full" | "half" (Table 5.2)
+    k1: tuple[float, float] = (0.3, 0.1)  # diag(K1): weight of the chosen action (v, ω)
+    k2: tuple[float, float] = (0.7, 0.9)  # diag(K2): weight of the previous executed action (v, ω)
+    xi: float = 2.0  # m, ξ: smooth whenever the person is nearer than this ("proposed")
+
+    def __post_init__(self) -> None:
+        if self.variant not in SMOOTHING_VARIANTS:
+            raise ValueError(f"GeneratorParams.variant={self.variant!r}: unknown. Fix: use one of "
+                             f"{list(SMOOTHING_VARIANTS)}.")
+        for name in ("k1", "k2"):
+            k = getattr(self, name)
+            if len(k) != 2 or not all(np.isfinite(x) and 0.0 <= x <= 1.0 for x in k):
+                raise ValueError(f"GeneratorParams.{name}={k}: need two weights in [0, 1]. "
+                                 "Fix: use the thesis' k1=(0.3, 0.1), k2=(0.7, 0.9).")
+        if not (np.isfinite(self.xi) and self.xi > 0):
+            raise ValueError(f"GeneratorParams.xi={self.xi}: must be a distance > 0 m. Fix: use 2.0.")
+
+
+# ---- the maths: pure, vectorized --------------------------------------------------------------
+def _check_union(union: np.ndarray) -> int:
+    if union.ndim != 2 or union.shape[1] <= UNION_EXTRA:
+        raise ValueError(f"union state of shape {union.shape}: need (B, n_beams + {UNION_EXTRA}) "
+                         "(laser, person x, y, previous v, ω, α).")
+    return union.shape[1] - UNION_EXTRA
+
+
+def sigma_nav(union: np.ndarray, view: SectorView = SectorView()) -> np.ndarray:
+    """σ_nav: union states (B, n + 5) → navigation observations (B, view.n + 4) float32: the
+    laser sectors the navigation policy reads (default: the means of Eq. 3.2–3.3), the person
+    (x, y) as the goal, the previous (v, ω)."""
+    n = _check_union(union)
+    return np.concatenate([view(union[:, :n]), union[:, n:n + 4]], -1).astype(np.float32)
+
+
+def sigma_att(union: np.ndarray) -> np.ndarray:
+    """σ_att: the union state is laid out as the attending observation, so this is the identity
+    (a float32 view, checked for width)."""
+    _check_union(union)
+    return np.asarray(union, np.float32)
+
+
+def smoothing_mask(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams) -> np.ndarray:
+    """(B,) bool: smooth the chosen action (Fig. 5.3). ``idx`` (B,) chosen policy, ``d_tgt``
+    (B,) m distance to the person (Eq. 5.9)."""
+    attending = (idx == LEFT) | (idx == RIGHT)
+    if params.variant == "full":
+        return np.ones(idx.shape, bool)
+    if params.variant == "half":
+        return attending
+    return attending | (d_tgt < params.xi)
+
+
+def adjust_action(candidates: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray,
+                  params: GeneratorParams) -> np.ndarray:
+    """The action adjustment function of Fig. 5.3.
+
+    candidates (B, 3, 2): every sub-policy's (v, ω) in its own range (m/s, rad/s); idx (B,) the
+    meta-agent's choice; prev (B, 2) the previous executed action a_{t−1}; d_tgt (B,) m.
+    Returns a_t (B, 2) float64: the chosen action, or K1 a_t + K2 a_{t−1} (Eq. 5.10) where
+    :func:`smoothing_mask` holds.
+    """
+    idx = np.asarray(idx, np.int64)
+    a_t = candidates[np.arange(len(idx)), idx]
+    smoothed = np.asarray(params.k1) * a_t + np.asarray(params.k2) * np.asarray(prev, np.float64)
+    return np.where(smoothing_mask(idx, np.asarray(d_tgt), params)[:, None], smoothed, a_t)
+
+
+# ---- the generator ----------------------------------------------------------------------------
+class ActionGenerator:
+    """σ_nav/σ_att, the three sub-policies and the adjustment of Fig. 5.3, for B worlds at once."""
+
+    def __init__(self, policies: SubPolicies, params: GeneratorParams | None = None) -> None:
+        if not isinstance(policies, SubPolicies):
+            raise ValueError(f"ActionGenerator: policies must be a SubPolicies, got {type(policies).__name__}. "
+                             "Fix: load them with alongside.experiments.follow.load_subpolicies(nav, left, right).")
+        self.policies = policies
+        self.params = params or GeneratorParams()
+
+    def candidates(self, union: np.ndarray) -> np.ndarray:
+        """union (B, n + 5) → (B, 3, 2) float64: the (v, ω) each sub-policy would command now
+        (left, nav, right; m/s, rad/s), each from its own state and in its own range."""
+        p = self.policies
+        att = sigma_att(union)
+        nav = sigma_nav(union, p.nav_view)
+        out = np.empty((union.shape[0], 3, 2))
+        out[:, LEFT] = scale_action(p.left.act(att, deterministic=True), p.att_bounds)
+        out[:, NAV] = scale_action(p.nav.act(nav, deterministic=True), p.nav_bounds)
+        out[:, RIGHT] = scale_action(p.right.act(att, deterministic=True), p.att_bounds)
+        return out
+
+    def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(a_t (B, 2), candidates (B, 3, 2)) for the meta-agent's choices ``idx`` (B,)."""
+        cands = self.candidates(union)
+        return adjust_action(cands, idx, prev, d_tgt, self.params), cands

@@ -1,0 +1,563 @@
+"""Procedural worlds: a seeded generator of rooms for training and validating skills that work in
+rooms they were not trained in.
+
+A room is a rectangle with border walls, thin interior walls each broken by a doorway,
+cylinders, rotated boxes and static human models; for navigation a robot start and a goal the
+robot can reach, for attending and following a target person (standing, or walking a path) with
+free attending spots and a robot start. Every world passes the rules of a map file (bodies do
+not overlap, starts and goals are clear of every body by the robot's radius plus
+``clearance``) and a path check: the goal (or a spot) is reachable from the start on a grid
+whose free cells keep ``path_clearance`` from every surface, so a robot that never comes within
+ε_obs of a surface can get there.
+
+:func:`generate_room` returns a :class:`~alongside.sim.maps.MapSpec`, so a generated room is
+used, drawn and written out (:func:`room_yaml`) like any map file. Sampling is vectorized per
+room (candidate points, clearances and the grid are numpy arrays; the grid search is compiled);
+the counts of obstacles follow a ``density`` in [0, 1] that a curriculum may raise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numba
+import numpy as np
+
+from alongside.sim.maps import ROBOT_RADIUS, Box, Cylinder, HumanSpec, MapSpec, Pose, Segment
+
+__all__ = ["ROOM_TASKS", "RoomParams", "ROOM_PRESETS", "TASK_DEFAULTS", "room_params", "generate_room", "room_capacity",
+           "clearance", "reachable", "room_yaml", "room_category", "SUITE_CATEGORIES", "SUITE_SEEDS", "generated_suite"]
+
+ROOM_TASKS = ("nav", "attend", "follow")
+_TRIES = 60  # rooms drawn before giving up on the obstacle layout (then the obstacles thin out)
+_CANDIDATES = 96  # candidate points per draw of a start, goal or person
+
+
+@dataclass(frozen=True)
+class RoomParams:
+    """A distribution of rooms (m, rad; integer ranges are inclusive)."""
+
+    task: str = "nav"  # "nav": start + goal | "attend": person + start behind him | "follow": person + start far off
+    width: tuple[float, float] = (8.0, 16.0)  # m, room width drawn from this range
+    height: tuple[float, float] = (8.0, 16.0)  # m
+    walls: tuple[int, int] = (0, 2)  # interior thin walls across the room, each with one doorway
+    doorway: tuple[float, float] = (1.3, 2.0)  # m, doorway width
+    cylinders: tuple[int, int] = (2, 10)  # count at full density
+    cylinder_r: tuple[float, float] = (0.15, 0.5)  # m
+    boxes: tuple[int, int] = (1, 6)
+    box_side: tuple[float, float] = (0.3, 1.6)  # m, each side of a box
+    humans: tuple[int, int] = (0, 3)  # static human models
+    clearance: float = 0.2  # m beyond the robot's radius around starts, goals and spots (the attending start rule)
+    path_clearance: float = 0.45  # m from any surface for a grid cell of the reachability check
+    goal_distance: tuple[float, float] = (3.0, 12.0)  # m from the start (nav); at low density the range is shorter
+    start_distance: tuple[float, float] = (1.5, 4.0)  # m, attend: behind the person; follow: from him
+    start_lateral: float = 2.0  # m, attend: start at most this far to his side
+    near_person: tuple[int, int] = (0, 0)  # attend/follow: extra pillars or a wall 1–2 m from the person
+    walk_prob: float = 0.0  # attend/follow: probability the person walks a path
+    walk_speed: tuple[float, float] = (0.3, 0.8)  # m/s
+    walk_turns: tuple[int, int] = (1, 3)  # waypoints of his path (a turn at each)
+    density_episodes: int = 0  # curriculum: episodes over which the counts grow from density_start to 1 (0: none)
+    density_start: float = 0.25
+    grid: float = 0.15  # m, cell of the reachability grid
+
+    def __post_init__(self) -> None:
+        if self.task not in ROOM_TASKS:
+            raise ValueError(f"RoomParams.task={self.task!r}: unknown. Fix: use one of {list(ROOM_TASKS)}.")
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, tuple):
+                if len(v) != 2 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in v) or v[0] > v[1] \
+                        or v[0] < 0:
+                    raise ValueError(f"RoomParams.{f.name}={v}: need a range (low, high) with 0 ≤ low ≤ high. "
+                                     f"Fix: e.g. {getattr(RoomParams, f.name)}.")
+            elif isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"RoomParams.{f.name}={v}: must be finite.")
+        if self.width[0] < 4.0 or self.height[0] < 4.0:
+            raise ValueError(f"RoomParams: rooms must be at least 4 m wide and high, got width {self.width}, "
+                             f"height {self.height}. Fix: use e.g. (8, 16).")
+        if not (self.clearance >= 0 and self.path_clearance >= ROBOT_RADIUS and self.grid > 0):
+            raise ValueError(f"RoomParams: need clearance ≥ 0, path_clearance ≥ the robot radius ({ROBOT_RADIUS} m) "
+                             "and grid > 0. Fix: use clearance 0.15, path_clearance 0.45, grid 0.1.")
+        if self.doorway[0] < 2 * self.path_clearance:
+            raise ValueError(f"RoomParams.doorway={self.doorway}: a doorway narrower than 2 × path_clearance "
+                             f"({2 * self.path_clearance:.2f} m) cannot be passed. Fix: widen it.")
+        if not 0.0 <= self.walk_prob <= 1.0 or not 0.0 <= self.density_start <= 1.0:
+            raise ValueError("RoomParams: walk_prob and density_start must be in [0, 1].")
+        if self.density_episodes < 0:
+            raise ValueError(f"RoomParams.density_episodes={self.density_episodes}: must be ≥ 0.")
+
+    def density(self, episode: int) -> float:
+        """The curriculum's density for an episode index (1 without a curriculum)."""
+        if self.density_episodes <= 0:
+            return 1.0
+        frac = min(max(episode, 0), self.density_episodes) / self.density_episodes
+        return self.density_start + frac * (1.0 - self.density_start)
+
+
+# Named distributions: "random" is the training distribution of the robust presets; the others
+# are the categories of the generated validation suite.
+ROOM_PRESETS: dict[str, RoomParams] = {
+    "random": RoomParams(),
+    "open": RoomParams(walls=(0, 0), cylinders=(0, 3), boxes=(0, 2), humans=(0, 1), width=(10.0, 18.0),
+                       height=(10.0, 18.0)),
+    "clutter": RoomParams(walls=(0, 0), cylinders=(8, 14), boxes=(4, 8), humans=(1, 4)),
+    "doorways": RoomParams(walls=(1, 2), cylinders=(1, 5), boxes=(0, 3), humans=(0, 2), goal_distance=(4.0, 12.0)),
+    "narrow": RoomParams(walls=(0, 1), width=(5.0, 7.0), height=(10.0, 16.0), cylinders=(3, 7), boxes=(2, 5),
+                         cylinder_r=(0.15, 0.35), box_side=(0.3, 1.0), humans=(0, 1), doorway=(1.3, 1.6)),
+}
+
+
+# What a task changes in a named distribution: where the robot starts relative to the person.
+# Attending and following rooms hold bodies near the person (walls beside him, pillars near the
+# spots) and, half the time, a person who walks.
+TASK_DEFAULTS = {"nav": {},
+                 "attend": {"start_distance": (1.5, 4.0), "near_person": (0, 3), "walk_prob": 0.5},
+                 "follow": {"start_distance": (4.0, 10.0), "near_person": (0, 2), "walk_prob": 0.5}}
+
+
+def room_params(name: str, task: str = "nav", **overrides) -> RoomParams:
+    """A named room distribution (``ROOM_PRESETS``) for a task, with fields replaced."""
+    if name not in ROOM_PRESETS:
+        raise ValueError(f"room distribution {name!r} is unknown. Fix: use 'random' or 'random:<name>' with "
+                         f"<name> one of {sorted(ROOM_PRESETS)}.")
+    if task not in ROOM_TASKS:
+        raise ValueError(f"task {task!r}: unknown. Fix: use one of {list(ROOM_TASKS)}.")
+    return RoomParams(**{**ROOM_PRESETS[name].__dict__, "task": task, **TASK_DEFAULTS[task], **overrides})
+
+
+# The categories of the generated validation suites, per task: (name, preset, overrides).
+SUITE_CATEGORIES: dict[str, tuple[tuple[str, str, dict], ...]] = {
+    "nav": (("open", "open", {}), ("clutter", "clutter", {}), ("doorways", "doorways", {}), ("narrow", "narrow", {})),
+    # attending: bodies 1–2 m from the person (walls beside him, pillars near the spots), a
+    # person walking 0.3–0.8 m/s with turns, and cluttered rooms
+    "attend": (("near", "random", {"near_person": (1, 3), "walk_prob": 0.0}),
+               ("walking", "open", {"near_person": (0, 1), "walk_prob": 1.0}),
+               ("clutter", "clutter", {"walk_prob": 0.0})),
+    "follow": (("open", "open", {"walk_prob": 0.0}), ("clutter", "clutter", {"walk_prob": 0.0}),
+               ("doorways", "doorways", {"walk_prob": 0.0}), ("walking", "open", {"walk_prob": 1.0})),
+}
+SUITE_SEEDS = {"generated": 20_211_215, "select": 20_211_216}  # the reported suite, and the one policies are chosen on
+
+
+def generated_suite(task: str = "nav", n: int = 100, which: str = "generated") -> list[MapSpec]:
+    """A fixed, seeded suite of ``n`` rooms for ``task``, an equal share from each of its
+    ``SUITE_CATEGORIES`` (named ``<category>-<i>``). ``which``: "generated" (the suite reports
+    quote) or "select" (another draw of the same categories, for choosing a policy)."""
+    if which not in SUITE_SEEDS:
+        raise ValueError(f"suite {which!r}: unknown. Fix: use one of {sorted(SUITE_SEEDS)}.")
+    if task not in SUITE_CATEGORIES:
+        raise ValueError(f"task {task!r}: unknown. Fix: use one of {sorted(SUITE_CATEGORIES)}.")
+    cats = SUITE_CATEGORIES[task]
+    rng = np.random.default_rng(SUITE_SEEDS[which])
+    out = []
+    for i in range(n):
+        name, preset, over = cats[i % len(cats)]
+        out.append(generate_room(room_params(preset, task, **over), rng, name=f"{name}-{i}"))
+    return out
+
+
+def room_category(spec: MapSpec) -> str:
+    """The suite category a generated room was drawn from (its name is ``<category>-<index>``)."""
+    return spec.name.rsplit("-", 1)[0]
+
+
+# ---- geometry: clearances of many points at once -----------------------------------------------
+def clearance(points: np.ndarray, circles: np.ndarray, boxes: np.ndarray, segments: np.ndarray,
+              discs: np.ndarray | None = None) -> np.ndarray:
+    """Distance (m) from each point (P, 2) to the nearest surface: circles (C, 3) x, y, r; boxes
+    (K, 5) x, y, w, h, yaw (full extents); segments (S, 4); discs (H, 3) x, y, r. Negative inside
+    a body. (P,)."""
+    p = np.asarray(points, np.float64).reshape(-1, 2)
+    d = np.full(len(p), np.inf)
+    for disc_set in (circles, discs):
+        if disc_set is not None and len(disc_set):
+            c = np.asarray(disc_set, np.float64)
+            d = np.minimum(d, (np.hypot(p[:, None, 0] - c[None, :, 0], p[:, None, 1] - c[None, :, 1]) - c[None, :, 2]).min(1))
+    if len(boxes):
+        b = np.asarray(boxes, np.float64)
+        dx, dy = p[:, None, 0] - b[None, :, 0], p[:, None, 1] - b[None, :, 1]
+        c, s = np.cos(b[:, 4]), np.sin(b[:, 4])
+        u, v = c * dx + s * dy, c * dy - s * dx
+        qx, qy = np.abs(u) - b[:, 2] / 2, np.abs(v) - b[:, 3] / 2
+        out = np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0)
+        d = np.minimum(d, out.min(1))
+    if len(segments):
+        sg = np.asarray(segments, np.float64)
+        e = sg[:, 2:] - sg[:, :2]
+        rel = p[:, None, :] - sg[None, :, :2]
+        t = np.clip((rel * e[None]).sum(-1) / np.maximum((e**2).sum(-1), 1e-12), 0.0, 1.0)
+        near = sg[None, :, :2] + t[..., None] * e[None]
+        d = np.minimum(d, np.hypot(*(p[:, None, :] - near).transpose(2, 0, 1)).min(1))
+    return d
+
+
+@numba.njit(cache=True)
+def _free_cells(nx, ny, cx, cy, discs, boxes, segs, reach):
+    """(ny, nx) bool: grid cells whose centre is at least ``reach`` from every surface (the
+    compiled form of ``clearance(cells) >= reach``, stopping at the first surface too near)."""
+    free = np.ones((ny, nx), np.bool_)
+    cb, sb = np.cos(boxes[:, 4]), np.sin(boxes[:, 4])
+    for i in range(ny):
+        y = (i + 0.5) * cy
+        for j in range(nx):
+            x = (j + 0.5) * cx
+            ok = True
+            for k in range(discs.shape[0]):
+                if math.hypot(x - discs[k, 0], y - discs[k, 1]) - discs[k, 2] < reach:
+                    ok = False
+                    break
+            if ok:
+                for k in range(boxes.shape[0]):
+                    dx, dy = x - boxes[k, 0], y - boxes[k, 1]
+                    qx = abs(cb[k] * dx + sb[k] * dy) - boxes[k, 2] / 2
+                    qy = abs(cb[k] * dy - sb[k] * dx) - boxes[k, 3] / 2
+                    d = math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0)
+                    if d < reach:
+                        ok = False
+                        break
+            if ok:
+                for k in range(segs.shape[0]):
+                    ex, ey = segs[k, 2] - segs[k, 0], segs[k, 3] - segs[k, 1]
+                    t = ((x - segs[k, 0]) * ex + (y - segs[k, 1]) * ey) / max(ex * ex + ey * ey, 1e-12)
+                    t = min(max(t, 0.0), 1.0)
+                    if math.hypot(segs[k, 0] + t * ex - x, segs[k, 1] + t * ey - y) < reach:
+                        ok = False
+                        break
+            free[i, j] = ok
+    return free
+
+
+@numba.njit(cache=True)
+def _flood(free: np.ndarray, start: int) -> np.ndarray:
+    """Cells (flat indices of an (ny, nx) grid) reachable from ``start`` through free cells (4-connected)."""
+    ny, nx = free.shape
+    seen = np.zeros(ny * nx, np.bool_)
+    if start < 0 or not free.ravel()[start]:
+        return seen
+    queue = np.empty(ny * nx, np.int64)
+    head, tail = 0, 1
+    queue[0] = start
+    seen[start] = True
+    flat = free.ravel()
+    while head < tail:
+        k = queue[head]
+        head += 1
+        i, j = k // nx, k % nx
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a, b = i + di, j + dj
+            if 0 <= a < ny and 0 <= b < nx:
+                m = a * nx + b
+                if flat[m] and not seen[m]:
+                    seen[m] = True
+                    queue[tail] = m
+                    tail += 1
+    return seen
+
+
+class _Grid:
+    """The reachability grid of a room: cells that keep ``path_clearance`` from every surface,
+    and flood fills over them (4-connected)."""
+
+    def __init__(self, arrays: tuple, width: float, height: float, path_clearance: float, cell: float) -> None:
+        self.nx, self.ny = max(1, int(width / cell)), max(1, int(height / cell))
+        self.cx, self.cy = width / self.nx, height / self.ny
+        circles, boxes, segments, discs = (np.ascontiguousarray(np.asarray(a, np.float64).reshape(-1, k))
+                                           for a, k in zip(arrays, (3, 5, 4, 3)))
+        self.free = _free_cells(self.nx, self.ny, self.cx, self.cy, np.concatenate([circles, discs]), boxes,
+                                segments, float(path_clearance))
+
+    def cell(self, p: np.ndarray) -> int:
+        """The free cell nearest the point, at most two cells away (−1: none). Starts and goals
+        are checked clear by the robot's radius, which may be less than path_clearance."""
+        j = min(max(int(p[0] / self.cx), 0), self.nx - 1)
+        i = min(max(int(p[1] / self.cy), 0), self.ny - 1)
+        for di in (0, -1, 1, -2, 2):
+            for dj in (0, -1, 1, -2, 2):
+                a, b = i + di, j + dj
+                if 0 <= a < self.ny and 0 <= b < self.nx and self.free[a, b]:
+                    return a * self.nx + b
+        return -1
+
+    def reached_from(self, source: np.ndarray) -> np.ndarray:
+        """(ny·nx,) bool: the cells reachable from the point ``source``."""
+        return _flood(self.free, self.cell(np.asarray(source, np.float64)))
+
+    def hits(self, seen: np.ndarray, points: np.ndarray) -> np.ndarray:
+        cells = [self.cell(q) for q in np.asarray(points, np.float64).reshape(-1, 2)]
+        return np.array([c >= 0 and bool(seen[c]) for c in cells], bool)
+
+
+def reachable(arrays: tuple, width: float, height: float, start: np.ndarray, targets: np.ndarray,
+              path_clearance: float, cell: float = 0.1) -> np.ndarray:
+    """(T,) bool: each target (T, 2) is reachable from ``start`` (2,) over the grid cells that keep
+    ``path_clearance`` from every surface of ``arrays`` = (circles, boxes, segments, discs) (see
+    :func:`clearance`)."""
+    grid = _Grid(arrays, width, height, path_clearance, cell)
+    return grid.hits(grid.reached_from(start), targets)
+
+
+# ---- sampling ---------------------------------------------------------------------------------
+def _count(rng: np.random.Generator, lo_hi: tuple[int, int], density: float) -> int:
+    lo, hi = lo_hi
+    return int(rng.integers(lo, lo + round(density * (hi - lo)) + 1))
+
+
+def _interior_walls(rng, p: RoomParams, w: float, h: float, n: int) -> np.ndarray:
+    """n walls across the room (alternately along x and y, at 30–70 % of the room), each with a
+    doorway of ``p.doorway`` width somewhere along it; (2n, 4) segments."""
+    out = []
+    vertical = bool(rng.integers(2))
+    for _ in range(n):
+        span, across = (h, w) if vertical else (w, h)
+        at = rng.uniform(0.3, 0.7) * across
+        door = rng.uniform(*p.doorway)
+        c = rng.uniform(0.6 + door / 2, span - 0.6 - door / 2)
+        for a, b in ((0.0, c - door / 2), (c + door / 2, span)):
+            out.append((at, a, at, b) if vertical else (a, at, b, at))
+        vertical = not vertical
+    return np.array(out, np.float64).reshape(-1, 4)
+
+
+def _obstacles(rng, p: RoomParams, w: float, h: float, density: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    walls = _interior_walls(rng, p, w, h, _count(rng, p.walls, 1.0 if p.walls[0] else density))
+    nc, nb = _count(rng, p.cylinders, density), _count(rng, p.boxes, density)
+    r = rng.uniform(*p.cylinder_r, nc)
+    circles = np.column_stack([rng.uniform(r, w - r), rng.uniform(r, h - r), r]) if nc else np.zeros((0, 3))
+    sides = rng.uniform(*p.box_side, (nb, 2))
+    margin = np.hypot(sides[:, 0], sides[:, 1]) / 2
+    boxes = (np.column_stack([rng.uniform(margin, w - margin), rng.uniform(margin, h - margin), sides,
+                              rng.uniform(0, np.pi, nb)]) if nb else np.zeros((0, 5)))
+    return circles, boxes, walls
+
+
+def _border(w: float, h: float) -> np.ndarray:
+    return np.array([(0, 0, w, 0), (w, 0, w, h), (w, h, 0, h), (0, h, 0, 0)], np.float64)
+
+
+def _draw_points(rng, w: float, h: float, n: int = _CANDIDATES, margin: float = 0.5) -> np.ndarray:
+    return np.column_stack([rng.uniform(margin, w - margin, n), rng.uniform(margin, h - margin, n)])
+
+
+def _humans(rng, p: RoomParams, w, h, density, circles, boxes, segs) -> np.ndarray:
+    """Static human models (k, 3) x, y, heading, clear of every body and of each other."""
+    n = _count(rng, p.humans, density)
+    placed: list[tuple[float, float, float]] = []
+    if n == 0:
+        return np.zeros((0, 3))
+    pts = _draw_points(rng, w, h)
+    ok = clearance(pts, circles, boxes, segs) >= 0.25 + 0.05
+    for q in pts[ok]:
+        if len(placed) == n:
+            break
+        if all(math.hypot(q[0] - a, q[1] - b) >= 0.55 for a, b, _ in placed):
+            placed.append((float(q[0]), float(q[1]), float(rng.uniform(-np.pi, np.pi))))
+    return np.array(placed, np.float64).reshape(-1, 3)
+
+
+def _spec(name: str, w: float, h: float, walls, circles, boxes, humans, start, goals=(), person=None) -> MapSpec:
+    return MapSpec(
+        name=name, source=f"<generated {name}>", width=float(w), height=float(h), border_walls=True,
+        walls=tuple(Segment(*map(float, s)) for s in walls),
+        cylinders=tuple(Cylinder(*map(float, c)) for c in circles),
+        boxes=tuple(Box(*map(float, b)) for b in boxes),
+        humans=tuple(HumanSpec(float(x), float(y), float(t)) for x, y, t in humans),
+        robot_starts=(Pose(*map(float, start)),), robot_start_region=None,
+        goals=tuple((float(g[0]), float(g[1])) for g in goals), person=person)
+
+
+def generate_room(params: RoomParams, rng: np.random.Generator, density: float = 1.0, name: str = "random") -> MapSpec:
+    """One room of the distribution, drawn from ``rng``; counts scaled by ``density`` ∈ [0, 1]."""
+    p = params
+    density = float(np.clip(density, 0.0, 1.0))
+    need = ROBOT_RADIUS + p.clearance
+    for attempt in range(_TRIES):
+        thin = attempt >= _TRIES // 2  # a layout that keeps failing loses its clutter
+        w, h = rng.uniform(*p.width), rng.uniform(*p.height)
+        circles, boxes, walls = _obstacles(rng, p, w, h, 0.0 if thin else density)
+        segs = np.concatenate([walls, _border(w, h)])
+        if p.task == "nav":
+            spec = _nav_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name)
+        else:
+            spec = _person_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name)
+        if spec is not None:
+            return spec
+    raise RuntimeError(f"generate_room: no valid {p.task} room in {_TRIES} draws of {p}. Fix: widen the rooms, "
+                       "lower the counts or the clearances.")
+
+
+def _nav_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name) -> MapSpec | None:
+    humans = _humans(rng, p, w, h, density, circles, boxes, segs)
+    discs = np.column_stack([humans[:, :2], np.full(len(humans), 0.25)]) if len(humans) else np.zeros((0, 3))
+    arrays = (circles, boxes, segs, discs)
+    pts = _draw_points(rng, w, h)
+    clear = pts[clearance(pts, *arrays) >= need]
+    if len(clear) < 2:
+        return None
+    start = clear[0]
+    lo, hi = p.goal_distance
+    hi = lo + density * (hi - lo) if p.density_episodes else hi
+    d = np.hypot(*(clear[1:] - start).T)
+    cands = clear[1:][(d >= lo) & (d <= max(hi, lo + 0.5))]
+    if not len(cands):
+        return None
+    ok = reachable(arrays, w, h, start, cands[:8], p.path_clearance, p.grid)
+    if not ok.any():
+        return None
+    goal = cands[:8][int(np.argmax(ok))]
+    yaw = rng.uniform(-np.pi, np.pi)
+    return _spec(name, w, h, walls, circles, boxes, humans, (start[0], start[1], yaw), goals=(goal,))
+
+
+def _clip_segment(seg: tuple, w: float, h: float, margin: float = 0.05) -> tuple | None:
+    """The part of a segment inside [margin, w − margin] × [margin, h − margin] (Liang–Barsky), or None."""
+    x0, y0, x1, y1 = seg
+    dx, dy = x1 - x0, y1 - y0
+    t0, t1 = 0.0, 1.0
+    for pk, qk in ((-dx, x0 - margin), (dx, w - margin - x0), (-dy, y0 - margin), (dy, h - margin - y0)):
+        if pk == 0:
+            if qk < 0:
+                return None
+            continue
+        t = qk / pk
+        if pk < 0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+    if t1 - t0 < 1e-6:
+        return None
+    return (x0 + t0 * dx, y0 + t0 * dy, x0 + t1 * dx, y0 + t1 * dy)
+
+
+def _near_person(rng, p, person: np.ndarray, n: int, w: float, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Obstacles 1–2 m from the person: pillars anywhere around him, or a wall beside him."""
+    circles, walls = [], []
+    for _ in range(n):
+        if rng.random() < 0.35:  # a wall parallel to his heading, 1.7–2.0 m to one side
+            side = rng.choice([-1.0, 1.0])
+            off = side * rng.uniform(1.7, 2.0)
+            c, s = math.cos(person[2]), math.sin(person[2])
+            cx, cy = person[0] - s * off, person[1] + c * off
+            half = rng.uniform(2.0, 4.0)
+            seg = _clip_segment((cx - c * half, cy - s * half, cx + c * half, cy + s * half), w, h)
+            if seg is not None:
+                walls.append(seg)
+        else:
+            a, d, r = rng.uniform(-np.pi, np.pi), rng.uniform(1.0, 2.0), rng.uniform(0.15, 0.35)
+            x, y = person[0] + d * math.cos(a), person[1] + d * math.sin(a)
+            if r < x < w - r and r < y < h - r:
+                circles.append((x, y, r))
+    return np.array(circles, np.float64).reshape(-1, 3), np.array(walls, np.float64).reshape(-1, 4)
+
+
+def _person_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name) -> MapSpec | None:
+    pts = _draw_points(rng, w, h, margin=1.6)
+    ok = clearance(pts, circles, boxes, segs) >= 0.25 + 1.0 + need  # his spots clear around him
+    if not ok.any():
+        return None
+    person = np.array([*pts[np.argmax(ok)], rng.uniform(-np.pi, np.pi)])
+    c, s = math.cos(person[2]), math.sin(person[2])
+    near_c, near_w = _near_person(rng, p, person, _count(rng, p.near_person, density), w, h)
+    circles, walls = np.concatenate([circles, near_c]), np.concatenate([walls, near_w])
+    segs = np.concatenate([walls, _border(w, h)])
+    humans = _humans(rng, p, w, h, density, circles, boxes, segs)
+    if len(humans):  # keep static models off the person and his spots
+        keep = np.hypot(humans[:, 0] - person[0], humans[:, 1] - person[1]) >= 2.0
+        humans = humans[keep]
+    discs = np.column_stack([humans[:, :2], np.full(len(humans), 0.25)]) if len(humans) else np.zeros((0, 3))
+    arrays = (circles, boxes, segs, discs)
+    spots = np.array([[person[0] - s, person[1] + c], [person[0] + s, person[1] - c]])  # left, right
+    spot_ok = clearance(spots, *arrays) >= need
+    # attending trains one side at a time, so both spots must be free; following needs one
+    enough = spot_ok.all() if p.task == "attend" else spot_ok.any()
+    if clearance(person[None, :2], *arrays)[0] < 0.25 + 0.05 or not enough:
+        return None
+    with_person = (circles, boxes, segs, np.concatenate([discs, [[person[0], person[1], 0.25]]]))
+    if p.task == "attend":
+        n = _CANDIDATES
+        dx, dy = rng.uniform(*p.start_distance, n), rng.uniform(-p.start_lateral, p.start_lateral, n)
+        cand = np.column_stack([person[0] - c * dx - s * dy, person[1] - s * dx + c * dy])
+        yaw = person[2] + rng.uniform(-np.pi / 6, np.pi / 6, n)
+    else:
+        n = _CANDIDATES
+        ang, dist = rng.uniform(-np.pi, np.pi, n), rng.uniform(*p.start_distance, n)
+        cand = np.column_stack([person[0] + dist * np.cos(ang), person[1] + dist * np.sin(ang)])
+        yaw = rng.uniform(-np.pi, np.pi, n)
+    inside = (cand[:, 0] > need) & (cand[:, 0] < w - need) & (cand[:, 1] > need) & (cand[:, 1] < h - need)
+    good = np.nonzero(inside & (clearance(cand, *with_person) >= need))[0]
+    if not len(good):
+        return None
+    grid = _Grid(with_person, w, h, p.path_clearance, p.grid)
+    seen = np.zeros(grid.nx * grid.ny, bool)
+    for spot in spots[spot_ok]:  # the cells from which a free spot can be reached
+        seen |= grid.reached_from(spot)
+    hit = grid.hits(seen, cand[good[:12]])
+    if not hit.any():
+        return None
+    k = good[int(np.argmax(hit))]
+    target = _target(rng, p, person, w, h, (circles, boxes, segs, discs))
+    if p.walk_prob >= 1.0 and target.kind != "path":  # a walking person was asked for: draw the room again
+        return None
+    return _spec(name, w, h, walls, circles, boxes, humans, (*cand[k], yaw[k]), person=target)
+
+
+def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: tuple) -> HumanSpec:
+    """The target person: standing, or (``walk_prob``) walking a path of ``walk_turns`` legs of
+    1.5–5 m, each leg clear of every body by his spots' distance plus the robot's clearance."""
+    x, y, heading = map(float, person)
+    if rng.random() >= p.walk_prob:
+        return HumanSpec(x, y, heading)
+    path, here, head = [], np.array([x, y]), heading
+    for _ in range(int(rng.integers(p.walk_turns[0], p.walk_turns[1] + 1))):
+        for _ in range(40):
+            turn = head + rng.uniform(-np.pi / 2, np.pi / 2)
+            nxt = here + rng.uniform(1.5, 5.0) * np.array([math.cos(turn), math.sin(turn)])
+            line = here + np.linspace(0, 1, 12)[:, None] * (nxt - here)
+            # his spots, 1 m to each side, stay clear of every body by the robot's radius + 0.15 m
+            if (1.5 < nxt[0] < w - 1.5 and 1.5 < nxt[1] < h - 1.5
+                    and clearance(line, *arrays).min() >= 1.0 + ROBOT_RADIUS + p.clearance):
+                path.append((float(nxt[0]), float(nxt[1])))
+                here, head = nxt, turn
+                break
+    if not path:
+        return HumanSpec(x, y, heading)
+    first = math.atan2(path[0][1] - y, path[0][0] - x)
+    return HumanSpec(x, y, first, kind="path", path=((x, y), *path), speed=float(rng.uniform(*p.walk_speed)))
+
+
+def room_capacity(params: RoomParams) -> dict[str, int]:
+    """Upper bounds of the counts in a room of the distribution (to size the batched arrays)."""
+    p = params
+    return {"circles": p.cylinders[1] + p.near_person[1], "boxes": p.boxes[1],
+            "segments": 2 * p.walls[1] + p.near_person[1] + 4, "humans": 1 + p.humans[1],
+            "path": 2 + p.walk_turns[1]}
+
+
+def room_yaml(spec: MapSpec) -> str:
+    """A generated room as a map file (docs/maps.md schema), e.g. to keep a validation room."""
+    import yaml
+
+    def r(x: float) -> float:
+        return round(float(x), 4)
+
+    doc: dict = {"version": 1, "name": spec.name, "description": "generated by alongside.sim.procgen",
+                 "width": r(spec.width), "height": r(spec.height), "border_walls": spec.border_walls}
+    if spec.walls:
+        doc["walls"] = [{"x0": r(s.x0), "y0": r(s.y0), "x1": r(s.x1), "y1": r(s.y1)} for s in spec.walls]
+    if spec.cylinders:
+        doc["cylinders"] = [{"x": r(c.x), "y": r(c.y), "r": r(c.r)} for c in spec.cylinders]
+    if spec.boxes:
+        doc["boxes"] = [{"x": r(b.x), "y": r(b.y), "w": r(b.w), "h": r(b.h), "yaw_deg": r(math.degrees(b.yaw))}
+                        for b in spec.boxes]
+    if spec.humans:
+        doc["humans"] = [{"x": r(hm.x), "y": r(hm.y), "heading_deg": r(math.degrees(hm.heading))} for hm in spec.humans]
+    doc["robot_starts"] = [{"x": r(s.x), "y": r(s.y), "yaw_deg": r(math.degrees(s.yaw))} for s in spec.robot_starts]
+    if spec.goals:
+        doc["goals"] = [[r(g[0]), r(g[1])] for g in spec.goals]
+    if spec.person is not None:
+        pp = spec.person
+        if pp.kind == "path":
+            doc["person"] = {"kind": "path", "path": [[r(a), r(b)] for a, b in pp.path], "speed": r(pp.speed)}
+        else:
+            doc["person"] = {"x": r(pp.x), "y": r(pp.y), "heading_deg": r(math.degrees(pp.heading))}
+    return yaml.safe_dump(doc, sort_keys=False)

@@ -1,0 +1,169 @@
+"""The person-following env (thesis ch. 5.2.2): Gymnasium conformance of both interfaces, the
+reward of Eq. 5.8 at known poses, episode ends and metrics, and the integration working end to
+end with scripted sub-policies (standing and walking person)."""
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from alongside import sim
+from alongside.envs.attending import AttendParams, orientation_reward, position_reward, to_frame
+from alongside.envs.navigation import NavParams, apf_potential, sector_means
+from alongside.experiments.follow import DistanceSwitch, evaluate_follow
+from alongside.integration import FollowingEnv, FollowingTask, FollowingVectorEnv, FollowParams
+from alongside.integration.following import FOLLOW_EPISODE_KEYS
+from alongside.sim.maps import Box, Cylinder, HumanSpec, MapSpec, PoseRegion
+from tests.envs.helpers import assert_vector_equals_singles
+from tests.integration.controllers import scripted_subpolicies
+
+
+def room(person=HumanSpec(14.0, 10.0, 0.0), boxes=(), cylinders=(), humans=()):
+    """20 m open room, the person at (14, 10) facing +x, the robot starting 6–9 m behind him."""
+    return MapSpec(name="room", source="<test>", width=20.0, height=20.0, border_walls=True, walls=(),
+                   cylinders=tuple(cylinders), boxes=tuple(boxes), humans=tuple(humans), robot_starts=(),
+                   robot_start_region=PoseRegion((4.0, 7.0), (8.5, 11.5), (-0.5, 0.5)), goals=(), person=person)
+
+
+def walker():
+    return HumanSpec(12.0, 10.0, 0.0, kind="path", path=((12.0, 10.0), (17.0, 10.0)), speed=0.3)
+
+
+def task_at(xy_person, heading=0.0, map_=None, **kw):
+    """A continuous task with the robot put at a person-frame point, facing the person's way."""
+    t = FollowingTask(num_worlds=1, map=map_ or room(), interface="continuous", **kw)
+    t.reset(np.array([0]))
+    p = t.person_pose[0]
+    c, s = np.cos(p[2]), np.sin(p[2])
+    t.state.robot.pose[0] = (p[0] + c * xy_person[0] - s * xy_person[1], p[1] + s * xy_person[0] + c * xy_person[1],
+                             p[2] + heading)
+    sim.scan(t.state, t.sim_params, t.scan)
+    t.potential[:] = t._phi(t.d_person())
+    return t
+
+
+# ---- conformance ------------------------------------------------------------------------------
+@pytest.mark.parametrize("mode, dim", [("attending", 667), ("navigation", 666), ("sectors", 14)])
+def test_check_env_continuous(mode, dim):
+    env = FollowingEnv(map=room(), interface="continuous", obs_mode=mode, max_steps=30)
+    assert env.observation_space.shape == (dim,)
+    check_env(env, skip_render_check=True)
+
+
+def test_check_env_discrete():
+    env = FollowingEnv(map=room(), policies=scripted_subpolicies(), max_steps=30)
+    assert env.action_space.n == 3 and env.observation_space.shape == (667,)
+    check_env(env, skip_render_check=True)
+
+
+def test_vector_env_equals_single_envs():
+    kw = dict(map=room(), interface="continuous", max_steps=25)
+    venv = FollowingVectorEnv(num_envs=3, **kw)
+    ended = assert_vector_equals_singles(venv, [FollowingEnv(**kw) for _ in range(3)], seed=7, steps=60)
+    assert ended >= 3
+
+
+def test_params_are_checked():
+    with pytest.raises(ValueError, match="interface"):
+        FollowParams(interface="both")
+    with pytest.raises(ValueError, match="obs_mode"):
+        FollowParams(interface="discrete", obs_mode="sectors")
+    with pytest.raises(ValueError, match="smoothing"):
+        FollowParams(smoothing="quarter")
+    with pytest.raises(ValueError, match="xi"):
+        FollowParams(xi=float("nan"))
+
+
+# ---- reward (Eq. 5.8) -------------------------------------------------------------------------
+def test_reward_within_xi_is_the_attending_reward():
+    t = task_at((-0.3, 1.2), heading=0.2)
+    _, r, term, _, info = t.step(np.zeros((1, 2)))  # (v, ω) = (0, 0): the robot stays
+    xy = to_frame(t.state.robot.pose[:, :2], t.person_pose)
+    att = AttendParams(side="both")
+    want = position_reward(xy, att) + orientation_reward(t.alpha(), att.eps_orient)
+    assert not term[0] and info["near"][0]
+    assert r[0] == pytest.approx(want[0])
+
+
+def test_reward_beyond_xi_is_progress_toward_the_person():
+    t = task_at((-5.0, 0.5))
+    nav = NavParams()
+
+    def phi():
+        return apf_potential(t.d_person(), sector_means(t.scan, nav.n_sectors, nav.l_max), nav)
+
+    phi0 = phi()
+    _, r, _, _, info = t.step(np.array([[1.0, 0.0]]))  # full speed ahead: toward him
+    assert not info["near"][0]
+    assert r[0] == pytest.approx((phi0 - phi())[0])
+    assert r[0] > 0
+
+
+def test_collision_penalties_differ_with_the_distance():
+    near = task_at((-0.3, 1.0), map_=room(cylinders=(Cylinder(14.9, 11.0, 0.3),)))  # a pillar ahead, by the spot
+    far = task_at((-6.0, 0.0), map_=room(cylinders=(Cylinder(8.6, 10.0, 0.3),)))  # a pillar ahead, far from him
+    for t, want in ((near, -500.0), (far, -100.0)):
+        r = term = None
+        for _ in range(60):
+            _, r, term, _, info = t.step(np.array([[1.0, 0.0]]))
+            if term[0]:
+                break
+        assert term[0] and r[0] == want
+        assert info["episode"]["collision_obstacle"][0] and not info["episode"]["hit_person"][0]
+
+
+def test_hitting_the_person_ends_the_episode():
+    t = task_at((-2.5, 0.0))
+    for _ in range(80):
+        _, r, term, _, info = t.step(np.array([[1.0, 0.0]]))
+        if term[0]:
+            break
+    ep = info["episode"]
+    assert term[0] and ep["hit_person"][0] and not ep["collision_obstacle"][0] and r[0] == -500.0
+
+
+# ---- metrics ----------------------------------------------------------------------------------
+def test_visibility_sees_an_occluding_box():
+    open_ = task_at((-4.0, 0.0))
+    hidden = task_at((-4.0, 0.0), map_=room(boxes=(Box(12.0, 10.0, 0.4, 1.5, 0.0),)))
+    behind = task_at((-4.0, 0.0), heading=np.pi)  # facing away: outside the 220° field of view
+    assert open_.person_visible(open_.d_person())[0]
+    assert not hidden.person_visible(hidden.d_person())[0]
+    assert not behind.person_visible(behind.d_person())[0]
+
+
+def test_other_person_gap():
+    t = task_at((-4.0, 0.0), map_=room(humans=(HumanSpec(10.0, 11.5, 0.0),)))
+    want = np.hypot(*(np.array([10.0, 11.5]) - t.state.robot.pose[0, :2])) - 0.25 - 0.30
+    assert t.other_gap()[0] == pytest.approx(want)
+    assert task_at((-4.0, 0.0)).other_gap()[0] == np.inf
+
+
+def test_episode_metrics_keys_and_choice_shares():
+    t = FollowingTask(num_worlds=2, map=room(), policies=scripted_subpolicies(), max_steps=6)
+    t.reset(np.arange(2))
+    for k in range(6):
+        _, _, term, trunc, info = t.step(np.array([1, 0 if k < 3 else 2]))
+    ep = info["episode"]
+    assert set(FOLLOW_EPISODE_KEYS) <= set(ep)
+    assert ep["choice_nav"][0] == 1.0
+    assert ep["choice_left"][1] == pytest.approx(0.5) and ep["choice_right"][1] == pytest.approx(0.5)
+    assert (trunc & ~term).all()
+
+
+# ---- end to end: the generator integrates the scripted sub-policies -----------------------------
+def test_distance_switch_reaches_and_holds_a_side():
+    r = evaluate_follow(DistanceSwitch(), FollowParams(max_steps=500), episodes=8, seed=0, map_name=room(),
+                        policies=scripted_subpolicies())
+    assert r["collision"] == 0.0
+    assert r["reached_and_held"] == 1.0 and r["time_to_spot_s"] < 30.0
+    assert r["choice"]["nav"] > 0.05 and r["choice"]["left"] + r["choice"]["right"] > 0.5
+    assert r["follow_bench"]["success"] == 1.0 and r["follow_bench"]["visibility"] > 0.5
+
+
+def test_distance_switch_follows_a_walking_person():
+    r = evaluate_follow(DistanceSwitch(), FollowParams(max_steps=500), episodes=4, seed=0,
+                        map_name=room(person=walker()), policies=scripted_subpolicies(), trajectories=True)
+    assert r["collision"] == 0.0 and r["reached"] == 1.0
+    rows = np.array(r["trajectories"][0]["rows"])
+    assert rows[-1, 4] == pytest.approx(17.0)  # the person walked to the end of his path
+    assert rows[-1, 7] < 1.6  # and the robot is beside him

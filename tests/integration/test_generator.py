@@ -1,0 +1,151 @@
+"""The action generator (thesis Fig. 5.2–5.3): state conversions against the sub-tasks' own
+observations, every branch of the action adjustment at known values, each output in its own
+range, and one batched call per sub-policy per step."""
+
+import numpy as np
+import pytest
+
+from alongside.envs.navigation import SPEEDS, NavigationTask
+from alongside.integration import (
+    LEFT,
+    NAV,
+    RIGHT,
+    ActionGenerator,
+    FollowingTask,
+    GeneratorParams,
+    SubPolicies,
+    adjust_action,
+    sigma_att,
+    sigma_nav,
+    smoothing_mask,
+)
+from alongside.sim.maps import Cylinder, HumanSpec, MapSpec, Pose
+from tests.integration.controllers import N_BEAMS
+
+K1, K2 = np.array([0.3, 0.1]), np.array([0.7, 0.9])
+
+
+def scene(start=(5.0, 9.0, 0.3)):
+    return MapSpec(name="scene", source="<test>", width=16.0, height=16.0, border_walls=True, walls=(),
+                   cylinders=(Cylinder(8.0, 8.0, 0.5), Cylinder(4.0, 11.0, 0.4)), boxes=(), humans=(),
+                   robot_starts=(Pose(*start),), robot_start_region=None, goals=((11.0, 8.0),),
+                   person=HumanSpec(11.0, 8.0, 0.0))
+
+
+class Constant:
+    """A policy that always answers the same normalised action, counting its calls."""
+
+    def __init__(self, action):
+        self.action, self.calls = np.asarray(action, np.float32), []
+
+    def act(self, obs, deterministic=False):
+        self.calls.append(np.asarray(obs).shape)
+        return np.tile(self.action, (len(obs), 1))
+
+
+def constant_set(left=(0.0, 0.0), nav=(0.0, 0.0), right=(0.0, 0.0)):
+    return SubPolicies(left=Constant(left), nav=Constant(nav), right=Constant(right),
+                       nav_bounds=SPEEDS["D"].as_array(), att_bounds=np.array([-0.75, 0.75, -1.2, 1.2]))
+
+
+# ---- state conversion ---------------------------------------------------------------------------
+def test_sigma_nav_is_the_navigation_observation_with_the_person_as_goal():
+    follow = FollowingTask(num_worlds=1, map=scene(), interface="continuous")
+    follow.reset(np.array([0]))
+    follow.prev_cmd[:] = (0.4, -0.3)
+    nav = NavigationTask(num_worlds=1, map=scene())
+    nav.reset(np.array([0]))
+    nav.goal[0] = follow.person_pose[0, :2]
+    nav.prev_cmd[:] = (0.4, -0.3)
+    assert np.allclose(sigma_nav(follow.union_state()), nav.observe(), atol=1e-6)
+
+
+def test_sigma_att_is_the_union_state_and_checks_its_width():
+    u = np.random.default_rng(0).uniform(0, 5, (3, N_BEAMS + 5)).astype(np.float32)
+    assert np.array_equal(sigma_att(u), u)
+    with pytest.raises(ValueError, match="union state"):
+        sigma_att(u[:, :4])
+
+
+# ---- Fig. 5.3: every branch ---------------------------------------------------------------------
+CANDS = np.array([[[0.5, 1.0], [0.7, -0.5], [-0.2, 0.8]]] * 4)  # (left, nav, right) per world
+PREV = np.array([[0.1, 0.2]] * 4)
+
+
+@pytest.mark.parametrize("variant, idx, d, smoothed", [
+    ("proposed", LEFT, 5.0, True),     # an attending policy chosen: smooth
+    ("proposed", RIGHT, 5.0, True),
+    ("proposed", NAV, 1.5, True),      # navigation chosen but the person within ξ = 2 m: smooth
+    ("proposed", NAV, 2.5, False),     # navigation far from the person: as the policy says
+    ("proposed", NAV, 2.0, False),     # ξ itself is outside ("d_tgt < ξ")
+    ("full", NAV, 5.0, True),          # full: always
+    ("full", LEFT, 0.5, True),
+    ("half", NAV, 1.0, False),         # half: attending choices only, whatever the distance
+    ("half", RIGHT, 5.0, True),
+])
+def test_adjustment_branches(variant, idx, d, smoothed):
+    p = GeneratorParams(variant=variant)
+    a = adjust_action(CANDS[:1], np.array([idx]), PREV[:1], np.array([d]), p)[0]
+    chosen = CANDS[0, idx]
+    want = K1 * chosen + K2 * PREV[0] if smoothed else chosen
+    assert a == pytest.approx(want)
+    assert smoothing_mask(np.array([idx]), np.array([d]), p)[0] == smoothed
+
+
+def test_adjustment_is_per_world():
+    idx = np.array([LEFT, NAV, NAV, RIGHT])
+    d = np.array([5.0, 5.0, 1.0, 0.8])
+    a = adjust_action(CANDS, idx, PREV, d, GeneratorParams())
+    assert a[0] == pytest.approx(K1 * CANDS[0, 0] + K2 * PREV[0])
+    assert a[1] == pytest.approx(CANDS[1, 1])
+    assert a[2] == pytest.approx(K1 * CANDS[2, 1] + K2 * PREV[2])
+    assert a[3] == pytest.approx(K1 * CANDS[3, 2] + K2 * PREV[3])
+
+
+def test_generator_params_are_checked():
+    with pytest.raises(ValueError, match="variant"):
+        GeneratorParams(variant="quarter")
+    with pytest.raises(ValueError, match="k1"):
+        GeneratorParams(k1=(1.3, 0.1))
+    with pytest.raises(ValueError, match="xi"):
+        GeneratorParams(xi=float("nan"))
+
+
+# ---- candidates: own ranges, one batched call each ------------------------------------------------
+def test_each_output_is_scaled_into_its_own_range():
+    gen = ActionGenerator(constant_set(left=(-1.0, 1.0), nav=(-1.0, -1.0), right=(1.0, 0.0)))
+    c = gen.candidates(np.zeros((2, N_BEAMS + 5), np.float32))
+    assert c[0, LEFT] == pytest.approx([-0.75, 1.2])  # attending: v ∈ [−0.75, 0.75]
+    assert c[0, NAV] == pytest.approx([0.0, -1.2])  # navigation (speed D): v ∈ [0, 0.75]
+    assert c[0, RIGHT] == pytest.approx([0.75, 0.0])
+
+
+def test_one_call_per_policy_per_step_over_all_worlds():
+    sub = constant_set()
+    task = FollowingTask(num_worlds=5, map=scene(), policies=sub)
+    task.reset(np.arange(5))
+    for _ in range(3):
+        task.step(np.array([0, 1, 2, 1, 0]))
+    assert sub.left.calls == sub.right.calls == [(5, N_BEAMS + 5)] * 3
+    assert sub.nav.calls == [(5, 14)] * 3
+
+
+def test_the_chosen_command_is_executed():
+    # navigation far from the person: its command unsmoothed; then the left policy: smoothed
+    task = FollowingTask(num_worlds=1, map=scene(), policies=constant_set(left=(0.0, 1.0), nav=(1.0, 0.0)))
+    task.reset(np.array([0]))
+    task.step(np.array([NAV]))
+    assert task.prev_cmd[0] == pytest.approx([0.75, 0.0])
+    task.step(np.array([LEFT]))
+    assert task.prev_cmd[0] == pytest.approx(K1 * np.array([0.0, 1.2]) + K2 * np.array([0.75, 0.0]))
+    with pytest.raises(ValueError, match="0 \\(left attending\\)"):
+        task.step(np.array([3]))
+
+
+def test_generator_needs_subpolicies():
+    with pytest.raises(ValueError, match="SubPolicies"):
+        ActionGenerator(object())
+    with pytest.raises(ValueError, match="needs the sub-policies"):
+        FollowingTask(num_worlds=1, map=scene())
+    with pytest.raises(ValueError, match="nav_bounds"):
+        SubPolicies(left=None, nav=None, right=None, nav_bounds=(0.0, 0.0, -1.0, 1.0), att_bounds=(-1, 1, -1, 1))

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 __all__ = ["main"]
+
+
+def dumps_json(tree, indent=2) -> str:
+    from alongside.experiments.checkpoint import dumps_json as dump
+
+    return dump(tree, indent)
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -21,16 +26,16 @@ def _bench(args: argparse.Namespace) -> int:
     threads = args.threads if args.threads is not None or args.what != "learn" else 1
     result = run(quick=args.quick, threads=threads)
     if args.json:
-        print(json.dumps(result))
+        print(dumps_json(result, indent=None))
     else:
-        print(json.dumps(result, indent=2))
+        print(dumps_json(result))
     return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
     from alongside.experiments.demo import run_demo
 
-    run_demo(out=args.out, seed=args.seed, map_name=args.map, train_seconds=args.train_seconds)
+    run_demo(out=args.out, seed=args.seed, train_seconds=args.train_seconds, policies=args.policies)
     return 0
 
 
@@ -48,7 +53,7 @@ def _train(args: argparse.Namespace) -> int:
         raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(presets)}.")
     cfg = config_from_args(args, presets[args.preset])
     summary = run(cfg, args.out, progress=not args.no_progress)
-    print(json.dumps(summary, indent=2))
+    print(dumps_json(summary))
     return 0
 
 
@@ -56,7 +61,7 @@ def _eval(args: argparse.Namespace) -> int:
     from alongside.experiments.evaluate import eval_run
 
     result = eval_run(args.run, args.map, args.episodes, args.seed)
-    print(json.dumps(result, indent=2))
+    print(dumps_json(result))
     return 0
 
 
@@ -77,7 +82,14 @@ def _mirror(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    if args.what in ("attend", "mirror"):
+    if args.what == "follow":
+        from alongside.experiments.reproduce_follow import reproduce_follow
+
+        methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else None
+        summary = reproduce_follow(args.preset, args.seeds, args.out, args.jobs, args.docs, args.nav, args.left,
+                                   args.right, args.ship, **({"methods": methods} if methods else {}))
+        report = "following.md"
+    elif args.what in ("attend", "mirror"):
         from alongside.experiments.reproduce_attend import reproduce_attend, reproduce_mirror
 
         run = reproduce_attend if args.what == "attend" else reproduce_mirror
@@ -124,14 +136,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="alongside", description=__doc__.split("\n")[0] + " Train a robot to follow a person.")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("demo", help="short end-to-end demo on the built-in simulator",
-                       description="Drive the robot on a navigation map with a scripted controller, then train SAC "
-                                   "for a couple of minutes, validate it on nav-val and write GIFs and plots.")
+    p = sub.add_parser("demo", help="short end-to-end demo: the robot follows a person",
+                       description="Run the shipped follower (navigation, left and right attending, and the meta-agent "
+                                   "choosing among them) on the follow room and the corridor with a walking person, "
+                                   "writing GIFs and metrics; then train a new meta-agent for a minute or two and "
+                                   "validate it beside random choices.")
     p.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
-    p.add_argument("--seed", type=int, default=0, help="run seed (default: 0)")
-    p.add_argument("--map", default="nav-train", help="map name or YAML path (default: nav-train)")
-    p.add_argument("--train-seconds", type=float, default=150.0,
-                   help="wall-clock budget of the demo's SAC training (default: 150; 0: scripted drive only)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts and of the training run (default: 0)")
+    p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
+    p.add_argument("--train-seconds", type=float, default=90.0,
+                   help="wall-clock budget of the demo's meta-agent training (default: 90; 0: no training)")
     p.set_defaults(func=_demo)
 
     p = sub.add_parser("bench", help="throughput benchmarks, printed as JSON",
@@ -251,6 +265,25 @@ def build_parser() -> argparse.ArgumentParser:
         r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
         r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
         r.set_defaults(func=_reproduce)
+
+    r = rsub.add_parser("follow", help="Table 5.2 and Fig. 5.5–5.7 (person following by policy integration)",
+                        description="Train the sub-policies (navigation, left attending; right by mirroring) unless "
+                                    "given, then every method of Table 5.2 over --seeds: the Double-DQN meta-agent "
+                                    "with the proposed, full and half smoothing and the SAC baselines; validate each "
+                                    "on follow, run the best proposed seed on the corridor, and write the report and "
+                                    "a policy set.")
+    r.add_argument("--preset", default="quick", help="quick (≈ 60–80 min on 2 cores), smoke (seconds, numbers "
+                                                     "meaningless) or full (1,000 × 1,500 steps per method)")
+    r.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3, as the thesis' trials)")
+    r.add_argument("--out", default="results/follow", help="results folder (default: results/follow)")
+    r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.add_argument("--nav", default=None, help="navigation run folder to use instead of training one")
+    r.add_argument("--left", default=None, help="left attending run folder to use instead of training one")
+    r.add_argument("--right", default=None, help="right attending run folder (default: the left one mirrored)")
+    r.add_argument("--methods", default=None, help="comma-separated subset of the methods (default: all six)")
+    r.add_argument("--ship", action="store_true", help="copy the policy set into the package (alongside/policies/follow)")
+    r.set_defaults(func=_reproduce)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
                        description="List the shipped maps, or validate a map (name or YAML path) with --check.")

@@ -60,6 +60,16 @@ def test_sigma_nav_is_the_navigation_observation_with_the_person_as_goal():
     assert np.allclose(sigma_nav(follow.union_state()), nav.observe(), atol=1e-6)
 
 
+def test_sigma_nav_caps_the_goal_distance_keeping_its_direction():
+    u = np.zeros((2, N_BEAMS + 5), np.float32)
+    u[:, :N_BEAMS] = 1.0
+    u[0, N_BEAMS:N_BEAMS + 2] = (12.0, -16.0)  # 20 m off
+    u[1, N_BEAMS:N_BEAMS + 2] = (3.0, 4.0)  # 5 m off: unchanged
+    nav = sigma_nav(u, goal_clip=8.0)
+    assert nav[0, 10:12] == pytest.approx([4.8, -6.4])
+    assert nav[1, 10:12] == pytest.approx([3.0, 4.0])
+
+
 def test_sigma_att_is_the_union_state_and_checks_its_width():
     u = np.random.default_rng(0).uniform(0, 5, (3, N_BEAMS + 5)).astype(np.float32)
     assert np.array_equal(sigma_att(u), u)

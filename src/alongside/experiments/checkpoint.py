@@ -8,6 +8,8 @@ checkpoint handed over by someone else cannot run code on load.
 
 from __future__ import annotations
 
+import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -15,7 +17,8 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["FORMAT", "save_checkpoint", "load_checkpoint", "atomic_write_text", "np_to_torch", "torch_to_np"]
+__all__ = ["FORMAT", "save_checkpoint", "load_checkpoint", "atomic_write_text", "atomic_write_json", "dumps_json",
+           "json_safe", "np_to_torch", "torch_to_np"]
 
 FORMAT = "alongside-checkpoint"
 VERSION = 1
@@ -29,6 +32,32 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def json_safe(tree: Any) -> Any:
+    """A copy of ``tree`` that strict JSON parsers accept: NaN and ±inf → None, numpy scalars
+    and arrays → Python numbers and lists, tuples → lists (recursively)."""
+    if isinstance(tree, dict):
+        return {str(k): json_safe(v) for k, v in tree.items()}
+    if isinstance(tree, (list, tuple)):
+        return [json_safe(v) for v in tree]
+    if isinstance(tree, np.ndarray):
+        return json_safe(tree.tolist())
+    if isinstance(tree, np.generic):
+        tree = tree.item()
+    if isinstance(tree, float) and not math.isfinite(tree):
+        return None
+    return tree
+
+
+def dumps_json(tree: Any, indent: int | None = 2) -> str:
+    """Strict JSON text of ``tree`` (see :func:`json_safe`): never NaN or Infinity."""
+    return json.dumps(json_safe(tree), indent=indent, allow_nan=False)
+
+
+def atomic_write_json(path: str | Path, tree: Any, indent: int | None = 2) -> None:
+    """Write ``tree`` as strict JSON, atomically."""
+    atomic_write_text(path, dumps_json(tree, indent))
 
 
 def np_to_torch(tree: Any) -> Any:

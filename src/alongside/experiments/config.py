@@ -190,6 +190,14 @@ PRESETS: dict[str, NavTrainConfig] = {
     "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
     # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
     "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5),
+    # Rooms it has never seen (docs/navigation.md): a new procedural room per episode, clutter
+    # and speed growing over the first half; 20 sectors of the nearest range to 3 m; batches of
+    # 512 at a quarter of the update rate (as many samples, a quarter of the dispatches); the best
+    # round on the selection suite kept as best.pt.
+    "nav-robust": NavTrainConfig(map="random:mixed", speed="A", to="D", episodes=3_000, vis_episodes=1_500,
+                                 clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
+                                 batch_size=512, utd=0.125, eval_map="suite:select", eval_every=250,
+                                 eval_episodes=100),
 }
 
 
@@ -199,14 +207,21 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # Shorter episodes and run for a laptop: 900 episodes of 300 steps (≈ 20–25 min on 2 cores),
     # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
     "attend-quick": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0),
+    # Rooms it has never seen (docs/attending.md): procedural rooms with bodies near the person and
+    # a walking person, clutter growing over the first half; the nearest range of 30 sectors
+    # instead of the CNN.
+    "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, clutter_episodes=450,
+                                       episodes=900, max_steps=300, collision_penalty=-100.0),
 }
 
 
 FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
     # The thesis' setting: 1,000 episodes of 1,500 steps.
     "follow-thesis": FollowTrainConfig(episodes=1000, max_steps=1500),
-    # Minutes on a laptop (docs/following.md): 320 episodes of 600 steps over 16 worlds.
-    "follow-quick": FollowTrainConfig(episodes=320, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000),
+    # Minutes on a laptop (docs/following.md): 320 episodes of 600 steps over 16 worlds; the
+    # nearest range of 30 sectors instead of the CNN.
+    "follow-quick": FollowTrainConfig(episodes=320, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
+                                      net="sectors"),
 }
 
 

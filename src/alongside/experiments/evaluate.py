@@ -9,7 +9,7 @@ import numpy as np
 
 from alongside.envs.attending import AttendingTask
 from alongside.envs.navigation import NavigationTask
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.train import (
     ATTEND_EVAL_STARTS,
     attend_params,
@@ -47,8 +47,8 @@ def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, 
                             path=out / "trajectories.png", extent="world")
     del fig
     result.update({"run": str(run), "map": spec.name, "seed": seed, "speed": cfg.to or cfg.speed, "step": cfg.step})
-    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2))
-    atomic_write_text(out / "trajectories.json", json.dumps(trajs))
+    atomic_write_json(out / "metrics.json", result)
+    atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 
@@ -67,8 +67,8 @@ def _eval_attend(run, map_name, episodes, seed, out) -> dict:
                       person=spec.person, title=f"{Path(run).name}: left {result['success_left']:.0%}, "
                       f"right {result['success_right']:.0%}", path=out / "trajectories.png")
     result.update({"run": str(run), "map": spec.name, "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing})
-    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2))
-    atomic_write_text(out / "trajectories.json", json.dumps(trajs))
+    atomic_write_json(out / "metrics.json", result)
+    atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 

@@ -28,10 +28,10 @@ from alongside.agents import SAC, DoubleDQN, DQNConfig, ObsLayout
 from alongside.envs.attending import AttendParams
 from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.navigation import SPEEDS
-from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, save_checkpoint
 from alongside.experiments.config import FollowTrainConfig, NavTrainConfig
 from alongside.experiments.train import (TASKS, TaskSpec, _load_agent, checkpoint_config, laser_net, load_policy,
-                                         make_agent, nav_params, policy_kind)
+                                         make_agent, nav_params, policy_file, policy_kind)
 from alongside.integration.following import FollowingTask, FollowingVectorEnv, FollowParams, FollowingEnv
 from alongside.integration.generator import LEFT, NAV, RIGHT, SubPolicies
 from alongside.sim.maps import load_map
@@ -66,16 +66,17 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
                      right: str | Path | None = None) -> SubPolicies:
     """The three frozen sub-policies from their run folders (None: the shipped ones), checked:
     a navigation run as ``nav``, attending runs of the left and the right side, observations of
-    the layouts the action generator feeds them (14 and 667 values)."""
+    the layouts the action generator feeds them. Each run's best.pt where it kept one (its best
+    periodic evaluation round), else its policy.pt; ``sources`` names the files."""
     paths = {"nav": _resolve(nav, "nav"), "left": _resolve(left, "left"), "right": _resolve(right, "right")}
     _check_run(paths["nav"], "nav", "--nav")
-    nav_agent, nav_cfg = load_policy(paths["nav"], "nav")
+    nav_agent, nav_cfg = load_policy(paths["nav"], "nav", "auto")
     view = nav_params(nav_cfg).view
     agents = {}
     for side in ("left", "right"):
         flag = f"--{side}"
         _check_run(paths[side], "attend", flag)
-        agent, cfg = load_policy(paths[side], "attend")
+        agent, cfg = load_policy(paths[side], "attend", "auto")
         if cfg.side != side:
             raise ValueError(f"{flag} {paths[side]}: attends the {cfg.side} side, not the {side}. Fix: pass a "
                              f"{side} run, or make one with `alongside mirror {paths[side]} --out RUN`.")
@@ -87,7 +88,7 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
     att = AttendParams()
     return SubPolicies(left=agents["left"], nav=nav_agent, right=agents["right"],
                        nav_bounds=SPEEDS[nav_cfg.to or nav_cfg.speed].as_array(), att_bounds=att.bounds,
-                       nav_view=view, sources={k: str(v) for k, v in paths.items()})
+                       nav_view=view, sources={k: str(policy_file(v, "auto")) for k, v in paths.items()})
 
 
 def load_policy_set(folder: str | Path = SHIPPED) -> tuple[SubPolicies, DoubleDQN, FollowTrainConfig]:
@@ -299,15 +300,15 @@ def write_policy_set(folder: str | Path, nav: Path, left: Path, right: Path, met
     atomically."""
     folder = Path(folder)
     for part, src in (("nav", nav), ("left", left), ("right", right), ("meta", meta)):
-        path = Path(src) / "policy.pt"
+        path = policy_file(src, "auto")  # best.pt where the run kept one
         ck = load_checkpoint(path)
         kind = str(ck.get("kind", "")).removesuffix("-policy")
-        agent, _ = load_policy(src, kind)
+        agent, _ = load_policy(src, kind, "auto")
         inner = agent.policy if isinstance(agent, MirroredPolicy) else agent
         (folder / part).mkdir(parents=True, exist_ok=True)
         save_checkpoint(folder / part / "policy.pt", {**{k: v for k, v in ck.items() if k not in ("format", "version")},
                                                        "agent": inner.state_dict(acting_only=True)})
-    atomic_write_text(folder / "manifest.json", json.dumps(manifest, indent=2))
+    atomic_write_json(folder / "manifest.json", manifest)
     return folder
 
 
@@ -338,8 +339,8 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
     result = evaluate_follow(meta, params, episodes, seed, spec, sub, trajectories=True)
     trajs = result.pop("trajectories")
     result.update({"policies": str(policies), "wall_s": time.perf_counter() - start})
-    atomic_write_text(out / "metrics.json", json.dumps(result, indent=2))
-    atomic_write_text(out / "trajectories.json", json.dumps(trajs))
+    atomic_write_json(out / "metrics.json", result)
+    atomic_write_json(out / "trajectories.json", trajs, indent=None)
     if gif:
         frames = render_episode(meta, sub, params, spec, seed)
         save_gif(frames, out / "follow.gif", fps=15)

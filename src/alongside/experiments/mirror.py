@@ -2,7 +2,7 @@
 (thesis ch. 6.1) by inverting its input and output (``alongside.envs.mirror``).
 
 RUN2 is a run folder like any other (``eval``, ``render`` and the person-following work load it):
-its policy.pt holds the source's weights, the config with the side swapped, and a ``mirror``
+its policy.pt (and best.pt, where the source kept one) holds the source's weights, the config with the side swapped, and a ``mirror``
 field listing the inversions applied, so mirroring a mirrored run stacks (full ∘ full is the
 original policy). Nothing is retrained.
 """
@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from alongside.envs.mirror import MIRROR_VARIANTS, mirrored_side
-from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, save_checkpoint
 from alongside.experiments.config import AttendTrainConfig
 from alongside.experiments.train import checkpoint_config, git_revision
 
@@ -46,8 +46,14 @@ def mirror_run(run: str | Path, out: str | Path, variant: str = "full") -> dict:
             "side": mirrored.side, "git": git_revision()}
     out.mkdir(parents=True, exist_ok=True)
     # policy.pt last: its presence is what marks the folder complete
-    atomic_write_text(out / "config.json", json.dumps(dataclasses.asdict(mirrored), indent=2))
-    atomic_write_text(out / "meta.json", json.dumps(meta, indent=2))
-    save_checkpoint(out / "policy.pt", {**ck, "config": json.dumps(dataclasses.asdict(mirrored)),
-                                        "mirror": {"variants": variants, "source": str(run)}})
+    atomic_write_json(out / "config.json", dataclasses.asdict(mirrored))
+    atomic_write_json(out / "meta.json", meta)
+
+    def write(name: str, source: dict) -> None:
+        save_checkpoint(out / name, {**source, "config": json.dumps(dataclasses.asdict(mirrored)),
+                                     "mirror": {"variants": variants, "source": str(run)}})
+
+    if (run / "best.pt").exists():  # the run's best policy is mirrored too
+        write("best.pt", load_checkpoint(run / "best.pt", kind="attend-policy"))
+    write("policy.pt", ck)
     return meta

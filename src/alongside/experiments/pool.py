@@ -10,7 +10,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 
 __all__ = ["run_tasks", "add_wall_time"]
 
@@ -34,5 +34,5 @@ def add_wall_time(path: Path, start: float) -> float:
     calls into one results folder, a resumed run counted once."""
     previous = json.loads(path.read_text())["wall_s"] if path.exists() else 0.0
     wall = previous + time.perf_counter() - start
-    atomic_write_text(path, json.dumps({"wall_s": wall}))
+    atomic_write_json(path, {"wall_s": wall}, indent=None)
     return wall

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.config import AttendTrainConfig
 from alongside.experiments.pool import add_wall_time, run_tasks
 from alongside.experiments.train import git_revision
@@ -86,17 +86,6 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int) -> At
                              collision_penalty=preset.collision_penalty, threads=1, seed=seed)
 
 
-def _json_safe(x: Any) -> Any:
-    """NaN → None (JSON has no NaN)."""
-    if isinstance(x, float) and x != x:
-        return None
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_json_safe(v) for v in x]
-    return x
-
-
 def _check_folder(folder: Path, want: AttendTrainConfig) -> None:
     """Refuse to reuse a run folder trained with other settings (another preset or seed)."""
     path = folder / "config.json"
@@ -121,8 +110,8 @@ def validate(folder: Path, max_steps: int) -> dict[str, Any]:
     trajs = result.pop("trajectories")
     result.update({"side": cfg.side, "smoothing": cfg.smoothing, "seed": cfg.seed, "max_steps": max_steps})
     (folder / "val").mkdir(exist_ok=True)
-    atomic_write_text(folder / "val" / "trajectories.json", json.dumps(trajs))
-    atomic_write_text(folder / "val" / "metrics.json", json.dumps(_json_safe(result), indent=2))
+    atomic_write_json(folder / "val" / "trajectories.json", trajs, indent=None)
+    atomic_write_json(folder / "val" / "metrics.json", result)
     return result
 
 
@@ -272,6 +261,6 @@ def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, do
                "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
                "git": git_revision(), "wall_s": wall, "val_starts": VAL_STARTS.tolist(), "rows": rows,
                "claims": claims(rows)}
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary

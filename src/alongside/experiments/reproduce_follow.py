@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
 from alongside.experiments.pool import add_wall_time, run_tasks
 from alongside.experiments.train import git_revision
@@ -130,16 +130,6 @@ def method_config(p: FollowPreset, method: str, seed: int, sub: dict[str, Path])
                                nav=str(sub["nav"]), left=str(sub["left"]), right=str(sub["right"]))
 
 
-def _json_safe(x: Any) -> Any:
-    if isinstance(x, float) and x != x:
-        return None
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_json_safe(v) for v in x]
-    return x
-
-
 def _validate(folder: Path, cfg: FollowTrainConfig, episodes: int, seed: int, name: str = "val",
               map_name: str = "follow", max_steps: int | None = None, trajectories: int = 6) -> dict[str, Any]:
     """Deterministic episodes of the run's policy; writes <name>/metrics.json and trajectories."""
@@ -154,8 +144,8 @@ def _validate(folder: Path, cfg: FollowTrainConfig, episodes: int, seed: int, na
     result = evaluate_follow(agent, params, episodes, seed, map_name, sub, trajectories=True)
     trajs = result.pop("trajectories")[:trajectories]
     (folder / name).mkdir(exist_ok=True)
-    atomic_write_text(folder / name / "trajectories.json", json.dumps(trajs))
-    atomic_write_text(folder / name / "metrics.json", json.dumps(_json_safe(result), indent=2))
+    atomic_write_json(folder / name / "trajectories.json", trajs, indent=None)
+    atomic_write_json(folder / name / "metrics.json", result)
     return result
 
 
@@ -189,8 +179,8 @@ def _switch(out: Path, p: FollowPreset, sub: dict[str, Path]) -> None:
                              load_subpolicies(cfg.nav, cfg.left, cfg.right), trajectories=True)
     trajs = result.pop("trajectories")[:6]
     (folder / "val").mkdir(parents=True, exist_ok=True)
-    atomic_write_text(folder / "val" / "trajectories.json", json.dumps(trajs))
-    atomic_write_text(folder / "val" / "metrics.json", json.dumps(_json_safe(result), indent=2))
+    atomic_write_json(folder / "val" / "trajectories.json", trajs, indent=None)
+    atomic_write_json(folder / "val" / "metrics.json", result)
 
 
 def _selected_seed(out: Path, seeds: int) -> int | None:
@@ -393,6 +383,6 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
     summary["runs"] = {m: {str(sd): f"runs/{m}_s{sd}" for sd in range(seeds) if run_dir(out, m, sd).exists()}
                        for m in METHODS}
     summary["claims"] = claims(summary, out)
-    atomic_write_text(out / "summary.json", json.dumps(_json_safe(summary), indent=2))
+    atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.config import NavTrainConfig
 from alongside.experiments.pool import add_wall_time, run_tasks
 from alongside.experiments.train import git_revision
@@ -187,6 +187,6 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     rows = collect_rows(out, seed_list, p.episodes)
     summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": seed_list, "git": git_revision(),
                "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes)}
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary

@@ -36,12 +36,13 @@ from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendPa
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
 from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.smoothing import SmoothingParams, smoothing_weights
-from alongside.experiments.checkpoint import atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
            "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
-           "TASKS", "task_spec", "use_threads", "EPISODE_COLUMNS", "git_revision"]
+           "TASKS", "task_spec", "use_threads", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
+           "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
                    "stall", "time_to_goal", "path_length", "mean_abs_dv", "mean_abs_dw", "v_max", "w_max")
@@ -289,11 +290,24 @@ class TaskSpec:
     # cfg → (single obs space, single action space) without building the env (loading a policy);
     # None: from a one-world env
     spaces: Callable[[Any], tuple[Any, Any]] | None = None
+    # cfg → the episode from which an evaluation round may make best.pt (the curricula are done)
+    best_from: Callable[[Any], int] = lambda cfg: 0
+
+
+def eval_rooms(name: str, task: str, n: int):
+    """An evaluation map: the name itself, or ``suite:generated`` / ``suite:select`` for ``n``
+    rooms of the seeded validation suite (``alongside.sim.procgen.generated_suite``)."""
+    if isinstance(name, str) and name.startswith("suite:"):
+        from alongside.sim.procgen import generated_suite
+
+        return generated_suite(task, n, name.partition(":")[2])
+    return name
 
 
 def _nav_eval(agent: SAC, cfg: NavTrainConfig, env, seed: int) -> dict[str, Any]:
     b_now = env.task.speed_bounds(env.task.episode_count)
-    ev = evaluate_nav(agent, cfg.eval_map, nav_params(cfg, final_speed=True), cfg.eval_episodes, seed=seed, bounds=b_now)
+    ev = evaluate_nav(agent, eval_rooms(cfg.eval_map, "nav", cfg.eval_episodes), nav_params(cfg, final_speed=True),
+                      cfg.eval_episodes, seed=seed, bounds=b_now)
     return {**{k: ev[k] for k in ("success", "collision", "time_to_goal_s", "path_length_m", "return")},
             "v_max": b_now[1], "w_max": b_now[3]}
 
@@ -321,6 +335,7 @@ NAV = TaskSpec(
     make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg), params=nav_params(cfg)),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
     evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
+    best_from=lambda cfg: max(cfg.vis_episodes or cfg.episodes if cfg.to else 0, cfg.clutter_episodes),
 )
 ATTEND = TaskSpec(
     kind="attend", config_cls=AttendTrainConfig,
@@ -411,7 +426,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
             raise ValueError(f"{cfg_path}: the run folder holds a run with other settings {diff} (saved, asked). "
                              "Fix: use a new --out, or the same settings to resume.")
     else:
-        atomic_write_text(cfg_path, json.dumps(dataclasses.asdict(cfg), indent=2))
+        atomic_write_json(cfg_path, dataclasses.asdict(cfg))
         atomic_write_text(out / "meta.json", json.dumps({"seed": cfg.seed, "git": git_revision(),
                                                          "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
     if (out / "summary.json").exists() and not ckpt_path.exists():
@@ -425,7 +440,8 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
                           rng=np.random.Generator(np.random.PCG64(seeds[1])))
     explore = np.random.Generator(np.random.PCG64(seeds[2]))
-    counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "evals": 0, "stalled": False}
+    counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "evals": 0, "stalled": False,
+                "best_score": -math.inf}
     recent: deque = deque(maxlen=100)
     ep_rows = eval_rows = None
     if ckpt_path.exists():
@@ -529,6 +545,15 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                             "wall_s": time.perf_counter() - start_wall, **ev})
             if writer is not None:
                 writer.add_scalar("eval/success", ev["success"], counters["episodes"])
+            # keep the best policy so far (SB3's EvalCallback keeps best_model): judged on the
+            # periodic rounds' selection episodes, never on the set a report quotes; only once the
+            # curricula that change the task (VIS, clutter) are complete
+            score = ev["success"] - ev["collision"]
+            if counters["episodes"] >= spec.best_from(cfg) and score > counters["best_score"]:
+                counters["best_score"] = score
+                save_checkpoint(out / "best.pt", {"kind": f"{spec.kind}-policy", "config": json.dumps(dataclasses.asdict(cfg)),
+                                                  "agent": agent.state_dict(), "episodes_run": counters["episodes"],
+                                                  "eval": {k: float(v) for k, v in ev.items() if isinstance(v, (int, float))}})
         counters["wall_s"] = time.perf_counter() - start_wall
         if cfg.time_limit is not None and counters["wall_s"] >= cfg.time_limit:
             break
@@ -558,7 +583,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                "wall_s": counters["wall_s"], "stalled": bool(counters["stalled"]),
                "train_success_last100": rate, "train_time_to_goal_last100_s": float(np.mean(ttg)) if ttg else None,
                "git": git_revision(), "seed": cfg.seed}
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
+    atomic_write_json(out / "summary.json", summary)
     ckpt_path.unlink(missing_ok=True)  # the run is complete: policy.pt and the logs remain
     return summary
 
@@ -588,12 +613,25 @@ def task_spec(kind: str) -> TaskSpec:
     return TASKS[kind]
 
 
-def load_policy(run: str | Path, kind: str = "nav") -> tuple[Any, Any]:
-    """The final agent of a run folder (policy.pt) and its config; ``kind``: "nav" | "attend" |
-    "follow". A run made by ``alongside mirror`` gives a :class:`MirroredPolicy` (it has ``act``
-    only); a following meta-agent run a DoubleDQN."""
+POLICY_FILES = {"final": "policy.pt", "best": "best.pt"}
+
+
+def policy_file(run: str | Path, which: str = "final") -> Path:
+    """A run's policy file: ``final`` (policy.pt, what training ended with), ``best`` (best.pt,
+    the best periodic evaluation round) or ``auto`` (best.pt where the run kept one, else policy.pt)."""
+    if which == "auto":
+        which = "best" if (Path(run) / "best.pt").exists() else "final"
+    if which not in POLICY_FILES:
+        raise ValueError(f"policy {which!r}: unknown. Fix: use final, best or auto.")
+    return Path(run) / POLICY_FILES[which]
+
+
+def load_policy(run: str | Path, kind: str = "nav", which: str = "final") -> tuple[Any, Any]:
+    """The agent of a run folder and its config; ``kind``: "nav" | "attend" | "follow";
+    ``which``: see :func:`policy_file`. A run made by ``alongside mirror`` gives a
+    :class:`MirroredPolicy` (it has ``act`` only); a following meta-agent run a DoubleDQN."""
     spec = task_spec(kind)
-    path = Path(run) / "policy.pt"
+    path = policy_file(run, which)
     ck = load_checkpoint(path, kind=f"{kind}-policy")
     cfg = checkpoint_config(ck, spec.config_cls, path)
     if spec.spaces is not None:

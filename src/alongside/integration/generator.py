@@ -57,6 +57,9 @@ class SubPolicies:
     nav_bounds: np.ndarray
     att_bounds: np.ndarray
     nav_view: SectorView = SectorView()  # the laser sectors of the navigation observation (thesis: Eq. 3.2–3.3)
+    # m: σ_nav shows the person at most this far (same direction): navigation policies were trained
+    # on goals a few metres off, and a person 20 m down a corridor is outside what they saw
+    nav_goal_clip: float | None = 8.0
     sources: dict[str, str] = field(default_factory=dict)  # where each policy came from (reports)
 
     def __post_init__(self) -> None:
@@ -98,12 +101,17 @@ def _check_union(union: np.ndarray) -> int:
     return union.shape[1] - UNION_EXTRA
 
 
-def sigma_nav(union: np.ndarray, view: SectorView = SectorView()) -> np.ndarray:
+def sigma_nav(union: np.ndarray, view: SectorView = SectorView(), goal_clip: float | None = None) -> np.ndarray:
     """σ_nav: union states (B, n + 5) → navigation observations (B, view.n + 4) float32: the
     laser sectors the navigation policy reads (default: the means of Eq. 3.2–3.3), the person
-    (x, y) as the goal, the previous (v, ω)."""
+    (x, y) as the goal — scaled to at most ``goal_clip`` m away, in the same direction — and the
+    previous (v, ω)."""
     n = _check_union(union)
-    return np.concatenate([view(union[:, :n]), union[:, n:n + 4]], -1).astype(np.float32)
+    goal = np.asarray(union[:, n:n + 2], np.float64)
+    if goal_clip is not None:
+        d = np.hypot(goal[:, 0], goal[:, 1])
+        goal = goal * np.minimum(1.0, goal_clip / np.maximum(d, 1e-9))[:, None]
+    return np.concatenate([view(union[:, :n]), goal, union[:, n + 2:n + 4]], -1).astype(np.float32)
 
 
 def sigma_att(union: np.ndarray) -> np.ndarray:
@@ -155,7 +163,7 @@ class ActionGenerator:
         (left, nav, right; m/s, rad/s), each from its own state and in its own range."""
         p = self.policies
         att = sigma_att(union)
-        nav = sigma_nav(union, p.nav_view)
+        nav = sigma_nav(union, p.nav_view, p.nav_goal_clip)
         out = np.empty((union.shape[0], 3, 2))
         out[:, LEFT] = scale_action(p.left.act(att, deterministic=True), p.att_bounds)
         out[:, NAV] = scale_action(p.nav.act(nav, deterministic=True), p.nav_bounds)

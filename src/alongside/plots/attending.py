@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.reproduce_attend import run_dir
 from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
@@ -272,7 +272,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         md += [f"{captions[name]}", "", f"![{name}]({name})", ""]
     text = "\n".join(md)
     atomic_write_text(out / "attending.md", text)
-    atomic_write_text(out / "attending.json", json.dumps(summary, indent=2))
+    atomic_write_json(out / "attending.json", summary)
     if docs is not None:
         docs = Path(docs)
         docs.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "episodes_figure", "LABELS"]
@@ -287,7 +287,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     for g in gifs:
         md += [f"![{g}]({g})", ""]
     atomic_write_text(out / "following.md", "\n".join(md))
-    atomic_write_text(out / "following.json", json.dumps(summary, indent=2))
+    atomic_write_json(out / "following.json", summary)
     if docs is not None:
         docs = Path(docs)
         docs.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from alongside.experiments.checkpoint import atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.reproduce_nav import ROWS, THESIS_TABLE_3_2, run_dir, speed_label
 from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
@@ -258,5 +258,5 @@ Validation trajectories (Fig. 3.9):
         for png in out.glob("fig3_*.png"):
             shutil.copy(png, docs / "navigation" / png.name)
         atomic_write_text(docs / "navigation.md", body)
-        atomic_write_text(docs / "navigation.json", json.dumps(summary, indent=2))
+        atomic_write_json(docs / "navigation.json", summary)
     return out / "navigation.md"

@@ -42,6 +42,9 @@ class RoomParams:
     width: tuple[float, float] = (8.0, 16.0)  # m, room width drawn from this range
     height: tuple[float, float] = (8.0, 16.0)  # m
     walls: tuple[int, int] = (0, 2)  # interior thin walls across the room, each with one doorway
+    baffles: tuple[int, int] = (0, 0)  # walls from alternate sides across the long axis, the gap at the free end (a slalom)
+    baffle_gap: tuple[float, float] = (1.8, 3.0)  # m between consecutive baffles
+    mix: tuple[str, ...] = ()  # each room drawn from one of these ROOM_PRESETS in turn at random (a mixture)
     doorway: tuple[float, float] = (1.3, 2.0)  # m, doorway width
     cylinders: tuple[int, int] = (2, 10)  # count at full density
     cylinder_r: tuple[float, float] = (0.15, 0.5)  # m
@@ -58,7 +61,7 @@ class RoomParams:
     walk_speed: tuple[float, float] = (0.3, 0.8)  # m/s
     walk_turns: tuple[int, int] = (1, 3)  # waypoints of his path (a turn at each)
     density_episodes: int = 0  # curriculum: episodes over which the counts grow from density_start to 1 (0: none)
-    density_start: float = 0.25
+    density_start: float = 0.0  # the first rooms are empty but for the border (and the person)
     grid: float = 0.15  # m, cell of the reachability grid
 
     def __post_init__(self) -> None:
@@ -66,7 +69,12 @@ class RoomParams:
             raise ValueError(f"RoomParams.task={self.task!r}: unknown. Fix: use one of {list(ROOM_TASKS)}.")
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, tuple):
+            if f.name == "mix":
+                unknown = [m for m in v if m not in ROOM_PRESETS or ROOM_PRESETS[m].get("mix")]
+                if unknown:
+                    raise ValueError(f"RoomParams.mix={v}: {unknown} are not plain ROOM_PRESETS. Fix: use some of "
+                                     f"{sorted(k for k, d in ROOM_PRESETS.items() if not d.get('mix'))}.")
+            elif isinstance(v, tuple):
                 if len(v) != 2 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in v) or v[0] > v[1] \
                         or v[0] < 0:
                     raise ValueError(f"RoomParams.{f.name}={v}: need a range (low, high) with 0 ≤ low ≤ high. "
@@ -95,16 +103,24 @@ class RoomParams:
         return self.density_start + frac * (1.0 - self.density_start)
 
 
-# Named distributions: "random" is the training distribution of the robust presets; the others
-# are the categories of the generated validation suite.
-ROOM_PRESETS: dict[str, RoomParams] = {
-    "random": RoomParams(),
-    "open": RoomParams(walls=(0, 0), cylinders=(0, 3), boxes=(0, 2), humans=(0, 1), width=(10.0, 18.0),
-                       height=(10.0, 18.0)),
-    "clutter": RoomParams(walls=(0, 0), cylinders=(8, 14), boxes=(4, 8), humans=(1, 4)),
-    "doorways": RoomParams(walls=(1, 2), cylinders=(1, 5), boxes=(0, 3), humans=(0, 2), goal_distance=(4.0, 12.0)),
-    "narrow": RoomParams(walls=(0, 1), width=(5.0, 7.0), height=(10.0, 16.0), cylinders=(3, 7), boxes=(2, 5),
-                         cylinder_r=(0.15, 0.35), box_side=(0.3, 1.0), humans=(0, 1), doorway=(1.3, 1.6)),
+# Named distributions (fields over RoomParams' defaults and the task's, TASK_DEFAULTS): "random"
+# is the training distribution of the robust presets; open, clutter, doorways, narrow are the
+# categories of the navigation suite; still and walking fix what the person does.
+ROOM_PRESETS: dict[str, dict] = {
+    "random": {},
+    "open": {"walls": (0, 0), "cylinders": (0, 3), "boxes": (0, 2), "humans": (0, 1), "width": (10.0, 18.0),
+             "height": (10.0, 18.0)},
+    "clutter": {"walls": (0, 0), "cylinders": (8, 14), "boxes": (4, 8), "humans": (1, 4)},
+    "doorways": {"walls": (1, 2), "cylinders": (1, 5), "boxes": (0, 3), "humans": (0, 2), "goal_distance": (4.0, 12.0)},
+    "narrow": {"walls": (0, 1), "width": (5.0, 7.0), "height": (10.0, 16.0), "cylinders": (3, 7), "boxes": (2, 5),
+               "cylinder_r": (0.15, 0.35), "box_side": (0.3, 1.0), "humans": (0, 1), "doorway": (1.3, 1.6)},
+    "slalom": {"walls": (0, 0), "baffles": (3, 6), "width": (4.0, 5.5), "height": (12.0, 20.0), "cylinders": (0, 3),
+               "boxes": (0, 2), "cylinder_r": (0.15, 0.3), "box_side": (0.3, 0.8), "humans": (0, 1),
+               "goal_distance": (5.0, 16.0)},
+    "still": {"walk_prob": 0.0},
+    "walking": {"walk_prob": 1.0},
+    # the robust presets' training distribution: each room one of the kinds above
+    "mixed": {"mix": ("random", "open", "clutter", "doorways", "narrow", "slalom")},
 }
 
 
@@ -123,12 +139,13 @@ def room_params(name: str, task: str = "nav", **overrides) -> RoomParams:
                          f"<name> one of {sorted(ROOM_PRESETS)}.")
     if task not in ROOM_TASKS:
         raise ValueError(f"task {task!r}: unknown. Fix: use one of {list(ROOM_TASKS)}.")
-    return RoomParams(**{**ROOM_PRESETS[name].__dict__, "task": task, **TASK_DEFAULTS[task], **overrides})
+    return RoomParams(**{"task": task, **TASK_DEFAULTS[task], **ROOM_PRESETS[name], **overrides})
 
 
 # The categories of the generated validation suites, per task: (name, preset, overrides).
 SUITE_CATEGORIES: dict[str, tuple[tuple[str, str, dict], ...]] = {
-    "nav": (("open", "open", {}), ("clutter", "clutter", {}), ("doorways", "doorways", {}), ("narrow", "narrow", {})),
+    "nav": (("open", "open", {}), ("clutter", "clutter", {}), ("doorways", "doorways", {}), ("narrow", "narrow", {}),
+            ("slalom", "slalom", {})),
     # attending: bodies 1–2 m from the person (walls beside him, pillars near the spots), a
     # person walking 0.3–0.8 m/s with turns, and cluttered rooms
     "attend": (("near", "random", {"near_person": (1, 3), "walk_prob": 0.0}),
@@ -319,8 +336,30 @@ def _interior_walls(rng, p: RoomParams, w: float, h: float, n: int) -> np.ndarra
     return np.array(out, np.float64).reshape(-1, 4)
 
 
+def _baffles(rng, p: RoomParams, w: float, h: float, n: int) -> np.ndarray:
+    """n walls across the room's long axis from alternate sides, each leaving a gap of
+    ``p.doorway`` at its free end, ``p.baffle_gap`` apart, centred along the room: (n, 4)."""
+    if n == 0:
+        return np.zeros((0, 4))
+    vertical = w >= h  # the long axis is x: baffles are vertical segments
+    span, length = (h, w) if vertical else (w, h)
+    gaps = rng.uniform(*p.baffle_gap, n - 1)
+    first = (length - gaps.sum()) / 2
+    if first < 1.0:
+        return np.zeros((0, 4))
+    at = first + np.concatenate([[0.0], np.cumsum(gaps)])
+    side = int(rng.integers(2))
+    out = []
+    for k, a in enumerate(at):
+        door = rng.uniform(*p.doorway)
+        lo, hi = (0.0, span - door) if (k + side) % 2 == 0 else (door, span)
+        out.append((a, lo, a, hi) if vertical else (lo, a, hi, a))
+    return np.array(out, np.float64)
+
+
 def _obstacles(rng, p: RoomParams, w: float, h: float, density: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     walls = _interior_walls(rng, p, w, h, _count(rng, p.walls, 1.0 if p.walls[0] else density))
+    walls = np.concatenate([walls, _baffles(rng, p, w, h, _count(rng, p.baffles, 1.0 if p.baffles[0] else density))])
     nc, nb = _count(rng, p.cylinders, density), _count(rng, p.boxes, density)
     r = rng.uniform(*p.cylinder_r, nc)
     circles = np.column_stack([rng.uniform(r, w - r), rng.uniform(r, h - r), r]) if nc else np.zeros((0, 3))
@@ -369,6 +408,9 @@ def _spec(name: str, w: float, h: float, walls, circles, boxes, humans, start, g
 def generate_room(params: RoomParams, rng: np.random.Generator, density: float = 1.0, name: str = "random") -> MapSpec:
     """One room of the distribution, drawn from ``rng``; counts scaled by ``density`` ∈ [0, 1]."""
     p = params
+    if p.mix:  # a mixture: this room from one of its presets, with the mixture's task and curriculum
+        pick = p.mix[int(rng.integers(len(p.mix)))]
+        p = room_params(pick, p.task, density_episodes=p.density_episodes, density_start=p.density_start)
     density = float(np.clip(density, 0.0, 1.0))
     need = ROBOT_RADIUS + p.clearance
     for attempt in range(_TRIES):
@@ -401,10 +443,10 @@ def _nav_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name) ->
     cands = clear[1:][(d >= lo) & (d <= max(hi, lo + 0.5))]
     if not len(cands):
         return None
-    ok = reachable(arrays, w, h, start, cands[:8], p.path_clearance, p.grid)
+    ok = reachable(arrays, w, h, start, cands, p.path_clearance, p.grid)
     if not ok.any():
         return None
-    goal = cands[:8][int(np.argmax(ok))]
+    goal = cands[int(np.argmax(ok))]
     yaw = rng.uniform(-np.pi, np.pi)
     return _spec(name, w, h, walls, circles, boxes, humans, (start[0], start[1], yaw), goals=(goal,))
 
@@ -495,17 +537,17 @@ def _person_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name)
     if not hit.any():
         return None
     k = good[int(np.argmax(hit))]
-    target = _target(rng, p, person, w, h, (circles, boxes, segs, discs))
-    if p.walk_prob >= 1.0 and target.kind != "path":  # a walking person was asked for: draw the room again
+    target = _target(rng, p, person, w, h, (circles, boxes, segs, discs), density)
+    if p.walk_prob * density >= 1.0 and target.kind != "path":  # a walking person was asked for: draw again
         return None
     return _spec(name, w, h, walls, circles, boxes, humans, (*cand[k], yaw[k]), person=target)
 
 
-def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: tuple) -> HumanSpec:
-    """The target person: standing, or (``walk_prob``) walking a path of ``walk_turns`` legs of
+def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: tuple, density: float) -> HumanSpec:
+    """The target person: standing, or (``walk_prob`` × ``density``) walking a path of ``walk_turns`` legs of
     1.5–5 m, each leg clear of every body by his spots' distance plus the robot's clearance."""
     x, y, heading = map(float, person)
-    if rng.random() >= p.walk_prob:
+    if rng.random() >= p.walk_prob * density:
         return HumanSpec(x, y, heading)
     path, here, head = [], np.array([x, y]), heading
     for _ in range(int(rng.integers(p.walk_turns[0], p.walk_turns[1] + 1))):
@@ -527,9 +569,12 @@ def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: 
 
 def room_capacity(params: RoomParams) -> dict[str, int]:
     """Upper bounds of the counts in a room of the distribution (to size the batched arrays)."""
+    if params.mix:
+        caps = [room_capacity(room_params(m, params.task)) for m in params.mix]
+        return {k: max(c[k] for c in caps) for k in caps[0]}
     p = params
     return {"circles": p.cylinders[1] + p.near_person[1], "boxes": p.boxes[1],
-            "segments": 2 * p.walls[1] + p.near_person[1] + 4, "humans": 1 + p.humans[1],
+            "segments": 2 * p.walls[1] + p.baffles[1] + p.near_person[1] + 4, "humans": 1 + p.humans[1],
             "path": 2 + p.walk_turns[1]}
 
 

@@ -82,7 +82,12 @@ def _mirror(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    if args.what == "follow":
+    if args.what == "generalise":
+        from alongside.experiments.reproduce_generalise import reproduce_generalise
+
+        summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust)
+        report = "generalisation.md"
+    elif args.what == "follow":
         from alongside.experiments.reproduce_follow import reproduce_follow
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else None
@@ -132,6 +137,24 @@ def _maps(args: argparse.Namespace) -> int:
     return 0
 
 
+def _path(text: str) -> str:
+    """A path option: refuses an empty or blank one (which would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; give a folder or file name")
+    return text
+
+
+def _count(text: str) -> int:
+    """A positive whole number option (episodes, seeds, jobs)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n}: must be ≥ 1")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="alongside", description=__doc__.split("\n")[0] + " Train a robot to follow a person.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -141,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "choosing among them) on the follow room and the corridor with a walking person, "
                                    "writing GIFs and metrics; then train a new meta-agent for a minute or two and "
                                    "validate it beside random choices.")
-    p.add_argument("--out", default="runs/demo", help="output folder (default: runs/demo)")
+    p.add_argument("--out", type=_path, default="runs/demo", help="output folder (default: runs/demo)")
     p.add_argument("--seed", type=int, default=0, help="seed of the starts and of the training run (default: 0)")
     p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
     p.add_argument("--train-seconds", type=float, default=90.0,
@@ -156,26 +179,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=None, help="sim/env: threads of the multi-threaded rows (default: all cores); learn: torch threads (default: 1)")
     p.set_defaults(func=_bench)
 
-    from alongside.experiments.config import AttendTrainConfig, add_config_arguments
+    from alongside.experiments.config import (ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS, AttendTrainConfig,
+                                              add_config_arguments)
 
     p = sub.add_parser("train", help="train an agent (see `train nav --help`)",
                        description="Train an agent; a run folder resumes where it stopped when run again.")
     tsub = p.add_subparsers(dest="task", required=True)
     t = tsub.add_parser("nav", help="navigation (thesis ch. 3): SAC with stc/odometry/fixed steps and VIS",
                         description="Train SAC on the navigation task. Every option overrides a field of the preset.")
-    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
     t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) or nav-thesis (10,000 episodes)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_config_arguments(t)
+    add_config_arguments(t, preset=PRESETS["nav-quick"], preset_name="nav-quick")
     t.set_defaults(func=_train)
     t = tsub.add_parser("attend", help="attending (thesis ch. 4): laser-CNN SAC to the left/right spot with WSAS",
                         description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
                                     "a field of the preset.")
-    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
     t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_config_arguments(t, AttendTrainConfig)
+    add_config_arguments(t, AttendTrainConfig, preset=ATTEND_PRESETS["attend-quick"], preset_name="attend-quick")
     t.set_defaults(func=_train)
 
     from alongside.experiments.config import FollowTrainConfig
@@ -187,11 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
                                     "proposed|full|half), or a SAC baseline of Table 5.2. --nav/--left/--right "
                                     "name the sub-policies' run folders (default: the shipped ones). Every option "
                                     "overrides a field of the preset.")
-    t.add_argument("--out", required=True, help="run folder (resumed if it holds a checkpoint)")
+    t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
     t.add_argument("--preset", default="follow-quick", help="starting config: follow-quick (320 × 600 steps) or "
                                                              "follow-thesis (1,000 × 1,500 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-    add_config_arguments(t, FollowTrainConfig)
+    add_config_arguments(t, FollowTrainConfig, preset=FOLLOW_PRESETS["follow-quick"], preset_name="follow-quick")
     t.set_defaults(func=_train)
 
     p = sub.add_parser("follow", help="run a follower (policy set) on a map: GIF and metrics",
@@ -200,9 +224,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "trajectories.json and a GIF of the first episode.")
     p.add_argument("--map", default="follow", help="map name or YAML path with a person (default: follow)")
     p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
-    p.add_argument("--out", default="runs/follow", help="output folder (default: runs/follow)")
-    p.add_argument("--episodes", type=int, default=20, help="episodes from the map's starts (default: 20)")
-    p.add_argument("--max-steps", type=int, default=None, help="steps per episode (default: the policy's training length)")
+    p.add_argument("--out", type=_path, default="runs/follow", help="output folder (default: runs/follow)")
+    p.add_argument("--episodes", type=_count, default=20, help="episodes from the map's starts (default: 20)")
+    p.add_argument("--max-steps", type=_count, default=None, help="steps per episode (default: the policy's training length)")
     p.add_argument("--seed", type=int, default=0, help="seed of the starts (default: 0)")
     p.add_argument("--no-gif", action="store_true", help="no GIF")
     p.set_defaults(func=_follow)
@@ -211,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Deterministic episodes of a run's policy; writes eval-<map>/metrics.json and trajectories.png.")
     p.add_argument("run", help="run folder (holds policy.pt)")
     p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
-    p.add_argument("--episodes", type=int, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
+    p.add_argument("--episodes", type=_count, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
     p.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
     p.set_defaults(func=_eval)
 
@@ -221,7 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", action="store_true", help="write a GIF (the only format for now)")
     p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
     p.add_argument("--seed", type=int, default=0, help="seed (default: 0)")
-    p.add_argument("--out", default=None, help="GIF path (default: RUN/render-<map>.gif)")
+    p.add_argument("--out", type=_path, default=None, help="GIF path (default: RUN/render-<map>.gif)")
     p.set_defaults(func=_render)
 
     p = sub.add_parser("mirror", help="make a right attending policy from a left one (and back)",
@@ -229,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(beams reversed; person y, α and the previous ω negated) and output (ω negated), "
                                    "thesis ch. 6.1. Writes a run folder that eval and render load.")
     p.add_argument("run", help="attending run folder (holds policy.pt)")
-    p.add_argument("--out", required=True, help="folder of the mirrored run")
+    p.add_argument("--out", type=_path, required=True, help="folder of the mirrored run")
     p.add_argument("--variant", default="full", choices=["full", "pose"],
                    help="full: the thesis' method (default); pose: invert only the person's pose (y, α) and the "
                         "output ω, the variant the thesis shows to be insufficient")
@@ -242,9 +266,9 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Every row of Table 3.2 on nav-train, validated on nav-val, with curves, "
                                     "trajectories and the chapter's claims.")
     r.add_argument("--preset", default="quick", help="quick (≈ 30 min on 2 cores) or full (10,000 episodes per run)")
-    r.add_argument("--seeds", type=int, default=1, help="seeds per row (default: 1; the thesis ran one)")
-    r.add_argument("--out", default="results/nav", help="results folder (default: results/nav)")
-    r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--seeds", type=_count, default=1, help="seeds per row (default: 1; the thesis ran one)")
+    r.add_argument("--out", type=_path, default="results/nav", help="results folder (default: results/nav)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
     r.set_defaults(func=_reproduce)
     for what, title, desc in (
@@ -259,10 +283,10 @@ def build_parser() -> argparse.ArgumentParser:
         r = rsub.add_parser(what, help=title, description=desc)
         r.add_argument("--preset", default="quick", help="quick (≈ 75 min on 2 cores), smoke (seconds, numbers "
                                                          "meaningless) or full (5,000 × 1,000 steps per run)")
-        r.add_argument("--seeds", type=int, default=1, help="seeds per run (default: 1; side 'both' uses at least "
+        r.add_argument("--seeds", type=_count, default=1, help="seeds per run (default: 1; side 'both' uses at least "
                                                             "the preset's both_seeds)")
-        r.add_argument("--out", default="results/attend", help="results folder (default: results/attend)")
-        r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+        r.add_argument("--out", type=_path, default="results/attend", help="results folder (default: results/attend)")
+        r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
         r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
         r.set_defaults(func=_reproduce)
 
@@ -274,15 +298,27 @@ def build_parser() -> argparse.ArgumentParser:
                                     "a policy set.")
     r.add_argument("--preset", default="quick", help="quick (≈ 60–80 min on 2 cores), smoke (seconds, numbers "
                                                      "meaningless) or full (1,000 × 1,500 steps per method)")
-    r.add_argument("--seeds", type=int, default=3, help="seeds per method (default: 3, as the thesis' trials)")
-    r.add_argument("--out", default="results/follow", help="results folder (default: results/follow)")
-    r.add_argument("--jobs", type=int, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--seeds", type=_count, default=3, help="seeds per method (default: 3, as the thesis' trials)")
+    r.add_argument("--out", type=_path, default="results/follow", help="results folder (default: results/follow)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
     r.add_argument("--nav", default=None, help="navigation run folder to use instead of training one")
     r.add_argument("--left", default=None, help="left attending run folder to use instead of training one")
     r.add_argument("--right", default=None, help="right attending run folder (default: the left one mirrored)")
     r.add_argument("--methods", default=None, help="comma-separated subset of the methods (default: all six)")
     r.add_argument("--ship", action="store_true", help="copy the policy set into the package (alongside/policies/follow)")
+    r.set_defaults(func=_reproduce)
+
+    r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",
+                        description="Train (unless given) a thesis-protocol and a robust navigation policy, evaluate "
+                                    "both on nav-train, nav-val and the fixed generated validation suite (per "
+                                    "category), and write the report.")
+    r.add_argument("--preset", default="quick", help="quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)")
+    r.add_argument("--out", type=_path, default="results/generalise", help="results folder (default: results/generalise)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
+    r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
     r.set_defaults(func=_reproduce)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
@@ -295,11 +331,38 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    from alongside.experiments.train import TrainingInterrupted
+
     try:
         return args.func(args)
+    except TrainingInterrupted as exc:  # the checkpoint is written: say so, exit as the signal asks
+        print(f"alongside: {exc}", file=sys.stderr)
+        return 128 + int(exc.signum)
+    except KeyboardInterrupt:
+        print("alongside: interrupted (no run was training: nothing to keep).", file=sys.stderr)
+        return 130
     except (ValueError, FileNotFoundError) as exc:  # user errors: one clear line, no traceback
         print(f"alongside: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the file system said no: name the path and what to do
+        print(f"alongside: error: {os_error_line(exc)}", file=sys.stderr)
+        return 2
+
+
+def os_error_line(exc: OSError) -> str:
+    """One line for an OS error: the path, what the system said, and the usual fix."""
+    import errno
+
+    path = exc.filename or "a file"
+    fixes = {errno.EACCES: "choose a folder you may write to (e.g. under your home), or change its permissions",
+             errno.EROFS: "choose a folder on a writable disk",
+             errno.ENOSPC: "free some disk space, or choose --out on another disk; the run resumes from its last "
+                           "checkpoint",
+             errno.EISDIR: "give a file path, not a folder",
+             errno.ENOTDIR: "a part of the path is a file; choose another path",
+             errno.EEXIST: "choose another path, or remove the existing one",
+             errno.ELOOP: "the path is a symbolic-link loop; fix the link"}
+    return f"{path}: {exc.strerror or exc}. Fix: {fixes.get(exc.errno, 'check the path and its permissions')}."
 
 
 if __name__ == "__main__":

@@ -233,3 +233,24 @@ def test_sb3_sac_trains_unmodified():
     model.learn(total_timesteps=150)
     action, _ = model.predict(env.reset(seed=1)[0], deterministic=True)
     assert env.action_space.contains(action)
+
+
+def test_bad_actions_and_stepping_before_reset_are_refused():
+    env = gym.make("alongside/Navigation-v0").unwrapped
+    with pytest.raises(ValueError, match="before reset"):
+        env.step(np.zeros(2, np.float32))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.array([np.nan, 0.0], np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(3, np.float32))
+    venv = NavigationVectorEnv(num_envs=3)
+    with pytest.raises(ValueError, match="before reset"):
+        venv.step(np.zeros((3, 2)))
+    venv.reset(seed=0)
+    bad = np.zeros((3, 2))
+    bad[1, 0] = np.inf
+    with pytest.raises(ValueError, match=r"world\(s\) \[1\]"):
+        venv.step(bad)
+    obs, reward, *_ = venv.step(np.zeros((3, 2)))  # the refused step changed nothing
+    assert np.all(np.isfinite(obs)) and np.all(np.isfinite(reward))

@@ -33,7 +33,7 @@ def test_tiny_run_end_to_end(tmp_path):
     assert summary["episodes_run"] >= 8 and summary["updates"] > 0
     for name in ("config.json", "meta.json", "episodes.csv", "eval.csv", "policy.pt", "summary.json"):
         assert (run / name).exists(), name
-    assert not (run / "checkpoint.pt").exists()  # complete runs keep the policy, not the resume state
+    assert (run / "checkpoint.pt").exists()  # kept: a finished run can be continued for longer
     assert len(rows(run / "episodes.csv")) == summary["episodes_run"]
     assert len(rows(run / "eval.csv")) == 2
     assert any((run / "tb").iterdir())
@@ -174,3 +174,18 @@ def test_attend_evaluation_uses_the_smoothing_the_run_reached():
     assert none.kind == "none"
     with pytest.raises(ValueError, match="collision_penalty"):
         AttendTrainConfig(collision_penalty=5.0)
+
+
+def test_a_finished_run_continues_when_asked_for_more_episodes(tmp_path, capsys):
+    run = tmp_path / "run"
+    first = train_nav(dataclasses.replace(TINY, eval_every=0), run, progress=False, tensorboard=False)
+    again = train_nav(dataclasses.replace(TINY, eval_every=0), run, progress=False, tensorboard=False)
+    assert again == first and "finished before" in capsys.readouterr().err
+    more = train_nav(dataclasses.replace(TINY, eval_every=0, episodes=16), run, progress=False, tensorboard=False)
+    assert more["episodes_run"] >= 16 and more["updates"] > first["updates"]
+    ep = [int(r[0]) for r in rows(run / "episodes.csv")]
+    assert ep == list(range(1, len(ep) + 1))
+    with pytest.raises(ValueError, match="other settings"):  # fewer episodes, or another setting: refused
+        train_nav(dataclasses.replace(TINY, eval_every=0, episodes=4), run, progress=False)
+    with pytest.raises(ValueError, match="other settings"):
+        train_nav(dataclasses.replace(TINY, eval_every=0, episodes=16, lr=1e-3), run, progress=False)

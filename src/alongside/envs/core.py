@@ -137,7 +137,7 @@ class BatchTask:
         reward, terminated, truncated, info) as they are after the action (no autoreset here).
         Inactive worlds do not move; their entries are not meaningful."""
         act = np.ones(self.batch, bool) if active is None else np.asarray(active, bool)
-        cmd = self.commands(actions)
+        cmd = self.commands(self.check_actions(actions))
         r = self.state.robot
         r.cmd[act] = cmd[act]
         last = self.steps + 1 >= self.max_steps
@@ -160,6 +160,29 @@ class BatchTask:
         if done.any():
             info["episode"] = self.episode_metrics(done, flags, stalled)
         return self.observe(), reward, terminated, truncated, info
+
+    def check_actions(self, actions: Any) -> np.ndarray:
+        """The actions as an array of the action space's batched shape; a wrong shape or a
+        non-finite value (NaN would pass into the reward and the observation) is refused."""
+        space = self.action_space
+        shape = (self.batch, *space.shape)
+        try:
+            a = np.asarray(actions, dtype=np.float64 if isinstance(space, gym.spaces.Box) else None)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"step: actions {actions!r} are not numbers ({exc}). Fix: pass an array of shape {shape}.") from None
+        if a.size != int(np.prod(shape)) or a.ndim < len(space.shape):
+            raise ValueError(f"step: actions of shape {a.shape}; expected {shape} ({self.batch} world(s) × "
+                             f"{space}). Fix: pass one action per world.")
+        a = a.reshape(shape)
+        if isinstance(space, gym.spaces.Discrete) and a.dtype.kind in "fc" and np.all(np.isfinite(a)) \
+                and not np.all(a == np.round(a)):
+            raise ValueError(f"step: actions {a.ravel()[:8].tolist()} are not whole numbers; this env takes "
+                             f"{space}. Fix: pass integer actions.")
+        if a.dtype.kind in "fc" and not np.all(np.isfinite(a)):
+            bad = np.nonzero(~np.isfinite(a.reshape(self.batch, -1)).all(-1))[0]
+            raise ValueError(f"step: non-finite actions (NaN or inf) in world(s) {bad.tolist()[:10]}. Fix: check the "
+                             "policy's output; actions must be finite numbers in [-1, 1].")
+        return a
 
     def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
         """Metrics of the episodes that end now (entries of other worlds are meaningless)."""
@@ -233,17 +256,22 @@ class SingleEnv(gym.Env):
         self.action_space = self.task.action_space
         self.render_mode = render_mode
         self._trail: list[np.ndarray] = []
+        self._was_reset = False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         if seed is not None:
             self.task.seed([seed])
         self.task.reset(np.array([0]))
+        self._was_reset = True
         self._trail = [self.task.state.robot.pose[0, :2].copy()]
         return self.task.observe()[0], {}
 
     def step(self, action):
-        obs, reward, terminated, truncated, info = self.task.step(np.asarray(action, np.float32)[None])
+        if not self._was_reset:
+            raise ValueError(f"{type(self).__name__}.step before reset: the world holds no episode yet. "
+                             "Fix: call reset() (e.g. reset(seed=0)) first.")
+        obs, reward, terminated, truncated, info = self.task.step(np.asarray(action)[None])
         self._trail.append(self.task.state.robot.pose[0, :2].copy())
         single = {k: (v[0] if isinstance(v, np.ndarray) else v) for k, v in info.items() if k != "episode"}
         if "episode" in info:
@@ -286,6 +314,7 @@ class BatchVectorEnv(VectorEnv):
         self.single_action_space = self.task.action_space
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self._was_reset = False
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         if seed is not None:
@@ -293,10 +322,14 @@ class BatchVectorEnv(VectorEnv):
             self.task.seed(seeds)
             self._np_random, _ = gym.utils.seeding.np_random(seeds[0])
         self.task.reset(np.arange(self.num_envs))
+        self._was_reset = True
         return self.task.observe().copy(), {}
 
     def step(self, actions):
-        obs, reward, terminated, truncated, info = self.task.step(np.asarray(actions))
+        if not self._was_reset:
+            raise ValueError(f"{type(self).__name__}.step before reset: the worlds hold no episode yet. "
+                             "Fix: call reset() (e.g. reset(seed=0)) first.")
+        obs, reward, terminated, truncated, info = self.task.step(actions)
         done = terminated | truncated
         if done.any():
             info["final_obs"] = obs.copy()

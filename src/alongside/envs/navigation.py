@@ -11,6 +11,7 @@ import numpy as np
 from alongside import sim
 from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.sim.maps import MapSpec
+from alongside.sim.procgen import distance_field
 
 __all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "NavigationTask",
            "NavigationEnv", "NavigationVectorEnv"]
@@ -42,6 +43,10 @@ SPEEDS = {
 }
 
 
+REWARDS = ("progress", "literal", "geodesic")
+_FIELD_CELL = 0.1  # m, cell of the geodesic reward's distance field
+
+
 @dataclass(frozen=True)
 class NavParams:
     """Navigation task parameters; defaults are thesis Table 3.1."""
@@ -57,7 +62,9 @@ class NavParams:
     l_max: float = 2.0  # m, laser values are clipped to this (Eq. 3.2)
     xi: float = 0.3  # m/s and rad/s, velocity tolerance of the step procedures
     max_steps: int = 500  # N, steps per episode
-    reward: str = "progress"  # "progress": Φ_{t-1} − Φ_t; "literal": Eq. 3.9 as printed
+    # "progress": Φ_{t-1} − Φ_t; "literal": Eq. 3.9 as printed; "geodesic": progress with U_attr on
+    # the shortest-path distance round the obstacles instead of the straight line (the robust presets)
+    reward: str = "progress"
     speed: str = "A"  # speed setting (A–D), the start of VIS when speed_to is set
     speed_to: str | None = None  # VIS target speed; None: no curriculum
     vis_episodes: int = 10_000  # N of Eq. 3.14–3.15: episodes over which VIS grows the bounds
@@ -74,8 +81,8 @@ class NavParams:
                 raise ValueError(f"NavParams.{name}={getattr(self, name)}: must be > 0.")
         if self.c < 0 or self.k_rep < 0 or self.k_attr < 0:
             raise ValueError("NavParams: k_attr, k_rep and c must be ≥ 0.")
-        if self.reward not in ("progress", "literal"):
-            raise ValueError(f"NavParams.reward={self.reward!r}: unknown. Fix: use 'progress' or 'literal'.")
+        if self.reward not in REWARDS:
+            raise ValueError(f"NavParams.reward={self.reward!r}: unknown. Fix: use one of {list(REWARDS)}.")
         for name in ("speed", "speed_to"):
             value = getattr(self, name)
             if value is not None and value not in SPEEDS:
@@ -177,6 +184,14 @@ class NavigationTask(BatchTask):
                      max(top.w_max, SPEEDS[params.speed].w_max)]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        # reward "geodesic": each world's distance field to its goal, padded to one array so the
+        # per-step lookup is one gather over all worlds
+        if params.reward == "geodesic":
+            w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
+            self._field = np.zeros((num_worlds, int(np.ceil(h / _FIELD_CELL)) + 1, int(np.ceil(w / _FIELD_CELL)) + 1))
+            self._field_cell = np.ones((num_worlds, 2))
+            self._field_goal = np.full((num_worlds, 2), np.nan)
+            self._field_cache: dict = {}
 
     # ---- curriculum ----------------------------------------------------------------------------
     def speed_bounds(self, episode: int) -> np.ndarray:
@@ -214,10 +229,45 @@ class NavigationTask(BatchTask):
         p = self.params
         return np.concatenate([p.view(self.scan), self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
 
+    def geodesic(self) -> np.ndarray:
+        """(B,) m: the shortest-path distance from each robot to its goal, round the obstacles
+        (through gaps the robot passes, ``alongside.sim.procgen.distance_field``). Fields are
+        made when a world's goal changes (cached for fixed maps)."""
+        stale = np.nonzero(~np.all(self._field_goal == self.goal, axis=1))[0]
+        for b in stale:
+            key = (self.maps[b], tuple(self.goal[b]))
+            f = self._field_cache.get(key) if self.rooms is None else None
+            if f is None:
+                f = distance_field(self.maps[b], tuple(self.goal[b]), cell=_FIELD_CELL)
+                if self.rooms is None:
+                    self._field_cache[key] = f
+            ny, nx = f.values.shape
+            if ny > self._field.shape[1] or nx > self._field.shape[2]:  # a bigger room than any before
+                grown = np.zeros((self.batch, max(ny, self._field.shape[1]), max(nx, self._field.shape[2])))
+                grown[:, : self._field.shape[1], : self._field.shape[2]] = self._field
+                self._field = grown
+            self._field[b] = 0.0
+            self._field[b, :ny, :nx] = f.values
+            self._field_cell[b] = (f.cx, f.cy)
+            self._field_goal[b] = self.goal[b]
+        # bilinear between the four nearest cell centres: the field is smooth in the position, so
+        # the progress reward has no steps at cell borders
+        xy = self.state.robot.pose[:, :2]
+        _, ny, nx = self._field.shape
+        u = np.clip(xy[:, 0] / self._field_cell[:, 0] - 0.5, 0.0, nx - 1.001)
+        v = np.clip(xy[:, 1] / self._field_cell[:, 1] - 0.5, 0.0, ny - 1.001)
+        j, i = u.astype(np.int64), v.astype(np.int64)
+        fu, fv, b = u - j, v - i, np.arange(self.batch)
+        f = self._field
+        return ((1 - fv) * ((1 - fu) * f[b, i, j] + fu * f[b, i, j + 1])
+                + fv * ((1 - fu) * f[b, i + 1, j] + fu * f[b, i + 1, j + 1]))
+
     def _potential(self, d_goal: np.ndarray | None = None) -> np.ndarray:
-        """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values."""
+        """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values; U_attr on the
+        geodesic distance with ``reward="geodesic"``."""
         p = self.params
-        return apf_potential(self.d_goal() if d_goal is None else d_goal, sector_means(self.scan, p.n_sectors, p.l_max), p)
+        d = self.geodesic() if p.reward == "geodesic" else (self.d_goal() if d_goal is None else d_goal)
+        return apf_potential(d, sector_means(self.scan, p.n_sectors, p.l_max), p)
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
@@ -226,7 +276,7 @@ class NavigationTask(BatchTask):
         d_goal = self.d_goal()
         success = ~crash & (d_goal < p.eps_goal)  # Algorithm 3.1 tests the crash first
         phi = self._potential(d_goal)
-        if p.reward == "progress":
+        if p.reward in ("progress", "geodesic"):
             shaped = self.potential - phi
         else:  # Eq. 3.9 as printed: −U_attr − U_rep − r_{t−1}
             shaped = -phi - self.prev_reward
@@ -252,7 +302,8 @@ class NavigationEnv(SingleEnv):
     +k_goal (100) when d_goal < ε_goal (0.6 m); −k_crash (100) when the laser minimum
     d_obs < ε_obs (0.4 m) or the robot touches a body; otherwise, with Φ = k_attr d_goal +
     k_rep Σ_i (1/(c + d_i) − 1/(c + l_max)): ``reward="progress"`` (default) Φ_{t−1} − Φ_t, or
-    ``reward="literal"`` −Φ_t − r_{t−1} (Eq. 3.9 as printed).
+    ``reward="literal"`` −Φ_t − r_{t−1} (Eq. 3.9 as printed), or ``reward="geodesic"``: progress
+    with U_attr on the shortest-path distance round the obstacles (the robust presets).
 
     ## Episode End
     Terminated on goal or crash; truncated after ``max_steps`` (500) steps. An action that lasts

@@ -6,8 +6,11 @@ overrides fields given on the command line.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
+import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,7 +56,8 @@ class NavTrainConfig(LearnerConfig):
     to: str | None = field(None, "VIS target speed A–D; none: fixed speed")
     vis_episodes: int | None = field(None, "episodes over which VIS grows the bounds; none: --episodes")
     step: str = field("stc", "step procedure: stc | odometry | fixed")
-    reward: str = field("progress", "navigation reward: progress | literal")
+    reward: str = field("progress", "navigation reward: progress | literal (Eq. 3.9 as printed) | geodesic (progress "
+                                    "along the shortest path round the obstacles)")
     max_steps: int = field(500, "steps per episode (N)")
     episodes: int = field(10_000, "training episodes")
     eval_every: int = field(500, "episodes between evaluation rounds (0: never)")
@@ -63,6 +67,7 @@ class NavTrainConfig(LearnerConfig):
     obs_stat: str = field("mean", "each sector's value: mean (Eq. 3.3) | min (its nearest range)")
     obs_clip: float | None = field(None, "m, the observation's laser clip; none: the thesis' 2 m (Eq. 3.2)")
     clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
+    k_crash: float = field(100.0, "penalty of a collision (Table 3.1: 100)")
 
     def __post_init__(self) -> None:
         for name in ("speed", "to"):
@@ -71,12 +76,14 @@ class NavTrainConfig(LearnerConfig):
                 raise ValueError(f"config field '{name}'={v!r}: unknown speed. Fix: use one of {sorted(SPEEDS)}.")
         if self.step not in STEP_MODES:
             raise ValueError(f"config field 'step'={self.step!r}: unknown. Fix: use one of {sorted(STEP_MODES)}.")
-        if self.reward not in ("progress", "literal"):
-            raise ValueError(f"config field 'reward'={self.reward!r}: unknown. Fix: use progress or literal.")
+        if self.reward not in ("progress", "literal", "geodesic"):
+            raise ValueError(f"config field 'reward'={self.reward!r}: unknown. Fix: use progress, literal or geodesic.")
         if self.obs_stat not in ("mean", "min"):
             raise ValueError(f"config field 'obs_stat'={self.obs_stat!r}: unknown. Fix: use mean or min.")
         if self.clutter_episodes < 0:
             raise ValueError(f"config field 'clutter_episodes'={self.clutter_episodes}: must be ≥ 0.")
+        if not self.k_crash >= 0:
+            raise ValueError(f"config field 'k_crash'={self.k_crash}: must be ≥ 0. Fix: use 100 (Table 3.1).")
         _check_common(self)
 
 
@@ -169,6 +176,19 @@ class FollowTrainConfig(LearnerConfig):
 
 
 def _check_common(cfg) -> None:
+    # every number finite: NaN compares false with every bound (a NaN time limit was "no limit")
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"config field '{f.name}'={v}: must be a finite number. Fix: give a number"
+                             + (" or none" if "None" in str(f.type) else "") + ".")
+    if cfg.time_limit is not None and not cfg.time_limit > 0:
+        raise ValueError(f"config field 'time_limit'={cfg.time_limit}: must be > 0 s (or none: no limit). "
+                         "Fix: e.g. --time-limit 600.")
+    cores = os.cpu_count() or 1
+    if cfg.threads is not None and not 1 <= cfg.threads <= cores:
+        raise ValueError(f"config field 'threads'={cfg.threads}: this machine has {cores} cores. Fix: use 1 to "
+                         f"{cores}, or none for all of them.")
     if cfg.algo not in ("sac-v1", "sac-v2"):
         raise ValueError(f"config field 'algo'={cfg.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
     if cfg.schedule not in ("episode", "steps"):
@@ -207,6 +227,10 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # Shorter episodes and run for a laptop: 900 episodes of 300 steps (≈ 20–25 min on 2 cores),
     # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
     "attend-quick": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0),
+    # attend-quick with the nearest range of 30 sectors instead of the CNN (updates as cheap as a
+    # plain MLP's), its best round on the 12-start grid kept as best.pt (docs/attending.md)
+    "attend-sectors": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0, net="sectors",
+                                        laser_sectors=30, eval_every=100, eval_episodes=12),
     # Rooms it has never seen (docs/attending.md): procedural rooms with bodies near the person and
     # a walking person, clutter growing over the first half; the nearest range of 30 sectors
     # instead of the CNN.
@@ -232,42 +256,84 @@ def config_from_json(path: str | Path, cls: type = NavTrainConfig) -> Any:
         data = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON ({exc}). Fix: restore the file from the run or start a new run.") from exc
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: holds {type(data).__name__}, not the run's settings (a mapping of fields). "
+                         "Fix: restore the file from the run, or start a new run in another --out.")
     names = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - names)
     if unknown:
         raise ValueError(f"{path}: unknown config field(s) {unknown}. Fix: remove them (known: {sorted(names)}).")
-    return cls(**data)
+    try:
+        return cls(**data)
+    except TypeError as exc:
+        raise ValueError(f"{path}: {exc}. Fix: restore the file from the run, or start a new run.") from None
 
 
-def _parse_optional(kind: type):
+class _NoneGiven:
+    """``--field none`` on the command line: the field set to None, which "option not given"
+    (None in the parsed namespace) must not be confused with."""
+
+    def __repr__(self) -> str:
+        return "none"
+
+
+NONE = _NoneGiven()
+
+
+def _parse_optional(kind: type, optional: bool):
     def parse(text: str):
-        return None if text.lower() in ("none", "") else kind(text)
+        if text.strip().lower() in ("none", ""):
+            if not optional:
+                raise argparse.ArgumentTypeError("this option needs a value (none is not one of its choices)")
+            return NONE
+        try:
+            return kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {'an integer' if kind is int else 'a number' if kind is float else 'valid'}") from None
 
     return parse
 
 
-def add_config_arguments(parser, cls: type = NavTrainConfig, skip: tuple[str, ...] = ()) -> None:
-    """One ``--name`` option per config field, default None (= keep the preset's value)."""
+def _parse_bool(text: str) -> bool:
+    t = text.strip().lower()
+    if t in ("1", "true", "yes", "on"):
+        return True
+    if t in ("0", "false", "no", "off"):
+        return False
+    raise argparse.ArgumentTypeError(f"{text!r} is not a yes/no value (use true or false)")
+
+
+def add_config_arguments(parser, cls: type = NavTrainConfig, skip: tuple[str, ...] = (), preset: Any = None,
+                         preset_name: str | None = None) -> None:
+    """One ``--name`` option per config field, default None (= keep the preset's value); the
+    help shows the value of ``preset`` (the subcommand's default preset), which is what a run
+    gets when the option is left out."""
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
         doc = f.metadata.get("help", "")
         flag = "--" + f.name.replace("_", "-")
-        default = f.default
-        if isinstance(default, bool):
-            parser.add_argument(flag, type=lambda s: s.lower() in ("1", "true", "yes"), default=None,
-                                metavar="BOOL", help=f"{doc} (default: {default})")
+        value = getattr(preset, f.name) if preset is not None else f.default
+        shown = f"{preset_name} uses: {_show(value)}" if preset_name else f"default: {_show(value)}"
+        if isinstance(f.default, bool):
+            parser.add_argument(flag, type=_parse_bool, default=None, metavar="BOOL", help=f"{doc} ({shown})")
             continue
-        kind = {int: int, float: float}.get(type(default), str)
+        kind = {int: int, float: float}.get(type(f.default), str)
         if f.type in ("int | None",):
             kind = int
         elif f.type in ("float | None",):
             kind = float
-        parser.add_argument(flag, type=_parse_optional(kind), default=None, help=f"{doc} (default: {default})")
+        parser.add_argument(flag, type=_parse_optional(kind, "None" in str(f.type)), default=None,
+                            help=f"{doc} ({shown})")
+
+
+def _show(value: Any) -> str:
+    return "none" if value is None else str(value)
 
 
 def config_from_args(args, base: Any) -> Any:
-    """The base config with every option given on the command line applied."""
-    changes = {f.name: getattr(args, f.name) for f in dataclasses.fields(base)
-               if getattr(args, f.name, None) is not None}
+    """The base config with every option given on the command line applied (``--x none``:
+    the field set to None)."""
+    changes = {f.name: (None if getattr(args, f.name) is NONE else getattr(args, f.name))
+               for f in dataclasses.fields(base) if getattr(args, f.name, None) is not None}
     return dataclasses.replace(base, **changes)

@@ -67,14 +67,15 @@ class FollowPreset:
 def _presets() -> dict[str, FollowPreset]:
     from alongside.experiments.config import ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS as NAV_PRESETS
 
-    one = dict(threads=1, eval_every=0)  # one torch thread per run whatever --jobs is (docs/agents.md)
-    tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, **one)
+    one = dict(threads=1)  # one torch thread per run whatever --jobs is (docs/agents.md)
+    tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, eval_every=0, **one)
     return {
-        # ≈ 80 min on 2 cores: the robust sub-policies (procedural rooms), then 6 methods × seeds
+        # ≈ 60–80 min on 2 cores: navigation trained on procedural rooms, left attending with the
+        # sector encoder (each keeps its best round on a selection set), then 6 methods × seeds
         "quick": FollowPreset(
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
-            attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", **one),
-            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], **one),
+            attend=dataclasses.replace(ATTEND_PRESETS["attend-sectors"], side="left", **one),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], eval_every=0, **one),
             sac_time_limit=600.0, val_episodes=100, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
         # Seconds: checks that the pipeline runs (tests); its numbers mean nothing.
         "smoke": FollowPreset(
@@ -86,8 +87,8 @@ def _presets() -> dict[str, FollowPreset]:
         # The thesis' episode counts: 1,000 × 1,500 steps per method.
         "full": FollowPreset(
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
-            attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", **one),
-            follow=dataclasses.replace(FOLLOW_PRESETS["follow-thesis"], **one),
+            attend=dataclasses.replace(ATTEND_PRESETS["attend-thesis"], side="left", eval_every=500, **one),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-thesis"], eval_every=0, **one),
             sac_time_limit=None, val_episodes=100, select_episodes=100, corridor_episodes=4, corridor_steps=1500),
     }
 

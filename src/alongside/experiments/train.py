@@ -18,7 +18,10 @@ import csv
 import dataclasses
 import json
 import math
+import signal
 import subprocess
+import sys
+import threading
 import time
 from collections import deque
 from pathlib import Path
@@ -41,7 +44,7 @@ from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, conf
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
            "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
-           "TASKS", "task_spec", "use_threads", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
+           "TASKS", "task_spec", "use_threads", "TrainingInterrupted", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
            "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
@@ -62,7 +65,7 @@ def git_revision() -> str:
 def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
     """Env parameters of a run; ``final_speed`` gives the speed the curriculum ends at, fixed."""
     common = dict(step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps, obs_sectors=cfg.obs_sectors,
-                  obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip)
+                  obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip, k_crash=cfg.k_crash)
     if final_speed:
         return NavParams(speed=cfg.to or cfg.speed, **common)
     return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes, **common)
@@ -382,6 +385,44 @@ def _fmt(x: Any) -> str:
     return str(x)
 
 
+class TrainingInterrupted(Exception):
+    """Training stopped by SIGINT (Ctrl-C) or SIGTERM after writing its checkpoint."""
+
+    def __init__(self, signum: int, out: Path, episodes: int) -> None:
+        self.signum = signum
+        name = signal.Signals(signum).name
+        super().__init__(f"{name}: stopped after {episodes} episodes; the checkpoint is written to "
+                         f"{out / 'checkpoint.pt'}. Fix: run the same command again to resume.")
+
+
+class _StopRequest:
+    """SIGINT and SIGTERM, while training runs, ask the loop to stop at the next vector step (so
+    the checkpoint it writes is consistent); a second signal stops at once."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+        self._old: dict[int, Any] = {}
+
+    def install(self) -> "_StopRequest":
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def uninstall(self) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+
+    def _handle(self, signum, frame) -> None:
+        if self.signal is not None:  # the second one: no more waiting
+            self.uninstall()
+            raise KeyboardInterrupt
+        self.signal = signum
+
+
 def use_threads(threads: int | None = 1) -> None:
     """Torch and numba threads of this process (None: all cores). One is fastest for these
     network sizes (docs/agents.md), and numba's pool must match torch's: with numba at two threads
@@ -416,25 +457,33 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     run resumes on the next call.
     """
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file. Fix: choose a folder for the run.")
     cfg_path, ckpt_path = out / "config.json", out / "checkpoint.pt"
-    if cfg_path.exists():
-        saved = config_from_json(cfg_path, spec.config_cls)
-        if saved != cfg:
-            diff = {f.name: (getattr(saved, f.name), getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
-                    if getattr(saved, f.name) != getattr(cfg, f.name)}
+    saved = config_from_json(cfg_path, spec.config_cls) if cfg_path.exists() else None
+    summary_path = out / "summary.json"
+    if saved is not None and saved != cfg:
+        diff = {f.name: (getattr(saved, f.name), getattr(cfg, f.name)) for f in dataclasses.fields(cfg)
+                if getattr(saved, f.name) != getattr(cfg, f.name)}
+        if not _continues(saved, cfg, diff, summary_path, ckpt_path):
             raise ValueError(f"{cfg_path}: the run folder holds a run with other settings {diff} (saved, asked). "
-                             "Fix: use a new --out, or the same settings to resume.")
-    else:
+                             "Fix: use a new --out, or the same settings to resume (a finished run continues when "
+                             "only --episodes or --time-limit is raised).")
+    if saved == cfg and summary_path.exists():
+        done = json.loads(summary_path.read_text())
+        print(f"{out}: this run finished before ({done.get('episodes_run')} episodes); nothing to do. To train it "
+              "longer, give a higher --episodes or --time-limit.", file=sys.stderr)
+        return done
+    use_threads(cfg.threads)
+    seeds = np.random.SeedSequence(cfg.seed).spawn(4)
+    env = spec.make_env(cfg)  # before anything is written: a bad map or sub-policy fails here
+    out.mkdir(parents=True, exist_ok=True)
+    if saved != cfg:
         atomic_write_json(cfg_path, dataclasses.asdict(cfg))
+    if not (out / "meta.json").exists():
         atomic_write_text(out / "meta.json", json.dumps({"seed": cfg.seed, "git": git_revision(),
                                                          "started": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
-    if (out / "summary.json").exists() and not ckpt_path.exists():
-        return json.loads((out / "summary.json").read_text())
-    use_threads(cfg.threads)
-
-    seeds = np.random.SeedSequence(cfg.seed).spawn(4)
-    env = spec.make_env(cfg)
+    summary_path.unlink(missing_ok=True)  # a continued run is not finished any more
     agent = spec.make_agent(cfg, env.single_observation_space, env.single_action_space,
                             int(seeds[0].generate_state(1)[0]))
     buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
@@ -492,7 +541,20 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     next_eval = (counters["evals"] + 1) * cfg.eval_every if cfg.eval_every else None
     stop_at = None if stop_after_episodes is None else counters["episodes"] + stop_after_episodes
     losses: dict[str, float] = {}
+    stop = _StopRequest().install()
+
+    def out_of_time() -> bool:
+        return cfg.time_limit is not None and time.perf_counter() - start_wall >= cfg.time_limit
+
     while counters["episodes"] < cfg.episodes and not counters["stalled"]:
+        if stop.signal is not None:  # Ctrl-C or SIGTERM: keep everything, say how to resume
+            counters["wall_s"] = time.perf_counter() - start_wall
+            checkpoint()
+            for f in (episodes_csv, eval_csv, bar, writer):
+                if f is not None:
+                    f.close()
+            stop.uninstall()
+            raise TrainingInterrupted(stop.signal, out, counters["episodes"])
         if len(buffer) < cfg.learning_starts:
             actions = _random_actions(env.single_action_space, explore, cfg.num_envs)
         else:
@@ -534,6 +596,10 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                 losses = agent.update(buffer.sample(cfg.batch_size))
                 counters["updates"] += 1
                 pending_updates -= 1.0
+                # the time limit (and a stop request) hold inside a long round of updates too
+                if counters["updates"] % 64 == 0 and (out_of_time() or stop.signal is not None):
+                    pending_updates = 0.0
+                    break
             if writer is not None and losses and counters["updates"] % 1000 < 8:
                 for k, v in losses.items():
                     writer.add_scalar(f"loss/{k}", v, counters["updates"])
@@ -555,13 +621,14 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                                                   "agent": agent.state_dict(), "episodes_run": counters["episodes"],
                                                   "eval": {k: float(v) for k, v in ev.items() if isinstance(v, (int, float))}})
         counters["wall_s"] = time.perf_counter() - start_wall
-        if cfg.time_limit is not None and counters["wall_s"] >= cfg.time_limit:
+        if out_of_time():
             break
         if time.perf_counter() - last_ckpt >= cfg.checkpoint_every:
             checkpoint()
             last_ckpt = time.perf_counter()
         if stop_at is not None and counters["episodes"] >= stop_at:
             checkpoint()
+            stop.uninstall()
             episodes_csv.close()
             eval_csv.close()
             if bar is not None:
@@ -569,6 +636,8 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
             if writer is not None:
                 writer.close()
             return {"interrupted": True, **counters}
+    stop.uninstall()
+    checkpoint()  # kept: a finished run can be continued with a higher --episodes or --time-limit
     if bar is not None:
         bar.close()
     if writer is not None:
@@ -584,8 +653,19 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                "train_success_last100": rate, "train_time_to_goal_last100_s": float(np.mean(ttg)) if ttg else None,
                "git": git_revision(), "seed": cfg.seed}
     atomic_write_json(out / "summary.json", summary)
-    ckpt_path.unlink(missing_ok=True)  # the run is complete: policy.pt and the logs remain
     return summary
+
+
+def _continues(saved, cfg, diff: dict, summary_path: Path, ckpt_path: Path) -> bool:
+    """A finished run asked for more episodes or a longer time limit, nothing else changed."""
+    if not (summary_path.exists() and ckpt_path.exists()) or not set(diff) <= {"episodes", "time_limit"}:
+        return False
+    if "episodes" in diff and cfg.episodes < saved.episodes:
+        return False
+    if "time_limit" in diff and cfg.time_limit is not None and (saved.time_limit is None
+                                                                 or cfg.time_limit < saved.time_limit):
+        return False
+    return True
 
 
 def _load_agent(agent: SAC, ck: dict, path: Path) -> None:

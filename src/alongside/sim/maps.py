@@ -252,6 +252,9 @@ def parse_map(text: str, source: str = "<string>", *, default_name: str = "unnam
 
     ``default_name`` is the map's name when the file has no ``name`` field.
     """
+    if len(text) > _MAX_BYTES:
+        raise MapError(source, None, f"the file holds {len(text):,} characters, more than a map needs "
+                       f"({_MAX_BYTES:,} at most)", "check that this is a map file (docs/maps.md)")
     doc, lines = _compose(text, source)
     return _Parser(source, lines).map_spec(doc, default_name)
 
@@ -265,6 +268,10 @@ def _join(prefix: str, key: str | int) -> str:
     if isinstance(key, int):
         return f"{prefix}[{key}]"
     return f"{prefix}.{key}" if prefix else key
+
+
+_MAX_VALUES = 100_000  # values a map file may expand to (a big map holds a few thousand)
+_MAX_BYTES = 5_000_000  # bytes of a map file
 
 
 def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
@@ -289,8 +296,14 @@ def _compose(text: str, source: str) -> tuple[Any, dict[str, int]]:
     if root is None:
         return None, lines
     loader = yaml.SafeLoader("")
+    count = [0]
 
     def convert(node: yaml.Node, path: str, depth: int) -> Any:
+        count[0] += 1
+        if count[0] > _MAX_VALUES:  # aliases of aliases expand exponentially ("billion laughs")
+            raise MapError(source, None, f"the file expands to more than {_MAX_VALUES:,} values (nested YAML "
+                           "aliases '&a [*b, *b, ...]' repeat their anchors' contents)",
+                           "write the obstacles out, or use fewer nested aliases", node.start_mark.line + 1)
         if depth > 50:
             top = path.split(".")[0].split("[")[0]
             raise MapError(source, top or None, "nested more than 50 levels deep (a recursive alias?)",

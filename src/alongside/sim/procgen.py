@@ -27,7 +27,7 @@ import numpy as np
 from alongside.sim.maps import ROBOT_RADIUS, Box, Cylinder, HumanSpec, MapSpec, Pose, Segment
 
 __all__ = ["ROOM_TASKS", "RoomParams", "ROOM_PRESETS", "TASK_DEFAULTS", "room_params", "generate_room", "room_capacity",
-           "clearance", "reachable", "room_yaml", "room_category", "SUITE_CATEGORIES", "SUITE_SEEDS", "generated_suite"]
+           "clearance", "reachable", "distance_field", "DistanceField", "room_yaml", "room_category", "SUITE_CATEGORIES", "SUITE_SEEDS", "generated_suite"]
 
 ROOM_TASKS = ("nav", "attend", "follow")
 _TRIES = 60  # rooms drawn before giving up on the obstacle layout (then the obstacles thin out)
@@ -303,6 +303,110 @@ class _Grid:
     def hits(self, seen: np.ndarray, points: np.ndarray) -> np.ndarray:
         cells = [self.cell(q) for q in np.asarray(points, np.float64).reshape(-1, 2)]
         return np.array([c >= 0 and bool(seen[c]) for c in cells], bool)
+
+
+@numba.njit(cache=True)
+def _dijkstra(free: np.ndarray, start: int, cx: float, cy: float) -> np.ndarray:
+    """Path length (m) from the cell ``start`` to every cell over free cells, 8-connected
+    (diagonal steps cost their length); inf where unreachable. A binary heap of (dist, cell)."""
+    ny, nx = free.shape
+    n = ny * nx
+    dist = np.full(n, np.inf)
+    if start < 0:
+        return dist
+    flat = free.ravel()
+    heap_d = np.empty(8 * n + 8)
+    heap_c = np.empty(8 * n + 8, np.int64)
+    size = 0
+    dist[start] = 0.0
+    heap_d[0], heap_c[0], size = 0.0, start, 1
+    diag = math.hypot(cx, cy)
+    steps = ((1, 0, cy), (-1, 0, cy), (0, 1, cx), (0, -1, cx), (1, 1, diag), (1, -1, diag), (-1, 1, diag), (-1, -1, diag))
+    while size > 0:
+        d, k = heap_d[0], heap_c[0]
+        size -= 1  # pop: move the last to the root and sift down
+        heap_d[0], heap_c[0] = heap_d[size], heap_c[size]
+        i = 0
+        while True:
+            l, r, m = 2 * i + 1, 2 * i + 2, i
+            if l < size and heap_d[l] < heap_d[m]:
+                m = l
+            if r < size and heap_d[r] < heap_d[m]:
+                m = r
+            if m == i:
+                break
+            heap_d[i], heap_d[m] = heap_d[m], heap_d[i]
+            heap_c[i], heap_c[m] = heap_c[m], heap_c[i]
+            i = m
+        if d > dist[k]:
+            continue
+        a0, b0 = k // nx, k % nx
+        for da, db, w in steps:
+            a, b = a0 + da, b0 + db
+            if 0 <= a < ny and 0 <= b < nx:
+                q = a * nx + b
+                if flat[q] and d + w < dist[q]:
+                    dist[q] = d + w
+                    j = size  # push and sift up
+                    size += 1
+                    heap_d[j], heap_c[j] = d + w, q
+                    while j > 0:
+                        parent = (j - 1) // 2
+                        if heap_d[parent] <= heap_d[j]:
+                            break
+                        heap_d[parent], heap_d[j] = heap_d[j], heap_d[parent]
+                        heap_c[parent], heap_c[j] = heap_c[j], heap_c[parent]
+                        j = parent
+    return dist
+
+
+@dataclass(frozen=True)
+class DistanceField:
+    """Shortest-path distance (m) to a goal over a room's grid, for the geodesic navigation
+    reward: ``at(points)`` looks up the cells of points (the robot may stand in any cell its laser
+    does not read a collision from)."""
+
+    values: np.ndarray  # (ny, nx) m, inf where the goal cannot be reached from
+    cx: float  # m, cell width
+    cy: float  # m, cell height
+
+    def at(self, points: np.ndarray) -> np.ndarray:
+        p = np.asarray(points, np.float64).reshape(-1, 2)
+        ny, nx = self.values.shape
+        j = np.clip((p[:, 0] / self.cx).astype(np.int64), 0, nx - 1)
+        i = np.clip((p[:, 1] / self.cy).astype(np.int64), 0, ny - 1)
+        return self.values[i, j]
+
+
+def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float = 0.4, cell: float = 0.1) -> DistanceField:
+    """The geodesic distance to ``goal`` over the cells of ``spec`` whose centre keeps
+    ``clearance_m`` (ε_obs) from every surface: only gaps the robot can pass without its laser
+    reading a collision connect. The band of cells just inside the clearance (where a robot still
+    alive may sit, a cell being 0.1 m) takes the value of the free cells beside it plus the step;
+    cells cut off from the goal keep the straight-line distance plus the room's diagonal, so the
+    field stays finite and still falls toward the goal."""
+    arrays = _spec_arrays(spec)
+    grid = _Grid(arrays, spec.width, spec.height, clearance_m, cell)
+    d = _dijkstra(grid.free, grid.cell(np.asarray(goal, np.float64)), grid.cx, grid.cy).reshape(grid.ny, grid.nx)
+    diag = math.hypot(grid.cx, grid.cy)
+    for _ in range(2):  # two cells of the band: value of the best neighbour + the step to it
+        pad = np.pad(d, 1, constant_values=np.inf)
+        best = d.copy()
+        for di, dj, w in ((0, 1, grid.cx), (0, -1, grid.cx), (1, 0, grid.cy), (-1, 0, grid.cy),
+                          (1, 1, diag), (1, -1, diag), (-1, 1, diag), (-1, -1, diag)):
+            best = np.minimum(best, pad[1 + di:1 + di + grid.ny, 1 + dj:1 + dj + grid.nx] + w)
+        d = np.where(grid.free, d, best)
+    xs, ys = (np.arange(grid.nx) + 0.5) * grid.cx, (np.arange(grid.ny) + 0.5) * grid.cy
+    straight = np.hypot(xs[None, :] - goal[0], ys[:, None] - goal[1])
+    far = straight + float(np.hypot(spec.width, spec.height))
+    return DistanceField(np.where(np.isfinite(d), d, far), grid.cx, grid.cy)
+
+
+def _spec_arrays(spec: MapSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    return (np.array([(c.x, c.y, c.r) for c in spec.cylinders], np.float64).reshape(-1, 3),
+            np.array([(b.x, b.y, b.w, b.h, b.yaw) for b in spec.boxes], np.float64).reshape(-1, 5),
+            np.array([(w.x0, w.y0, w.x1, w.y1) for w in spec.border_segments()], np.float64).reshape(-1, 4),
+            np.array([(h.x, h.y, h.radius) for h in spec.humans], np.float64).reshape(-1, 3))
 
 
 def reachable(arrays: tuple, width: float, height: float, start: np.ndarray, targets: np.ndarray,

@@ -1,0 +1,182 @@
+"""``alongside reproduce generalise``: how well skills work in rooms they were not trained in.
+
+Two navigation policies — the thesis protocol (``nav-quick``: one room, one start, three
+goals) and the robust preset (``nav-robust``: a new procedural room every episode, chosen on the
+selection suite) — each evaluated on ``nav-train``, ``nav-val`` and the fixed generated
+validation suite (``alongside.sim.procgen.generated_suite``: rooms no training episode drew,
+nor the selection suite), as a whole and per category; and two attending policies likewise (the
+thesis protocol in the open ``attend`` world, the robust one in rooms) on the attend world's
+20 starts and the attending suite. Runs are folders under ``OUT/runs/``; a finished one is not
+redone; the report is drawn from the saved results (``alongside.plots.generalise``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from alongside.experiments.checkpoint import atomic_write_json
+from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
+from alongside.experiments.pool import add_wall_time, run_tasks
+from alongside.experiments.train import git_revision
+
+__all__ = ["GeneralisePreset", "PRESETS", "reproduce_generalise", "collect_rows"]
+
+SUITE_EPISODES = 100  # rooms of the generated suite per task
+NAV_VAL_EPISODES = 99  # nav-train / nav-val episodes (goals cycle over the three), jittered starts
+VAL_SEED = 1_000
+
+
+@dataclass(frozen=True)
+class GeneralisePreset:
+    """The runs behind the report: the thesis-protocol and the robust policy of each skill."""
+
+    nav_thesis: NavTrainConfig
+    nav_robust: NavTrainConfig
+    attend_thesis: AttendTrainConfig | None
+    attend_robust: AttendTrainConfig | None
+    suite_episodes: int
+
+
+def _presets() -> dict[str, GeneralisePreset]:
+    from alongside.experiments.config import ATTEND_PRESETS, PRESETS as NAV_PRESETS
+
+    one = dict(threads=1)
+    tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, threads=1)
+    return {
+        "quick": GeneralisePreset(
+            nav_thesis=dataclasses.replace(NAV_PRESETS["nav-quick"], eval_every=0, **one),
+            nav_robust=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
+            attend_thesis=None, attend_robust=None, suite_episodes=SUITE_EPISODES),
+        "smoke": GeneralisePreset(
+            nav_thesis=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20,
+                                      eval_every=0, **tiny),
+            nav_robust=NavTrainConfig(map="random:mixed", speed="D", episodes=4, num_envs=2, max_steps=15,
+                                      learning_starts=20, obs_sectors=20, obs_stat="min", obs_clip=3.0,
+                                      reward="geodesic", eval_map="suite:select", eval_every=2, eval_episodes=5,
+                                      **tiny),
+            attend_thesis=None, attend_robust=None, suite_episodes=10),
+    }
+
+
+PRESETS = _presets()
+
+
+def _train(args: tuple) -> str:
+    cfg, folder = args
+    from alongside.experiments.train import train_nav
+
+    if (folder / "policy.pt").exists():
+        return f"{folder.name}: done before"
+    start = time.perf_counter()
+    train_nav(cfg, folder, progress=False, tensorboard=False)
+    return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def _evaluate(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
+    """Rows of one navigation policy (the run's best.pt where it kept one): nav-train, nav-val,
+    the generated suite and its categories. Cached in ``folder/generalise.json``."""
+    from alongside.experiments.train import evaluate_nav, load_policy, nav_params, policy_file
+    from alongside.sim.procgen import generated_suite
+
+    cache = folder / "generalise.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
+    agent, cfg = load_policy(folder, "nav", "auto")
+    params = nav_params(cfg, final_speed=True)
+    rows = []
+    for suite in ("nav-train", "nav-val"):
+        r = evaluate_nav(agent, suite, params, NAV_VAL_EPISODES, VAL_SEED)
+        rows.append({"policy": policy, "suite": suite, "success": r["success"], "collision": r["collision"],
+                     "time_to_goal_s": r["time_to_goal_s"], "episodes": r["episodes"]})
+    rooms = generated_suite("nav", suite_n, "generated")
+    r = evaluate_nav(agent, rooms, params, len(rooms), VAL_SEED)
+    rows.append({"policy": policy, "suite": "generated", "success": r["success"], "collision": r["collision"],
+                 "time_to_goal_s": r["time_to_goal_s"], "episodes": r["episodes"]})
+    per = len(rooms) // len(r["per_category_success"])
+    for cat in r["per_category_success"]:
+        rows.append({"policy": policy, "suite": f"generated/{cat}", "success": r["per_category_success"][cat],
+                     "collision": r["per_category_collision"][cat], "time_to_goal_s": None, "episodes": per})
+    for row in rows:
+        row["file"] = policy_file(folder, "auto").name
+    atomic_write_json(cache, rows)
+    return rows
+
+
+def collect_rows(out: Path, suite_n: int) -> list[dict[str, Any]]:
+    rows = []
+    for policy in ("thesis", "robust"):
+        folder = Path(out) / "runs" / f"nav-{policy}"
+        if (folder / "policy.pt").exists():
+            rows += _evaluate(folder, policy, suite_n)
+    return rows
+
+
+def reproduce_generalise(preset: str = "quick", out: str | Path = "results/generalise", jobs: int = 2,
+                         docs: str | Path | None = None, nav_thesis: str | None = None,
+                         nav_robust: str | None = None) -> dict[str, Any]:
+    """Train the missing runs (or take the given ones), evaluate, write the report."""
+    if preset not in PRESETS:
+        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
+    if jobs < 1:
+        raise ValueError("--jobs must be ≥ 1.")
+    p = PRESETS[preset]
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    tasks = []
+    for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
+        folder = out / "runs" / f"nav-{policy}"
+        if given:  # a run made elsewhere: linked by its files, not retrained
+            _adopt(Path(given), folder)
+        else:
+            _check_config(folder, cfg)
+            tasks.append((cfg, folder))
+    run_tasks(_train, tasks, jobs)
+    rows = collect_rows(out, p.suite_episodes)
+    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    from alongside.plots.generalise import claims, write_report
+
+    summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset}", "git": git_revision(),
+               "runs_git": sorted({json.loads(m.read_text()).get("git", "unknown") for m in (out / "runs").glob("*/meta.json")}),
+               "wall_s": wall, "suite_episodes": p.suite_episodes,
+               "configs": {"thesis": dataclasses.asdict(p.nav_thesis), "robust": dataclasses.asdict(p.nav_robust)},
+               "train_wall_s": {pol: _wall(out / "runs" / f"nav-{pol}") for pol in ("thesis", "robust")},
+               "rows": rows}
+    summary["claims"] = claims(summary)
+    atomic_write_json(out / "summary.json", summary)
+    write_report(out, summary, docs=Path(docs) if docs else None)
+    return summary
+
+
+def _wall(folder: Path) -> float | None:
+    path = folder / "summary.json"
+    return json.loads(path.read_text()).get("wall_s") if path.exists() else None
+
+
+def _check_config(folder: Path, want: NavTrainConfig) -> None:
+    path = folder / "config.json"
+    if path.exists():
+        have = json.loads(path.read_text())
+        diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if have.get(k) != v}
+        if diff:
+            raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
+                             "Fix: use a new --out, or remove the folder.")
+
+
+def _adopt(src: Path, folder: Path) -> None:
+    """Copy a finished navigation run's policy files and records into ``folder``."""
+    import shutil
+
+    if not (src / "policy.pt").exists():
+        raise ValueError(f"{src}: no policy.pt there. Fix: give a finished `alongside train nav` run folder.")
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in ("policy.pt", "best.pt", "config.json", "meta.json", "summary.json", "eval.csv", "episodes.csv"):
+        if (src / name).exists() and not (folder / name).exists():
+            shutil.copyfile(src / name, folder / name)

@@ -1,0 +1,93 @@
+"""The generalisation report: a table of success / collision per policy and suite, and the
+claims, drawn from a ``reproduce generalise`` summary (saved results only)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.plots._common import fmt_num, fmt_pct
+
+__all__ = ["claims", "write_report"]
+
+BARS = {"generated": (0.9, 0.05), "category": 0.8, "nav-val": 0.95}  # the issue's bars for the robust policy
+
+
+def _get(rows, policy, suite):
+    return next((r for r in rows if r["policy"] == policy and r["suite"] == suite), None)
+
+
+def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    rows, out = summary["rows"], []
+
+    def add(claim: str, held: bool, evidence: str) -> None:
+        out.append({"claim": claim, "held": bool(held), "evidence": evidence})
+
+    g, v = _get(rows, "robust", "generated"), _get(rows, "robust", "nav-val")
+    if g is not None:
+        add("The robust navigation policy reaches the goal in ≥ 90 % of the generated validation rooms with ≤ 5 % "
+            "collisions", g["success"] >= BARS["generated"][0] and g["collision"] <= BARS["generated"][1],
+            f"success {fmt_pct(g['success'])} %, collision {fmt_pct(g['collision'])} % of {g['episodes']} rooms")
+        cats = [r for r in rows if r["policy"] == "robust" and r["suite"].startswith("generated/")]
+        add("… and ≥ 80 % in every category of rooms", all(r["success"] >= BARS["category"] for r in cats),
+            ", ".join(f"{r['suite'].split('/')[1]} {fmt_pct(r['success'])} %" for r in cats))
+    if v is not None:
+        add("The robust policy still reaches ≥ 95 % on nav-val", v["success"] >= BARS["nav-val"],
+            f"{fmt_pct(v['success'])} %")
+    t = _get(rows, "thesis", "generated")
+    if t is not None and g is not None:
+        add("The robust policy does better than the thesis-protocol policy in rooms neither trained in",
+            g["success"] > t["success"], f"{fmt_pct(g['success'])} vs {fmt_pct(t['success'])} %")
+    limit = summary.get("train_wall_s", {}).get("robust")
+    if limit is not None:
+        add("Training the robust navigation policy takes ≤ 20 min on this machine", limit <= 1200.0,
+            f"{limit / 60:.1f} min")
+    return out
+
+
+def _table(rows: list[dict[str, Any]]) -> str:
+    head = "| Policy | Suite | Episodes | Success % | Collision % | Time to goal s | File |\n|---|---|---|---|---|---|---|\n"
+    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {fmt_pct(r['success'])} | "
+                            f"{fmt_pct(r['collision'])} | {fmt_num(r.get('time_to_goal_s'))} | {r.get('file', '')} |"
+                            for r in rows) + "\n"
+
+
+def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
+    out = Path(out)
+    held = sum(c["held"] for c in summary["claims"])
+    walls = summary.get("train_wall_s", {})
+    md = [
+        "# Generalisation: skills in rooms they were not trained in",
+        "",
+        f"Produced by `{summary['command']}` (git `{summary['git']}`; runs trained at "
+        f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
+        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; training "
+        + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in walls.items()) + ").",
+        "",
+        "Policies: `thesis` — the thesis protocol (`nav-quick`: trained in `nav-train`, one start, three goals); "
+        "`robust` — `nav-robust` (a new procedural room every episode, clutter and speed growing over the first "
+        "half, 20 sectors of the nearest range to 3 m, the geodesic progress reward; its best round on the "
+        "selection suite kept). Suites: `nav-train`, `nav-val` (99 episodes, goals cycling, starts jittered "
+        f"±0.2 m / ±10°), `generated`: {summary['suite_episodes']} rooms of the fixed validation suite "
+        "(`generated_suite('nav')`, equal shares of open, clutter, doorways, narrow and slalom rooms; no "
+        "training episode and no selection round saw them), one episode each from its start to its goal.",
+        "",
+        _table(summary["rows"]),
+        f"## Claims ({held}/{len(summary['claims'])} held)",
+        "",
+    ]
+    for c in summary["claims"]:
+        md.append(f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}.")
+    atomic_write_text(out / "generalisation.md", "\n".join(md) + "\n")
+    atomic_write_json(out / "generalisation.json", summary)
+    if docs is not None:
+        docs = Path(docs)
+        docs.mkdir(parents=True, exist_ok=True)
+        for name in ("generalisation.md", "generalisation.json"):
+            tmp = docs / (name + ".tmp")
+            shutil.copyfile(out / name, tmp)
+            os.replace(tmp, docs / name)
+    return out / "generalisation.md"

@@ -183,3 +183,15 @@ def test_bad_files_get_one_line(tmp_path, capsys, case):
     err = capsys.readouterr().err
     assert code == 2 and err.startswith("alongside: error:") and err.count("\n") == 1, err
     assert "weights_only=False" not in err  # never the advice to load a file unsafely
+
+
+def test_numba_cache_moves_to_the_user_cache_when_the_package_is_read_only(tmp_path, monkeypatch):
+    import alongside
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    package = os.path.dirname(alongside.__file__)
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode: False if p == package else real(p, mode))
+    alongside._numba_cache_dir()
+    assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path / "alongside" / "numba")

@@ -210,14 +210,15 @@ PRESETS: dict[str, NavTrainConfig] = {
     "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
     # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
     "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5),
-    # Rooms it has never seen (docs/navigation.md): a new procedural room per episode, clutter
-    # and speed growing over the first half; 20 sectors of the nearest range to 3 m; batches of
-    # 512 at a quarter of the update rate (as many samples, a quarter of the dispatches); the best
-    # round on the selection suite kept as best.pt.
+    # Rooms it has never seen (docs/navigation.md): a new procedural room per episode from every
+    # kind (open, cluttered, doorways, narrow, slalom), clutter and speed growing over the first
+    # half; 20 sectors of the nearest range to 3 m; progress measured along the shortest path, a
+    # collision costing 300; batches of 512 at a quarter of the update rate (as many samples, a
+    # quarter of the dispatches); the best round on the selection suite kept as best.pt.
     "nav-robust": NavTrainConfig(map="random:mixed", speed="A", to="D", episodes=3_000, vis_episodes=1_500,
                                  clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
-                                 batch_size=512, utd=0.125, eval_map="suite:select", eval_every=250,
-                                 eval_episodes=100),
+                                 reward="geodesic", k_crash=300.0, batch_size=512, utd=0.125,
+                                 eval_map="suite:select", eval_every=250, eval_episodes=100),
 }
 
 

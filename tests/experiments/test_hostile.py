@@ -195,3 +195,101 @@ def test_numba_cache_moves_to_the_user_cache_when_the_package_is_read_only(tmp_p
     monkeypatch.setattr(os, "access", lambda p, mode: False if p == package else real(p, mode))
     alongside._numba_cache_dir()
     assert os.environ["NUMBA_CACHE_DIR"] == str(tmp_path / "alongside" / "numba")
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
+    import torch
+
+    from alongside.experiments import checkpoint as ck
+
+    path = tmp_path / "policy.pt"
+    ck.save_checkpoint(path, {"kind": "x", "n": 1})
+
+    def full_disk(*args, **kwargs):
+        raise RuntimeError("PytorchStreamWriter failed writing file data/0: file write failed")
+
+    monkeypatch.setattr(torch, "save", full_disk)
+    with pytest.raises(OSError) as exc:
+        ck.save_checkpoint(path, {"kind": "x", "n": 2})
+    assert exc.value.filename == str(path)
+    assert ck.load_checkpoint(path)["n"] == 1 and not (tmp_path / "policy.pt.tmp").exists()
+    monkeypatch.undo()
+    from alongside.cli import os_error_line
+
+    assert "Fix:" in os_error_line(exc.value) and str(path) in os_error_line(exc.value)
+
+
+def test_map_values_beyond_a_float_and_link_loops(tmp_path, capsys):
+    big = tmp_path / "big.yaml"
+    big.write_text("version: 1\nwidth: 1.0e400\nheight: 10\nrobot_starts: [{x: 1, y: 1, yaw_deg: 0}]\n")
+    assert main(["maps", "--check", str(big)]) == 2
+    assert "overflows" in capsys.readouterr().err
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.symlink_to(b)
+    b.symlink_to(a)
+    assert main(["maps", "--check", str(a)]) == 2
+    assert "loop" in capsys.readouterr().err
+
+
+# ---- the Python API: clear ValueErrors naming the field and the fix --------------------------
+def _api_cases():
+    import gymnasium as gym
+    import numpy as np
+
+    import alongside.envs  # noqa: F401
+    from alongside.integration import FollowingTask, FollowParams
+    from alongside.sim.procgen import RoomParams
+
+    def step_following(action):
+        from tests.integration.controllers import scripted_subpolicies
+
+        task = FollowingTask(num_worlds=1, map="follow", policies=scripted_subpolicies())
+        task.reset(np.array([0]))
+        task.step(np.array([action]))
+
+    return {
+        "nav unknown speed": (lambda: gym.make("alongside/Navigation-v0", speed="Z"), "speed"),
+        "nav unknown step": (lambda: gym.make("alongside/Navigation-v0", step="warp"), "step"),
+        "nav negative eps_goal": (lambda: gym.make("alongside/Navigation-v0", eps_goal=-1.0), "eps_goal"),
+        "attend unknown side": (lambda: gym.make("alongside/Attending-v0", side="up"), "side"),
+        "attend map without person": (lambda: gym.make("alongside/Attending-v0", map="nav-train"), "person"),
+        "nav map without goals": (lambda: gym.make("alongside/Navigation-v0", map="attend"), "goals"),
+        "follow discrete without policies": (lambda: FollowingTask(num_worlds=1, map="follow"), "sub-policies"),
+        "follow bad obs mode": (lambda: FollowParams(interface="continuous", obs_mode="lidar"), "obs_mode"),
+        "follow fractional action": (lambda: step_following(1.5), "whole numbers"),
+        "follow action out of range": (lambda: step_following(7), "left attending"),
+        "rooms too small": (lambda: RoomParams(width=(2.0, 3.0)), "4 m"),
+        "rooms bad range": (lambda: RoomParams(cylinders=(5, 2)), "cylinders"),
+        "rooms unknown mix": (lambda: RoomParams(mix=("jungle",)), "mix"),
+        "rooms unknown preset": (lambda: gym.make("alongside/Navigation-v0", map="random:jungle"), "random:<name>"),
+        "vector num_envs 0": (lambda: gym.make_vec("alongside/Navigation-v0", num_envs=0,
+                                                   vectorization_mode="vector_entry_point"), "num_envs"),
+    }
+
+
+API = list(_api_cases())
+
+
+@pytest.mark.parametrize("case", API)
+def test_api_misuse_is_a_clear_value_error(case):
+    call, needle = _api_cases()[case]
+    with pytest.raises(ValueError, match=needle):
+        call()
+
+
+def test_every_json_written_parses_strictly(tmp_path):
+    from alongside.experiments.evaluate import eval_run
+    from alongside.experiments.train import train_nav
+
+    def strict(path):
+        def refuse(name):
+            raise AssertionError(f"{path}: {name}")
+
+        return json.loads(Path(path).read_text(), parse_constant=refuse)
+
+    run = tmp_path / "run"
+    train_nav(dataclasses.replace(TINY, episodes=2, max_steps=10), run, progress=False, tensorboard=False)
+    eval_run(run, "nav-val", episodes=2)  # nobody reaches the goal: time to goal is "none", not NaN
+    for path in [*run.glob("*.json"), *run.glob("*/*.json")]:
+        strict(path)
+    assert strict(run / "eval-nav-val" / "metrics.json")["time_to_goal_s"] is None

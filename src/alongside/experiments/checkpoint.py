@@ -8,9 +8,11 @@ checkpoint handed over by someone else cannot run code on load.
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -24,14 +26,34 @@ FORMAT = "alongside-checkpoint"
 VERSION = 1
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    path = Path(path)
+def _write_atomic(path: Path, write) -> None:
+    """``write(fh)`` into a temporary file beside ``path``, flush it to disk, rename it over
+    ``path``. A failed write (a full disk) leaves the old file as it was and no temporary file;
+    torch's own write errors come out as an OSError naming the path."""
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException as exc:
+        tmp.unlink(missing_ok=True)
+        if isinstance(exc, RuntimeError):  # torch.save: "PytorchStreamWriter failed writing file ..."
+            raise OSError(errno.ENOSPC if _disk_full(path) else errno.EIO,
+                          f"cannot write the file ({str(exc)[:120]})", str(path)) from None
+        raise
+
+
+def _disk_full(path: Path) -> bool:
+    try:
+        return shutil.disk_usage(path.parent).free < 1_000_000
+    except OSError:
+        return False
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    _write_atomic(Path(path), lambda fh: fh.write(text.encode("utf-8")))
 
 
 def json_safe(tree: Any) -> Any:
@@ -88,13 +110,7 @@ def torch_to_np(tree: Any) -> Any:
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        torch.save({"format": FORMAT, "version": VERSION, **payload}, fh)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    _write_atomic(Path(path), lambda fh: torch.save({"format": FORMAT, "version": VERSION, **payload}, fh))
 
 
 def load_checkpoint(path: str | Path, kind: str | None = None) -> dict[str, Any]:
@@ -105,7 +121,11 @@ def load_checkpoint(path: str | Path, kind: str | None = None) -> dict[str, Any]
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, garbage, or a pickle with code in it
-        raise ValueError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {str(exc)[:200]}). "
+        detail = str(exc).splitlines()[0][:160] if str(exc) else ""
+        if "weights_only" in str(exc) or "Unsupported global" in str(exc):
+            # never pass on torch's advice to load it with weights_only=False: that would run its code
+            detail = "it holds Python objects other than tensors and plain data; loading those could run code"
+        raise ValueError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {detail}). "
                          "Fix: it is truncated, corrupt or not an alongside checkpoint; delete it to start "
                          "the run afresh, or restore a good copy.") from exc
     if not isinstance(data, dict) or data.get("format") != FORMAT:

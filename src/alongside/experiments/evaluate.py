@@ -74,6 +74,8 @@ def _eval_attend(run, map_name, episodes, seed, out) -> dict:
 
 def render_run(run: str | Path, map_name: str | None = None, seed: int = 0, out: str | Path | None = None) -> Path:
     """A GIF of one deterministic episode to each goal of the map."""
+    if out is not None and Path(out).is_dir():  # before minutes of rendering, not after
+        raise ValueError(f"--out {out}: is a folder. Fix: give the GIF's file path, e.g. {Path(out) / 'run.gif'}.")
     if policy_kind(run) == "attend":
         return _render_attend(run, map_name, seed, out)
     agent, cfg = load_policy(run)

@@ -15,6 +15,7 @@ with its line), what is wrong and how to fix it.
 from __future__ import annotations
 
 import difflib
+import errno
 import math
 import os
 import re
@@ -218,6 +219,16 @@ def load_map(name_or_path: str | os.PathLike[str]) -> MapSpec:
         path = _maps_dir() / f"{name_or_path}.yaml"
     else:
         path = Path(name_or_path)
+        if path.is_symlink() and not path.exists():
+            try:
+                path.resolve(strict=True)
+            except RuntimeError:  # Python < 3.13 reports a loop this way
+                raise MapError(str(name_or_path), None, "a symbolic link that points back to itself (a loop)",
+                               "fix the link, or give the map file's own path") from None
+            except OSError as err:
+                problem = ("a symbolic link that points back to itself (a loop)" if err.errno == errno.ELOOP
+                           else f"a symbolic link to {os.readlink(path)}, which does not exist")
+                raise MapError(str(name_or_path), None, problem, "fix the link, or give the map file's own path") from None
         if not path.exists():
             text = str(name_or_path)
             looks_like_path = os.sep in text or "/" in text or path.suffix in (".yaml", ".yml")
@@ -474,6 +485,10 @@ class _Parser:
     def number(self, value: Any, field: str, unit: str, *, positive: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fix = f"write a plain number in {unit}, such as 0.5"
+            overflow = isinstance(value, str) and _looks_like_number(value) and not math.isfinite(float(value))
+            if overflow:  # 1.0e400: a number YAML could not hold, not a formatting slip
+                self.fail(field, f"{value} is beyond any float (it overflows to infinity)",
+                          f"give a finite value in {unit}")
             if isinstance(value, str) and _EXPONENT_WITHOUT_DOT.fullmatch(value.strip()):
                 fix = (f"PyYAML reads '{value}' as text; write it with a decimal point "
                        f"(e.g. 1.0e-1 instead of 1e-1) or as a plain decimal")
@@ -755,6 +770,14 @@ class _Parser:
             if gap < -1e-9:
                 self.fail(field, f"{what} at ({p[0]:.4g}, {p[1]:.4g}) overlaps {shape.label} by {-gap:.2f} m",
                           f"move it at least {-gap:.2f} m away from {shape.label}")
+
+
+def _looks_like_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _describe(value: Any) -> str:

@@ -14,7 +14,6 @@ from alongside.experiments.follow import (
     DistanceSwitch,
     evaluate_follow,
     follow_params,
-    follow_run,
     load_policy_set,
     load_subpolicies,
     train_follow,

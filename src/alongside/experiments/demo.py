@@ -10,13 +10,12 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 
 __all__ = ["run_demo", "RandomChoice"]
 

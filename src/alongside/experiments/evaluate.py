@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from alongside.envs.attending import AttendingTask
 from alongside.envs.navigation import NavigationTask
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.train import (
     ATTEND_EVAL_STARTS,
     attend_params,

@@ -15,7 +15,6 @@ The package ships one (``alongside/policies/follow``), made by ``alongside repro
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from importlib import resources
 from pathlib import Path
@@ -24,11 +23,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from alongside.agents import SAC, DoubleDQN, DQNConfig, ObsLayout
+from alongside.agents import DoubleDQN, DQNConfig, ObsLayout
 from alongside.envs.attending import AttendParams
 from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.navigation import SPEEDS
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, save_checkpoint
+from alongside.experiments.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
 from alongside.experiments.config import FollowTrainConfig, NavTrainConfig
 from alongside.experiments.train import (TASKS, TaskSpec, _load_agent, checkpoint_config, laser_net, load_policy,
                                          make_agent, nav_params, policy_file, policy_kind)

@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from alongside.envs.mirror import MIRROR_VARIANTS, mirrored_side
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, save_checkpoint
+from alongside.experiments.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
 from alongside.experiments.config import AttendTrainConfig
 from alongside.experiments.train import checkpoint_config, git_revision
 

@@ -10,9 +10,9 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 
-__all__ = ["run_tasks", "add_wall_time"]
+__all__ = ["run_tasks", "add_wall_time", "check_preset", "check_run_folder"]
 
 
 def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> None:
@@ -36,3 +36,27 @@ def add_wall_time(path: Path, start: float) -> float:
     wall = previous + time.perf_counter() - start
     atomic_write_json(path, {"wall_s": wall}, indent=None)
     return wall
+
+
+def check_preset(presets: dict, name: str, seeds: int = 1, jobs: int = 1):
+    """The named preset of a reproduction, with its --seeds and --jobs checked."""
+    if name not in presets:
+        raise ValueError(f"--preset {name!r} is unknown. Fix: use one of {sorted(presets)}.")
+    if seeds < 1 or jobs < 1:
+        raise ValueError("--seeds and --jobs must be ≥ 1.")
+    return presets[name]
+
+
+def check_run_folder(folder: Path, want, ignore: tuple[str, ...] = ()) -> None:
+    """Refuse to reuse a run folder trained with other settings than ``want`` (a config
+    dataclass; fields in ``ignore`` may differ): another preset or seed in the same --out."""
+    import dataclasses
+
+    path = Path(folder) / "config.json"
+    if not path.exists():
+        return
+    have = json.loads(path.read_text())
+    diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if k not in ignore and have.get(k) != v}
+    if diff:
+        raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
+                         "Fix: use a new --out, or remove the folder.")

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig
-from alongside.experiments.pool import add_wall_time, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
@@ -86,18 +86,6 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int) -> At
                              collision_penalty=preset.collision_penalty, threads=1, seed=seed)
 
 
-def _check_folder(folder: Path, want: AttendTrainConfig) -> None:
-    """Refuse to reuse a run folder trained with other settings (another preset or seed)."""
-    path = folder / "config.json"
-    if not path.exists():
-        return
-    have = json.loads(path.read_text())
-    diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if k != "threads" and have.get(k) != v}
-    if diff:
-        raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
-                         "Fix: use a new --out, or remove the folder.")
-
-
 def validate(folder: Path, max_steps: int) -> dict[str, Any]:
     """Deterministic episodes of the run's policy from ``VAL_STARTS``; writes val/metrics.json
     and val/trajectories.json in the folder."""
@@ -122,7 +110,7 @@ def _run_one(args: tuple) -> str:
 
     folder = run_dir(out, policy_name(smoothing, side), seed)
     cfg = row_config(smoothing, side, preset, seed)
-    _check_folder(folder, cfg)
+    check_run_folder(folder, cfg, ignore=("threads",))
     if (folder / "val" / "metrics.json").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
@@ -137,7 +125,7 @@ def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, pre
 
     folder = run_dir(out, name, seed)
     want = row_config(*source, preset, seed)
-    _check_folder(folder, dataclasses.replace(want, side=mirrored_side(want.side)))
+    check_run_folder(folder, dataclasses.replace(want, side=mirrored_side(want.side)), ignore=("threads",))
     if (folder / "val" / "metrics.json").exists():
         return
     if not (folder / "policy.pt").exists():
@@ -198,20 +186,12 @@ def collect_rows(out: Path, seeds: int, preset: AttendPreset, mirrored: bool) ->
     return rows
 
 
-def _check(preset: str, seeds: int, jobs: int) -> AttendPreset:
-    if preset not in PRESETS:
-        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
-    if seeds < 1 or jobs < 1:
-        raise ValueError("--seeds and --jobs must be ≥ 1.")
-    return PRESETS[preset]
-
-
 def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "results/attend", jobs: int = 2,
                      docs: str | Path | None = None, mirrored: bool = True) -> dict[str, Any]:
     """Train and validate every missing run of Fig. 4.5 (and, with ``mirrored``, the mirrored
     policies of Fig. 6.2–6.3, which need no training), then write summary.json, attending.md
     and the figures."""
-    p = _check(preset, seeds, jobs)
+    p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
     tasks = [(smoothing, side, p, s, out) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
@@ -228,7 +208,7 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
                      docs: str | Path | None = None) -> dict[str, Any]:
     """Fig. 6.2–6.3: the WSAS left and right runs (trained if missing) and their full and
     pose-only mirrors, validated from the same starts; writes the same report."""
-    p = _check(preset, seeds, jobs)
+    p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
     run_tasks(_run_one, [(sm, side, p, s, out) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["FollowPreset", "PRESETS", "METHODS", "THESIS_TABLE_5_2", "reproduce_follow", "collect_rows", "run_dir"]
@@ -100,24 +100,12 @@ def run_dir(out: Path, name: str, seed: int) -> Path:
     return Path(out) / "runs" / f"{name}_s{seed}"
 
 
-def _check_folder(folder: Path, want: Any) -> None:
-    """Refuse to reuse a run folder trained with other settings (another preset or seed)."""
-    path = folder / "config.json"
-    if not path.exists():
-        return
-    have = json.loads(path.read_text())
-    diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if have.get(k) != v}
-    if diff:
-        raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
-                         "Fix: use a new --out, or remove the folder.")
-
-
 def _train_sub(args: tuple) -> str:
     """Train one sub-policy run (nav or left attending) unless finished. Runs in a worker."""
     kind, cfg, folder = args
     from alongside.experiments.train import train_attend, train_nav
 
-    _check_folder(folder, cfg)
+    check_run_folder(folder, cfg)
     if (folder / "policy.pt").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
@@ -157,7 +145,7 @@ def _run_one(args: tuple) -> str:
 
     folder = run_dir(out, method, seed)
     cfg = method_config(p, method, seed, sub)
-    _check_folder(folder, cfg)
+    check_run_folder(folder, cfg)
     if (folder / "val" / "metrics.json").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
@@ -304,14 +292,6 @@ def collect_rows(out: Path, seeds: int) -> list[dict[str, Any]]:
     return rows
 
 
-def _check(preset: str, seeds: int, jobs: int) -> FollowPreset:
-    if preset not in PRESETS:
-        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
-    if seeds < 1 or jobs < 1:
-        raise ValueError("--seeds and --jobs must be ≥ 1.")
-    return PRESETS[preset]
-
-
 def subpolicies(out: Path, p: FollowPreset, jobs: int, nav: str | None = None, left: str | None = None,
                 right: str | None = None) -> dict[str, Path]:
     """The sub-policies' run folders: given ones, else trained (nav, left) and mirrored (right)."""
@@ -334,7 +314,7 @@ def reproduce_follow(preset: str = "quick", seeds: int = 3, out: str | Path = "r
                      right: str | None = None, ship: bool = False, methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
     """Train, validate and report Table 5.2 and Fig. 5.5–5.7; ``ship`` copies the policy set of
     the selected proposed seed into the package (``alongside/policies/follow``)."""
-    p = _check(preset, seeds, jobs)
+    p = check_preset(PRESETS, preset, seeds, jobs)
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")

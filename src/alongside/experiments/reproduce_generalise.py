@@ -21,7 +21,7 @@ from typing import Any
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["GeneralisePreset", "PRESETS", "reproduce_generalise", "collect_rows"]
@@ -43,7 +43,7 @@ class GeneralisePreset:
 
 
 def _presets() -> dict[str, GeneralisePreset]:
-    from alongside.experiments.config import ATTEND_PRESETS, PRESETS as NAV_PRESETS
+    from alongside.experiments.config import PRESETS as NAV_PRESETS
 
     one = dict(threads=1)
     tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, threads=1)
@@ -120,11 +120,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
                          docs: str | Path | None = None, nav_thesis: str | None = None,
                          nav_robust: str | None = None) -> dict[str, Any]:
     """Train the missing runs (or take the given ones), evaluate, write the report."""
-    if preset not in PRESETS:
-        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
-    if jobs < 1:
-        raise ValueError("--jobs must be ≥ 1.")
-    p = PRESETS[preset]
+    p = check_preset(PRESETS, preset, 1, jobs)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
@@ -136,7 +132,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
         if given:  # a run made elsewhere: linked by its files, not retrained
             _adopt(Path(given), folder)
         else:
-            _check_config(folder, cfg)
+            check_run_folder(folder, cfg)
             tasks.append((cfg, folder))
     run_tasks(_train, tasks, jobs)
     rows = collect_rows(out, p.suite_episodes)
@@ -158,16 +154,6 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
 def _wall(folder: Path) -> float | None:
     path = folder / "summary.json"
     return json.loads(path.read_text()).get("wall_s") if path.exists() else None
-
-
-def _check_config(folder: Path, want: NavTrainConfig) -> None:
-    path = folder / "config.json"
-    if path.exists():
-        have = json.loads(path.read_text())
-        diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if have.get(k) != v}
-        if diff:
-            raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
-                             "Fix: use a new --out, or remove the folder.")
 
 
 def _adopt(src: Path, folder: Path) -> None:

@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import NavTrainConfig
-from alongside.experiments.pool import add_wall_time, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
 from alongside.experiments.train import git_revision
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
@@ -170,13 +170,9 @@ def collect_rows(out: Path, seeds: list[int], target: int) -> list[dict[str, Any
 def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "results/nav", jobs: int = 2,
                   docs: str | Path | None = None) -> dict[str, Any]:
     """Train every missing run, then write summary.json, navigation.md and the figures."""
-    if preset not in PRESETS:
-        raise ValueError(f"--preset {preset!r} is unknown. Fix: use one of {sorted(PRESETS)}.")
-    if seeds < 1 or jobs < 1:
-        raise ValueError("--seeds and --jobs must be ≥ 1.")
+    p = check_preset(PRESETS, preset, seeds, jobs)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    p = PRESETS[preset]
     seed_list = list(range(seeds))
     start = time.perf_counter()
     tasks = [(row, p, seed, out) for seed in seed_list for row in ROWS]

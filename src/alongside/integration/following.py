@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 from alongside import sim
-from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams, orientation_reward, position_reward, to_frame
+from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
@@ -97,7 +97,7 @@ class FollowParams:
         if not 0.0 < self.hold_share <= 1.0:
             raise ValueError(f"FollowParams.hold_share={self.hold_share}: must be in (0, 1]. Fix: use 0.75.")
         if not (self.v_min < self.v_max and self.w_min < self.w_max):
-            raise ValueError(f"FollowParams: need v_min < v_max and w_min < w_max. Fix: use v [-0.75, 0.75], "
+            raise ValueError("FollowParams: need v_min < v_max and w_min < w_max. Fix: use v [-0.75, 0.75], "
                              "ω [-1.2, 1.2].")
         if not 0 <= self.gap_range[0] < self.gap_range[1]:
             raise ValueError(f"FollowParams.gap_range={self.gap_range}: need 0 ≤ low < high (m). Fix: (0.45, 1.2).")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -38,3 +39,20 @@ def save_png(fig: Figure, path: Path) -> None:
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)
+
+
+def claim_lines(claims: list[dict]) -> list[str]:
+    """The report's claims list, one Markdown bullet each: held / not held, the claim, the numbers."""
+    return [f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}." for c in claims]
+
+
+def copy_to_docs(out: Path, docs: Path | None, names: list[str]) -> None:
+    """Copy report files from ``out`` into ``docs`` (each atomically), if ``docs`` is given."""
+    if docs is None:
+        return
+    docs = Path(docs)
+    docs.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        tmp = docs / (name + ".tmp")
+        shutil.copyfile(Path(out) / name, tmp)
+        os.replace(tmp, docs / name)

@@ -10,8 +10,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +18,7 @@ from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
 from alongside.experiments.reproduce_attend import run_dir
-from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
+from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "trajectories_figure", "curves_figure"]
 
@@ -205,12 +203,6 @@ def _save(fig: Figure | None, path: Path) -> bool:
     return True
 
 
-def _copy_atomic(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
-
-
 def _time_limit(summary: dict[str, Any]) -> float | None:
     return summary["preset_config"].get("time_limit")
 
@@ -255,8 +247,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"## Claims ({held}/{len(summary['claims'])} held)",
         "",
     ]
-    for c in summary["claims"]:
-        md.append(f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}.")
+    md += claim_lines(summary["claims"])
     md += ["", "## Figures", ""]
     captions = {
         "attending_fig4_5.png": "Fig. 4.5: validation trajectories (person frame; blue: the person and his "
@@ -273,9 +264,5 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     text = "\n".join(md)
     atomic_write_text(out / "attending.md", text)
     atomic_write_json(out / "attending.json", summary)
-    if docs is not None:
-        docs = Path(docs)
-        docs.mkdir(parents=True, exist_ok=True)
-        for name in ["attending.md", "attending.json", *drawn]:
-            _copy_atomic(out / name, docs / name)
+    copy_to_docs(out, docs, ["attending.md", "attending.json", *drawn])
     return out / "attending.md"

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
-from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
+from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "episodes_figure", "LABELS"]
 
@@ -222,12 +220,6 @@ def _metrics_table(summary: dict[str, Any]) -> str:
     return head + "\n".join(lines) + "\n"
 
 
-def _copy_atomic(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(dst.name + ".tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
-
-
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     """following.md, following.json and the figures in ``out`` (copies in ``docs``)."""
     out = Path(out)
@@ -273,8 +265,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"## Claims ({held}/{len(summary['claims'])} held)",
         "",
     ]
-    for c in summary["claims"]:
-        md.append(f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}.")
+    md += claim_lines(summary["claims"])
     md += ["", "## Figures", ""]
     captions = {
         "following_fig5_5_curves.png": "Fig. 5.5: training curves (rolling 100 episodes, mean over seeds).",
@@ -288,9 +279,5 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         md += [f"![{g}]({g})", ""]
     atomic_write_text(out / "following.md", "\n".join(md))
     atomic_write_json(out / "following.json", summary)
-    if docs is not None:
-        docs = Path(docs)
-        docs.mkdir(parents=True, exist_ok=True)
-        for name in ["following.md", "following.json", *drawn, *gifs]:
-            _copy_atomic(out / name, docs / name)
+    copy_to_docs(out, docs, ["following.md", "following.json", *drawn, *gifs])
     return out / "following.md"

@@ -3,13 +3,11 @@ claims, drawn from a ``reproduce generalise`` summary (saved results only)."""
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 from typing import Any
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
-from alongside.plots._common import fmt_num, fmt_pct
+from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct
 
 __all__ = ["claims", "write_report"]
 
@@ -79,15 +77,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"## Claims ({held}/{len(summary['claims'])} held)",
         "",
     ]
-    for c in summary["claims"]:
-        md.append(f"- **{'held' if c['held'] else 'not held'}**: {c['claim']}: {c['evidence']}.")
+    md += claim_lines(summary["claims"])
     atomic_write_text(out / "generalisation.md", "\n".join(md) + "\n")
     atomic_write_json(out / "generalisation.json", summary)
-    if docs is not None:
-        docs = Path(docs)
-        docs.mkdir(parents=True, exist_ok=True)
-        for name in ("generalisation.md", "generalisation.json"):
-            tmp = docs / (name + ".tmp")
-            shutil.copyfile(out / name, tmp)
-            os.replace(tmp, docs / name)
+    copy_to_docs(out, docs, ["generalisation.md", "generalisation.json"])
     return out / "generalisation.md"

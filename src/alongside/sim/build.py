@@ -59,7 +59,7 @@ def load_world(state: SimState, b: int, spec: MapSpec) -> None:
     g, h = state.geometry, state.humans
     circles, boxes, segments = _arrays(spec)
     fresh = humans_from_maps([spec])
-    nh, npath = fresh.pose.shape[1], fresh.path.shape[2]
+    npath = fresh.path.shape[2]
     for name, have, need in (("circles", g.circles.shape[1], len(circles)), ("boxes", g.boxes.shape[1], len(boxes)),
                              ("segments", g.segments.shape[1], len(segments)), ("humans", h.pose.shape[1], fresh.n[0]),
                              ("path", h.path.shape[2], int(fresh.path_len[0].max(initial=0)))):

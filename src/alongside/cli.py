@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = tsub.add_parser("nav", help="navigation (thesis ch. 3): SAC with stc/odometry/fixed steps and VIS",
                         description="Train SAC on the navigation task. Every option overrides a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) or nav-thesis (10,000 episodes)")
+    t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) , nav-thesis (10,000 episodes) or nav-robust (procedural rooms, docs/navigation.md)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, preset=PRESETS["nav-quick"], preset_name="nav-quick")
     t.set_defaults(func=_train)
@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
                                     "a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps) or "
+    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), attend-robust or "
                                                              "attend-thesis (5,000 × 1,000 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, AttendTrainConfig, preset=ATTEND_PRESETS["attend-quick"], preset_name="attend-quick")
@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "name the sub-policies' run folders (default: the shipped ones). Every option "
                                     "overrides a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="follow-quick", help="starting config: follow-quick (320 × 600 steps) or "
+    t.add_argument("--preset", default="follow-quick", help="starting config: follow-quick (1,000 × 600 steps) or "
                                                              "follow-thesis (1,000 × 1,500 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, FollowTrainConfig, preset=FOLLOW_PRESETS["follow-quick"], preset_name="follow-quick")
@@ -296,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "with the proposed, full and half smoothing and the SAC baselines; validate each "
                                     "on follow, run the best proposed seed on the corridor, and write the report and "
                                     "a policy set.")
-    r.add_argument("--preset", default="quick", help="quick (≈ 60–80 min on 2 cores), smoke (seconds, numbers "
+    r.add_argument("--preset", default="quick", help="quick (≈ 100 min on 2 cores), smoke (seconds, numbers "
                                                      "meaningless) or full (1,000 × 1,500 steps per method)")
     r.add_argument("--seeds", type=_count, default=3, help="seeds per method (default: 3, as the thesis' trials)")
     r.add_argument("--out", type=_path, default="results/follow", help="results folder (default: results/follow)")

@@ -139,12 +139,14 @@ class FollowTrainConfig(LearnerConfig):
     map: str = field("follow", "following map (name or YAML path)")
     max_steps: int = field(1500, "steps per episode (thesis: 1,500)")
     episodes: int = field(1000, "training episodes (thesis: 1,000)")
-    collision_penalty: float = field(-500.0, "reward of a collision within 2 m of the person (r_att; beyond: -100)")
+    collision_penalty: float = field(-500.0, "reward of a collision within 2 m of the person (r_att)")
+    k_crash: float = field(100.0, "r_nav's collision penalty, beyond 2 m of the person (Table 3.1: 100)")
+    k_attr: float = field(100.0, "r_nav's attractive constant: progress toward the person per metre (Table 3.1: 100)")
     eps_start: float = field(1.0, "Double DQN: ε at the start (Alg. 5.1 line 20)")
     eps_end: float = field(0.05, "Double DQN: final ε")
     eps_decay: float = field(0.3, "Double DQN: share of the run's env steps over which ε decays")
     target_update_every: int = field(1000, "Double DQN: updates between target-network copies (C)")
-    dqn_loss: str = field("huber", "Double DQN loss: huber | mse (Alg. 5.1 line 28)")
+    dqn_loss: str = field("mse", "Double DQN loss: mse (Alg. 5.1 line 28) | huber")
     net: str = field("cnn", "laser encoder of the meta-agent and the SAC baselines: cnn (Fig. 4.3) | sectors")
     laser_sectors: int = field(30, "net sectors: how many sectors")
     eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
@@ -156,6 +158,10 @@ class FollowTrainConfig(LearnerConfig):
         if not self.collision_penalty <= 0:
             raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -500.")
+        if not self.k_crash >= 0:
+            raise ValueError(f"config field 'k_crash'={self.k_crash}: must be ≥ 0. Fix: use 100 (Table 3.1).")
+        if not self.k_attr >= 0:
+            raise ValueError(f"config field 'k_attr'={self.k_attr}: must be ≥ 0. Fix: use 100 (Table 3.1).")
         if not 0.0 <= self.eps_end <= self.eps_start <= 1.0:
             raise ValueError(f"config fields eps_start={self.eps_start}, eps_end={self.eps_end}: need "
                              "0 ≤ eps_end ≤ eps_start ≤ 1. Fix: use 1.0 and 0.05.")
@@ -243,10 +249,14 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
 FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
     # The thesis' setting: 1,000 episodes of 1,500 steps.
     "follow-thesis": FollowTrainConfig(episodes=1000, max_steps=1500),
-    # Minutes on a laptop (docs/following.md): 320 episodes of 600 steps over 16 worlds; the
-    # nearest range of 30 sectors instead of the CNN.
-    "follow-quick": FollowTrainConfig(episodes=320, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
-                                      net="sectors"),
+    # Minutes on a laptop (docs/following.md): the thesis' 1,000 episodes at 600 steps over 16
+    # worlds; the nearest range of 30 sectors instead of the CNN; the squared TD error (Alg. 5.1;
+    # the Huber loss's unit slope made −100 and −500 the same signal); a collision costing −500
+    # anywhere and 10 per metre of progress, so that reaching a side safely is worth more than
+    # getting near fast; the best round on selection starts kept as best.pt.
+    "follow-quick": FollowTrainConfig(episodes=1000, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
+                                      net="sectors", dqn_loss="mse", k_crash=500.0, k_attr=10.0, eval_every=100,
+                                      eval_episodes=32),
 }
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from alongside.agents import DoubleDQN, DQNConfig, ObsLayout
 from alongside.envs.attending import AttendParams
 from alongside.envs.mirror import MirroredPolicy
-from alongside.envs.navigation import SPEEDS
+from alongside.envs.navigation import SPEEDS, NavParams
 from alongside.experiments.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
 from alongside.experiments.config import FollowTrainConfig, NavTrainConfig
 from alongside.experiments.train import (TASKS, TaskSpec, _load_agent, checkpoint_config, laser_net, load_policy,
@@ -111,15 +111,17 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
     """Env parameters of a following run (method → interface, smoothing, observation).
     ``nav_cfg``: the navigation run's config, which sac-transfer takes its observation and
     velocity range from (so the transferred actor keeps its meaning)."""
-    base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty)
+    base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty, k_crash=cfg.k_crash,
+                nav=NavParams(k_attr=cfg.k_attr))
     if cfg.meta:
         return FollowParams(interface="discrete", smoothing=cfg.method, **base)
     mode = {"sac-attending": "attending", "sac-navigation": "navigation", "sac-transfer": "sectors"}[cfg.method]
     if cfg.method == "sac-transfer":
         nav_cfg = nav_cfg if nav_cfg is not None else _nav_config(cfg)
         b = SPEEDS[nav_cfg.to or nav_cfg.speed].as_array()
+        base["nav"] = dataclasses.replace(nav_params(nav_cfg), k_attr=cfg.k_attr)
         return FollowParams(interface="continuous", obs_mode=mode, v_min=float(b[0]), v_max=float(b[1]),
-                            w_min=float(b[2]), w_max=float(b[3]), nav=nav_params(nav_cfg), **base)
+                            w_min=float(b[2]), w_max=float(b[3]), **base)
     return FollowParams(interface="continuous", obs_mode=mode, **base)
 
 

@@ -70,13 +70,14 @@ def _presets() -> dict[str, FollowPreset]:
     one = dict(threads=1)  # one torch thread per run whatever --jobs is (docs/agents.md)
     tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, eval_every=0, **one)
     return {
-        # ≈ 60–80 min on 2 cores: navigation trained on procedural rooms, left attending with the
-        # sector encoder (each keeps its best round on a selection set), then 6 methods × seeds
+        # ≈ 100 min on 2 cores: navigation trained on procedural rooms (its best round on the
+        # selection suite), left attending with the laser CNN (attend-quick: with the sector
+        # encoder the walking person of the corridor is hit), then 6 methods × seeds
         "quick": FollowPreset(
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
-            attend=dataclasses.replace(ATTEND_PRESETS["attend-sectors"], side="left", **one),
-            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], eval_every=0, **one),
-            sac_time_limit=600.0, val_episodes=100, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
+            attend=dataclasses.replace(ATTEND_PRESETS["attend-quick"], side="left", eval_every=0, **one),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], **one),
+            sac_time_limit=300.0, val_episodes=100, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
         # Seconds: checks that the pipeline runs (tests); its numbers mean nothing.
         "smoke": FollowPreset(
             nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
@@ -125,7 +126,7 @@ def _validate(folder: Path, cfg: FollowTrainConfig, episodes: int, seed: int, na
     from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
     from alongside.experiments.train import load_policy
 
-    agent, _ = load_policy(folder, "follow")
+    agent, _ = load_policy(folder, "follow", "auto")  # its best round on the training-time rounds, if kept
     params = follow_params(cfg)
     if max_steps:
         params = dataclasses.replace(params, max_steps=max_steps)
@@ -201,7 +202,7 @@ def _gifs(out: Path, p: FollowPreset, seed: int, sub: dict[str, Path]) -> None:
     from alongside.sim.render import save_gif
 
     cfg = method_config(p, "proposed", seed, sub)
-    meta, _ = load_policy(run_dir(out, "proposed", seed), "follow")
+    meta, _ = load_policy(run_dir(out, "proposed", seed), "follow", "auto")
     policies = load_subpolicies(cfg.nav, cfg.left, cfg.right)
     for name, map_name, steps in (("following.gif", "follow", cfg.max_steps),
                                   ("following_corridor.gif", "corridor", p.corridor_steps)):

@@ -104,3 +104,13 @@ def test_distance_switch_picks_by_distance_and_side():
     obs[1, n:n + 2] = (0.0, -1.0)  # the person 1 m to the robot's right, both facing +x: robot on his left
     obs[2, n:n + 2] = (0.0, 1.0)  # 1 m to the robot's left: the robot is on his right
     assert DistanceSwitch().act(obs).tolist() == [1, 0, 2]
+
+
+def test_eval_and_render_take_a_following_run(runs, tmp_path):
+    from alongside.experiments.evaluate import eval_run, render_run
+
+    run = tmp_path / "meta"
+    train_follow(_cfg(runs), run, progress=False, tensorboard=False)
+    m = eval_run(run, "follow", episodes=2)
+    assert m["episodes"] == 2 and (run / "eval-follow" / "metrics.json").exists()
+    assert render_run(run, "follow").stat().st_size > 0

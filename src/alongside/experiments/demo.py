@@ -68,7 +68,7 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
         print(f"training a new meta-agent (Double DQN over the sub-policies) on follow for up to {train_seconds:.0f} s ...",
               flush=True)
         train = train_follow(cfg, out / "train", progress=True, tensorboard=False)
-        meta, _ = load_policy(out / "train", "follow")
+        meta, _ = load_policy(out / "train", "follow", "auto")  # its best evaluation round, if it had one
         sub = load_subpolicies(cfg.nav, cfg.left, cfg.right)
         params = follow_params(cfg)
         trained = evaluate_follow(meta, params, 32, 1_000_000 + seed, "follow", sub)

@@ -31,8 +31,11 @@ def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, 
     ``eval-<map>/metrics.json`` and ``eval-<map>/trajectories.png`` in the run folder."""
     if episodes < 1:
         raise ValueError(f"--episodes={episodes}: must be ≥ 1.")
-    if policy_kind(run) == "attend":
+    kind = policy_kind(run)
+    if kind == "attend":
         return _eval_attend(run, map_name, episodes, seed, out)
+    if kind == "follow":
+        return _eval_follow(run, map_name, episodes, seed, out)
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
@@ -71,12 +74,36 @@ def _eval_attend(run, map_name, episodes, seed, out) -> dict:
     return result
 
 
+def _eval_follow(run, map_name, episodes, seed, out) -> dict:
+    """Following: the run's policy (its best round where it kept one) with its sub-policies, on
+    its map or another with a person; seeds ``seed`` + episode for the starts."""
+    from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
+    from alongside.experiments.train import policy_file
+
+    agent, cfg = load_policy(run, "follow", "auto")
+    spec = load_map(map_name or cfg.map)
+    if spec.person is None:
+        raise ValueError(f"--map {spec.source}: has no target person. Fix: give a map with a person (docs/maps.md).")
+    policies = load_subpolicies(cfg.nav, cfg.left, cfg.right) if cfg.meta else None
+    result = evaluate_follow(agent, follow_params(cfg), episodes, seed, spec, policies, trajectories=True)
+    out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    trajs = result.pop("trajectories")
+    result.update({"run": str(run), "policy_file": policy_file(run, "auto").name, "method": cfg.method})
+    atomic_write_json(out / "metrics.json", result)
+    atomic_write_json(out / "trajectories.json", trajs, indent=None)
+    return result
+
+
 def render_run(run: str | Path, map_name: str | None = None, seed: int = 0, out: str | Path | None = None) -> Path:
     """A GIF of one deterministic episode to each goal of the map."""
     if out is not None and Path(out).is_dir():  # before minutes of rendering, not after
         raise ValueError(f"--out {out}: is a folder. Fix: give the GIF's file path, e.g. {Path(out) / 'run.gif'}.")
-    if policy_kind(run) == "attend":
+    kind = policy_kind(run)
+    if kind == "attend":
         return _render_attend(run, map_name, seed, out)
+    if kind == "follow":
+        return _render_follow(run, map_name, seed, out)
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
@@ -117,6 +144,20 @@ def _render_attend(run, map_name, seed, out) -> Path:
                                      goal=task.render_goal(0), trail=np.array(trail), size_px=360, view=8.0))
             if term[0] or trunc[0]:
                 break
+    path = Path(out) if out is not None else Path(run) / f"render-{spec.name}.gif"
+    save_gif(frames, path, fps=15)
+    return path
+
+
+def _render_follow(run, map_name, seed, out) -> Path:
+    from alongside.experiments.follow import follow_params, load_subpolicies, render_episode
+
+    agent, cfg = load_policy(run, "follow", "auto")
+    if not cfg.meta:
+        raise ValueError(f"{run}: a '{cfg.method}' baseline; render draws the meta-agent's runs. Fix: use `alongside "
+                         "eval` for its figures, or render a proposed/full/half run.")
+    spec = load_map(map_name or cfg.map)
+    frames = render_episode(agent, load_subpolicies(cfg.nav, cfg.left, cfg.right), follow_params(cfg), spec, seed)
     path = Path(out) if out is not None else Path(run) / f"render-{spec.name}.gif"
     save_gif(frames, path, fps=15)
     return path

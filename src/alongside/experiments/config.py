@@ -147,6 +147,8 @@ class FollowTrainConfig(LearnerConfig):
     eps_decay: float = field(0.3, "Double DQN: share of the run's env steps over which ε decays")
     target_update_every: int = field(1000, "Double DQN: updates between target-network copies (C)")
     dqn_loss: str = field("mse", "Double DQN loss: mse (Alg. 5.1 line 28) | huber")
+    person_clip: float | None = field(8.0, "m: the learner's observation shows the person at most this far, same "
+                                      "direction (none: unclipped)")
     net: str = field("cnn", "laser encoder of the meta-agent and the SAC baselines: cnn (Fig. 4.3) | sectors")
     laser_sectors: int = field(30, "net sectors: how many sectors")
     eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
@@ -162,6 +164,9 @@ class FollowTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'k_crash'={self.k_crash}: must be ≥ 0. Fix: use 100 (Table 3.1).")
         if not self.k_attr >= 0:
             raise ValueError(f"config field 'k_attr'={self.k_attr}: must be ≥ 0. Fix: use 100 (Table 3.1).")
+        if self.person_clip is not None and not self.person_clip > 0:
+            raise ValueError(f"config field 'person_clip'={self.person_clip}: must be > 0 m (or none: unclipped). "
+                             "Fix: use 8.")
         if not 0.0 <= self.eps_end <= self.eps_start <= 1.0:
             raise ValueError(f"config fields eps_start={self.eps_start}, eps_end={self.eps_end}: need "
                              "0 ≤ eps_end ≤ eps_start ≤ 1. Fix: use 1.0 and 0.05.")
@@ -255,8 +260,8 @@ FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
     # anywhere and 10 per metre of progress, so that reaching a side safely is worth more than
     # getting near fast; the best round on selection starts kept as best.pt.
     "follow-quick": FollowTrainConfig(episodes=1000, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
-                                      net="sectors", dqn_loss="mse", k_crash=500.0, k_attr=10.0, eval_every=100,
-                                      eval_episodes=32),
+                                      net="sectors", dqn_loss="mse", k_crash=500.0, k_attr=10.0, eval_every=50,
+                                      eval_episodes=64),
 }
 
 

@@ -112,7 +112,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
     ``nav_cfg``: the navigation run's config, which sac-transfer takes its observation and
     velocity range from (so the transferred actor keeps its meaning)."""
     base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty, k_crash=cfg.k_crash,
-                nav=NavParams(k_attr=cfg.k_attr))
+                person_clip=cfg.person_clip, nav=NavParams(k_attr=cfg.k_attr))
     if cfg.meta:
         return FollowParams(interface="discrete", smoothing=cfg.method, **base)
     mode = {"sac-attending": "attending", "sac-navigation": "navigation", "sac-transfer": "sectors"}[cfg.method]

@@ -59,6 +59,7 @@ class FollowPreset:
     follow: FollowTrainConfig  # every method's run (method and seed replaced)
     sac_time_limit: float | None  # s of wall-clock per SAC baseline run (None: none)
     val_episodes: int  # validation episodes per run (thesis: 100)
+    val_steps: int  # steps of a validation or selection episode (the task's 1,500, whatever training used)
     select_episodes: int  # selection-set episodes per proposed seed
     corridor_episodes: int  # episodes on the corridor (Fig. 5.7)
     corridor_steps: int  # steps of a corridor episode
@@ -77,20 +78,20 @@ def _presets() -> dict[str, FollowPreset]:
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
             attend=dataclasses.replace(ATTEND_PRESETS["attend-quick"], side="left", eval_every=0, **one),
             follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], **one),
-            sac_time_limit=300.0, val_episodes=100, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
+            sac_time_limit=300.0, val_episodes=100, val_steps=1500, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
         # Seconds: checks that the pipeline runs (tests); its numbers mean nothing.
         "smoke": FollowPreset(
             nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
             attend=AttendTrainConfig(episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
             follow=FollowTrainConfig(episodes=2, num_envs=2, max_steps=20, learning_starts=20, target_update_every=5,
                                      **tiny),
-            sac_time_limit=None, val_episodes=3, select_episodes=2, corridor_episodes=1, corridor_steps=30),
+            sac_time_limit=None, val_episodes=3, val_steps=30, select_episodes=2, corridor_episodes=1, corridor_steps=30),
         # The thesis' episode counts: 1,000 × 1,500 steps per method.
         "full": FollowPreset(
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
             attend=dataclasses.replace(ATTEND_PRESETS["attend-thesis"], side="left", eval_every=500, **one),
             follow=dataclasses.replace(FOLLOW_PRESETS["follow-thesis"], eval_every=0, **one),
-            sac_time_limit=None, val_episodes=100, select_episodes=100, corridor_episodes=4, corridor_steps=1500),
+            sac_time_limit=None, val_episodes=100, val_steps=1500, select_episodes=100, corridor_episodes=4, corridor_steps=1500),
     }
 
 
@@ -151,9 +152,9 @@ def _run_one(args: tuple) -> str:
         return f"{folder.name}: done before"
     start = time.perf_counter()
     train_follow(cfg, folder, progress=False, tensorboard=False)
-    _validate(folder, cfg, p.val_episodes, VAL_SEED)
+    _validate(folder, cfg, p.val_episodes, VAL_SEED, max_steps=p.val_steps)
     if method == "proposed":
-        _validate(folder, cfg, p.select_episodes, SELECT_SEED, name="select", trajectories=0)
+        _validate(folder, cfg, p.select_episodes, SELECT_SEED, name="select", max_steps=p.val_steps, trajectories=0)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
@@ -165,7 +166,8 @@ def _switch(out: Path, p: FollowPreset, sub: dict[str, Path]) -> None:
     if (folder / "val" / "metrics.json").exists():
         return
     cfg = method_config(p, "proposed", 0, sub)
-    result = evaluate_follow(DistanceSwitch(), follow_params(cfg), p.val_episodes, VAL_SEED, "follow",
+    params = dataclasses.replace(follow_params(cfg), max_steps=p.val_steps)
+    result = evaluate_follow(DistanceSwitch(), params, p.val_episodes, VAL_SEED, "follow",
                              load_subpolicies(cfg.nav, cfg.left, cfg.right), trajectories=True)
     trajs = result.pop("trajectories")[:6]
     (folder / "val").mkdir(parents=True, exist_ok=True)
@@ -228,6 +230,17 @@ def _policy_set(out: Path, p: FollowPreset, preset: str, seed: int, sub: dict[st
         "sources": {k: str(v) for k, v in sub.items()},
     }
     return write_policy_set(out / "policy-set", sub["nav"], sub["left"], sub["right"], meta, manifest)
+
+
+def _train_walls(out: Path) -> dict[str, float]:
+    """s of training per run folder, from each run's summary.json (the compute behind the report,
+    whichever calls trained it)."""
+    walls = {}
+    for path in sorted((out / "runs").glob("*/summary.json")):
+        wall = json.loads(path.read_text()).get("wall_s")
+        if wall is not None:
+            walls[path.parent.name] = round(float(wall), 1)
+    return walls
 
 
 def _summary_val(folder: Path, name: str = "val") -> dict[str, Any] | None:
@@ -357,7 +370,8 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
     runs_git = sorted({json.loads(m.read_text()).get("git", "unknown") for m in (out / "runs").glob("*/meta.json")})
     summary = {"preset": preset, "command": f"alongside reproduce follow --preset {preset} --seeds {seeds}",
                "git": git_revision(), "runs_git": runs_git, "wall_s": wall, "seeds": list(range(seeds)),
-               "selected_seed": chosen, "val_episodes": p.val_episodes, "val_seed": VAL_SEED,
+               "selected_seed": chosen, "val_episodes": p.val_episodes, "val_steps": p.val_steps, "val_seed": VAL_SEED,
+               "train_wall_s": _train_walls(out),
                "subpolicies": {k: str(v) for k, v in sub.items()},
                "preset_config": {"follow": dataclasses.asdict(p.follow), "sac_time_limit": p.sac_time_limit},
                "rows": rows, "corridor": corridor,

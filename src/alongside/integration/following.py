@@ -31,8 +31,8 @@ from alongside import sim
 from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import NavParams, apf_potential, sector_means
-from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
-                                             SubPolicies, sigma_nav)
+from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, UNION_EXTRA, ActionGenerator,
+                                             GeneratorParams, SubPolicies, sigma_nav)
 from alongside.sim.maps import MapSpec
 
 __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
@@ -69,6 +69,10 @@ class FollowParams:
     gap_range: tuple[float, float] = (0.45, 1.2)  # m, Follow-Bench's comfortable gap to the target (edge to edge)
     other_close: float = 0.45  # m, Follow-Bench: another person closer than this (edge to edge)
     visibility_tol: float = 0.05  # m: the beam toward the person reads at least his distance minus this
+    # m: the agent's own observation shows the person at most this far, in the same direction
+    # (None: as far as he is): training rooms put him a few metres off, and a person 20 m down a
+    # corridor is a state no agent trained there has seen (the navigation sub-policy's σ_nav clips alike)
+    person_clip: float | None = 8.0
     # the attending reward (side "both": either spot), spots, collision range, starts and step
     attend: AttendParams = field(default_factory=lambda: AttendParams(side="both"))
     nav: NavParams = field(default_factory=NavParams)  # r_nav's APF constants (Table 3.1)
@@ -87,6 +91,9 @@ class FollowParams:
             raise ValueError(f"FollowParams.smoothing={self.smoothing!r}: unknown. Fix: use one of "
                              f"{list(SMOOTHING_VARIANTS)}.")
         _ = self.generator  # validates k1, k2, xi
+        if self.person_clip is not None and not (np.isfinite(self.person_clip) and self.person_clip > 0):
+            raise ValueError(f"FollowParams.person_clip={self.person_clip}: must be a distance > 0 m or None. "
+                             "Fix: use 8.0.")
         for name in ("xi", "max_steps", "k_crash", "hold_radius", "visibility_tol", "other_close"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
@@ -218,11 +225,17 @@ class FollowingTask(AttendingTask):
 
     def observe(self) -> np.ndarray:
         union = self.union_state()
+        clip = self.follow.person_clip
         mode = self.follow.obs_mode
+        if mode == "sectors":
+            return sigma_nav(union, self.follow.nav.view, clip)
+        if clip is not None:
+            n = union.shape[1] - UNION_EXTRA
+            d = np.hypot(union[:, n], union[:, n + 1])
+            union = union.copy()
+            union[:, n:n + 2] *= np.minimum(1.0, clip / np.maximum(d, 1e-9))[:, None]
         if mode == "navigation":
             return np.ascontiguousarray(union[:, :-1])
-        if mode == "sectors":
-            return sigma_nav(union, self.follow.nav.view)
         return union
 
     def _phi(self, d_tgt: np.ndarray) -> np.ndarray:

@@ -244,13 +244,16 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         "",
         f"Produced by `{summary['command']}` (git `{summary['git']}`; runs trained at "
         f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
-        f"{summary['wall_s'] / 60:.1f} min on this machine, all calls into this folder). Preset "
+        f"{summary['wall_s'] / 60:.1f} min on this machine, all calls into this folder; training alone "
+        f"{sum(summary.get('train_wall_s', {}).values()) / 60:.0f} core-minutes over "
+        f"{len(summary.get('train_wall_s', {}))} runs, one core each). Preset "
         f"`{summary['preset']}`: {cfg['episodes']} episodes × {cfg['max_steps']} steps per run on map "
         f"`{cfg['map']}`, {cfg['num_envs']} worlds; SAC baselines limited to "
         f"{fmt_num(summary['preset_config'].get('sac_time_limit'), '.0f')} s each. Sub-policies: "
         + ", ".join(f"{k} `{v}`" for k, v in summary["subpolicies"].items()) + ".",
         "",
-        f"Validation: {summary['val_episodes']} deterministic episodes of {cfg['max_steps']} steps per run on "
+        f"Validation: {summary['val_episodes']} deterministic episodes of {summary.get('val_steps', cfg['max_steps'])} "
+        "steps (the task's episode length, whatever the training episodes were) per run on "
         f"`follow`, starts drawn from the map's start region (seeds {summary['val_seed']} + episode; training "
         "never uses them). Collision: with an obstacle or the person; duration: simulated seconds per episode "
         "(an episode ends only on a collision or after its steps); reached and held: a spot reached (0.3 m, "

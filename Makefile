@@ -17,6 +17,7 @@ demo: $(STAMP)
 	$(VENV)/bin/alongside demo --out runs/demo
 
 test: $(STAMP)
+	bash scripts/install-ros.sh $(VENV)
 	$(VENV)/bin/python -m pytest -n 2
 
 bench: $(STAMP)

@@ -125,6 +125,46 @@ def _follow(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from alongside.deploy.export import export_onnx
+
+    md = export_onnx(args.run, args.onnx)
+    print(f"wrote {args.onnx}: the {md['kind']} graph of {md['source']} (opset {md['opset']}; inputs "
+          f"{', '.join(md['inputs'])}; layout and units in its metadata)")
+    return 0
+
+
+def _ros(args: argparse.Namespace) -> int:
+    if args.what == "follow":
+        from alongside.deploy.ros_node import run_node
+
+        return run_node(policy=args.policy, onnx=args.onnx, rate=args.rate, scan_timeout=args.scan_timeout,
+                        trigger=args.trigger, step=args.step, ros_args=args.ros_args)
+    from alongside.deploy.ros_bridge import run_bridge
+
+    return run_bridge(map_name=args.map, seed=args.seed, speed=args.speed, duration=args.duration,
+                      lockstep=args.lockstep, subscribers=args.subscribers, ros_args=args.ros_args)
+
+
+def _ros_arg(text: str) -> str:
+    """A ROS remapping or private parameter, NAME:=VALUE."""
+    name, sep, _ = text.partition(":=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME:=VALUE (e.g. scan:=/base_scan or _rate:=15)")
+    return text
+
+
+def _positive(text: str) -> float:
+    """A positive number option (a rate in Hz, a time in s, a speed-up factor)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (x > 0 and x < float("inf")):
+        raise argparse.ArgumentTypeError(f"{x}: must be > 0")
+    return x
+
+
 def _maps(args: argparse.Namespace) -> int:
     from alongside.sim.maps import available_maps, load_map
 
@@ -320,6 +360,53 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
     r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
     r.set_defaults(func=_reproduce)
+
+    p = sub.add_parser("export", help="export a trained policy or a whole follower to ONNX",
+                       description="Write the ONNX graph of a run (navigation, attending, mirrored, meta-agent) or of "
+                                   "a policy set (the whole follower: meta-agent, state conversions, sub-policies, "
+                                   "smoothing). The file carries its observation layout and units as metadata "
+                                   "(docs/deploy.md).")
+    p.add_argument("run", help="run folder (holds policy.pt), policy set folder (nav/, left/, right/, meta/) or 'shipped'")
+    p.add_argument("--onnx", type=_path, required=True, help="output file, ending in .onnx")
+    p.set_defaults(func=_export)
+
+    p = sub.add_parser("ros", help="ROS 1: the follower node, and the simulator as a ROS robot",
+                       description="Run the follower as a ROS 1 node, or the simulator as a ROS robot to test it "
+                                   "(docs/deploy.md). Needs rospy (scripts/install-ros.sh) and a roscore.")
+    rsub = p.add_subparsers(dest="what", required=True)
+    r = rsub.add_parser("follow", help="the follower node: LaserScan, Odometry, target PoseStamped in, Twist out",
+                        description="Subscribe to scan (sensor_msgs/LaserScan), odom (nav_msgs/Odometry) and "
+                                    "target_pose (geometry_msgs/PoseStamped); publish cmd_vel (geometry_msgs/Twist) "
+                                    "at --rate. Stale or invalid inputs stop the robot with a zero Twist.")
+    r.add_argument("--policy", default="shipped", help="policy set folder, or 'shipped' (default)")
+    r.add_argument("--onnx", type=_path, default=None, help="run this exported follower (alongside export) instead "
+                                                           "of the torch policy set")
+    r.add_argument("--rate", type=_positive, default=20.0, help="control rate in Hz: Twists sent, a held command "
+                                                            "looked at (default: 20)")
+    r.add_argument("--scan-timeout", type=_positive, default=0.5, help="s without a scan before the robot stops (default: 0.5)")
+    r.add_argument("--trigger", choices=["timer", "sync"], default="timer",
+                   help="timer: a Twist every 1/rate s (a robot; default); sync: one Twist per stamped set of inputs "
+                        "(with `ros sim --lockstep`)")
+    r.add_argument("--step", choices=["stc", "fixed"], default="stc",
+                   help="how long a decision lasts: stc (default: at least 0.1 s, until the base's velocity is within "
+                        "0.3 of the command, as in training) or fixed (a decision every control tick)")
+    r.add_argument("ros_args", nargs="*", type=_ros_arg, metavar="NAME:=VALUE",
+                   help="ROS remappings and private parameters, e.g. scan:=/base_scan _laser_x:=0.235")
+    r.set_defaults(func=_ros)
+    r = rsub.add_parser("sim", help="the simulator as a ROS robot (scan, odom, target_pose, tf, clock; cmd_vel in)",
+                        description="Run one world of a following map as a ROS robot on simulated time (/clock): "
+                                    "publishes scan, odom, target_pose and tf, drives the robot by cmd_vel.")
+    r.add_argument("--map", default="follow", help="map name or YAML path with a person (default: follow)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the start pose (default: 0)")
+    r.add_argument("--speed", type=_positive, default=1.0, help="simulated seconds per wall-clock second (default: 1)")
+    r.add_argument("--duration", type=_positive, default=None, help="simulated seconds before it exits (default: run until stopped)")
+    r.add_argument("--lockstep", action="store_true", help="tick by tick, each tick waiting for the node's reply "
+                                                           "(`ros follow --trigger sync`): the simulator's own step "
+                                                           "loop through ROS, whatever the CPU load")
+    r.add_argument("--subscribers", type=_count, default=1, help="start once each sensor topic has this many "
+                                                                 "subscribers (node + recorder: 2; default: 1)")
+    r.add_argument("ros_args", nargs="*", type=_ros_arg, metavar="NAME:=VALUE", help="ROS remappings, e.g. scan:=/base_scan")
+    r.set_defaults(func=_ros)
 
     p = sub.add_parser("maps", help="list the shipped maps or check a map file",
                        description="List the shipped maps, or validate a map (name or YAML path) with --check.")

@@ -57,7 +57,7 @@ def _check_run(path: Path, want: str, flag: str) -> None:
                          f"{want} --out ...`), or leave {flag} out to use the shipped policy.")
     kind = policy_kind(path)
     if kind != want:
-        raise ValueError(f"{flag} {path}: holds a {kind or 'unknown'} policy, not a {want} one. Fix: pass a "
+        raise ValueError(f"{flag} {path}: holds a policy of kind '{kind or 'unknown'}', not '{want}'. Fix: pass a "
                          f"`alongside train {want}` run folder as {flag}.")
 
 

@@ -84,7 +84,7 @@ def test_transfer_starts_from_the_navigation_weights(runs):
 
 
 def test_wrong_run_folders_are_refused(runs, tmp_path):
-    with pytest.raises(ValueError, match="--nav .*attend policy, not a nav one"):
+    with pytest.raises(ValueError, match="--nav .*kind 'attend', not 'nav'"):
         load_subpolicies(runs / "left", runs / "left", runs / "right")
     with pytest.raises(ValueError, match="--left .*no policy.pt"):
         load_subpolicies(runs / "nav", tmp_path, runs / "right")

@@ -75,6 +75,10 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
         untrained = evaluate_follow(RandomChoice(seed), params, 32, 1_000_000 + seed, "follow", sub)
         print(f"after {train['episodes_run']} episodes ({train['wall_s']:.0f} s): " + _line("trained", trained), flush=True)
         print(_line("untrained (random choices)", untrained), flush=True)
+        if train["episodes_run"] < cfg.episodes:
+            print(f"(a start: {train['episodes_run']} of the {cfg.episodes} episodes of follow-quick; the whole preset, "
+                  "10-16 min on one core, is what reaches the shipped follower's numbers: `alongside train follow "
+                  "--preset follow-quick --out runs/meta`, docs/results/following.md)", flush=True)
         summary["train"] = {k: train[k] for k in ("episodes_run", "env_steps", "updates", "wall_s")}
         summary["validation"] = {name: {k: m[k] for k in ("episodes", "collision", "reached", "reached_and_held",
                                                           "time_at_spot", "choice")}

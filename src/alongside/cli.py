@@ -154,17 +154,6 @@ def _ros_arg(text: str) -> str:
     return text
 
 
-def _positive(text: str) -> float:
-    """A positive number option (a rate in Hz, a time in s, a speed-up factor)."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (x > 0 and x < float("inf")):
-        raise argparse.ArgumentTypeError(f"{x}: must be > 0")
-    return x
-
-
 def _maps(args: argparse.Namespace) -> int:
     from alongside.sim.maps import available_maps, load_map
 
@@ -184,15 +173,27 @@ def _path(text: str) -> str:
     return text
 
 
+def _number(text: str, cast: type, what: str, low: float, low_ok: bool) -> float:
+    """One parser for the numeric options: ``cast`` of the text, finite, above ``low``."""
+    try:
+        x = cast(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+    if x != x or x in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"{x}: must be a finite number")
+    if not (x >= low if low_ok else x > low):
+        raise argparse.ArgumentTypeError(f"{x}: must be {'≥' if low_ok else '>'} {low:g}")
+    return x
+
+
 def _count(text: str) -> int:
     """A positive whole number option (episodes, seeds, jobs)."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"{n}: must be ≥ 1")
-    return n
+    return _number(text, int, "a whole number", 1, True)
+
+
+def _positive(text: str) -> float:
+    """A positive number option (a rate in Hz, a time in s, a speed-up factor)."""
+    return _number(text, float, "a number", 0, False)
 
 
 def build_parser() -> argparse.ArgumentParser:

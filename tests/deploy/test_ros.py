@@ -68,8 +68,11 @@ def test_follow_through_ros_in_lockstep(ros, tmp_path, shipped):
     sim = evaluate_follow(meta, dataclasses.replace(follow_params(cfg), max_steps=160), 1, SEED, "follow", sub)
     m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", "25"],
                                ["--trigger", "sync"], 180.0)
-    assert m["messages"]["/base_scan"] == 25 * 50  # every tick's scan ...
-    assert m["messages"]["/cmd_vel"] - 25 * 50 in (0, 1)  # ... answered once (and the zero Twist on shutdown)
+    # every tick's scan answered once (and the zero Twist on shutdown); the recorder may miss the
+    # first few scans: its connection to the bridge's publishers can complete a few ticks after
+    # the subscription the bridge waits for (seen under load: 1,243 of 1,250)
+    assert m["messages"]["/cmd_vel"] - 25 * 50 in (0, 1)
+    assert 25 * 50 - 25 <= m["messages"]["/base_scan"] <= 25 * 50
     assert m["start_s"] <= 0.1  # the first reply moves the robot: the episode began when the node answered
     assert m["time_to_spot_s"] is not None, m  # reached a spot ...
     # ... when the simulator's own loop does (it looks at the end of each action, the bridge every tick)
@@ -86,7 +89,7 @@ def test_follow_through_ros_in_real_time(ros, tmp_path):
     see the lockstep test and docs/deploy.md)."""
     m, truth, _ = run_follow(ros, tmp_path, ["--speed", "1", "--subscribers", "2", "--duration", "20"], [], 90.0)
     assert 15.0 <= m["cmd_rate_hz"] <= 21.0  # 20 Hz (less when the CPU is short)
-    assert m["messages"]["/base_scan"] == 250  # 12.5 Hz
+    assert 250 - 13 <= m["messages"]["/base_scan"] <= 250  # 12.5 Hz (the recorder may miss the first second)
     assert m["min_d_person_m"] < truth["start_d_person_m"] - 1.0, (m, truth)
 
 

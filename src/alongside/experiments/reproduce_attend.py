@@ -241,6 +241,12 @@ def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, do
                "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
                "git": git_revision(), "wall_s": wall, "val_starts": VAL_STARTS.tolist(), "rows": rows,
                "claims": claims(rows)}
+    # where each (policy, seed) run lies, relative to out: the report reads saved results only
+    summary["runs"] = {}
+    for folder in sorted((out / "runs").glob("*_s*")):
+        name, _, seed = folder.name.rpartition("_s")
+        if seed.isdigit():
+            summary["runs"].setdefault(name, {})[seed] = f"runs/{folder.name}"
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary

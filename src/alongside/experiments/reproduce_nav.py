@@ -182,7 +182,12 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
 
     rows = collect_rows(out, seed_list, p.episodes)
     summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": seed_list, "git": git_revision(),
-               "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes)}
+               "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes),
+               # the runs and the thesis' figures, so that the report reads saved results only
+               "runs": [{"framework": fw, "speed": sp, "to": to, "reward": rw, "label": speed_label(sp, to),
+                         "folders": {str(sd): str(run_dir(Path("."), (fw, sp, to, rw), sd)) for sd in seed_list}}
+                        for fw, sp, to, rw in ROWS],
+               "thesis": {f"{fw}|{sp}": list(v) for (fw, sp), v in THESIS_TABLE_3_2.items()}}
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary

@@ -17,7 +17,6 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
-from alongside.experiments.reproduce_attend import run_dir
 from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "trajectories_figure", "curves_figure"]
@@ -123,10 +122,16 @@ def _panel(ax, trajs: list[dict], title: str, color="tab:red") -> None:
     ax.set_xlabel("x ahead of the person (m)", fontsize=8)
 
 
-def _trajs(out: Path, name: str, seed: int) -> list[dict] | None:
-    folder = run_dir(out, name, seed)
-    path = folder / "val" / "trajectories.json"
-    if not path.exists():
+def _run(out: Path, summary: dict[str, Any], name: str, seed: int) -> Path | None:
+    """The folder of a (policy, seed) run, as the summary records it."""
+    rel = summary.get("runs", {}).get(name, {}).get(str(seed))
+    return None if rel is None else Path(out) / rel
+
+
+def _trajs(out: Path, summary: dict[str, Any], name: str, seed: int) -> list[dict] | None:
+    folder = _run(out, summary, name, seed)
+    path = folder / "val" / "trajectories.json" if folder is not None else None
+    if path is None or not path.exists():
         return None
     trajs = json.loads(path.read_text())
     if trajs and "person" not in trajs[0]:  # written before trajectories carried the person's pose
@@ -138,11 +143,12 @@ def _trajs(out: Path, name: str, seed: int) -> list[dict] | None:
     return trajs
 
 
-def trajectories_figure(out: Path, names: list[str], seed: int = 0, seeds: list[int] | None = None) -> Figure | None:
+def trajectories_figure(out: Path, summary: dict[str, Any], names: list[str], seed: int = 0,
+                        seeds: list[int] | None = None) -> Figure | None:
     """One panel per policy name (or, for a single name with ``seeds``, per seed): the
     validation trajectories in the person frame (thesis Fig. 4.5, 6.2, 6.3)."""
     panels = [(n, s) for n in names for s in (seeds if seeds is not None else [seed])]
-    panels = [(n, s, t) for n, s in panels if (t := _trajs(out, n, s)) is not None]
+    panels = [(n, s, t) for n, s in panels if (t := _trajs(out, summary, n, s)) is not None]
     if not panels:
         return None
     fig = Figure(figsize=(4.2 * len(panels), 4.0))
@@ -155,14 +161,15 @@ def trajectories_figure(out: Path, names: list[str], seed: int = 0, seeds: list[
     return fig
 
 
-def curves_figure(out: Path, runs: list[tuple[str, int]]) -> Figure | None:
+def curves_figure(out: Path, summary: dict[str, Any], runs: list[tuple[str, int]]) -> Figure | None:
     """Training curves of the trained runs: rolling-50 return and final distance to the spot."""
     fig = Figure(figsize=(12, 4))
     ax_r, ax_d = fig.subplots(1, 2)
     found = False
     for name, seed in runs:
-        path = run_dir(out, name, seed) / "episodes.csv"
-        if not path.exists():
+        folder = _run(out, summary, name, seed)
+        path = folder / "episodes.csv" if folder is not None else None
+        if path is None or not path.exists():
             continue
         with open(path, newline="") as fh:
             data = list(csv.DictReader(fh))
@@ -215,11 +222,11 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     command = summary.get("command", f"alongside reproduce attend --preset {summary['preset']} --seeds {len(seeds)}")
     limit = "none" if _time_limit(summary) is None else f"{_time_limit(summary):.0f} s"
     figs = {
-        "attending_fig4_5.png": trajectories_figure(out, ["wsas-left", "none-left", "fixed-left", "wsas-right"], seeds[0]),
-        "attending_both_sides.png": trajectories_figure(out, ["wsas-both"], seeds=both_seeds) if both_seeds else None,
-        "mirror_fig6_2.png": trajectories_figure(out, ["wsas-right", "mirrored-left", "pose-only-left"], seeds[0]),
-        "mirror_fig6_3.png": trajectories_figure(out, ["wsas-left", "mirrored-right", "pose-only-right"], seeds[0]),
-        "attending_curves.png": curves_figure(out, [(r["policy"], s) for r in rows for s in r["seeds"]
+        "attending_fig4_5.png": trajectories_figure(out, summary, ["wsas-left", "none-left", "fixed-left", "wsas-right"], seeds[0]),
+        "attending_both_sides.png": trajectories_figure(out, summary, ["wsas-both"], seeds=both_seeds) if both_seeds else None,
+        "mirror_fig6_2.png": trajectories_figure(out, summary, ["wsas-right", "mirrored-left", "pose-only-left"], seeds[0]),
+        "mirror_fig6_3.png": trajectories_figure(out, summary, ["wsas-left", "mirrored-right", "pose-only-right"], seeds[0]),
+        "attending_curves.png": curves_figure(out, summary, [(r["policy"], s) for r in rows for s in r["seeds"]
                                                     if not r["policy"].startswith(("mirrored", "pose-only"))]),
     }
     drawn = [name for name, fig in figs.items() if _save(fig, out / name)]

@@ -15,7 +15,6 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
-from alongside.experiments.reproduce_nav import ROWS, THESIS_TABLE_3_2, run_dir, speed_label
 from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
@@ -115,15 +114,19 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
     return out
 
 
-def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
+def _folder(out: Path, run: dict[str, Any], seed: int) -> Path:
+    return Path(out) / run["folders"][str(seed)]
+
+
+def curves_figure(out: Path, summary: dict[str, Any], metric: str) -> Figure:
     """Fig. 3.7 (metric 'success') or Fig. 3.8 ('time_to_goal'): rolling-100 curves per framework."""
     fig = Figure(figsize=(12, 8))
     axes = fig.subplots(2, 2, sharex=True).ravel()
     for ax, framework in zip(axes, FRAMEWORK_TITLES):
-        for row in ROWS:
-            if row[0] != framework or row[3] != "progress":
+        for run in summary["runs"]:
+            if run["framework"] != framework or run["reward"] != "progress":
                 continue
-            folder = run_dir(out, row, seeds[0])
+            folder = _folder(out, run, summary["seeds"][0])
             if not (folder / "episodes.csv").exists():
                 continue
             data = np.atleast_1d(np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True))
@@ -134,7 +137,7 @@ def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
                 ok = ~np.isnan(ttg)
                 y = np.full(ttg.shape, np.nan)
                 y[ok] = rolling_mean(ttg[ok], 100)
-            ax.plot(data["episode"], y, label=speed_label(row[1], row[2]) + (" (stalled)" if data["stall"].any() else ""))
+            ax.plot(data["episode"], y, label=run["label"] + (" (stalled)" if data["stall"].any() else ""))
         ax.set_title(FRAMEWORK_TITLES[framework])
         ax.set_ylabel("success rate, last 100 (%)" if metric == "success" else "time to goal, last 100 successes (s)")
         ax.grid(alpha=0.3)
@@ -145,7 +148,7 @@ def curves_figure(out: Path, seeds: list[int], metric: str) -> Figure:
     return fig
 
 
-def trajectories_figure(out: Path, seed: int) -> Figure | None:
+def trajectories_figure(out: Path, summary: dict[str, Any], seed: int) -> Figure | None:
     """Fig. 3.9: validation trajectories to (2, 8), (5, 8), (8, 8) for several speed settings."""
     from alongside.sim.maps import load_map
     from alongside.sim.render import _plot_map
@@ -160,15 +163,17 @@ def trajectories_figure(out: Path, seed: int) -> Figure | None:
         _plot_map(ax, spec, starts=True, person=False, goals=False)
         ax.plot(*goal, marker="*", color="green", markersize=16, zorder=8)
         for (framework, speed, to), color in zip(shown, colors):
-            path = run_dir(out, (framework, speed, to, "progress"), seed) / "eval-nav-val" / "trajectories.json"
-            if not path.exists():
+            run = next((r for r in summary["runs"] if (r["framework"], r["speed"], r["to"], r["reward"])
+                        == (framework, speed, to, "progress")), None)
+            path = _folder(out, run, seed) / "eval-nav-val" / "trajectories.json" if run else None
+            if path is None or not path.exists():
                 continue
             found = True
             trajs = [t for t in json.loads(path.read_text()) if tuple(t["goal"]) == tuple(goal)][:3]
             for i, t in enumerate(trajs):
                 xy = np.array(t["xy"])
                 ax.plot(xy[:, 0], xy[:, 1], color=color, lw=1.4, alpha=0.85,
-                        label=f"{FRAMEWORK_TITLES[framework].split(' (')[0]} {speed_label(speed, to)}" if i == 0 else None)
+                        label=f"{FRAMEWORK_TITLES[framework].split(' (')[0]} {run['label']}" if i == 0 else None)
         ax.set_title(f"goal {tuple(goal)}")
         ax.set_xlim(0, spec.width)
         ax.set_ylim(0, spec.height)
@@ -178,12 +183,12 @@ def trajectories_figure(out: Path, seed: int) -> Figure | None:
     return fig if found else None
 
 
-def _table(rows: list[dict[str, Any]]) -> str:
+def _table(rows: list[dict[str, Any]], thesis: dict[str, list]) -> str:
     head = ("| Framework | Speed | Reward | Train success % (thesis) | Train time to goal s (thesis) | Eps. run (thesis) "
             "| Val success % (thesis) | Val time to goal s (thesis) |\n|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:
-        th = THESIS_TABLE_3_2.get((r["framework"], r["speed"])) if r["reward"] == "progress" else None
+        th = thesis.get(f"{r['framework']}|{r['speed']}") if r["reward"] == "progress" else None
         th = th or (None,) * 5
 
         def pm(key, fmt):
@@ -208,9 +213,9 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     """navigation.md + PNGs in ``out``; with ``docs``, copies to docs/results/."""
     out = Path(out)
     seeds = summary["seeds"]
-    save_png(curves_figure(out, seeds, "success"), out / "fig3_7_success.png")
-    save_png(curves_figure(out, seeds, "time_to_goal"), out / "fig3_8_time_to_goal.png")
-    traj = trajectories_figure(out, seeds[0])
+    save_png(curves_figure(out, summary, "success"), out / "fig3_7_success.png")
+    save_png(curves_figure(out, summary, "time_to_goal"), out / "fig3_8_time_to_goal.png")
+    traj = trajectories_figure(out, summary, seeds[0])
     if traj is not None:
         save_png(traj, out / "fig3_9_trajectories.png")
     claim_lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
@@ -231,7 +236,7 @@ training episodes of the run (as the thesis' column), validation over the valida
 step ended early because an action never finished (the thesis' openai_ros rows), "(time limit)"
 a run the preset's wall-clock budget per run ended first.
 
-{_table(summary['rows'])}
+{_table(summary['rows'], summary['thesis'])}
 ## Claims of the chapter
 
 {claim_lines}

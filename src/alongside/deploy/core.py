@@ -28,12 +28,12 @@ from typing import Protocol
 import numpy as np
 
 from alongside.envs.attending import to_frame, wrap_angle
+from alongside.integration.generator import UNION_EXTRA, clip_person
 from alongside.sim.world import LaserParams, beam_angles
 
 __all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "TorchFollower", "OnnxFollower",
            "FollowerCore", "load_backend", "meta_view"]
 
-_EXTRA = 5  # after the beams: person x, y, previous v, ω, α
 
 
 @dataclass(frozen=True)
@@ -198,13 +198,7 @@ class Backend(Protocol):
 def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
     """The meta-agent's observation: the union state with the person at most ``clip`` m away,
     same direction (as ``FollowingTask.observe``)."""
-    if clip is None:
-        return union
-    n = union.shape[1] - _EXTRA
-    d = np.hypot(union[:, n], union[:, n + 1])
-    out = union.copy()
-    out[:, n:n + 2] *= np.minimum(1.0, clip / np.maximum(d, 1e-9))[:, None]
-    return out
+    return clip_person(union, clip)
 
 
 class TorchFollower:
@@ -222,7 +216,7 @@ class TorchFollower:
         self.bounds = self.params.bounds
 
     def decide(self, union: np.ndarray) -> tuple[np.ndarray, int]:
-        n = union.shape[1] - _EXTRA
+        n = union.shape[1] - UNION_EXTRA
         idx = self.meta.act(meta_view(union, self.params.person_clip), deterministic=True)
         prev = np.asarray(union[:, n + 2:n + 4], np.float64)
         d = np.hypot(union[:, n].astype(np.float64), union[:, n + 1].astype(np.float64))

@@ -34,11 +34,12 @@ from typing import Any
 
 import numpy as np
 
+from alongside.integration.generator import UNION_EXTRA
+
 __all__ = ["OPSET", "KINDS", "export_onnx", "read_metadata", "OnnxPolicy", "policy_graph_kind"]
 
 OPSET = 17
 KINDS = ("nav", "attend", "mirrored", "meta", "follower")
-_EXTRA = 5  # after the beams: person x, y, previous v, ω, α
 
 
 # ---- a small graph builder --------------------------------------------------------------------
@@ -122,7 +123,7 @@ def _mirror_obs(g: _Graph, obs: str, n: int, variant: str) -> str:
     if variant == "full":
         laser = g.op("Gather", laser, g.const(np.arange(n - 1, -1, -1), np.int64), axis=1)  # beam θ ↔ −θ
         sign[3] = -1.0  # previous ω
-    extra = g.op("Mul", g.cols(obs, n, n + _EXTRA), g.const(sign))
+    extra = g.op("Mul", g.cols(obs, n, n + UNION_EXTRA), g.const(sign))
     return g.op("Concat", laser, extra, axis=1)
 
 
@@ -171,13 +172,13 @@ def _sectors(g: _Graph, laser: str, n: int, view: Any) -> str:
 
 
 def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, str]:
-    n = meta.layout.laser or (meta.layout.obs_dim - _EXTRA)
+    n = meta.layout.laser or (meta.layout.obs_dim - UNION_EXTRA)
     laser = g.cols(union, 0, n)
     person = g.cols(union, n, n + 2)
     prev = g.cols(union, n + 2, n + 4)
     d = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", person, person), g.const([1], np.int64), keepdims=1))  # (B, 1)
     # the meta-agent's view: the union state with the person clipped (FollowingTask.observe)
-    meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + _EXTRA), axis=1)
+    meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA), axis=1)
     q = _mlp(g, meta.q_net, meta_obs)
     choice = g.op("ArgMax", q, axis=1, keepdims=0)  # first maximum, as numpy's argmax
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
@@ -293,7 +294,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "sources": sub.sources,
               "control": {"step": "stc: hold each command >= 0.1 s, until odometry (v, w) is within 0.3 of it",
                           "stop": "zero Twist on stale or invalid inputs (alongside.deploy.core)"}}
-        return g, md, [("union", n + _EXTRA)], {"sub": sub, "meta": meta, "params": fp}
+        return g, md, [("union", n + UNION_EXTRA)], {"sub": sub, "meta": meta, "params": fp}
     path = Path(run)
     src = str(policy_file(path, "auto"))
     if kind == "nav":
@@ -314,7 +315,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "bounds": _bounds(a.v_min, a.v_max, a.w_min, a.w_max)}
         if kind == "mirrored":
             md["mirror_variants"] = list(agent.variants)
-        return g, md, [("obs", n + _EXTRA)], {"policy": agent}
+        return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
     agent, cfg = load_policy(path, "follow")  # the meta-agent alone
     if not cfg.meta:
         raise ValueError(f"export {path}: a '{cfg.method}' SAC baseline, not a meta-agent. Fix: export its policy set.")
@@ -324,7 +325,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     md = {"kind": kind, "source": src, "inputs": {"obs": _union_layout(n)},
           "outputs": {"q": "(B, 3) Q values", "choice": "(B,) 0 left, 1 nav, 2 right"},
           "person_clip_m": cfg.person_clip, "note": "obs: the union state with the person clipped to person_clip_m"}
-    return g, md, [("obs", n + _EXTRA)], {"policy": agent}
+    return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
 
 
 _OUTPUTS = {"nav": ("action",), "attend": ("action",), "mirrored": ("action",), "meta": ("q", "choice"),

@@ -31,8 +31,8 @@ from alongside import sim
 from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import NavParams, apf_potential, sector_means
-from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, UNION_EXTRA, ActionGenerator,
-                                             GeneratorParams, SubPolicies, sigma_nav)
+from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
+                                             SubPolicies, clip_person, sigma_nav)
 from alongside.sim.maps import MapSpec
 
 __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
@@ -229,11 +229,7 @@ class FollowingTask(AttendingTask):
         mode = self.follow.obs_mode
         if mode == "sectors":
             return sigma_nav(union, self.follow.nav.view, clip)
-        if clip is not None:
-            n = union.shape[1] - UNION_EXTRA
-            d = np.hypot(union[:, n], union[:, n + 1])
-            union = union.copy()
-            union[:, n:n + 2] *= np.minimum(1.0, clip / np.maximum(d, 1e-9))[:, None]
+        union = clip_person(union, clip)
         if mode == "navigation":
             return np.ascontiguousarray(union[:, :-1])
         return union

@@ -29,7 +29,7 @@ from alongside.envs.core import scale_action
 from alongside.envs.navigation import SectorView
 
 __all__ = ["LEFT", "NAV", "RIGHT", "POLICY_NAMES", "SMOOTHING_VARIANTS", "UNION_EXTRA", "Policy", "SubPolicies",
-           "GeneratorParams", "ActionGenerator", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action"]
+           "GeneratorParams", "ActionGenerator", "clip_person", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action"]
 
 LEFT, NAV, RIGHT = 0, 1, 2  # the meta-agent's actions (thesis Fig. 5.6: policy 0, 1, 2)
 POLICY_NAMES = ("left", "nav", "right")
@@ -101,16 +101,32 @@ def _check_union(union: np.ndarray) -> int:
     return union.shape[1] - UNION_EXTRA
 
 
+def clip_person(union: np.ndarray, clip: float | None) -> np.ndarray:
+    """The union state with the person (x, y) scaled to at most ``clip`` m away, same direction
+    (a copy; ``None``: the state itself). What a learner sees (``FollowParams.person_clip``)."""
+    if clip is None:
+        return union
+    n = _check_union(union)
+    out = union.copy()
+    out[:, n:n + 2] = _clip_xy(union[:, n:n + 2], clip)
+    return out
+
+
+def _clip_xy(xy: np.ndarray, clip: float | None) -> np.ndarray:
+    """(B, 2) points scaled to at most ``clip`` from the origin, same direction."""
+    if clip is None:
+        return xy
+    d = np.hypot(xy[:, 0], xy[:, 1])
+    return xy * np.minimum(1.0, clip / np.maximum(d, 1e-9))[:, None]
+
+
 def sigma_nav(union: np.ndarray, view: SectorView = SectorView(), goal_clip: float | None = None) -> np.ndarray:
     """σ_nav: union states (B, n + 5) → navigation observations (B, view.n + 4) float32: the
     laser sectors the navigation policy reads (default: the means of Eq. 3.2–3.3), the person
     (x, y) as the goal — scaled to at most ``goal_clip`` m away, in the same direction — and the
     previous (v, ω)."""
     n = _check_union(union)
-    goal = np.asarray(union[:, n:n + 2], np.float64)
-    if goal_clip is not None:
-        d = np.hypot(goal[:, 0], goal[:, 1])
-        goal = goal * np.minimum(1.0, goal_clip / np.maximum(d, 1e-9))[:, None]
+    goal = _clip_xy(np.asarray(union[:, n:n + 2], np.float64), goal_clip)
     return np.concatenate([view(union[:, :n]), goal, union[:, n + 2:n + 4]], -1).astype(np.float32)
 
 

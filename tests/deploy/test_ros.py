@@ -68,11 +68,13 @@ def test_follow_through_ros_in_lockstep(ros, tmp_path, shipped):
     sim = evaluate_follow(meta, dataclasses.replace(follow_params(cfg), max_steps=160), 1, SEED, "follow", sub)
     m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", "25"],
                                ["--trigger", "sync"], 180.0)
-    # every tick's scan answered once (and the zero Twist on shutdown); the recorder may miss the
-    # first few scans: its connection to the bridge's publishers can complete a few ticks after
-    # the subscription the bridge waits for (seen under load: 1,243 of 1,250)
-    assert m["messages"]["/cmd_vel"] - 25 * 50 in (0, 1)
+    # every tick's inputs answered: in lockstep the bridge ticks only on a reply, so reaching the
+    # 25 s means all 1,250 were. The bag's counts are the recorder's: its connections to the
+    # publishers can complete a few messages after the subscriptions the bridge waits for (seen
+    # under load: 1,243 of 1,250 scans, 1,248 of 1,251 commands)
+    assert truth["sim_s"] == 25.0, truth
     assert 25 * 50 - 25 <= m["messages"]["/base_scan"] <= 25 * 50
+    assert 25 * 50 - 25 <= m["messages"]["/cmd_vel"] <= 25 * 50 + 1  # + the zero Twist on shutdown
     assert m["start_s"] <= 0.1  # the first reply moves the robot: the episode began when the node answered
     assert m["time_to_spot_s"] is not None, m  # reached a spot ...
     # ... when the simulator's own loop does (it looks at the end of each action, the bridge every tick)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from alongside.experiments.checkpoint import atomic_write_json
 
-__all__ = ["run_tasks", "add_wall_time", "check_preset", "check_run_folder"]
+__all__ = ["run_tasks", "add_wall_time", "check_preset", "check_run_folder", "runs_git"]
 
 
 def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> None:
@@ -60,3 +60,9 @@ def check_run_folder(folder: Path, want, ignore: tuple[str, ...] = ()) -> None:
     if diff:
         raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
                          "Fix: use a new --out, or remove the folder.")
+
+
+def runs_git(out: Path) -> list[str]:
+    """The revisions the runs under ``out/runs`` were trained at (a report may be redrawn later
+    from the same runs)."""
+    return sorted({json.loads(m.read_text()).get("git", "unknown") for m in (Path(out) / "runs").glob("*/meta.json")})

@@ -24,7 +24,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.train import git_revision
 
 __all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
@@ -234,10 +234,8 @@ def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, do
     if docs is not None and Path(docs).exists() and not Path(docs).is_dir():
         raise ValueError(f"--docs {docs}: is a file. Fix: choose a folder.")
     rows = collect_rows(out, seeds, p, mirrored)
-    # the revision each run was trained at (a report may be redrawn later from the same runs)
-    runs_git = sorted({json.loads(m.read_text()).get("git", "unknown") for m in (out / "runs").glob("*/meta.json")})
     summary = {"preset": preset, "command": f"alongside reproduce {command} --preset {preset} --seeds {seeds}",
-               "runs_git": runs_git,
+               "runs_git": runs_git(out),
                "preset_config": dataclasses.asdict(p), "seeds": list(range(seeds)),
                "git": git_revision(), "wall_s": wall, "val_starts": VAL_STARTS.tolist(), "rows": rows,
                "claims": claims(rows)}

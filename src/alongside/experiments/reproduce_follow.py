@@ -28,7 +28,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.train import git_revision
 
 __all__ = ["FollowPreset", "PRESETS", "METHODS", "THESIS_TABLE_5_2", "reproduce_follow", "collect_rows", "run_dir"]
@@ -222,8 +222,7 @@ def _policy_set(out: Path, p: FollowPreset, preset: str, seed: int, sub: dict[st
     keys = ("collision", "reached_and_held", "duration_s", "time_to_spot_s", "time_at_spot")
     manifest = {
         "command": f"alongside reproduce follow --preset {preset} --seeds {seeds}",
-        "git": git_revision(), "runs_git": sorted({json.loads(m.read_text()).get("git", "unknown")
-                                                   for m in (out / "runs").glob("*/meta.json")}),
+        "git": git_revision(), "runs_git": runs_git(out),
         "selected_seed": seed, "selected_on": f"{p.select_episodes} episodes on follow seeded from {SELECT_SEED}",
         "validation": {"map": "follow", "episodes": val["episodes"], **{k: val[k] for k in keys}},
         "corridor": {"episodes": corridor["episodes"], **{k: corridor[k] for k in keys}},
@@ -367,9 +366,8 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
         raise ValueError(f"--docs {docs}: is a file. Fix: choose a folder.")
     rows = collect_rows(out, seeds)
     corridor = _summary_val(run_dir(out, "proposed", chosen), "corridor") if chosen is not None else None
-    runs_git = sorted({json.loads(m.read_text()).get("git", "unknown") for m in (out / "runs").glob("*/meta.json")})
     summary = {"preset": preset, "command": f"alongside reproduce follow --preset {preset} --seeds {seeds}",
-               "git": git_revision(), "runs_git": runs_git, "wall_s": wall, "seeds": list(range(seeds)),
+               "git": git_revision(), "runs_git": runs_git(out), "wall_s": wall, "seeds": list(range(seeds)),
                "selected_seed": chosen, "val_episodes": p.val_episodes, "val_steps": p.val_steps, "val_seed": VAL_SEED,
                "train_wall_s": _train_walls(out),
                "subpolicies": {k: str(v) for k, v in sub.items()},

@@ -21,7 +21,7 @@ from typing import Any
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks
+from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.train import git_revision
 
 __all__ = ["GeneralisePreset", "PRESETS", "reproduce_generalise", "collect_rows"]
@@ -140,7 +140,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
     from alongside.plots.generalise import claims, write_report
 
     summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset}", "git": git_revision(),
-               "runs_git": sorted({json.loads(m.read_text()).get("git", "unknown") for m in (out / "runs").glob("*/meta.json")}),
+               "runs_git": runs_git(out),
                "wall_s": wall, "suite_episodes": p.suite_episodes,
                "configs": {"thesis": dataclasses.asdict(p.nav_thesis), "robust": dataclasses.asdict(p.nav_robust)},
                "train_wall_s": {pol: _wall(out / "runs" / f"nav-{pol}") for pol in ("thesis", "robust")},

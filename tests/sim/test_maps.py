@@ -29,7 +29,7 @@ from alongside.sim.maps import (
     parse_map,
 )
 
-SHIPPED = ("attend", "corridor", "follow", "nav-train", "nav-val")
+SHIPPED = ("attend", "corridor", "follow", "follow-crowd", "nav-train", "nav-val")
 
 # A small valid map; each error test breaks one thing in a copy of it.
 BASE = {

@@ -9,6 +9,7 @@ from alongside.sim.world import (
     Geometry,
     Humans,
     LaserParams,
+    PedestrianParams,
     Robot,
     RobotParams,
     SimParams,
@@ -22,7 +23,7 @@ from alongside.sim.world import (
 
 __all__ = [
     "STEP_MODES", "StepSpec", "advance", "beam_tables", "near_min_range", "scan", "tick",
-    "HUMAN_APF", "HUMAN_PATH", "HUMAN_STATIC", "Geometry", "Humans", "LaserParams", "Robot",
+    "HUMAN_APF", "HUMAN_PATH", "HUMAN_STATIC", "Geometry", "Humans", "LaserParams", "PedestrianParams", "Robot",
     "RobotParams", "SimParams", "SimState", "beam_angles", "make_geometry", "make_humans",
     "make_state", "seed_worlds",
 ]

@@ -38,8 +38,9 @@ def geometry_from_maps(specs: Sequence[MapSpec], capacity: dict[str, int] | None
 
 
 def _human_dict(h: HumanSpec) -> dict:
+    # an APF pedestrian's goals ride in the path arrays (the kernel cycles through them)
     return dict(x=h.x, y=h.y, heading=h.heading, radius=h.radius, kind=_KINDS[h.kind], speed=h.speed,
-                path=np.asarray(h.path, float).reshape(-1, 2), loop=h.loop)
+                path=np.asarray(h.goals if h.kind == "apf" else h.path, float).reshape(-1, 2), loop=h.loop)
 
 
 def humans_from_maps(specs: Sequence[MapSpec], capacity: dict[str, int] | None = None):

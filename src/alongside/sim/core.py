@@ -62,7 +62,7 @@ def _dyn(state: SimState, params: SimParams) -> tuple:
     return (params.dt, rp.radius, rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
             r.pose, r.vel, r.cmd, r.odom, r.contact, state.rng,
             g.circles, g.n_circles, g.boxes, g.n_boxes, g.segments, g.n_segments,
-            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n)
+            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, params.pedestrians.array())
 
 
 def tick(state: SimState, params: SimParams) -> None:

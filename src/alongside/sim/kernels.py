@@ -24,6 +24,7 @@ __all__ = [
     "near_min_range",
     "advance",
     "tick",
+    "APF_FIELDS",
 ]
 
 STEP_STC = 0
@@ -350,10 +351,131 @@ def _toi_world(b, ox, oy, dx, dy, radius, skip_human, circles, n_c, boxes, n_b, 
     return t
 
 
+# APF pedestrians (thesis Eq. 6.1–6.3, SPEC §6). apf = (k_p, η, ρ0, lookahead, ω_max, goal_tol).
+APF_FIELDS = ("k_p", "eta", "rho0", "lookahead", "w_max", "goal_tol")
+_APF_WALL = 1e12  # U_rep of a candidate that overlaps a body: never chosen over a free one
+
+
+@njit(inline="always", **_KW)
+def _u_rep(rho, eta, rho0):
+    """Eq. 6.2 of one body at edge-to-edge distance rho (m)."""
+    if rho <= 0.0:
+        return _APF_WALL
+    if rho > rho0:
+        return 0.0
+    d = 1.0 / rho - 1.0 / rho0
+    return 0.5 * eta * d * d
+
+
+@njit(**_KW)
+def _apf_walk(b, k, dt, rx, ry, robot_radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hspeed, hpath,
+              hplen, hpidx, n_h, apf, u):
+    """One tick of APF pedestrian k of world b: score the 9 candidates (8 directions every 45°
+    from the goal's at the lookahead distance, or the goal's if nearer, and staying) by
+    U_attr + U_rep over static bodies, the other humans and the robot; head for the lowest move
+    (stand only if every move would touch a body), turning at most ω_max; walk at its speed
+    times cos(heading error), never into a body; on reaching its goal take the next one (round
+    again after the last). u (27,) scratch."""
+    k_p, eta, rho0, look, w_max, tol = apf[0], apf[1], apf[2], apf[3], apf[4], apf[5]
+    n_goals = hplen[b, k]
+    if n_goals == 0:
+        return
+    hx = hpose[b, k, 0]
+    hy = hpose[b, k, 1]
+    th = hpose[b, k, 2]
+    r = hrad[b, k]
+    gi = hpidx[b, k] % n_goals
+    gx = hpath[b, k, gi, 0]
+    gy = hpath[b, k, gi, 1]
+    if math.hypot(gx - hx, gy - hy) < tol:
+        gi = (gi + 1) % n_goals
+        hpidx[b, k] = gi
+        gx = hpath[b, k, gi, 0]
+        gy = hpath[b, k, gi, 1]
+    look = min(look, math.hypot(gx - hx, gy - hy))  # no candidate beyond the goal
+    a0 = math.atan2(gy - hy, gx - hx)  # candidate 0 points at the goal, the others every 45°
+    ca = look * math.cos(a0)
+    sa = look * math.sin(a0)
+    h2 = math.sqrt(0.5)
+    for c in range(9):  # the candidates (u[9:18], u[18:27]) and Eq. 6.1 at each; candidate 8 is staying
+        if c == 8:
+            cx, cy = hx, hy
+        else:  # rotate (ca, sa) by c·45° without trigonometry
+            if c % 2 == 0:
+                qx, qy = ca, sa
+            else:
+                qx, qy = h2 * (ca - sa), h2 * (ca + sa)
+            for _ in range(c // 2):
+                qx, qy = -qy, qx
+            cx, cy = hx + qx, hy + qy
+        u[9 + c] = cx
+        u[18 + c] = cy
+        u[c] = 0.5 * k_p * ((cx - gx) * (cx - gx) + (cy - gy) * (cy - gy))
+    reach = rho0 + look + r  # bodies farther than this from the centre add nothing anywhere
+    nearest = _INF  # m, edge-to-edge gap to the nearest body now
+    for j in range(n_c[b] + n_h[b] + 1):
+        if j < n_c[b]:
+            ox, oy, orad = circles[b, j, 0], circles[b, j, 1], circles[b, j, 2]
+        elif j < n_c[b] + n_h[b]:
+            if j - n_c[b] == k:
+                continue
+            ox, oy, orad = hpose[b, j - n_c[b], 0], hpose[b, j - n_c[b], 1], hrad[b, j - n_c[b]]
+        else:
+            ox, oy, orad = rx, ry, robot_radius
+        gap = math.hypot(ox - hx, oy - hy) - orad
+        if gap > reach:
+            continue
+        nearest = min(nearest, gap - r)
+        for c in range(9):
+            u[c] += _u_rep(math.hypot(ox - u[9 + c], oy - u[18 + c]) - orad - r, eta, rho0)
+    for j in range(n_b[b] + n_s[b]):
+        if j < n_b[b]:
+            gap = _point_box_distance(hx, hy, boxes[b, j])
+        else:
+            gap = _point_segment_distance(hx, hy, segs[b, j - n_b[b]])
+        if gap > reach:
+            continue
+        nearest = min(nearest, gap - r)
+        for c in range(9):
+            if j < n_b[b]:
+                rho = _point_box_distance(u[9 + c], u[18 + c], boxes[b, j]) - r
+            else:
+                rho = _point_segment_distance(u[9 + c], u[18 + c], segs[b, j - n_b[b]]) - r
+            u[c] += _u_rep(rho, eta, rho0)
+    best = 0
+    for c in range(1, 8):
+        if u[c] < u[best]:
+            best = c
+    if u[best] >= _APF_WALL and u[8] < u[best]:
+        return  # every move would touch a body: stand
+    # Otherwise the best move, even where staying scores lower: in the quadratic field's local
+    # minima (four walkers meeting at a crossing) standing pedestrians would block forever.
+    err = a0 + best * (math.pi / 4.0) - th
+    err = math.atan2(math.sin(err), math.cos(err))
+    turn = min(max(err, -w_max * dt), w_max * dt)
+    th1 = th + turn
+    th1 = math.atan2(math.sin(th1), math.cos(th1))
+    step = hspeed[b, k] * max(math.cos(err - turn), 0.0) * dt
+    hpose[b, k, 2] = th1
+    if step <= 0.0:
+        return
+    dx = math.cos(th1)
+    dy = math.sin(th1)
+    moved = step
+    if nearest <= step + _SKIN:  # a body within this tick's walk: stop short of it
+        t_hit = min(_toi_world(b, hx, hy, dx, dy, r, k, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h),
+                    _toi_circle(hx, hy, dx, dy, rx, ry, robot_radius + r))
+        if t_hit < step + _SKIN:
+            moved = max(t_hit - _SKIN, 0.0)
+    hpose[b, k, 0] = hx + dx * moved
+    hpose[b, k, 1] = hy + dy * moved
+
+
 @njit(**_KW)
 def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h):
-    """One physics tick of world b: velocity tracking, unicycle motion with contact, humans."""
+                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u):
+    """One physics tick of world b: velocity tracking, unicycle motion with contact, humans.
+    u (27,): scratch for the APF pedestrians."""
     # Acceleration-limited tracking of the command.
     v = vel[b, 0] + min(max(cmd[b, 0] - vel[b, 0], -acc_v * dt), acc_v * dt)
     w = vel[b, 1] + min(max(cmd[b, 1] - vel[b, 1], -acc_w * dt), acc_w * dt)
@@ -401,6 +523,10 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
     # Humans on scripted paths walk toward their next waypoint; they wait rather than walk into
     # the robot (paths are assumed clear of static obstacles).
     for k in range(n_h[b]):
+        if hkind[b, k] == 2:
+            _apf_walk(b, k, dt, x1, y1, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hspeed, hpath,
+                      hplen, hpidx, n_h, apf, u)
+            continue
         if hkind[b, k] != 1 or hpidx[b, k] >= hplen[b, k]:
             continue
         wx = hpath[b, k, hpidx[b, k], 0]
@@ -430,17 +556,18 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
 
 @njit(parallel=True, **_KW)
 def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h):
+         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf):
     """One physics tick of every world."""
     for b in prange(pose.shape[0]):
+        u = np.empty(27)
         _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h)
+                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u)
 
 
 @njit(parallel=True, **_KW)
 def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time, fixed_ticks,
             dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-            circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h,
+            circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
             ca, sa, rmin, rmax, out_time, out_stalled):
     """Carry out one agent action in every active world: tick until its step procedure says the
     action is over (thesis Algorithm 3.1 and its baselines, SPEC §2).
@@ -458,13 +585,15 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
         if not active[b]:
             continue
         tmp = np.empty(ca.shape[0], np.float32)
+        u = np.empty(27)
         n = 0
         elapsed = 0.0
         stalled = False
         terminal = False
         while True:
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h)
+                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
+                        u)
             n += 1
             elapsed = n * dt
             if mode == STEP_FIXED:

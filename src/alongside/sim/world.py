@@ -19,6 +19,7 @@ __all__ = [
     "HUMAN_APF",
     "RobotParams",
     "LaserParams",
+    "PedestrianParams",
     "SimParams",
     "Geometry",
     "Humans",
@@ -78,10 +79,36 @@ class LaserParams:
 
 
 @dataclass(frozen=True)
+class PedestrianParams:
+    """How APF pedestrians (kind ``apf``) walk (thesis Eq. 6.1–6.3, SPEC §6). Each tick a
+    pedestrian scores 9 candidates — the 8 compass directions at ``lookahead`` and staying — by
+    U_attr = ½ k_p |c − goal|² plus, for every body (static obstacles, the other humans, the
+    robot) at edge-to-edge distance ρ ≤ ρ0, U_rep = ½ η (1/ρ − 1/ρ0)²; it turns toward the
+    lowest at most ``w_max``, walks at its own speed times cos(heading error) (stands when
+    staying scores lowest), never into a body, and takes its next goal within ``goal_tol``."""
+
+    k_p: float = 1.0  # 1/m², position gain of U_attr (Eq. 6.1)
+    eta: float = 1.0  # m², gain of U_rep (Eq. 6.2)
+    rho0: float = 1.0  # m, range of a body's influence (Eq. 6.2)
+    lookahead: float = 0.5  # m, distance of the 8 moving candidates
+    w_max: float = 2.0  # rad/s, turn-rate limit
+    goal_tol: float = 0.3  # m, a goal this near counts as reached
+
+    def __post_init__(self) -> None:
+        _positive(self, "k_p", "rho0", "lookahead", "w_max", "goal_tol")
+        _non_negative(self, "eta")
+
+    def array(self) -> np.ndarray:
+        """The kernels' packing (``kernels.APF_FIELDS`` order)."""
+        return np.array([self.k_p, self.eta, self.rho0, self.lookahead, self.w_max, self.goal_tol])
+
+
+@dataclass(frozen=True)
 class SimParams:
     dt: float = 0.02  # s, physics tick
     robot: RobotParams = field(default_factory=RobotParams)
     laser: LaserParams = field(default_factory=LaserParams)
+    pedestrians: PedestrianParams = field(default_factory=PedestrianParams)
 
     def __post_init__(self) -> None:
         _positive(self, "dt")
@@ -246,10 +273,6 @@ def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: 
             path[b, i, : len(p)] = p
             path_len[b, i] = len(p)
             loop[b, i] = bool(h.get("loop", False))
-    if np.any(kind == HUMAN_APF):
-        raise NotImplementedError(
-            "APF pedestrians (kind 'apf') are not simulated yet. Fix: use kind 'static' or 'path' for now."
-        )
     hp = np.zeros(batch, bool) if has_person is None else np.asarray(has_person, bool)
     return Humans(pose, radius, kind, speed, path, path_len, np.zeros((batch, nh), np.int32), loop, n, hp)
 

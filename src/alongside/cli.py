@@ -94,6 +94,12 @@ def _reproduce(args: argparse.Namespace) -> int:
         summary = reproduce_follow(args.preset, args.seeds, args.out, args.jobs, args.docs, args.nav, args.left,
                                    args.right, args.ship, **({"methods": methods} if methods else {}))
         report = "following.md"
+    elif args.what == "dynamic":
+        from alongside.experiments.reproduce_dynamic import SCENARIOS, reproduce_dynamic
+
+        scenarios = tuple(m.strip() for m in args.scenarios.split(",")) if args.scenarios else SCENARIOS
+        summary = reproduce_dynamic(args.preset, args.seeds, args.out, args.jobs, args.docs, args.follow, scenarios)
+        report = "dynamic.md"
     elif args.what in ("attend", "mirror"):
         from alongside.experiments.reproduce_attend import reproduce_attend, reproduce_mirror
 
@@ -348,6 +354,22 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--right", default=None, help="right attending run folder (default: the left one mirrored)")
     r.add_argument("--methods", default=None, help="comma-separated subset of the methods (default: all six)")
     r.add_argument("--ship", action="store_true", help="copy the policy set into the package (alongside/policies/follow)")
+    r.set_defaults(func=_reproduce)
+
+    r = rsub.add_parser("dynamic", help="Table 6.1 and Fig. 6.7–6.8 (person following among APF pedestrians)",
+                        description="On follow-crowd (six APF pedestrians): the meta-agent trained from scratch, with "
+                                    "transfer from the static meta-agent, and ours (transfer + a personal-space "
+                                    "penalty), over --seeds; validated there with the social metrics, beside the "
+                                    "thesis' Table 6.1. Needs a `reproduce follow` folder (--follow).")
+    r.add_argument("--preset", default="quick", help="quick (≈ 45 min on 2 cores), smoke (seconds, numbers "
+                                                     "meaningless) or full (3,000 × 1,500 steps per run)")
+    r.add_argument("--seeds", type=_count, default=3, help="seeds per scenario (default: 3, as the thesis' trials)")
+    r.add_argument("--out", type=_path, default="results/dynamic", help="results folder (default: results/dynamic)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.add_argument("--follow", type=_path, default="results/follow",
+                   help="the `reproduce follow` folder whose sub-policies and static meta-agents are used")
+    r.add_argument("--scenarios", default=None, help="comma-separated subset of scratch, transfer, social (default: all)")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

@@ -145,3 +145,39 @@ def test_learns_five_state_chain():
     q = agent.q_values(eye[: S - 1])
     np.testing.assert_array_equal(q.argmax(1), [1, 1, 1, 1])
     assert 0.7 < q[3, 1] < 1.3 and 0.55 < q[2, 1] < 1.25
+
+
+def test_action_mask_limits_greedy_random_and_target_choices():
+    """An action mask (options' initiation sets): never an inadmissible action, greedy or
+    random, and the Double-DQN target's argmax a' runs over the admissible actions of s'."""
+    agent = DoubleDQN(OBS, spaces.Discrete(3), DQNConfig(eps_start=1.0, eps_end=1.0, **SMALL), seed=0)
+
+    def mask(obs):  # state 0 (first one-hot entry) admits only action 2; the others all
+        first = obs[:, 0] > 0.5
+        if isinstance(obs, np.ndarray):
+            return np.stack([~first, ~first, np.ones_like(first)], -1)
+        return torch.stack([~first, ~first, torch.ones_like(first)], -1)
+
+    agent.admissible = mask
+    eye = np.eye(S, dtype=np.float32)
+    obs = np.concatenate([np.tile(eye[:1], (200, 1)), np.tile(eye[1:2], (200, 1))])
+    random_a = agent.act(obs)  # ε = 1
+    assert (random_a[:200] == 2).all() and set(random_a[200:].tolist()) == {0, 1, 2}
+    assert (agent.act(obs[:200], deterministic=True) == 2).all()
+    # the target: s' = state 0 admits only action 2, however high Q(s', 0) is (biased to 100)
+    buf = ReplayBuffer(OBS, spaces.Discrete(3), 100, rng=np.random.default_rng(0))
+    buf.add(eye[[1] * 16], np.zeros(16, int), np.zeros(16, np.float32), eye[[0] * 16], np.zeros(16, bool),
+            np.zeros(16, bool))
+
+    def learned_q(masked):
+        a = DoubleDQN(OBS, spaces.Discrete(3), DQNConfig(lr=1e-2, target_update_every=10**6, **SMALL), seed=0)
+        a.admissible = mask if masked else None
+        with torch.no_grad():
+            for net in (a.q_net, a.q_target):
+                net.b3[0, 0] += torch.tensor([100.0, 0.0, 0.0])
+                net.mark_updated()
+        for _ in range(300):
+            a.update(buf.sample(16))
+        return float(a.q_values(eye[1:2])[0, 0])
+
+    assert learned_q(masked=True) < 30.0 < 60.0 < learned_q(masked=False)

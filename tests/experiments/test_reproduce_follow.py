@@ -44,7 +44,7 @@ def test_claims_follow_the_numbers():
     rows = [_row("proposed", 0.05), _row("full", 0.2), _row("half", 0.4), _row("sac-attending", 0.8),
             _row("sac-navigation", 0.9), _row("sac-transfer", 0.7)]
     summary = {"rows": rows, "val_episodes": 100, "corridor": {"episodes": 4, "collision": 0.0, "reached": 1.0,
-                                                               "time_at_spot": 0.6}}
+                                                               "reached_and_held": 1.0, "time_at_spot": 0.6}}
     result = claims(summary)
     assert len(result) == 9 and all(c["held"] for c in result), result
     rows[0] = _row("proposed", 0.3, held=0.5)  # worse than full smoothing, better than half

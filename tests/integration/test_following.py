@@ -12,7 +12,7 @@ from alongside.envs.navigation import NavParams, apf_potential, sector_means
 from alongside.experiments.follow import DistanceSwitch, evaluate_follow
 from alongside.integration import FollowingEnv, FollowingTask, FollowingVectorEnv, FollowParams
 from alongside.integration.following import FOLLOW_EPISODE_KEYS
-from alongside.sim.maps import Box, Cylinder, HumanSpec, MapSpec, PoseRegion
+from alongside.sim.maps import Box, Cylinder, HumanSpec, MapSpec, Pose, PoseRegion
 from tests.envs.helpers import assert_vector_equals_singles
 from tests.integration.controllers import scripted_subpolicies
 
@@ -167,3 +167,60 @@ def test_distance_switch_follows_a_walking_person():
     rows = np.array(r["trajectories"][0]["rows"])
     assert rows[-1, 4] == pytest.approx(17.0)  # the person walked to the end of his path
     assert rows[-1, 7] < 1.6  # and the robot is beside him
+
+
+# ---- dynamic worlds: APF pedestrians added to any map --------------------------------------------
+def test_pedestrians_are_added_to_every_world_each_episode():
+    t = FollowingTask(num_worlds=3, map=room(), policies=scripted_subpolicies(), pedestrians=4, max_steps=40)
+    t.seed([0, 1, 2])
+    t.reset(np.arange(3))
+    h = t.state.humans
+    assert h.n.tolist() == [5, 5, 5] and (h.kind[:, 1:5] == sim.HUMAN_APF).all()
+    start = h.pose[:, 1:5, :2].copy()
+    robot = t.state.robot.pose[:, None, :2]
+    assert (np.hypot(*(start - robot).transpose(2, 0, 1)) >= 1.5).all()  # clear of the robot's start
+    assert not np.allclose(start[0], start[1])  # each world its own draw
+    for _ in range(20):
+        t.step(np.array([1, 1, 1]))
+    assert (np.hypot(*(h.pose[:, 1:5, :2] - start).transpose(2, 0, 1)) > 0.3).any(-1).all()  # they walk
+    # same seeds, same crowd; a new episode, a new crowd
+    u = FollowingTask(num_worlds=3, map=room(), policies=scripted_subpolicies(), pedestrians=4, max_steps=40)
+    u.seed([0, 1, 2])
+    u.reset(np.arange(3))
+    np.testing.assert_array_equal(u.state.humans.pose[:, 1:5, :2], start)
+    u.reset(np.array([0]))
+    assert not np.allclose(u.state.humans.pose[0, 1:5, :2], start[0])
+    assert t.base_maps[0].humans == () and len(t.maps[0].humans) == 4
+
+
+def test_social_metrics_count_intrusions_and_collisions_with_others():
+    # a person standing in the robot's way, 3 m ahead of it: driving straight on intrudes, then hits him
+    other = HumanSpec(9.0, 10.0, 0.0)
+    spec = room(humans=(other,))
+    spec = MapSpec(**{**spec.__dict__, "robot_starts": (Pose(6.0, 10.0, 0.0),), "robot_start_region": None})
+    t = FollowingTask(num_worlds=1, map=spec, interface="continuous", max_steps=200)
+    t.reset(np.array([0]))
+    for _ in range(200):
+        _, _, term, trunc, info = t.step(np.array([[0.6, 0.0]]))
+        if term[0] or trunc[0]:
+            break
+    ep = info["episode"]
+    assert term[0] and ep["hit_other"][0] and not ep["hit_person"][0] and not ep["collision_obstacle"][0]
+    assert ep["intrusions"][0] == 1 and ep["intrusions_per_min"][0] > 0
+    assert ep["min_gap_other"][0] < 0.2
+    r = evaluate_follow(DistanceSwitch(), FollowParams(max_steps=50), episodes=2, seed=0, map_name=room(),
+                        policies=scripted_subpolicies())
+    assert r["hit_other"] == 0.0 and r["intrusions_per_min"] == 0.0 and r["min_gap_other_m"] is None
+
+
+def test_the_follow_crowd_map_walks():
+    from alongside.sim.maps import load_map
+
+    spec = load_map("follow-crowd")
+    assert len(spec.humans) == 6 and {h.kind for h in spec.humans} == {"apf"}
+    t = FollowingTask(num_worlds=1, map="follow-crowd", policies=scripted_subpolicies(), max_steps=100)
+    t.reset(np.array([0]))
+    before = t.state.humans.pose[0, 1:7, :2].copy()
+    for _ in range(30):
+        t.step(np.array([1]))
+    assert (np.hypot(*(t.state.humans.pose[0, 1:7, :2] - before).T) > 1.0).all()

@@ -15,6 +15,9 @@ from alongside.integration import (
     GeneratorParams,
     SubPolicies,
     adjust_action,
+    admissible,
+    executed_choice,
+    robot_side,
     sigma_att,
     sigma_nav,
     smoothing_mask,
@@ -119,6 +122,42 @@ def test_generator_params_are_checked():
         GeneratorParams(k1=(1.3, 0.1))
     with pytest.raises(ValueError, match="xi"):
         GeneratorParams(xi=float("nan"))
+    with pytest.raises(ValueError, match="attend_within"):
+        GeneratorParams(attend_within=0.0)
+    with pytest.raises(ValueError, match="nav_beyond"):
+        GeneratorParams(attend_within=2.0, nav_beyond=3.0)
+
+
+# ---- the attending policies' domain (attend_within) -----------------------------------------------
+def test_attending_beyond_its_domain_runs_navigation():
+    idx = np.array([LEFT, RIGHT, NAV, LEFT, RIGHT])
+    d = np.array([5.0, 4.1, 9.0, 4.0, 1.0])
+    np.testing.assert_array_equal(executed_choice(idx, d, GeneratorParams()), idx)  # thesis: any policy anywhere
+    np.testing.assert_array_equal(executed_choice(idx, d, GeneratorParams(attend_within=4.0)),
+                                  [NAV, NAV, NAV, LEFT, RIGHT])
+    # the command is navigation's, unsmoothed beyond ξ, and the choice counted is the one that acted
+    a = adjust_action(CANDS[:1], executed_choice(idx[:1], d[:1], GeneratorParams(attend_within=4.0)), PREV[:1], d[:1],
+                      GeneratorParams(attend_within=4.0))
+    assert a[0] == pytest.approx(CANDS[0, NAV])
+    # navigation within nav_beyond: the attending policy of the robot's side acts
+    union = np.zeros((2, N_BEAMS + 5), np.float32)
+    union[:, N_BEAMS:N_BEAMS + 2] = [[0.0, -1.0], [0.0, 1.0]]  # the person on the robot's right, then left
+    np.testing.assert_array_equal(robot_side(union), [LEFT, RIGHT])  # facing the same way: the robot is on his left
+    np.testing.assert_array_equal(executed_choice(np.array([NAV, NAV]), np.array([1.0, 3.0]),
+                                                  GeneratorParams(nav_beyond=2.0), union), [LEFT, NAV])
+    with pytest.raises(ValueError, match="union"):
+        executed_choice(np.array([NAV]), np.array([1.0]), GeneratorParams(nav_beyond=2.0))
+    mask = admissible(np.array([1.0, 3.0, 5.0]), GeneratorParams(attend_within=4.0, nav_beyond=2.0))
+    np.testing.assert_array_equal(mask, [[True, False, True], [True, True, True], [False, True, False]])
+    import torch
+
+    assert admissible(torch.tensor([5.0]), GeneratorParams(attend_within=4.0)).tolist() == [[False, True, False]]
+    sub = constant_set(left=(0.0, 1.0), nav=(1.0, 0.0))
+    task = FollowingTask(num_worlds=1, map=scene(), policies=sub, attend_within=1.0)
+    task.reset(np.array([0]))
+    task.step(np.array([LEFT]))
+    assert task.d_person()[0] > 1.0 and task.choice[0] == NAV
+    assert task.prev_cmd[0] == pytest.approx([0.75, 0.0])
 
 
 # ---- candidates: own ranges, one batched call each ------------------------------------------------

@@ -18,7 +18,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import torch
@@ -37,7 +37,7 @@ from ._common import (
     split_seed,
     torch_generator,
 )
-from .networks import MLP, ObsLayout
+from .networks import LASER_ENCODERS, MLP, ObsLayout
 from .replay import Batch
 
 __all__ = ["DQNConfig", "DoubleDQN", "double_dqn_target", "linear_epsilon", "td_loss"]
@@ -61,7 +61,8 @@ class DQNConfig:
     loss: str = field("mse", "'mse': squared TD error (Alg. 5.1 line 28), or 'huber' (δ = 1)")
     laser_features: int = field(64, "features out of the 1D laser CNN (or sectors of 'sectors'), if the layout has a laser")
     laser_clip: float = field(5.0, "m: the encoder reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
-    laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector")
+    laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector; "
+                                      "'none': the beams are not read (the extras only)")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -84,7 +85,7 @@ class DQNConfig:
             "loss": (lambda v: v in ("mse", "huber"), "use 'mse' or 'huber'"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
-            "laser_encoder": (lambda e: e in ("cnn", "sectors"), "use 'cnn' or 'sectors'"),
+            "laser_encoder": (lambda e: e in LASER_ENCODERS, f"use one of {list(LASER_ENCODERS)}"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -165,6 +166,11 @@ class DoubleDQN:
         self.env_steps = 0  # actions drawn by act(deterministic=False): drives ε
         self.updates = 0
         self.acting_only = False  # loaded from an acting-only file: no updates
+        # Action masking: a function of a batch of observations (numpy or torch, (B, obs_dim)) to
+        # the admissible actions (B, |A|) bool of the same kind, or None (all admissible). The
+        # greedy and the random actions are drawn among the admissible ones, and the Double-DQN
+        # target's argmax a' too (options with initiation sets, Sutton et al. 1999).
+        self.admissible: Callable[[Any], Any] | None = None
 
     @property
     def epsilon(self) -> float:
@@ -185,12 +191,17 @@ class DoubleDQN:
         the coin and the random action are drawn for every row (from the seeded generator),
         and the ε schedule advances by B env steps.
         """
-        greedy = self.q_values(obs).argmax(axis=1)
+        q = self.q_values(obs)
+        ok = None if self.admissible is None else np.asarray(self.admissible(np.asarray(obs)), bool)
+        greedy = (q if ok is None else np.where(ok, q, -np.inf)).argmax(axis=1)
         if deterministic:
             return greedy.astype(np.int64)
         b = greedy.shape[0]
         explore = self.rng.random(b) < self.epsilon
-        random_a = self.rng.integers(0, self.n_actions, size=b)
+        if ok is None:
+            random_a = self.rng.integers(0, self.n_actions, size=b)
+        else:  # uniform among the admissible actions
+            random_a = np.where(ok, self.rng.random((b, self.n_actions)), -1.0).argmax(axis=1)
         self.env_steps += b
         return np.where(explore, random_a, greedy).astype(np.int64)
 
@@ -208,7 +219,10 @@ class DoubleDQN:
         q_all, q_next_online = self.q_net(obs_all, matmul_dtype=dt, grad_rows=n)
         with torch.no_grad():
             q_next_target = self.q_target(obs_all[n:], matmul_dtype=dt)[0]
-            y = double_dqn_target(b.rew, b.terminated, q_next_online[0], q_next_target, cfg.gamma)
+            q_choose = q_next_online[0]
+            if self.admissible is not None:  # a' among the actions admissible in s'
+                q_choose = q_choose.float().masked_fill(~self.admissible(b.next_obs), float("-inf"))
+            y = double_dqn_target(b.rew, b.terminated, q_choose, q_next_target, cfg.gamma)
         q_taken = q_all[0].gather(1, b.act.long().unsqueeze(1)).squeeze(1)
         loss = td_loss(q_taken, y, cfg.loss)
         self.opt.step(torch.autograd.grad(loss, self._params))

@@ -21,7 +21,11 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-__all__ = ["ObsLayout", "LaserEncoder", "SectorPool", "sector_bounds", "MLP"]
+__all__ = ["ObsLayout", "LaserEncoder", "SectorPool", "sector_bounds", "MLP", "LASER_ENCODERS"]
+
+# How an MLP reads the beams of its layout: the 1D CNN (thesis Fig. 4.3), the nearest range per
+# sector, or not at all.
+LASER_ENCODERS = ("cnn", "sectors", "none")
 
 # Smallest beam count the two convolutions accept (output length >= 1).
 _MIN_BEAMS = 20
@@ -326,10 +330,19 @@ class MLP(nn.Module):
         self.layout, self.out_dim, self.act_dim = layout, out_dim, act_dim
         self.hidden, self.members = hidden, members
         n, h = members, hidden
-        if laser_encoder not in ("cnn", "sectors"):
-            raise ValueError(f"MLP: laser_encoder={laser_encoder!r}: use 'cnn' or 'sectors'")
+        if laser_encoder not in LASER_ENCODERS:
+            raise ValueError(f"MLP: laser_encoder={laser_encoder!r}: use one of {list(LASER_ENCODERS)}")
         self.pool: SectorPool | None = None
-        if layout.laser > 0 and laser_encoder == "sectors":
+        # 'none': the beams are in the vector but not read (a meta-agent that leaves the
+        # obstacles to its sub-policies); the first layer sees the extras only
+        self.skip_laser = layout.laser > 0 and laser_encoder == "none"
+        if self.skip_laser:
+            self.encoder = None
+            fan_in = layout.extra + act_dim
+            if fan_in == 0:
+                raise ValueError("MLP: laser_encoder='none' with no extra values leaves nothing to read")
+            self.w1 = nn.Parameter(torch.empty(fan_in, n * h))
+        elif layout.laser > 0 and laser_encoder == "sectors":
             # parameter-free features shared by all members: the shared-input first layer
             self.pool = SectorPool(layout.laser, laser_features, laser_clip)
             self.encoder = None
@@ -399,7 +412,9 @@ class MLP(nn.Module):
         """
         if self.act_dim and (act is None or act.shape[-1] != self.act_dim):
             raise ValueError(f"MLP expects act of shape (B, {self.act_dim})")
-        if self.pool is not None:
+        if self.skip_laser:
+            x = obs[:, self.layout.laser :]
+        elif self.pool is not None:
             laser = obs[:, : self.layout.laser].float()
             x = torch.cat([self.pool(laser).to(obs.dtype), obs[:, self.layout.laser :]], dim=-1)
         elif self.encoder is None:

@@ -84,7 +84,9 @@ def _mlp(g: _Graph, mlp: Any, obs: str) -> str:
     if mlp.members != 1:
         raise ValueError(f"export: an MLP of {mlp.members} members; only acting networks (one member) are exported.")
     n = mlp.layout.laser
-    if n > 0:
+    if mlp.skip_laser:  # laser_encoder 'none': the extras only
+        x, w1 = g.cols(obs, n, mlp.layout.obs_dim), _t(mlp.w1)
+    elif n > 0:
         clip = float(mlp.pool.clip if mlp.pool is not None else mlp.encoder.clip)
         laser = g.cols(obs, 0, n)
         x = g.op("Mul", g.op("Min", laser, g.const(clip)), g.const(1.0 / clip))  # min(r, clip)/clip ∈ [0, 1]
@@ -180,7 +182,14 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, 
     # the meta-agent's view: the union state with the person clipped (FollowingTask.observe)
     meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA), axis=1)
     q = _mlp(g, meta.q_net, meta_obs)
-    choice = g.op("ArgMax", q, axis=1, keepdims=0)  # first maximum, as numpy's argmax
+    gp = fp.generator
+    q_choose = q
+    if gp.attend_within is not None or gp.nav_beyond is not None:  # the sub-policies' domains (admissible)
+        yes = g.op("Equal", d, d)  # (B, 1) true
+        att = g.op("LessOrEqual", d, g.const(gp.attend_within)) if gp.attend_within is not None else yes
+        nav = g.op("GreaterOrEqual", d, g.const(gp.nav_beyond)) if gp.nav_beyond is not None else yes
+        q_choose = g.op("Where", g.op("Concat", att, nav, att, axis=1), q, g.const(-np.inf))
+    choice = g.op("ArgMax", q_choose, axis=1, keepdims=0)  # first maximum, as numpy's argmax
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
     nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip), prev,
                    axis=1)
@@ -192,7 +201,6 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, 
     # the chosen candidate through a one-hot mask (no dynamic shapes)
     onehot = g.op("Cast", g.op("Equal", g.op("Unsqueeze", choice, one), g.const([[0, 1, 2]], np.int64)), to=1)
     a_t = g.op("ReduceSum", g.op("Mul", candidates, g.op("Unsqueeze", onehot, g.const([2], np.int64))), one, keepdims=0)
-    gp = fp.generator
     smoothed = g.op("Add", g.op("Mul", a_t, g.const(gp.k1)), g.op("Mul", prev, g.const(gp.k2)))  # Eq. 5.10
     attending = g.op("Not", g.op("Equal", g.op("Unsqueeze", choice, one), g.const([[1]], np.int64)))  # (B, 1)
     if gp.variant == "full":

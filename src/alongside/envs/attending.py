@@ -222,7 +222,7 @@ class AttendingTask(BatchTask):
     room_task = "attend"  # what procedural rooms (map="random") hold for this task
 
     def __init__(self, num_worlds: int = 1, map: str | MapSpec = "attend", params: AttendParams | None = None,
-                 sim_params: sim.SimParams | None = None, **overrides) -> None:
+                 sim_params: sim.SimParams | None = None, crowd=None, **overrides) -> None:
         params = params or AttendParams()
         if overrides:
             params = AttendParams(**{**params.__dict__, **overrides})
@@ -238,7 +238,7 @@ class AttendingTask(BatchTask):
                              f"(r = {r_person} m) at {p.spot_offset - r_person:.2f} m, within eps_obs = {p.eps_obs} m: "
                              "attending would be a collision. Fix: raise spot_offset or lower eps_obs.")
         step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs, min_duration=p.min_duration)
-        super().__init__(maps, sim_params, step, p.max_steps, rooms)
+        super().__init__(maps, sim_params, step, p.max_steps, rooms, crowd)
         b = num_worlds
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode

@@ -19,7 +19,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from alongside import sim
 from alongside.sim.build import load_world, reset_humans, sample_start, state_from_maps
 from alongside.sim.maps import MapSpec, load_map
-from alongside.sim.procgen import RoomParams, generate_room, room_capacity, room_params
+from alongside.sim.procgen import CrowdParams, RoomParams, add_pedestrians, generate_room, room_capacity, room_params
 
 __all__ = ["BatchTask", "SingleEnv", "BatchVectorEnv", "EPISODE_KEYS", "scale_action", "resolve_maps", "world_diagonal"]
 
@@ -52,7 +52,7 @@ class BatchTask:
     action_space: gym.spaces.Space
 
     def __init__(self, maps: list[MapSpec], sim_params: sim.SimParams, step: sim.StepSpec, max_steps: int,
-                 rooms: RoomParams | None = None) -> None:
+                 rooms: RoomParams | None = None, crowd: CrowdParams | None = None) -> None:
         if max_steps < 1:
             raise ValueError(f"max_steps={max_steps}: must be ≥ 1. Fix: use e.g. 500.")
         self.maps = list(maps)
@@ -62,7 +62,18 @@ class BatchTask:
         self.max_steps = int(max_steps)
         # procedural worlds: a new room per episode, drawn at reset (``maps[b]`` is the current one)
         self.rooms = rooms
-        self.state, _ = state_from_maps(self.maps, 0, room_capacity(rooms) if rooms is not None else None)
+        # APF pedestrians added to every world at each episode's start (``maps[b]`` then holds
+        # them; ``base_maps[b]`` is the world without them)
+        self.crowd = crowd if crowd is not None and crowd.n > 0 else None
+        self.base_maps = list(maps)
+        capacity = room_capacity(rooms) if rooms is not None else None
+        if self.crowd is not None:
+            capacity = dict(capacity or {})
+            base_h = capacity.get("humans", max(len(m.humans) + (m.person is not None) for m in maps))
+            capacity["humans"] = base_h + self.crowd.n
+            capacity["path"] = max(capacity.get("path", 0), self.crowd.goals[1],
+                                   max((len(h.path) for m in maps for h in m.humans), default=0))
+        self.state, _ = state_from_maps(self.maps, 0, capacity)
         self.gens = [world_seed(b)[0] for b in range(self.batch)]
         self.episode_count = 0  # episodes started across all worlds: drives curricula
         b = self.batch
@@ -117,10 +128,15 @@ class BatchTask:
             for i, b in enumerate(worlds):
                 density = self.rooms.density(self.episode_count + i)
                 self.maps[b] = generate_room(self.rooms, self.gens[b], density, name=f"random-{self.episode_count + i}")
+                self.base_maps[b] = self.maps[b]
                 load_world(self.state, int(b), self.maps[b])
         reset_humans(self.state, self.maps, worlds)
         for b in worlds:
             r.pose[b] = self.start_pose(int(b))
+        if self.crowd is not None:
+            for b in worlds:
+                self.maps[b] = add_pedestrians(self.base_maps[b], self.crowd, self.gens[b], r.pose[b, :2])
+                load_world(self.state, int(b), self.maps[b])
         r.vel[worlds] = r.cmd[worlds] = r.odom[worlds] = 0.0
         r.contact[worlds] = False
         for arr in (self.steps, self.time, self.ret, self.path_length, self.sum_abs_da, self.prev_cmd, self.prev_reward):

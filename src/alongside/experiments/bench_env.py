@@ -62,19 +62,27 @@ def _following_rows(quick: bool, thread_counts: list[int], min_time: float) -> l
     rows = []
     rng = np.random.default_rng(1)
     for batch in (64,) if quick else (1, 64, 256):
-        env = FollowVectorEnv(num_envs=batch, map="follow", policies=sub, max_steps=1500)
         actions = rng.integers(0, 3, (64, batch))
-        for t in thread_counts:
-            numba.set_num_threads(t)
-            torch.set_num_threads(t)
-            rows.append({"env": "following", "step": "stc", "batch": batch, "threads": t, "policies": source,
-                         "env_steps_per_s": _rate(env, actions, min_time)})
+        # with 6 APF pedestrians added to every world (thesis ch. 6.2) at B = 64: the ratio is to
+        # the row without them, measured in the same process
+        for peds in (0, 6) if batch == 64 else (0,):
+            env = FollowVectorEnv(num_envs=batch, map="follow", policies=sub, max_steps=1500, pedestrians=peds)
+            for t in thread_counts:
+                numba.set_num_threads(t)
+                torch.set_num_threads(t)
+                row = {"env": "following", "step": "stc", "batch": batch, "threads": t, "policies": source,
+                       "pedestrians": peds, "env_steps_per_s": _rate(env, actions, min_time)}
+                if peds:
+                    base = next(r for r in rows if r["batch"] == batch and r["threads"] == t and not r["pedestrians"])
+                    row["ratio_to_no_pedestrians"] = row["env_steps_per_s"] / base["env_steps_per_s"]
+                rows.append(row)
     return rows
 
 
 def run(quick: bool = False, threads: int | None = None) -> dict:
     """Navigation env (nav-train, speed C) with stc, odometry and fixed at B = 1, 64 (and 1024);
-    the following env (map follow) with its sub-policies at B = 64 (and 1, 256)."""
+    the following env (map follow) with its sub-policies at B = 64 (and 1, 256), and at B = 64
+    with 6 APF pedestrians."""
     min_time = 0.3 if quick else 1.5
     max_threads = numba.config.NUMBA_NUM_THREADS
     thread_counts = sorted({1, min(threads or max_threads, max_threads)})

@@ -149,7 +149,18 @@ class FollowTrainConfig(LearnerConfig):
     dqn_loss: str = field("mse", "Double DQN loss: mse (Alg. 5.1 line 28) | huber")
     person_clip: float | None = field(8.0, "m: the learner's observation shows the person at most this far, same "
                                       "direction (none: unclipped)")
-    net: str = field("cnn", "laser encoder of the meta-agent and the SAC baselines: cnn (Fig. 4.3) | sectors")
+    attend_within: float | None = field(None, "m, meta-agent only: the attending policies' domain — admissible only "
+                                        "this near the person (none: anywhere, the thesis)")
+    nav_beyond: float | None = field(None, "m, meta-agent only: the navigation policy's domain — admissible only this "
+                                     "far from the person (none: anywhere, the thesis)")
+    pedestrians: int = field(0, "APF pedestrians added to every world at each episode's start (thesis ch. 6.2)")
+    intrusion_penalty: float = field(0.0, "reward per step inside a non-target person's personal space (≤ 0; "
+                                          "0: none, the thesis)")
+    init_meta: str | None = field(None, "meta-agent only: start from this run's meta-agent (its best.pt, else "
+                                        "policy.pt): transfer (thesis ch. 6.2); none: from scratch")
+    net: str = field("cnn", "laser encoder of the meta-agent and the SAC baselines: cnn (Fig. 4.3) | sectors | "
+                            "no-laser (meta-agent only: it reads the person, the previous action and α; the "
+                            "sub-policies see the obstacles)")
     laser_sectors: int = field(30, "net sectors: how many sectors")
     eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(16, "episodes per evaluation round")
@@ -167,6 +178,25 @@ class FollowTrainConfig(LearnerConfig):
         if self.person_clip is not None and not self.person_clip > 0:
             raise ValueError(f"config field 'person_clip'={self.person_clip}: must be > 0 m (or none: unclipped). "
                              "Fix: use 8.")
+        if self.attend_within is not None and not self.attend_within > 0:
+            raise ValueError(f"config field 'attend_within'={self.attend_within}: must be > 0 m (or none). Fix: use 4.")
+        if not (isinstance(self.pedestrians, int) and self.pedestrians >= 0):
+            raise ValueError(f"config field 'pedestrians'={self.pedestrians!r}: must be a whole number ≥ 0. Fix: e.g. 6.")
+        if not self.intrusion_penalty <= 0:
+            raise ValueError(f"config field 'intrusion_penalty'={self.intrusion_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -5, or 0 (none).")
+        if self.init_meta is not None and not self.meta:
+            raise ValueError(f"config field 'init_meta' with method {self.method!r}: only a meta-agent starts from one. "
+                             "Fix: drop --init-meta.")
+        if self.nav_beyond is not None and not self.nav_beyond > 0:
+            raise ValueError(f"config field 'nav_beyond'={self.nav_beyond}: must be > 0 m (or none). Fix: use 2.")
+        if None not in (self.attend_within, self.nav_beyond) and self.nav_beyond > self.attend_within:
+            raise ValueError(f"config fields nav_beyond={self.nav_beyond} > attend_within={self.attend_within}: the "
+                             "distances between them would have no policy. Fix: nav_beyond ≤ attend_within.")
+        for name in ("attend_within", "nav_beyond"):
+            if getattr(self, name) is not None and not self.meta:
+                raise ValueError(f"config field '{name}' with method {self.method!r}: only the meta-agent chooses "
+                                 f"policies. Fix: drop --{name.replace('_', '-')}.")
         if not 0.0 <= self.eps_end <= self.eps_start <= 1.0:
             raise ValueError(f"config fields eps_start={self.eps_start}, eps_end={self.eps_end}: need "
                              "0 ≤ eps_end ≤ eps_start ≤ 1. Fix: use 1.0 and 0.05.")
@@ -176,8 +206,11 @@ class FollowTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'target_update_every'={self.target_update_every}: must be ≥ 1.")
         if self.dqn_loss not in ("huber", "mse"):
             raise ValueError(f"config field 'dqn_loss'={self.dqn_loss!r}: unknown. Fix: use huber or mse.")
-        if self.net not in ("cnn", "sectors"):
-            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn or sectors.")
+        if self.net not in ("cnn", "sectors", "no-laser"):
+            raise ValueError(f"config field 'net'={self.net!r}: unknown. Fix: use cnn, sectors or no-laser.")
+        if self.net == "no-laser" and self.method not in ("proposed", "full", "half"):
+            raise ValueError(f"config field 'net'='no-laser' with method {self.method!r}: a SAC baseline drives the robot "
+                             "itself and must read the laser. Fix: use --net cnn or --net sectors.")
         _check_common(self)
 
     @property
@@ -258,10 +291,11 @@ FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
     # worlds; the nearest range of 30 sectors instead of the CNN; the squared TD error (Alg. 5.1;
     # the Huber loss's unit slope made −100 and −500 the same signal); a collision costing −500
     # anywhere and 10 per metre of progress, so that reaching a side safely is worth more than
-    # getting near fast; the best round on selection starts kept as best.pt.
+    # getting near fast; the best round on selection starts kept as best.pt; the sub-policies'
+    # domains (attending within 4 m of the person, navigation beyond 2 m: docs/following.md).
     "follow-quick": FollowTrainConfig(episodes=1000, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
                                       net="sectors", dqn_loss="mse", k_crash=500.0, k_attr=10.0, eval_every=50,
-                                      eval_episodes=64),
+                                      eval_episodes=64, attend_within=4.0, nav_beyond=2.0),
 }
 
 

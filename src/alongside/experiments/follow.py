@@ -32,7 +32,7 @@ from alongside.experiments.config import FollowTrainConfig, NavTrainConfig
 from alongside.experiments.train import (TASKS, TaskSpec, _load_agent, checkpoint_config, laser_net, load_policy,
                                          make_agent, nav_params, policy_file, policy_kind)
 from alongside.integration.following import FollowingTask, FollowingVectorEnv, FollowParams, FollowingEnv
-from alongside.integration.generator import LEFT, NAV, RIGHT, SubPolicies
+from alongside.integration.generator import LEFT, NAV, RIGHT, UNION_EXTRA, SubPolicies, admissible, robot_side
 from alongside.sim.maps import load_map
 
 __all__ = ["SHIPPED", "FOLLOW", "FOLLOW_COLUMNS", "shipped_policy_set", "load_subpolicies", "load_policy_set",
@@ -112,9 +112,11 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
     ``nav_cfg``: the navigation run's config, which sac-transfer takes its observation and
     velocity range from (so the transferred actor keeps its meaning)."""
     base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty, k_crash=cfg.k_crash,
-                person_clip=cfg.person_clip, nav=NavParams(k_attr=cfg.k_attr))
+                person_clip=cfg.person_clip, nav=NavParams(k_attr=cfg.k_attr), pedestrians=cfg.pedestrians,
+                intrusion_penalty=cfg.intrusion_penalty)
     if cfg.meta:
-        return FollowParams(interface="discrete", smoothing=cfg.method, **base)
+        return FollowParams(interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
+                            nav_beyond=cfg.nav_beyond, **base)
     mode = {"sac-attending": "attending", "sac-navigation": "navigation", "sac-transfer": "sectors"}[cfg.method]
     if cfg.method == "sac-transfer":
         nav_cfg = nav_cfg if nav_cfg is not None else _nav_config(cfg)
@@ -154,6 +156,15 @@ def _layout(cfg: FollowTrainConfig, obs_dim: int) -> ObsLayout:
                      extra=4 if cfg.method == "sac-navigation" else 5)
 
 
+def _domain_mask(gp, n: int):
+    """The meta-agent's action mask: the sub-policies admissible at the person's distance read
+    from its observation (the union state, person (x, y) after the n beams)."""
+    def mask(obs):
+        return admissible((obs[:, n] * obs[:, n] + obs[:, n + 1] * obs[:, n + 1]) ** 0.5, gp)
+
+    return mask
+
+
 def _make_agent(cfg: FollowTrainConfig, obs_space, act_space, seed: int):
     layout = _layout(cfg, obs_space.shape[0])
     if cfg.meta:
@@ -161,7 +172,11 @@ def _make_agent(cfg: FollowTrainConfig, obs_space, act_space, seed: int):
                         hidden=cfg.hidden, eps_start=cfg.eps_start, eps_end=cfg.eps_end,
                         eps_decay_steps=max(1, int(cfg.eps_decay * cfg.episodes * cfg.max_steps)),
                         target_update_every=cfg.target_update_every, loss=cfg.dqn_loss, **laser_net(cfg))
-        return DoubleDQN(obs_space, act_space, dqn, layout=layout, seed=seed)
+        agent = DoubleDQN(obs_space, act_space, dqn, layout=layout, seed=seed)
+        gp = follow_params(cfg).generator
+        if gp.attend_within is not None or gp.nav_beyond is not None:
+            agent.admissible = _domain_mask(gp, obs_space.shape[0] - UNION_EXTRA)
+        return agent
     agent = make_agent(cfg, obs_space, act_space, seed, layout)
     if cfg.method == "sac-transfer":  # thesis §5.3.1 (5): start from the navigation policy's weights
         path = _resolve(cfg.nav, "nav") / "policy.pt"
@@ -199,9 +214,38 @@ def _follow_row(env, ep: dict, b: int) -> dict[str, Any]:
     return {k: ep[k][b] for k in FOLLOW_COLUMNS[4:]}
 
 
+def _init_agent(cfg: FollowTrainConfig, agent) -> None:
+    """A fresh meta-agent run with ``init_meta``: start from that run's meta-agent (its best.pt
+    where it kept one), online and target networks alike (thesis ch. 6.2, transfer)."""
+    if cfg.init_meta is None:
+        return
+    import torch
+
+    folder = Path(cfg.init_meta)
+    src = folder / "best.pt" if (folder / "best.pt").exists() else folder / "policy.pt"
+    if not src.exists():
+        raise ValueError(f"--init-meta {folder}: no policy.pt (or best.pt) there. Fix: name a finished "
+                         "`alongside train follow` run (method proposed, full or half).")
+    ck = load_checkpoint(src)
+    nets = ck.get("agent", {}).get("nets", {})
+    if "q_net" not in nets:
+        raise ValueError(f"--init-meta {src}: not a meta-agent (no Q network). Fix: name a run of method "
+                         "proposed, full or half.")
+    try:
+        agent.q_net.load_state_dict(nets["q_net"])
+    except RuntimeError as exc:
+        raise ValueError(f"--init-meta {src}: its network does not fit this run's ({str(exc).splitlines()[0]}). "
+                         "Fix: use the same --net and --hidden as that run.") from None
+    with torch.no_grad():
+        for dst, p in zip(agent.q_target.parameters(), agent.q_net.parameters()):
+            dst.copy_(p)
+    agent.q_net.mark_updated()
+    agent.q_target.mark_updated()
+
+
 FOLLOW = TaskSpec(kind="follow", config_cls=FollowTrainConfig, make_env=_make_env, make_agent=_make_agent,
                   evaluate=_follow_eval, columns=FOLLOW_COLUMNS, row=_follow_row, stall_ends_run=lambda cfg: False,
-                  spaces=_spaces)
+                  spaces=_spaces, init_agent=_init_agent)
 TASKS["follow"] = FOLLOW
 
 
@@ -216,18 +260,15 @@ class DistanceSwitch:
 
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
         o = np.asarray(obs, np.float64)
-        x, y, alpha = o[:, self.n], o[:, self.n + 1], o[:, self.n + 4]
-        # the robot in the person frame: R(−α)·(−x, −y); its y > 0 is the person's left
-        y_rp = x * np.sin(alpha) - y * np.cos(alpha)
-        side = np.where(y_rp >= 0, LEFT, RIGHT)
-        return np.where(np.hypot(x, y) >= self.xi, NAV, side).astype(np.int64)
+        return np.where(np.hypot(o[:, self.n], o[:, self.n + 1]) >= self.xi, NAV, robot_side(o)).astype(np.int64)
 
 
 VAL_SEED = 1_000_000  # validation episodes: worlds seeded VAL_SEED + b (training draws elsewhere)
 SUMMARY_KEYS = ("collision", "collision_obstacle", "hit_person", "time", "return", "reached", "reached_and_held",
                 "time_to_spot", "time_at_spot", "held", "min_d_person", "min_gap", "choice_left", "choice_nav",
                 "choice_right", "mean_abs_dv", "mean_abs_dw", "fb_success", "fb_visibility", "fb_gap_in_range",
-                "fb_other_close", "fb_max_lost_s", "mean_jerk", "steps")
+                "fb_other_close", "fb_max_lost_s", "mean_jerk", "steps", "hit_other", "intrusions",
+                "intrusions_per_min", "min_gap_other")
 
 
 def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int = VAL_SEED, map_name: str = "follow",
@@ -271,6 +312,9 @@ def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int 
         "collision": float(res["collision"].mean()),
         "collision_obstacle": float(res["collision_obstacle"].mean()),
         "hit_person": float(res["hit_person"].mean()),
+        "hit_other": float(res["hit_other"].mean()),  # collisions with a person other than the target
+        "intrusions_per_min": float(res["intrusions_per_min"].mean()),  # entries < personal_space of another person
+        "min_gap_other_m": (float(res["min_gap_other"].min()) if np.isfinite(res["min_gap_other"]).any() else None),
         "duration_s": float(res["time"].mean()),
         "return": float(res["return"].mean()),
         "reached": float(res["reached"].mean()),

@@ -116,9 +116,11 @@ def _train_sub(args: tuple) -> str:
 
 
 def method_config(p: FollowPreset, method: str, seed: int, sub: dict[str, Path]) -> FollowTrainConfig:
-    limit = p.sac_time_limit if method.startswith("sac") else None
-    return dataclasses.replace(p.follow, method=method, seed=seed, time_limit=limit,
-                               nav=str(sub["nav"]), left=str(sub["left"]), right=str(sub["right"]))
+    sac = method.startswith("sac")
+    # the sub-policies' domains concern the meta-agent's choices; a SAC baseline drives itself
+    domains = dict(attend_within=None, nav_beyond=None) if sac else {}
+    return dataclasses.replace(p.follow, method=method, seed=seed, time_limit=p.sac_time_limit if sac else None,
+                               nav=str(sub["nav"]), left=str(sub["left"]), right=str(sub["right"]), **domains)
 
 
 def _validate(folder: Path, cfg: FollowTrainConfig, episodes: int, seed: int, name: str = "val",
@@ -342,7 +344,9 @@ def reproduce_follow(preset: str = "quick", seeds: int = 3, out: str | Path = "r
     _switch(out, p, sub)
     chosen = _selected_seed(out, seeds) if "proposed" in order else None
     if chosen is not None:
-        _corridor(out, p, chosen, sub)
+        for sd in range(seeds):  # every seed on the corridor: the selected one is reported, the others beside it
+            if (run_dir(out, "proposed", sd) / "val" / "metrics.json").exists():
+                _corridor(out, p, sd, sub)
         _gifs(out, p, chosen, sub)
         ps = _policy_set(out, p, preset, chosen, sub, seeds)
         if ship:
@@ -366,13 +370,16 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
         raise ValueError(f"--docs {docs}: is a file. Fix: choose a folder.")
     rows = collect_rows(out, seeds)
     corridor = _summary_val(run_dir(out, "proposed", chosen), "corridor") if chosen is not None else None
+    keys = ("collision", "reached", "reached_and_held", "time_to_spot_s", "time_at_spot")
+    corridor_seeds = {str(sd): {k: c[k] for k in keys} for sd in range(seeds)
+                      if (c := _summary_val(run_dir(out, "proposed", sd), "corridor")) is not None}
     summary = {"preset": preset, "command": f"alongside reproduce follow --preset {preset} --seeds {seeds}",
                "git": git_revision(), "runs_git": runs_git(out), "wall_s": wall, "seeds": list(range(seeds)),
                "selected_seed": chosen, "val_episodes": p.val_episodes, "val_steps": p.val_steps, "val_seed": VAL_SEED,
                "train_wall_s": _train_walls(out),
                "subpolicies": {k: str(v) for k, v in sub.items()},
                "preset_config": {"follow": dataclasses.asdict(p.follow), "sac_time_limit": p.sac_time_limit},
-               "rows": rows, "corridor": corridor,
+               "rows": rows, "corridor": corridor, "corridor_per_seed": corridor_seeds,
                "thesis": {k: list(map(list, v)) for k, v in THESIS_TABLE_5_2.items()}}
     summary["runs"] = {m: {str(sd): f"runs/{m}_s{sd}" for sd in range(seeds) if run_dir(out, m, sd).exists()}
                        for m in METHODS}

@@ -86,10 +86,42 @@ def nav_map(cfg: NavTrainConfig):
     return room_map(cfg.map, "nav", cfg.clutter_episodes)
 
 
+class LogProgress:
+    """Progress for output that is not a terminal (a log file, CI): one plain line per
+    ``every`` seconds and one at the end, where tqdm would redraw its bar on every update."""
+
+    def __init__(self, total: int, initial: int = 0, every: float = 30.0, file: Any = None) -> None:
+        self.total, self.n, self.every = int(total), int(initial), float(every)
+        self.file = file or sys.stderr
+        self.start = self.last = time.perf_counter()
+        self.postfix = ""
+
+    def update(self, k: int = 1) -> None:
+        self.n += int(k)
+        now = time.perf_counter()
+        if now - self.last >= self.every:
+            self.last = now
+            self._line(now)
+
+    def set_postfix(self, **kw: Any) -> None:
+        self.postfix = ", ".join(f"{k}={v}" for k, v in kw.items())
+
+    def _line(self, now: float) -> None:
+        pct = 100.0 * self.n / max(self.total, 1)
+        print(f"{self.n}/{self.total} episodes ({pct:.0f} %), {now - self.start:.0f} s"
+              + (f", {self.postfix}" if self.postfix else ""), file=self.file, flush=True)
+
+    def close(self) -> None:
+        self._line(time.perf_counter())
+
+
 def laser_net(cfg) -> dict[str, Any]:
-    """The laser encoder fields of an agent config from a run config's ``net`` (cnn | sectors)."""
-    if getattr(cfg, "net", "cnn") == "sectors":
+    """The laser encoder fields of an agent config from a run config's ``net`` (cnn | sectors | no-laser)."""
+    net = getattr(cfg, "net", "cnn")
+    if net == "sectors":
         return {"laser_encoder": "sectors", "laser_features": cfg.laser_sectors}
+    if net == "no-laser":
+        return {"laser_encoder": "none"}
     return {}
 
 
@@ -295,6 +327,9 @@ class TaskSpec:
     spaces: Callable[[Any], tuple[Any, Any]] | None = None
     # cfg → the episode from which an evaluation round may make best.pt (the curricula are done)
     best_from: Callable[[Any], int] = lambda cfg: 0
+    # cfg, agent → None: what a fresh run starts from (e.g. another run's weights); not called on
+    # resume, nor when a finished run's policy is loaded
+    init_agent: Callable[[Any, Any], None] | None = None
 
 
 def eval_rooms(name: str, task: str, n: int):
@@ -493,6 +528,8 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                 "best_score": -math.inf}
     recent: deque = deque(maxlen=100)
     ep_rows = eval_rows = None
+    if not ckpt_path.exists() and spec.init_agent is not None:
+        spec.init_agent(cfg, agent)
     if ckpt_path.exists():
         ck = load_checkpoint(ckpt_path, kind=f"{spec.kind}-train")
         _load_agent(agent, ck, ckpt_path)
@@ -531,10 +568,12 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
         })
 
     bar = None
-    if progress:
+    if progress and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=cfg.episodes, initial=counters["episodes"], unit="ep", dynamic_ncols=True)
+    elif progress:  # a log file, not a terminal: a plain line now and then, not a redrawn bar
+        bar = LogProgress(cfg.episodes, counters["episodes"])
     start_wall = time.perf_counter() - counters["wall_s"]
     last_ckpt = time.perf_counter()
     pending_updates = 0.0

@@ -11,11 +11,14 @@ from alongside.integration.generator import (
     GeneratorParams,
     SubPolicies,
     adjust_action,
+    admissible,
+    executed_choice,
+    robot_side,
     sigma_att,
     sigma_nav,
     smoothing_mask,
 )
 
 __all__ = ["FollowingEnv", "FollowingTask", "FollowingVectorEnv", "FollowParams", "LEFT", "NAV", "RIGHT",
-           "POLICY_NAMES", "ActionGenerator", "GeneratorParams", "SubPolicies", "adjust_action", "sigma_att",
-           "sigma_nav", "smoothing_mask"]
+           "POLICY_NAMES", "ActionGenerator", "GeneratorParams", "SubPolicies", "adjust_action", "admissible",
+           "executed_choice", "robot_side", "sigma_att", "sigma_nav", "smoothing_mask"]

@@ -32,8 +32,9 @@ from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendP
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
-                                             SubPolicies, clip_person, sigma_nav)
+                                             SubPolicies, clip_person, executed_choice, sigma_nav)
 from alongside.sim.maps import MapSpec
+from alongside.sim.procgen import CrowdParams
 
 __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
            "FollowingVectorEnv"]
@@ -45,7 +46,7 @@ OBS_MODES = ("attending", "navigation", "sectors")
 FOLLOW_EPISODE_KEYS = ATTEND_EPISODE_KEYS + (
     "collision_obstacle", "reached", "time_at_spot", "held", "reached_and_held", "min_d_person", "min_gap",
     "choice_left", "choice_nav", "choice_right", "fb_success", "fb_visibility", "fb_gap_in_range",
-    "fb_other_close", "fb_max_lost_s", "mean_jerk",
+    "fb_other_close", "fb_max_lost_s", "mean_jerk", "hit_other", "intrusions", "intrusions_per_min", "min_gap_other",
 )
 
 
@@ -68,11 +69,22 @@ class FollowParams:
     hold_share: float = 0.75  # ... for at least this share of the time after first reaching a spot
     gap_range: tuple[float, float] = (0.45, 1.2)  # m, Follow-Bench's comfortable gap to the target (edge to edge)
     other_close: float = 0.45  # m, Follow-Bench: another person closer than this (edge to edge)
+    personal_space: float = 0.5  # m: an intrusion is the robot coming this near a non-target person (edge to edge)
     visibility_tol: float = 0.05  # m: the beam toward the person reads at least his distance minus this
     # m: the agent's own observation shows the person at most this far, in the same direction
     # (None: as far as he is): training rooms put him a few metres off, and a person 20 m down a
     # corridor is a state no agent trained there has seen (the navigation sub-policy's σ_nav clips alike)
     person_clip: float | None = 8.0
+    # m: the sub-policies' domains (GeneratorParams.attend_within, nav_beyond; None: any policy
+    # anywhere, the thesis): attending only this near the person, navigation only this far
+    attend_within: float | None = None
+    nav_beyond: float | None = None
+    # APF pedestrians (thesis ch. 6.2) added to every world at each episode's start: how many
+    # (alongside.sim.procgen.CrowdParams draws them); 0: none
+    pedestrians: int = 0
+    # reward per step the robot spends inside a non-target person's personal space (≤ 0; 0: none,
+    # the thesis): trades the spot for the others' room among moving people
+    intrusion_penalty: float = 0.0
     # the attending reward (side "both": either spot), spots, collision range, starts and step
     attend: AttendParams = field(default_factory=lambda: AttendParams(side="both"))
     nav: NavParams = field(default_factory=NavParams)  # r_nav's APF constants (Table 3.1)
@@ -94,10 +106,20 @@ class FollowParams:
         if self.person_clip is not None and not (np.isfinite(self.person_clip) and self.person_clip > 0):
             raise ValueError(f"FollowParams.person_clip={self.person_clip}: must be a distance > 0 m or None. "
                              "Fix: use 8.0.")
-        for name in ("xi", "max_steps", "k_crash", "hold_radius", "visibility_tol", "other_close"):
+        for name in ("attend_within", "nav_beyond"):  # the meta-agent reads them off its clipped view
+            v = getattr(self, name)
+            if v is not None and self.person_clip is not None and v > self.person_clip:
+                raise ValueError(f"FollowParams.{name}={v} > person_clip={self.person_clip}: the meta-agent's view "
+                                 "never shows the person farther than person_clip. Fix: lower it, or raise person_clip.")
+        if not (isinstance(self.pedestrians, (int, np.integer)) and self.pedestrians >= 0):
+            raise ValueError(f"FollowParams.pedestrians={self.pedestrians!r}: must be a whole number ≥ 0. Fix: e.g. 6.")
+        for name in ("xi", "max_steps", "k_crash", "hold_radius", "visibility_tol", "other_close", "personal_space"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"FollowParams.{name}={v}: must be finite and > 0.")
+        if not (np.isfinite(self.intrusion_penalty) and self.intrusion_penalty <= 0):
+            raise ValueError(f"FollowParams.intrusion_penalty={self.intrusion_penalty}: a penalty must be ≤ 0. "
+                             "Fix: use e.g. -5, or 0.")
         if not (np.isfinite(self.collision_penalty) and self.collision_penalty <= 0):
             raise ValueError(f"FollowParams.collision_penalty={self.collision_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -500.")
@@ -113,7 +135,8 @@ class FollowParams:
 
     @property
     def generator(self) -> GeneratorParams:
-        return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi)
+        return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi,
+                               attend_within=self.attend_within, nav_beyond=self.nav_beyond)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -135,7 +158,7 @@ class FollowingTask(AttendingTask):
         # the attending task carries the episode length, collision range and step of following
         att = dataclasses.replace(fp.attend, max_steps=fp.max_steps, collision_penalty=fp.collision_penalty,
                                   smoothing="none")
-        super().__init__(num_worlds, map, att, sim_params)
+        super().__init__(num_worlds, map, att, sim_params, crowd=CrowdParams(n=fp.pedestrians) if fp.pedestrians else None)
         if fp.interface == "discrete":
             if policies is None:
                 raise ValueError("FollowingTask: the discrete interface needs the sub-policies. Fix: pass "
@@ -162,6 +185,9 @@ class FollowingTask(AttendingTask):
                                               "t_gap_ok", "t_other", "jerk", "n_jerk", "prev_t")}
         self._counts = np.zeros((b, 3))
         self._min_d = np.full(b, np.inf)
+        self._min_other = np.full(b, np.inf)  # m, nearest edge-to-edge gap to a non-target person
+        self._intruding = np.zeros(b, bool)  # inside a non-target person's personal space now
+        self._intrusions = np.zeros(b)  # times the robot entered one this episode
         self._v_prev = np.zeros(b)  # actual linear velocity at the last step end (m/s)
         self._a_prev = np.full(b, np.nan)  # and the acceleration before it (m/s²)
 
@@ -204,6 +230,9 @@ class FollowingTask(AttendingTask):
             a[worlds] = 0.0
         self._counts[worlds] = 0.0
         self._min_d[worlds] = d[worlds]
+        self._min_other[worlds] = np.inf
+        self._intruding[worlds] = False
+        self._intrusions[worlds] = 0.0
         self._v_prev[worlds] = 0.0
         self._a_prev[worlds] = np.nan
         self.choice[worlds] = NAV
@@ -219,8 +248,9 @@ class FollowingTask(AttendingTask):
         if np.any((idx < 0) | (idx > 2)):
             raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
                              "0 (left attending), 1 (navigation) or 2 (right attending).")
-        cmd, self.candidates = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person())
-        self.choice = idx
+        d, union = self.d_person(), self.union_state()
+        cmd, self.candidates = self.generator(union, idx, self.prev_cmd, d)
+        self.choice = executed_choice(idx, d, self.generator.params, union)  # the policy that acted
         return np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]])
 
     def observe(self) -> np.ndarray:
@@ -272,7 +302,15 @@ class FollowingTask(AttendingTask):
         acc["max_lost"] = np.maximum(acc["max_lost"], acc["lost"])
         gap = d_tgt - r_person - self.sim_params.robot.radius
         acc["t_gap_ok"] += dt * ((gap >= fp.gap_range[0]) & (gap <= fp.gap_range[1]))
-        acc["t_other"] += dt * (self.other_gap() < fp.other_close)
+        other = self.other_gap()
+        acc["t_other"] += dt * (other < fp.other_close)
+        intruding = other < fp.personal_space
+        if fp.intrusion_penalty:
+            reward = reward + np.where(intruding & ~crash, fp.intrusion_penalty, 0.0)
+        self._intrusions += intruding & ~self._intruding
+        self._intruding = intruding
+        self._min_other = np.minimum(self._min_other, other)
+        hit_other = crash & ~hit_person & (other + self.sim_params.robot.radius < p.eps_obs + 1e-3)
         v = self.state.robot.vel[:, 0]
         a = (v - self._v_prev) / np.maximum(dt, 1e-9)
         ok = (dt > 0) & ~np.isnan(self._a_prev)
@@ -284,7 +322,8 @@ class FollowingTask(AttendingTask):
         if self.generator is not None:
             self._counts[np.arange(self.batch), self.choice] += dt > 0
         held = reached & (acc["t_held"] >= fp.hold_share * acc["t_after"])
-        flags = {"success": held & ~crash, "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],
+        flags = {"success": held & ~crash, "crash": crash, "hit_person": hit_person, "hit_other": hit_other,
+                 "at_left": at[:, 0],
                  "at_right": at[:, 1], "d_spot_left": d_spots[:, 0], "d_spot_right": d_spots[:, 1], "alpha": alpha,
                  "d_person": d_tgt, "d_obs": d_obs, "near": near, "visible": visible, "choice": self.choice.copy()}
         return reward, crash, flags
@@ -300,7 +339,11 @@ class FollowingTask(AttendingTask):
         nominal = fp.max_steps * 0.1  # s, Follow-Bench's episode length on 0.1 s steps
         m.update({
             "time_to_spot": first, "time_to_goal": first,
-            "collision_obstacle": m["crash"] & ~m["hit_person"],
+            "collision_obstacle": m["crash"] & ~m["hit_person"] & ~(flags["hit_other"] & done),
+            "hit_other": flags["hit_other"] & done,
+            "intrusions": self._intrusions.copy(),
+            "intrusions_per_min": self._intrusions / (t / 60.0),
+            "min_gap_other": self._min_other.copy(),
             "reached": reached & done,
             "time_at_spot": acc["t_at"] / t,
             "held": held & done,

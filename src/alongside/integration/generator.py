@@ -29,7 +29,8 @@ from alongside.envs.core import scale_action
 from alongside.envs.navigation import SectorView
 
 __all__ = ["LEFT", "NAV", "RIGHT", "POLICY_NAMES", "SMOOTHING_VARIANTS", "UNION_EXTRA", "Policy", "SubPolicies",
-           "GeneratorParams", "ActionGenerator", "clip_person", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action"]
+           "GeneratorParams", "ActionGenerator", "clip_person", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action",
+           "executed_choice", "admissible", "robot_side"]
 
 LEFT, NAV, RIGHT = 0, 1, 2  # the meta-agent's actions (thesis Fig. 5.6: policy 0, 1, 2)
 POLICY_NAMES = ("left", "nav", "right")
@@ -79,6 +80,15 @@ class GeneratorParams:
     k1: tuple[float, float] = (0.3, 0.1)  # diag(K1): weight of the chosen action (v, ω)
     k2: tuple[float, float] = (0.7, 0.9)  # diag(K2): weight of the previous executed action (v, ω)
     xi: float = 2.0  # m, ξ: smooth whenever the person is nearer than this ("proposed")
+    # The sub-policies' domains (their initiation sets, Sutton et al. 1999); None: any policy
+    # anywhere (the thesis). attend_within (m): an attending policy applies only this near the
+    # person — they learned from starts a few metres behind him, and chosen 20 m away in a
+    # corridor they drive into the walls. nav_beyond (m): navigation applies only this far — its
+    # goal is the person's centre, and run beside him it drives past his shoulder. A choice
+    # outside its domain is not run (:func:`executed_choice`); a masked meta-agent never makes one
+    # (:func:`admissible`).
+    attend_within: float | None = None
+    nav_beyond: float | None = None
 
     def __post_init__(self) -> None:
         if self.variant not in SMOOTHING_VARIANTS:
@@ -91,6 +101,15 @@ class GeneratorParams:
                                  "Fix: use the thesis' k1=(0.3, 0.1), k2=(0.7, 0.9).")
         if not (np.isfinite(self.xi) and self.xi > 0):
             raise ValueError(f"GeneratorParams.xi={self.xi}: must be a distance > 0 m. Fix: use 2.0.")
+        if self.attend_within is not None and not (np.isfinite(self.attend_within) and self.attend_within > 0):
+            raise ValueError(f"GeneratorParams.attend_within={self.attend_within}: must be a distance > 0 m or None. "
+                             "Fix: use e.g. 4.0, or None (any policy anywhere).")
+        if self.nav_beyond is not None and not (np.isfinite(self.nav_beyond) and self.nav_beyond > 0):
+            raise ValueError(f"GeneratorParams.nav_beyond={self.nav_beyond}: must be a distance > 0 m or None. "
+                             "Fix: use e.g. 2.0, or None (any policy anywhere).")
+        if None not in (self.attend_within, self.nav_beyond) and self.nav_beyond > self.attend_within:
+            raise ValueError(f"GeneratorParams: nav_beyond={self.nav_beyond} > attend_within={self.attend_within} "
+                             "leaves the distances between them with no policy. Fix: nav_beyond ≤ attend_within.")
 
 
 # ---- the maths: pure, vectorized --------------------------------------------------------------
@@ -148,6 +167,47 @@ def smoothing_mask(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams) 
     return attending | (d_tgt < params.xi)
 
 
+def admissible(d_tgt, params: GeneratorParams):
+    """(B, 3) bool: the policies whose domain holds at distances ``d_tgt`` (B,) m from the
+    person (left, nav, right). numpy or torch in, the same out (a meta-agent's action mask)."""
+    att = d_tgt <= params.attend_within if params.attend_within is not None else d_tgt == d_tgt
+    nav = d_tgt >= params.nav_beyond if params.nav_beyond is not None else d_tgt == d_tgt
+    if isinstance(d_tgt, np.ndarray):
+        return np.stack([att, nav, att], -1)
+    import torch
+
+    return torch.stack([att, nav, att], -1)
+
+
+def robot_side(union: np.ndarray) -> np.ndarray:
+    """(B,) LEFT or RIGHT: the person's side the robot is on (its y > 0 in the person's frame is
+    his left), from union states (B, n + 5)."""
+    n = _check_union(union)
+    x, y, alpha = (np.asarray(union[:, n + k], np.float64) for k in (0, 1, 4))
+    # the robot in the person frame: R(−α)·(−x, −y)
+    return np.where(x * np.sin(alpha) - y * np.cos(alpha) >= 0, LEFT, RIGHT)
+
+
+def executed_choice(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams,
+                    union: np.ndarray | None = None) -> np.ndarray:
+    """(B,) int64: the policy that acts for the meta-agent's choices ``idx`` (B,), the person
+    ``d_tgt`` (B,) m away: the choice itself where it is admissible; navigation for an attending
+    choice beyond ``attend_within``; for navigation within ``nav_beyond`` the attending policy of
+    the side the robot is on (``union`` (B, n + 5) needed then)."""
+    idx = np.asarray(idx, np.int64)
+    d_tgt = np.asarray(d_tgt, np.float64)
+    if params.attend_within is not None:
+        idx = np.where((idx != NAV) & (d_tgt > params.attend_within), NAV, idx)
+    if params.nav_beyond is not None:
+        near = (idx == NAV) & (d_tgt < params.nav_beyond)
+        if near.any():
+            if union is None:
+                raise ValueError("executed_choice: navigation chosen within nav_beyond needs the union state "
+                                 "(the robot's side). Fix: pass union=.")
+            idx = np.where(near, robot_side(union), idx)
+    return idx
+
+
 def adjust_action(candidates: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray,
                   params: GeneratorParams) -> np.ndarray:
     """The action adjustment function of Fig. 5.3.
@@ -188,6 +248,7 @@ class ActionGenerator:
 
     def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
-        """(a_t (B, 2), candidates (B, 3, 2)) for the meta-agent's choices ``idx`` (B,)."""
+        """(a_t (B, 2), candidates (B, 3, 2)) for the meta-agent's choices ``idx`` (B,) (the
+        policy that acts: :func:`executed_choice`)."""
         cands = self.candidates(union)
-        return adjust_action(cands, idx, prev, d_tgt, self.params), cands
+        return adjust_action(cands, executed_choice(idx, d_tgt, self.params, union), prev, d_tgt, self.params), cands

@@ -109,10 +109,16 @@ def claims(summary: dict[str, Any], out: Path | None = None) -> list[dict[str, A
             f"{fmt_pct(by_d['attend_when_near'])} %")
     c = summary.get("corridor")
     if c is not None:
-        add("On the corridor the robot reaches the walking person and attends him, without a collision (Fig. 5.7)",
-            c["collision"] == 0 and c["reached"] >= 0.5,
-            f"{c['episodes']} episodes: collision {fmt_pct(c['collision'])} %, reached a spot in "
-            f"{fmt_pct(c['reached'])} %, time at a spot {fmt_pct(c['time_at_spot'])} %")
+        others = summary.get("corridor_per_seed") or {}
+        add("On the corridor the robot reaches the walking person and attends him — a spot reached and then held — "
+            "without a collision (Fig. 5.7)",
+            c["collision"] == 0 and c["reached"] >= 0.5 and c["reached_and_held"] >= 0.5,
+            f"selected seed {summary.get('selected_seed')}, {c['episodes']} episodes: collision "
+            f"{fmt_pct(c['collision'])} %, reached a spot in {fmt_pct(c['reached'])} %, reached and held in "
+            f"{fmt_pct(c['reached_and_held'])} %, time at a spot {fmt_pct(c['time_at_spot'])} %"
+            + ("; every seed (collision / reached and held): " + ", ".join(
+                f"s{sd} {fmt_pct(v['collision'])} / {fmt_pct(v['reached_and_held'])} %" for sd, v in others.items())
+               if others else ""))
     return res
 
 

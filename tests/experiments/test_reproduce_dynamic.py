@@ -1,0 +1,43 @@
+"""Smoke run of `alongside reproduce dynamic` (the pipeline, not the numbers) and its claims."""
+
+import json
+
+from alongside.cli import main
+from alongside.plots.dynamic import claims
+
+ROW_KEYS = {"scenario", "seeds", "collision", "collision_std", "intrusions_per_min"}
+
+
+def test_reproduce_dynamic_smoke(tmp_path, capsys):
+    follow, out, docs = tmp_path / "f", tmp_path / "d", tmp_path / "docs"
+    # without a static reproduction: refused with the fix
+    assert main(["reproduce", "dynamic", "--preset", "smoke", "--seeds", "1", "--out", str(out),
+                 "--follow", str(follow)]) == 2
+    assert "reproduce follow" in capsys.readouterr().err
+    assert main(["reproduce", "follow", "--preset", "smoke", "--seeds", "1", "--out", str(follow), "--jobs", "1",
+                 "--methods", "proposed"]) == 0
+    assert main(["reproduce", "dynamic", "--preset", "smoke", "--seeds", "1", "--out", str(out), "--jobs", "1",
+                 "--follow", str(follow), "--docs", str(docs)]) == 0
+    summary = json.loads((docs / "dynamic.json").read_text())
+    assert [r["scenario"] for r in summary["rows"]] == ["static", "scratch", "transfer", "social"]
+    for row in summary["rows"]:
+        assert ROW_KEYS <= set(row) and 0.0 <= row["collision"] <= 1.0
+    assert summary["claims"] and all({"claim", "held", "evidence"} <= set(c) for c in summary["claims"])
+    for name in ("dynamic.md", "dynamic_fig6_7_curves.png", "dynamic.gif"):
+        assert (docs / name).exists(), name
+    cfg = json.loads((out / "runs" / "social_s0" / "config.json").read_text())
+    assert cfg["map"] == "follow-crowd" and cfg["init_meta"].endswith("proposed_s0") and cfg["intrusion_penalty"] < 0
+    assert json.loads((out / "runs" / "scratch_s0" / "config.json").read_text())["init_meta"] is None
+
+
+def _row(scenario, col, train=None, intr=1.0):
+    return {"scenario": scenario, "seeds": [0, 1, 2], "collision": col, "collision_std": 0.01,
+            "train_collision": col if train is None else train, "intrusions_per_min": intr}
+
+
+def test_claims_follow_the_numbers():
+    rows = [_row("static", 0.5), _row("scratch", 0.4), _row("transfer", 0.3, 0.35), _row("social", 0.2, intr=0.5)]
+    result = claims({"rows": rows, "val_episodes": 100})
+    assert len(result) == 4 and all(c["held"] for c in result), result
+    rows = [_row("static", 0.1), _row("scratch", 0.4), _row("transfer", 0.35, 0.5), _row("social", 0.31, intr=2.0)]
+    assert [c["held"] for c in claims({"rows": rows, "val_episodes": 100})] == [False, False, False, False]

@@ -56,7 +56,10 @@ def check_run_folder(folder: Path, want, ignore: tuple[str, ...] = ()) -> None:
     if not path.exists():
         return
     have = json.loads(path.read_text())
-    diff = {k: (have.get(k), v) for k, v in dataclasses.asdict(want).items() if k not in ignore and have.get(k) != v}
+    # a field the saved config lacks was added later: the run was made with its default
+    defaults = {f.name: f.default for f in dataclasses.fields(want) if f.default is not dataclasses.MISSING}
+    diff = {k: (have.get(k, defaults.get(k)), v) for k, v in dataclasses.asdict(want).items()
+            if k not in ignore and have.get(k, defaults.get(k)) != v}
     if diff:
         raise ValueError(f"{path}: this run was made with other settings {diff} (another preset?). "
                          "Fix: use a new --out, or remove the folder.")

@@ -2,6 +2,7 @@
 PY ?= python3
 VENV := .venv
 STAMP := $(VENV)/.installed
+RAY_STAMP := $(VENV)/.installed-ray
 
 .PHONY: setup demo test bench clean
 
@@ -11,12 +12,17 @@ $(STAMP): pyproject.toml constraints.txt
 	$(VENV)/bin/python -m pip install -q -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
+# the tests also need Ray (the executor's tests start a local cluster); the demo does not
+$(RAY_STAMP): $(STAMP)
+	$(VENV)/bin/python -m pip install -q -c constraints.txt -e '.[dev,ray]'
+	touch $(RAY_STAMP)
+
 setup: $(STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/alongside demo --out runs/demo
 
-test: $(STAMP)
+test: $(RAY_STAMP)
 	bash scripts/install-ros.sh $(VENV)
 	$(VENV)/bin/python -m pytest -n 2
 

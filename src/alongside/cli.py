@@ -82,6 +82,28 @@ def _mirror(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from alongside.experiments import pool
+
+    pool.FAILED.clear()
+    with pool.use_executor(args.executor, args.ray_address, args.retries):
+        code = _reproduce_one(args)
+    if pool.FAILED:
+        print(f"alongside: {len(pool.FAILED)} run(s) failed after {args.retries} retr{'y' if args.retries == 1 else 'ies'} "
+              "(the report lacks them): " + "; ".join(pool.FAILED) + ". Fix: see the messages above; run the same "
+              "command again to resume.", file=sys.stderr)
+        return 1
+    return code
+
+
+def _reproduce_one(args: argparse.Namespace) -> int:
+    if args.what == "all":
+        from alongside.experiments.reproduce_all import reproduce_all
+
+        only = tuple(m.strip() for m in args.only.split(",")) if args.only else None
+        result = reproduce_all(args.preset, args.seeds, args.out, args.jobs, args.docs, only)
+        print(f"wrote {args.out}/report.md and report.html ({len(result['parts'])} reproductions, "
+              f"{result['wall_s'] / 60:.1f} min)")
+        return 0
     if args.what == "generalise":
         from alongside.experiments.reproduce_generalise import reproduce_generalise
 
@@ -195,6 +217,11 @@ def _number(text: str, cast: type, what: str, low: float, low_ok: bool) -> float
 def _count(text: str) -> int:
     """A positive whole number option (episodes, seeds, jobs)."""
     return _number(text, int, "a whole number", 1, True)
+
+
+def _retries(text: str) -> int:
+    """A whole number ≥ 0 (times a failed run is retried)."""
+    return _number(text, int, "a whole number", 0, True)
 
 
 def _positive(text: str) -> float:
@@ -361,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "transfer from the static meta-agent, and ours (transfer + a personal-space "
                                     "penalty), over --seeds; validated there with the social metrics, beside the "
                                     "thesis' Table 6.1. Needs a `reproduce follow` folder (--follow).")
-    r.add_argument("--preset", default="quick", help="quick (≈ 45 min on 2 cores), smoke (seconds, numbers "
+    r.add_argument("--preset", default="quick", help="quick (≈ 25 min on 2 cores), smoke (seconds, numbers "
                                                      "meaningless) or full (3,000 × 1,500 steps per run)")
     r.add_argument("--seeds", type=_count, default=3, help="seeds per scenario (default: 3, as the thesis' trials)")
     r.add_argument("--out", type=_path, default="results/dynamic", help="results folder (default: results/dynamic)")
@@ -383,6 +410,27 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
     r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
     r.set_defaults(func=_reproduce)
+
+    r = rsub.add_parser("all", help="every reproduction in dependency order, one report (Markdown and HTML)",
+                        description="nav → attend → generalise → follow → dynamic (every registered reproduction), "
+                                    "each into OUT/<name>, reusing finished runs; then OUT/report.md and report.html "
+                                    "with every table beside the thesis' numbers, the claims, wall time, machine and "
+                                    "revision.")
+    r.add_argument("--preset", default="quick", help="quick, smoke (seconds, numbers meaningless) or full")
+    r.add_argument("--seeds", type=_count, default=1, help="seeds per row (default: 1)")
+    r.add_argument("--out", type=_path, default="results/all", help="results folder (default: results/all)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once by the local executor (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder")
+    r.add_argument("--only", default=None, help="comma-separated subset (and what they need), e.g. follow,dynamic")
+    r.set_defaults(func=_reproduce)
+    for r in rsub.choices.values():  # where every reproduction's runs train
+        r.add_argument("--executor", default="local", choices=("local", "ray"),
+                       help="local: a process pool of --jobs workers; ray: one Ray task per run (pip install "
+                            "'alongside[ray]')")
+        r.add_argument("--ray-address", default=None,
+                       help="a running Ray cluster (e.g. ray://head:10001 or auto); default: a local Ray instance")
+        r.add_argument("--retries", type=_retries, default=1, help="times a failed run is retried before it is "
+                                                                 "reported (default: 1)")
 
     p = sub.add_parser("export", help="export a trained policy or a whole follower to ONNX",
                        description="Write the ONNX graph of a run (navigation, attending, mirrored, meta-agent) or of "

@@ -1,5 +1,6 @@
 """What the reproductions share: running their independent training tasks (in worker processes
-when ``jobs`` > 1) and adding up their wall time over calls."""
+when ``jobs`` > 1, or as Ray tasks), retrying and reporting the ones that fail, and adding up
+their wall time over calls."""
 
 from __future__ import annotations
 
@@ -7,25 +8,138 @@ import json
 import multiprocessing as mp
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from pathlib import Path
 
 from alongside.experiments.checkpoint import atomic_write_json
 
-__all__ = ["run_tasks", "add_wall_time", "check_preset", "check_run_folder", "runs_git"]
+__all__ = ["run_tasks", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "check_preset", "check_run_folder",
+           "runs_git"]
 
 
-def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> None:
-    """Call ``fn`` on every task and print the line it returns; ``jobs`` processes at once
-    (spawned, so each worker starts with its own torch and numba thread settings). ``fn`` must
-    be a module-level function."""
-    if jobs == 1 or len(tasks) <= 1:
-        for t in tasks:
-            print(fn(t), flush=True)
-        return
-    with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=mp.get_context("spawn")) as pool:
-        for msg in pool.map(fn, tasks):
-            print(msg, flush=True)
+# Where run_tasks sends its tasks: set for a whole reproduction (or `reproduce all`) by
+# :func:`use_executor`; failed tasks of every call are gathered in ``FAILED``.
+_EXECUTOR = {"kind": "local", "address": None, "retries": 1}
+FAILED: list[str] = []
+EXECUTORS = ("local", "ray")
+
+
+@contextmanager
+def use_executor(kind: str = "local", address: str | None = None, retries: int = 1):
+    """Run every :func:`run_tasks` inside the block on ``kind``: ``"local"`` (a process pool of
+    ``jobs`` workers) or ``"ray"`` (one Ray task per run, with its CPU request, on the cluster
+    at ``address``; None: a local Ray instance sized to this machine's cores). A failed task is
+    retried ``retries`` times (on Ray also when its worker process dies), then reported in
+    ``FAILED``; it never stops the other tasks."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"--executor {kind!r}: unknown. Fix: use one of {list(EXECUTORS)}.")
+    if kind == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ValueError("--executor ray: Ray is not installed. Fix: pip install 'alongside[ray]' "
+                             "(or use --executor local).") from None
+    saved = dict(_EXECUTOR)
+    _EXECUTOR.update(kind=kind, address=address, retries=int(retries))
+    try:
+        yield
+    finally:
+        _EXECUTOR.clear()
+        _EXECUTOR.update(saved)
+        if kind == "ray":
+            import ray
+
+            if ray.is_initialized():
+                ray.shutdown()
+
+
+def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int, cpus: int = 1) -> list[str]:
+    """Call ``fn`` on every task and print the line it returns: ``jobs`` at once in worker
+    processes (spawned, so each starts with its own torch and numba thread settings), or as Ray
+    tasks of ``cpus`` CPUs each (:func:`use_executor`). ``fn`` must be a module-level function.
+    A task that raises (or whose process dies) is retried, then reported: the others go on; a
+    ValueError (bad settings, such as a run folder of another preset) is raised at once.
+    Returns the failures' messages (also appended to ``FAILED``)."""
+    if _EXECUTOR["kind"] == "ray" and tasks:
+        failed = _run_ray(fn, tasks, cpus)
+    else:
+        failed = _run_local(fn, tasks, jobs)
+    for msg in failed:
+        print(f"FAILED {msg}", flush=True)
+    FAILED.extend(failed)
+    return failed
+
+
+def _describe(fn: Callable, task: tuple, exc: BaseException) -> str:
+    head = ", ".join(str(x) for x in task if isinstance(x, (str, int, float)))[:120]
+    return f"{fn.__name__}({head}): {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+
+
+def _run_local(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> list[str]:
+    pending, errors = list(tasks), {}
+    for _ in range(_EXECUTOR["retries"] + 1):
+        if not pending:
+            break
+        again = []
+        if jobs == 1 or len(pending) <= 1:
+            for t in pending:
+                try:
+                    print(fn(t), flush=True)
+                except ValueError:  # bad settings (a run folder of another preset, ...): the user's to fix
+                    raise
+                except Exception as exc:  # noqa: BLE001 - reported, retried
+                    errors[id(t)] = _describe(fn, t, exc)
+                    again.append(t)
+        else:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn")) as pool:
+                futures = {pool.submit(fn, t): t for t in pending}
+                for fut in as_completed(futures):
+                    t = futures[fut]
+                    try:
+                        print(fut.result(), flush=True)
+                    except ValueError:
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
+                        errors[id(t)] = _describe(fn, t, exc)
+                        again.append(t)
+        pending = again
+    return [errors[id(t)] for t in pending]
+
+
+def _run_ray(fn: Callable[[tuple], str], tasks: list[tuple], cpus: int) -> list[str]:
+    import os
+
+    import ray
+
+    if not ray.is_initialized():
+        address = _EXECUTOR["address"]
+        # the workers import this package from the same interpreter and source tree
+        env = {"env_vars": {"PYTHONPATH": os.pathsep.join(p for p in (str(Path(__file__).resolve().parents[2]),
+                                                                        os.environ.get("PYTHONPATH")) if p)}}
+        if address:
+            ray.init(address=address, runtime_env=env, log_to_driver=False)
+        else:
+            ray.init(num_cpus=os.cpu_count() or 1, include_dashboard=False, runtime_env=env, log_to_driver=False)
+    retries = _EXECUTOR["retries"]
+    # a dead worker process is retried by Ray itself; an exception raised by the task by the rounds below
+    remote = ray.remote(num_cpus=cpus, max_retries=retries)(fn)
+    pending, errors = list(tasks), {}
+    for _ in range(retries + 1):
+        if not pending:
+            break
+        refs, again = [(remote.remote(t), t) for t in pending], []
+        for ref, t in refs:
+            try:
+                print(ray.get(ref), flush=True)
+            except Exception as exc:  # noqa: BLE001 - reported, retried; the grid goes on
+                cause = getattr(exc, "cause", None) or exc
+                if isinstance(cause, ValueError):  # bad settings: the same again would fail again
+                    raise cause
+                errors[id(t)] = _describe(fn, t, cause)
+                again.append(t)
+        pending = again
+    return [errors[id(t)] for t in pending]
 
 
 def add_wall_time(path: Path, start: float) -> float:

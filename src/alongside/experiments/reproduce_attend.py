@@ -25,6 +25,7 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
 __all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
@@ -248,3 +249,7 @@ def _report(out: Path, preset: str, p: AttendPreset, seeds: int, wall: float, do
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
+
+
+# joins `alongside reproduce all`
+register("attend", "Attending and mirroring (Fig. 4.5, Fig. 6.2–6.3)", "attending.md", order=20)(lambda preset, seeds, out, jobs, docs, deps: reproduce_attend(preset, seeds, out, jobs, docs))

@@ -32,6 +32,7 @@ from alongside.experiments.config import FollowTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.reproduce_follow import PRESETS as FOLLOW_PRESETS, VAL_SEED, _mean_std, _train_stats
 from alongside.experiments.reproduce_follow import run_dir
+from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
 __all__ = ["DynamicPreset", "PRESETS", "SCENARIOS", "THESIS_TABLE_6_1", "reproduce_dynamic", "collect_rows"]
@@ -58,8 +59,8 @@ class DynamicPreset:
 
 
 PRESETS = {
-    # ≈ 45 min on 2 cores after `reproduce follow --preset quick`: 1,000 × 600 steps per run
-    "quick": DynamicPreset("quick", episodes=1000, max_steps=600, intrusion_penalty=-5.0, val_episodes=100,
+    # ≈ 25 min on 2 cores after `reproduce follow --preset quick`: 400 × 600 steps per run
+    "quick": DynamicPreset("quick", episodes=400, max_steps=600, intrusion_penalty=-5.0, val_episodes=100,
                            val_steps=1500, eval_episodes=64),
     # seconds: the pipeline runs (tests); numbers mean nothing
     "smoke": DynamicPreset("smoke", episodes=2, max_steps=20, intrusion_penalty=-5.0, val_episodes=2, val_steps=20,
@@ -225,3 +226,8 @@ def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
+
+
+# joins `alongside reproduce all`
+register("dynamic", "Following among pedestrians (Table 6.1, Fig. 6.7–6.8)", "dynamic.md", after=("follow",),
+         order=50)(lambda preset, seeds, out, jobs, docs, deps: reproduce_dynamic(preset, seeds, out, jobs, docs, follow=deps["follow"]))

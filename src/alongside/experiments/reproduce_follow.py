@@ -29,6 +29,7 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
 __all__ = ["FollowPreset", "PRESETS", "METHODS", "THESIS_TABLE_5_2", "reproduce_follow", "collect_rows", "run_dir"]
@@ -387,3 +388,7 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
+
+
+# joins `alongside reproduce all`
+register("follow", "Person following (Table 5.2, Fig. 5.5–5.7)", "following.md", order=40)(lambda preset, seeds, out, jobs, docs, deps: reproduce_follow(preset, max(seeds, 1), out, jobs, docs))

@@ -22,6 +22,7 @@ from typing import Any
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
 __all__ = ["GeneralisePreset", "PRESETS", "reproduce_generalise", "collect_rows"]
@@ -166,3 +167,8 @@ def _adopt(src: Path, folder: Path) -> None:
     for name in ("policy.pt", "best.pt", "config.json", "meta.json", "summary.json", "eval.csv", "episodes.csv"):
         if (src / name).exists() and not (folder / name).exists():
             shutil.copyfile(src / name, folder / name)
+
+
+# joins `alongside reproduce all`
+register("generalise", "Skills in rooms never seen (generalisation)", "generalisation.md", order=30,
+         presets={"full": "quick"})(lambda preset, seeds, out, jobs, docs, deps: reproduce_generalise(preset, out, jobs, docs))

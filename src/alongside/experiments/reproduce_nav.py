@@ -20,6 +20,7 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import NavTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
+from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
@@ -191,3 +192,7 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
+
+
+# joins `alongside reproduce all`
+register("nav", "Navigation (Table 3.2, Fig. 3.7–3.9)", "navigation.md", order=10)(lambda preset, seeds, out, jobs, docs, deps: reproduce_nav(preset, seeds, out, jobs, docs))

@@ -1,0 +1,40 @@
+"""`alongside reproduce all`: registered reproductions in dependency order, one report."""
+
+import json
+
+from alongside.cli import main
+from alongside.experiments import reproduce_all as ra
+
+
+def test_reproductions_register_themselves_in_dependency_order():
+    names = [r.name for r in ra.discover()]
+    assert names == ["nav", "attend", "generalise", "follow", "dynamic"]
+
+    @ra.register("late", "A reproduction added later", "late.md", after=("dynamic",), order=1)
+    def late(preset, seeds, out, jobs, docs, deps):
+        return {"claims": []}
+
+    try:
+        names = [r.name for r in ra.discover()]
+        assert names[-1] == "late" and names.index("follow") < names.index("dynamic")  # its dependency first
+    finally:
+        del ra.REPRODUCTIONS["late"]
+
+
+def test_reproduce_all_smoke_writes_one_report(tmp_path):
+    out = tmp_path / "all"
+    assert main(["reproduce", "all", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--only", "dynamic"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert [p["name"] for p in report["parts"]] == ["follow", "dynamic"]  # what dynamic needs comes along
+    assert {"git", "wall_s", "machine", "command"} <= set(report)
+    md = (out / "report.md").read_text()
+    assert "## Person following by policy integration" in md and "## Person following among pedestrians" in md
+    assert "](follow/following_fig5_6.png)" in md  # figures from each part's folder
+    html = (out / "report.html").read_text()
+    assert html.startswith("<!doctype html>") and "<table>" in html and '<img alt=' in html and "<script" not in html
+
+
+def test_markdown_to_html_escapes_and_renders():
+    page = ra.markdown_to_html("# T\n\n| a | b |\n|---|---|\n| <x> | **y** |\n\n- `c`\n", "t")
+    assert "<h1>T</h1>" in page and "<td>&lt;x&gt;</td>" in page and "<strong>y</strong>" in page
+    assert "<li><code>c</code></li>" in page

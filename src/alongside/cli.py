@@ -120,7 +120,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         from alongside.experiments.reproduce_dynamic import SCENARIOS, reproduce_dynamic
 
         scenarios = tuple(m.strip() for m in args.scenarios.split(",")) if args.scenarios else SCENARIOS
-        summary = reproduce_dynamic(args.preset, args.seeds, args.out, args.jobs, args.docs, args.follow, scenarios)
+        summary = reproduce_dynamic(args.preset, args.seeds, args.out, args.jobs, args.docs, args.follow, scenarios,
+                                    args.ship)
         report = "dynamic.md"
     elif args.what in ("attend", "mirror"):
         from alongside.experiments.reproduce_attend import reproduce_attend, reproduce_mirror
@@ -397,6 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--follow", type=_path, default="results/follow",
                    help="the `reproduce follow` folder whose sub-policies and static meta-agents are used")
     r.add_argument("--scenarios", default=None, help="comma-separated subset of scratch, transfer, social (default: all)")
+    r.add_argument("--ship", action="store_true", help="copy the best scenario's policy set into the package "
+                                                       "(alongside/policies/crowd)")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

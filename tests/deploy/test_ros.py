@@ -12,7 +12,8 @@ from tests.deploy.ros_procs import Roscore, roscore_available, stop
 pytestmark = pytest.mark.skipif(not roscore_available(),
                                 reason="roscore is not installed (scripts/install-ros.sh installs ROS 1 from Debian)")
 
-SEED = 4  # a start 6.2 m from the person; the simulator reaches a spot 12.8 s after it
+SEED = 4  # a start 6.2 m from the person; the shipped follower reaches a spot 20.8 s after it
+LOCKSTEP_S = 35  # simulated seconds of the lockstep run: to the spot, then more than 8 s there
 SCAN = "scan:=/base_scan"  # remapped as on a Fetch
 TOPICS = ["/odom", "/target_pose", "/cmd_vel", "/base_scan", "/tf", "/alongside_follower/choice"]
 
@@ -65,16 +66,16 @@ def test_follow_through_ros_in_lockstep(ros, tmp_path, shipped):
     from alongside.experiments.follow import evaluate_follow, follow_params
 
     sub, meta, cfg = shipped
-    sim = evaluate_follow(meta, dataclasses.replace(follow_params(cfg), max_steps=160), 1, SEED, "follow", sub)
-    m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", "25"],
-                               ["--trigger", "sync"], 180.0)
+    sim = evaluate_follow(meta, dataclasses.replace(follow_params(cfg), max_steps=300), 1, SEED, "follow", sub)
+    m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", str(LOCKSTEP_S)],
+                               ["--trigger", "sync"], 240.0)
     # every tick's inputs answered: in lockstep the bridge ticks only on a reply, so reaching the
-    # 25 s means all 1,250 were. The bag's counts are the recorder's: its connections to the
+    # end (35 s) means all 1,750 were. The bag's counts are the recorder's: its connections to the
     # publishers can complete a few messages after the subscriptions the bridge waits for (seen
     # under load: 1,243 of 1,250 scans, 1,248 of 1,251 commands)
-    assert truth["sim_s"] == 25.0, truth
-    assert 25 * 50 - 25 <= m["messages"]["/base_scan"] <= 25 * 50
-    assert 25 * 50 - 25 <= m["messages"]["/cmd_vel"] <= 25 * 50 + 1  # + the zero Twist on shutdown
+    assert truth["sim_s"] == float(LOCKSTEP_S), truth
+    assert LOCKSTEP_S * 50 - 25 <= m["messages"]["/base_scan"] <= LOCKSTEP_S * 50
+    assert LOCKSTEP_S * 50 - 25 <= m["messages"]["/cmd_vel"] <= LOCKSTEP_S * 50 + 1  # + the zero Twist on shutdown
     assert m["start_s"] <= 0.1  # the first reply moves the robot: the episode began when the node answered
     assert m["time_to_spot_s"] is not None, m  # reached a spot ...
     # ... when the simulator's own loop does (it looks at the end of each action, the bridge every tick)

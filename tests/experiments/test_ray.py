@@ -29,23 +29,27 @@ def _free_port() -> int:
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     port = _free_port()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "src")]), "RAY_USAGE_STATS_ENABLED": "0"}
+    # a loopback-only test cluster: no token authentication on either side
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "src")]), "RAY_USAGE_STATS_ENABLED": "0",
+           "RAY_AUTH_MODE": "disabled"}
     temp = tmp_path_factory.mktemp("ray")
     subprocess.run([RAY, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port), "--num-cpus", "2",
                     "--include-dashboard", "false", "--temp-dir", str(temp), "--disable-usage-stats"],
                    check=True, env=env, capture_output=True, timeout=180)
-    old = os.environ.get("PYTHONPATH")
+    old = os.environ.get("PYTHONPATH"), os.environ.get("RAY_AUTH_MODE")
     os.environ["PYTHONPATH"] = env["PYTHONPATH"]  # the tasks' runtime environment takes it along
+    os.environ["RAY_AUTH_MODE"] = "disabled"
     try:
         yield f"127.0.0.1:{port}"
     finally:
         if ray.is_initialized():
             ray.shutdown()
         subprocess.run([RAY, "stop", "--force"], env=env, capture_output=True, timeout=120)
-        if old is None:
-            os.environ.pop("PYTHONPATH", None)
-        else:
-            os.environ["PYTHONPATH"] = old
+        for key, value in zip(("PYTHONPATH", "RAY_AUTH_MODE"), old):
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
 
 
 def test_ray_grid_gives_the_local_pools_results(cluster, tmp_path):

@@ -25,6 +25,9 @@ def test_reproduce_dynamic_smoke(tmp_path, capsys):
     assert summary["claims"] and all({"claim", "held", "evidence"} <= set(c) for c in summary["claims"])
     for name in ("dynamic.md", "dynamic_fig6_7_curves.png", "dynamic.gif"):
         assert (docs / name).exists(), name
+    manifest = json.loads((out / "policy-set" / "manifest.json").read_text())
+    assert manifest["scenario"] == summary["best"] and manifest["selected_seed"] == 0
+    assert (out / "policy-set" / "meta" / "policy.pt").exists()
     cfg = json.loads((out / "runs" / "social_s0" / "config.json").read_text())
     assert cfg["map"] == "follow-crowd" and cfg["init_meta"].endswith("proposed_s0") and cfg["intrusion_penalty"] < 0
     assert json.loads((out / "runs" / "scratch_s0" / "config.json").read_text())["init_meta"] is None

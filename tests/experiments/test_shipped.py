@@ -34,3 +34,19 @@ def test_the_shipped_follower_follows():
     assert r["reached"] >= 0.6 and r["reached_and_held"] >= 0.6, r
     with pytest.raises(ValueError, match="not a meta-agent|no policy.pt|no such folder"):
         load_policy_set(SHIPPED / "nav")
+
+
+def test_the_shipped_crowd_follower_runs_among_pedestrians():
+    """The set `reproduce dynamic --ship` made (the best scenario's selected seed) loads and runs
+    on follow-crowd; its numbers are in its manifest and docs/results/dynamic.md."""
+    from alongside.experiments.reproduce_dynamic import shipped_crowd_set
+
+    crowd = shipped_crowd_set()
+    if not (crowd / "manifest.json").exists():
+        pytest.skip("no crowd policy set shipped")
+    manifest = json.loads((crowd / "manifest.json").read_text())
+    assert manifest["command"].startswith("alongside reproduce dynamic") and "validation" in manifest
+    sub, meta, cfg = load_policy_set(crowd)
+    assert cfg.map == "follow-crowd"
+    r = evaluate_follow(meta, follow_params(cfg), episodes=8, seed=7, map_name="follow-crowd", policies=sub)
+    assert r["collision"] <= 0.5 and r["reached"] >= 0.25, r  # it follows there (validation: the manifest)

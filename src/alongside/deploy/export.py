@@ -173,6 +173,18 @@ def _sectors(g: _Graph, laser: str, n: int, view: Any) -> str:
     return g.op("ReduceMin", g.op("Gather", x, g.const(idx, np.int64), axis=1), axes=[2], keepdims=0)
 
 
+def _choice(g: _Graph, q: str, d: str, gp: Any) -> str:
+    """The meta-agent's greedy choice (B,): argmax Q over the sub-policies whose domain holds at
+    the person's distance d (B, 1) (``GeneratorParams.attend_within``, ``nav_beyond``; all of
+    them where none is set), the first maximum as numpy's argmax."""
+    if gp.attend_within is not None or gp.nav_beyond is not None:
+        yes = g.op("Equal", d, d)  # (B, 1) true
+        att = g.op("LessOrEqual", d, g.const(gp.attend_within)) if gp.attend_within is not None else yes
+        nav = g.op("GreaterOrEqual", d, g.const(gp.nav_beyond)) if gp.nav_beyond is not None else yes
+        q = g.op("Where", g.op("Concat", att, nav, att, axis=1), q, g.const(-np.inf))
+    return g.op("ArgMax", q, axis=1, keepdims=0)
+
+
 def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, str]:
     n = meta.layout.laser or (meta.layout.obs_dim - UNION_EXTRA)
     laser = g.cols(union, 0, n)
@@ -183,13 +195,7 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, 
     meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA), axis=1)
     q = _mlp(g, meta.q_net, meta_obs)
     gp = fp.generator
-    q_choose = q
-    if gp.attend_within is not None or gp.nav_beyond is not None:  # the sub-policies' domains (admissible)
-        yes = g.op("Equal", d, d)  # (B, 1) true
-        att = g.op("LessOrEqual", d, g.const(gp.attend_within)) if gp.attend_within is not None else yes
-        nav = g.op("GreaterOrEqual", d, g.const(gp.nav_beyond)) if gp.nav_beyond is not None else yes
-        q_choose = g.op("Where", g.op("Concat", att, nav, att, axis=1), q, g.const(-np.inf))
-    choice = g.op("ArgMax", q_choose, axis=1, keepdims=0)  # first maximum, as numpy's argmax
+    choice = _choice(g, q, d, gp)
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
     nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip), prev,
                    axis=1)
@@ -296,6 +302,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
                           "q": "(B, 3) meta-agent Q values", "candidates": "(B, 3, 2) each sub-policy's (v, w)"},
               "bounds": _bounds(fp.v_min, fp.v_max, fp.w_min, fp.w_max),
               "smoothing": {"variant": fp.smoothing, "k1": list(fp.k1), "k2": list(fp.k2), "xi_m": fp.xi},
+              "domains_m": {"attend_within": fp.attend_within, "nav_beyond": fp.nav_beyond},
               "person_clip_m": fp.person_clip, "nav_goal_clip_m": sub.nav_goal_clip,
               "nav_view": {"n": sub.nav_view.n, "l_max_m": sub.nav_view.l_max, "stat": sub.nav_view.stat},
               "nav_bounds": sub.nav_bounds.tolist(), "att_bounds": sub.att_bounds.tolist(),
@@ -329,10 +336,14 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         raise ValueError(f"export {path}: a '{cfg.method}' SAC baseline, not a meta-agent. Fix: export its policy set.")
     q = _mlp(g, agent.q_net, "obs")
     g.op("Identity", q, out="q")
-    g.op("ArgMax", q, axis=1, keepdims=0, out="choice")
+    person = g.cols("obs", n, n + 2)
+    d = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", person, person), g.const([1], np.int64), keepdims=1))
+    gp = follow_params(cfg).generator
+    g.op("Identity", _choice(g, q, d, gp), out="choice")
     md = {"kind": kind, "source": src, "inputs": {"obs": _union_layout(n)},
-          "outputs": {"q": "(B, 3) Q values", "choice": "(B,) 0 left, 1 nav, 2 right"},
-          "person_clip_m": cfg.person_clip, "note": "obs: the union state with the person clipped to person_clip_m"}
+          "outputs": {"q": "(B, 3) Q values", "choice": "(B,) 0 left, 1 nav, 2 right, among the admissible ones"},
+          "person_clip_m": cfg.person_clip, "note": "obs: the union state with the person clipped to person_clip_m",
+          "domains_m": {"attend_within": gp.attend_within, "nav_beyond": gp.nav_beyond}}
     return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
 
 

@@ -56,6 +56,7 @@ class DynamicPreset:
     val_episodes: int
     val_steps: int
     eval_episodes: int  # per periodic evaluation round (best.pt), on follow-crowd starts apart from validation
+    select_episodes: int = 50  # selection-set episodes per seed of the best scenario (the shipped seed)
 
 
 PRESETS = {
@@ -64,7 +65,7 @@ PRESETS = {
                            val_steps=1500, eval_episodes=64),
     # seconds: the pipeline runs (tests); numbers mean nothing
     "smoke": DynamicPreset("smoke", episodes=2, max_steps=20, intrusion_penalty=-5.0, val_episodes=2, val_steps=20,
-                           eval_episodes=2),
+                           eval_episodes=2, select_episodes=2),
     # the thesis' counts: 3,000 × 1,500 steps
     "full": DynamicPreset("full", episodes=3000, max_steps=1500, intrusion_penalty=-5.0, val_episodes=100,
                           val_steps=1500, eval_episodes=64),
@@ -172,6 +173,53 @@ def collect_rows(out: Path, seeds: int) -> list[dict[str, Any]]:
     return rows
 
 
+def _select(out: Path, p: DynamicPreset, scenario: str, seeds: list[int], follow_out: Path) -> int:
+    """The seed of ``scenario`` that does best on the selection set (other starts of follow-crowd,
+    never the reported ones): fewest collisions, then most reached-and-held."""
+    from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
+    from alongside.experiments.reproduce_follow import SELECT_SEED
+    from alongside.experiments.train import load_policy
+
+    scores = []
+    for seed in seeds:
+        folder = run_dir(out, scenario, seed)
+        path = folder / "select" / "metrics.json"
+        if not path.exists():
+            cfg = scenario_config(p, scenario, seed, follow_out)
+            agent, _ = load_policy(folder, "follow", "auto")
+            params = dataclasses.replace(follow_params(cfg), max_steps=p.val_steps)
+            res = evaluate_follow(agent, params, p.select_episodes, SELECT_SEED, MAP,
+                                  load_subpolicies(cfg.nav, cfg.left, cfg.right))
+            (folder / "select").mkdir(exist_ok=True)
+            atomic_write_json(path, res)
+        m = json.loads(path.read_text())
+        scores.append((m["collision"], -m["reached_and_held"], seed))
+    return min(scores)[2]
+
+
+def _policy_set(out: Path, p: DynamicPreset, preset: str, seeds: int, scenario: str, seed: int,
+                follow_out: Path) -> Path:
+    from alongside.experiments.follow import write_policy_set
+
+    cfg = scenario_config(p, scenario, seed, follow_out)
+    val = json.loads((run_dir(out, scenario, seed) / "val" / "metrics.json").read_text())
+    keys = ("collision", "hit_other", "intrusions_per_min", "reached_and_held", "duration_s")
+    manifest = {"command": f"alongside reproduce dynamic --preset {preset} --seeds {seeds}", "git": git_revision(),
+                "runs_git": runs_git(out), "scenario": scenario, "selected_seed": seed,
+                "selected_on": f"{p.select_episodes} episodes on {MAP} seeded from the selection seed",
+                "validation": {"map": MAP, "episodes": val["episodes"], **{k: val[k] for k in keys}},
+                "sources": {"nav": cfg.nav, "left": cfg.left, "right": cfg.right}}
+    return write_policy_set(out / "policy-set", Path(cfg.nav), Path(cfg.left), Path(cfg.right),
+                            run_dir(out, scenario, seed), manifest)
+
+
+def shipped_crowd_set() -> Path:
+    """The crowd policy set shipped in the package (``--ship``)."""
+    from importlib import resources
+
+    return Path(str(resources.files("alongside") / "policies" / "crowd"))
+
+
 def _gif(out: Path, p: DynamicPreset, scenario: str, seed: int, follow_out: Path) -> None:
     """Fig. 6.8 as a GIF: one validation episode of a scenario's policy among the pedestrians."""
     from alongside.experiments.follow import follow_params, load_subpolicies, render_episode
@@ -191,8 +239,10 @@ def _gif(out: Path, p: DynamicPreset, scenario: str, seed: int, follow_out: Path
 
 def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "results/dynamic", jobs: int = 2,
                       docs: str | Path | None = None, follow: str | Path = "results/follow",
-                      scenarios: tuple[str, ...] = SCENARIOS) -> dict[str, Any]:
-    """Train, validate and report Table 6.1 and Fig. 6.7–6.8 (see the module docstring)."""
+                      scenarios: tuple[str, ...] = SCENARIOS, ship: bool = False) -> dict[str, Any]:
+    """Train, validate and report Table 6.1 and Fig. 6.7–6.8 (see the module docstring); the
+    best scenario's seed chosen on a selection set becomes ``OUT/policy-set`` (``ship``: copied
+    into the package, ``alongside/policies/crowd``)."""
     p = check_preset(PRESETS, preset, seeds, jobs)
     unknown = sorted(set(scenarios) - set(SCENARIOS))
     if unknown:
@@ -208,8 +258,20 @@ def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "
     _static_row(follow_out, p, seeds, out)
     rows = collect_rows(out, seeds)
     best = min((r for r in rows if r["scenario"] in SCENARIOS), key=lambda r: r["collision"], default=None)
+    chosen = None
     if best is not None:
-        _gif(out, p, best["scenario"], best["seeds"][0], follow_out)
+        chosen = _select(out, p, best["scenario"], best["seeds"], follow_out)
+        _gif(out, p, best["scenario"], chosen, follow_out)
+        ps = _policy_set(out, p, preset, seeds, best["scenario"], chosen, follow_out)
+        if ship:
+            import shutil
+
+            dst = shipped_crowd_set()
+            tmp = dst.with_name(dst.name + ".tmp")
+            shutil.rmtree(tmp, ignore_errors=True)
+            shutil.copytree(ps, tmp)
+            shutil.rmtree(dst, ignore_errors=True)
+            tmp.rename(dst)
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.dynamic import claims, write_report
 
@@ -218,7 +280,7 @@ def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "
                "map": MAP, "follow": str(follow_out), "val_episodes": p.val_episodes, "val_steps": p.val_steps,
                "val_seed": VAL_SEED, "preset_config": dataclasses.asdict(p),
                "train_config": {sc: dataclasses.asdict(scenario_config(p, sc, 0, follow_out)) for sc in order},
-               "rows": rows, "best": best["scenario"] if best else None,
+               "rows": rows, "best": best["scenario"] if best else None, "selected_seed": chosen,
                "thesis": {k: list(map(list, v)) for k, v in THESIS_TABLE_6_1.items()},
                "runs": {sc: {str(s): f"runs/{sc}_s{s}" for s in range(seeds) if run_dir(out, sc, s).exists()}
                         for sc in order}}

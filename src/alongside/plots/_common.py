@@ -56,3 +56,40 @@ def copy_to_docs(out: Path, docs: Path | None, names: list[str]) -> None:
         tmp = docs / (name + ".tmp")
         shutil.copyfile(Path(out) / name, tmp)
         os.replace(tmp, docs / name)
+
+
+def training_curves(out: Path, runs: dict[str, dict[str, str]], labels: dict[str, str]) -> Figure | None:
+    """Rolling-100 training reward, collision rate and duration per row, mean over its seeds,
+    from each run's episodes.csv (``runs``: row → seed → folder relative to ``out``); None
+    when no run has two episodes yet."""
+    import csv
+
+    fig = Figure(figsize=(15, 4))
+    axes = fig.subplots(1, 3)
+    found = False
+    for name, folders in runs.items():
+        curves = []
+        for path in folders.values():
+            f = Path(out) / path / "episodes.csv"
+            if not f.exists():
+                continue
+            with open(f, newline="") as fh:
+                data = list(csv.DictReader(fh))
+            if len(data) >= 2:
+                curves.append({k: rolling_mean(np.array([float(r[k]) for r in data]), 100)
+                               for k in ("return", "collision", "time")})
+        if not curves:
+            continue
+        found = True
+        n = min(len(c["return"]) for c in curves)
+        for ax, k in zip(axes, ("return", "collision", "time")):
+            ax.plot(np.arange(1, n + 1), np.mean([c[k][:n] for c in curves], 0), label=labels.get(name, name))
+    if not found:
+        return None
+    for ax, label in zip(axes, ("(a) reward per episode", "(b) collision rate", "(c) episode duration (s)")):
+        ax.set_xlabel("episode")
+        ax.set_title(label + ", rolling 100, mean over seeds", fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -8,7 +8,6 @@ redrawn without training. Run folders are named in the summary (``runs``), not d
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
-from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct, rolling_mean, save_png
+from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct, save_png, training_curves
 
 __all__ = ["claims", "write_report", "curves_figure", "episodes_figure", "LABELS"]
 
@@ -125,35 +124,7 @@ def claims(summary: dict[str, Any], out: Path | None = None) -> list[dict[str, A
 # ---- figures -----------------------------------------------------------------------------------
 def curves_figure(out: Path, summary: dict[str, Any]) -> Figure | None:
     """Fig. 5.5: rolling-100 training reward, collision rate and duration, mean over seeds."""
-    fig = Figure(figsize=(15, 4))
-    axes = fig.subplots(1, 3)
-    found = False
-    for method, runs in summary.get("runs", {}).items():
-        curves = []
-        for path in runs.values():
-            f = out / path / "episodes.csv"
-            if not f.exists():
-                continue
-            with open(f, newline="") as fh:
-                data = list(csv.DictReader(fh))
-            if len(data) >= 2:
-                curves.append({k: rolling_mean(np.array([float(r[k]) for r in data]), 100)
-                               for k in ("return", "collision", "time")})
-        if not curves:
-            continue
-        found = True
-        n = min(len(c["return"]) for c in curves)
-        for ax, k in zip(axes, ("return", "collision", "time")):
-            ax.plot(np.arange(1, n + 1), np.mean([c[k][:n] for c in curves], 0), label=LABELS.get(method, method))
-    if not found:
-        return None
-    for ax, label in zip(axes, ("(a) reward per episode", "(b) collision rate", "(c) episode duration (s)")):
-        ax.set_xlabel("episode")
-        ax.set_title(label + ", rolling 100, mean over seeds", fontsize=9)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return training_curves(out, summary.get("runs", {}), LABELS)
 
 
 def episodes_figure(trajs: list[dict[str, Any]], title: str, map_size: tuple[float, float] | None = None) -> Figure | None:

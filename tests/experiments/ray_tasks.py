@@ -16,3 +16,12 @@ def die_once(task: tuple) -> str:
 
 def always_fails(task: tuple) -> str:
     raise RuntimeError(f"task {task[0]} breaks")
+
+
+def sleep_long(task: tuple) -> str:
+    """Write this worker's pid, then sleep (a run that would outlive its parent)."""
+    import time
+
+    Path(task[0]).write_text(str(os.getpid()))
+    time.sleep(120)
+    return "slept"

@@ -5,6 +5,7 @@ their wall time over calls."""
 from __future__ import annotations
 
 import json
+import os
 import multiprocessing as mp
 import time
 from collections.abc import Callable
@@ -92,7 +93,8 @@ def _run_local(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> lis
                     errors[id(t)] = _describe(fn, t, exc)
                     again.append(t)
         else:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn")) as pool:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn"),
+                                     initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(fn, t): t for t in pending}
                 for fut in as_completed(futures):
                     t = futures[fut]
@@ -105,6 +107,20 @@ def _run_local(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> lis
                         again.append(t)
         pending = again
     return [errors[id(t)] for t in pending]
+
+
+def _watch_parent(parent: int) -> None:
+    """In a pool worker: end the worker when the process that started it is gone (killed, even
+    by SIGKILL), instead of training on as an orphan beside a re-run of the same command. A run
+    it leaves resumes from its last checkpoint (written atomically)."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="watch-parent").start()
 
 
 def _run_ray(fn: Callable[[tuple], str], tasks: list[tuple], cpus: int) -> list[str]:

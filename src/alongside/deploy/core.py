@@ -220,11 +220,9 @@ class TorchFollower:
         idx = self.meta.act(meta_view(union, self.params.person_clip), deterministic=True)
         prev = np.asarray(union[:, n + 2:n + 4], np.float64)
         d = np.hypot(union[:, n].astype(np.float64), union[:, n + 1].astype(np.float64))
-        from alongside.integration.generator import executed_choice
-
-        cmd, _ = self.generator(union, idx, prev, d)
+        cmd, _, acted = self.generator(union, idx, prev, d)
         b = self.bounds
-        return np.clip(cmd, b[[0, 2]], b[[1, 3]])[0], int(executed_choice(idx, d, self.generator.params)[0])
+        return np.clip(cmd, b[[0, 2]], b[[1, 3]])[0], int(acted[0])
 
 
 class OnnxFollower:

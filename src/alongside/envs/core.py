@@ -127,13 +127,13 @@ class BatchTask:
         if self.rooms is not None:
             for i, b in enumerate(worlds):
                 density = self.rooms.density(self.episode_count + i)
-                self.maps[b] = generate_room(self.rooms, self.gens[b], density, name=f"random-{self.episode_count + i}")
-                self.base_maps[b] = self.maps[b]
+                self.maps[b] = self.base_maps[b] = generate_room(self.rooms, self.gens[b], density,
+                                                                 name=f"random-{self.episode_count + i}")
                 load_world(self.state, int(b), self.maps[b])
         reset_humans(self.state, self.maps, worlds)
         for b in worlds:
-            r.pose[b] = self.start_pose(int(b))
-        if self.crowd is not None:
+            r.pose[b] = self.start_pose(int(b))  # the room and its humans are in place: starts are checked against them
+        if self.crowd is not None:  # pedestrians around the robot's start
             for b in worlds:
                 self.maps[b] = add_pedestrians(self.base_maps[b], self.crowd, self.gens[b], r.pose[b, :2])
                 load_world(self.state, int(b), self.maps[b])

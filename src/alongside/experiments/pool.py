@@ -63,9 +63,12 @@ def run_tasks(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int, cpus: i
     ValueError (bad settings, such as a run folder of another preset) is raised at once.
     Returns the failures' messages (also appended to ``FAILED``)."""
     if _EXECUTOR["kind"] == "ray" and tasks:
-        failed = _run_ray(fn, tasks, cpus)
+        rounds = _ray_rounds(fn, cpus)
+    elif jobs == 1 or len(tasks) <= 1:
+        rounds = _serial_rounds(fn)
     else:
-        failed = _run_local(fn, tasks, jobs)
+        rounds = _pool_rounds(fn, jobs)
+    failed = _retried(fn, tasks, rounds)
     for msg in failed:
         print(f"FAILED {msg}", flush=True)
     FAILED.extend(failed)
@@ -77,36 +80,50 @@ def _describe(fn: Callable, task: tuple, exc: BaseException) -> str:
     return f"{fn.__name__}({head}): {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
 
 
-def _run_local(fn: Callable[[tuple], str], tasks: list[tuple], jobs: int) -> list[str]:
+def _retried(fn: Callable, tasks: list[tuple], run_round: Callable) -> list[str]:
+    """Rounds of ``run_round(pending)`` — it yields (task, line or exception) — until every task
+    succeeded or the retries are spent; prints the lines, returns the last errors. A ValueError
+    (bad settings: the same again would fail again) is raised at once."""
     pending, errors = list(tasks), {}
     for _ in range(_EXECUTOR["retries"] + 1):
         if not pending:
             break
         again = []
-        if jobs == 1 or len(pending) <= 1:
-            for t in pending:
-                try:
-                    print(fn(t), flush=True)
-                except ValueError:  # bad settings (a run folder of another preset, ...): the user's to fix
-                    raise
-                except Exception as exc:  # noqa: BLE001 - reported, retried
-                    errors[id(t)] = _describe(fn, t, exc)
-                    again.append(t)
-        else:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn"),
-                                     initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
-                futures = {pool.submit(fn, t): t for t in pending}
-                for fut in as_completed(futures):
-                    t = futures[fut]
-                    try:
-                        print(fut.result(), flush=True)
-                    except ValueError:
-                        raise
-                    except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
-                        errors[id(t)] = _describe(fn, t, exc)
-                        again.append(t)
+        for t, outcome in run_round(pending):
+            if isinstance(outcome, ValueError):
+                raise outcome
+            if isinstance(outcome, BaseException):
+                errors[id(t)] = _describe(fn, t, outcome)
+                again.append(t)
+            else:
+                print(outcome, flush=True)
         pending = again
     return [errors[id(t)] for t in pending]
+
+
+def _serial_rounds(fn: Callable):
+    def run_round(pending):
+        for t in pending:
+            try:
+                yield t, fn(t)
+            except Exception as exc:  # noqa: BLE001 - reported, retried
+                yield t, exc
+
+    return run_round
+
+
+def _pool_rounds(fn: Callable, jobs: int):
+    def run_round(pending):
+        with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn"),
+                                 initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
+            futures = {pool.submit(fn, t): t for t in pending}
+            for fut in as_completed(futures):
+                try:
+                    yield futures[fut], fut.result()
+                except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
+                    yield futures[fut], exc
+
+    return run_round
 
 
 def _watch_parent(parent: int) -> None:
@@ -123,9 +140,7 @@ def _watch_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="watch-parent").start()
 
 
-def _run_ray(fn: Callable[[tuple], str], tasks: list[tuple], cpus: int) -> list[str]:
-    import os
-
+def _ray_rounds(fn: Callable, cpus: int):
     import ray
 
     if not ray.is_initialized():
@@ -137,25 +152,17 @@ def _run_ray(fn: Callable[[tuple], str], tasks: list[tuple], cpus: int) -> list[
             ray.init(address=address, runtime_env=env, log_to_driver=False)
         else:
             ray.init(num_cpus=os.cpu_count() or 1, include_dashboard=False, runtime_env=env, log_to_driver=False)
-    retries = _EXECUTOR["retries"]
-    # a dead worker process is retried by Ray itself; an exception raised by the task by the rounds below
-    remote = ray.remote(num_cpus=cpus, max_retries=retries)(fn)
-    pending, errors = list(tasks), {}
-    for _ in range(retries + 1):
-        if not pending:
-            break
-        refs, again = [(remote.remote(t), t) for t in pending], []
-        for ref, t in refs:
+    # a dead worker process is retried by Ray itself; an exception raised by the task by the rounds
+    remote = ray.remote(num_cpus=cpus, max_retries=_EXECUTOR["retries"])(fn)
+
+    def run_round(pending):
+        for ref, t in [(remote.remote(t), t) for t in pending]:
             try:
-                print(ray.get(ref), flush=True)
-            except Exception as exc:  # noqa: BLE001 - reported, retried; the grid goes on
-                cause = getattr(exc, "cause", None) or exc
-                if isinstance(cause, ValueError):  # bad settings: the same again would fail again
-                    raise cause
-                errors[id(t)] = _describe(fn, t, cause)
-                again.append(t)
-        pending = again
-    return [errors[id(t)] for t in pending]
+                yield t, ray.get(ref)
+            except Exception as exc:  # noqa: BLE001 - the task's own exception is its cause
+                yield t, getattr(exc, "cause", None) or exc
+
+    return run_round
 
 
 def add_wall_time(path: Path, start: float) -> float:

@@ -30,7 +30,8 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import FollowTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
-from alongside.experiments.reproduce_follow import PRESETS as FOLLOW_PRESETS, VAL_SEED, _mean_std, _train_stats
+from alongside.experiments.reproduce_follow import PRESETS as FOLLOW_PRESETS, SELECT_SEED, VAL_SEED, _mean_std, _train_stats
+from alongside.experiments.reproduce_follow import _validate
 from alongside.experiments.reproduce_follow import run_dir
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
@@ -98,22 +99,6 @@ def scenario_config(p: DynamicPreset, scenario: str, seed: int, follow_out: Path
     return cfg
 
 
-def _validate(folder: Path, cfg: FollowTrainConfig, p: DynamicPreset) -> dict[str, Any]:
-    from alongside.experiments.checkpoint import atomic_write_json as write
-    from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
-    from alongside.experiments.train import load_policy
-
-    agent, _ = load_policy(folder, "follow", "auto")
-    params = dataclasses.replace(follow_params(cfg), max_steps=p.val_steps)
-    result = evaluate_follow(agent, params, p.val_episodes, VAL_SEED, MAP, load_subpolicies(cfg.nav, cfg.left, cfg.right),
-                             trajectories=True)
-    trajs = result.pop("trajectories")[:6]
-    (folder / "val").mkdir(exist_ok=True)
-    write(folder / "val" / "trajectories.json", trajs, indent=None)
-    write(folder / "val" / "metrics.json", result)
-    return result
-
-
 def _run_one(args: tuple) -> str:
     scenario, p, seed, out, follow_out = args
     from alongside.experiments.follow import train_follow
@@ -125,7 +110,7 @@ def _run_one(args: tuple) -> str:
         return f"{folder.name}: done before"
     start = time.perf_counter()
     train_follow(cfg, folder, progress=False, tensorboard=False)
-    _validate(folder, cfg, p)
+    _validate(folder, cfg, p.val_episodes, VAL_SEED, map_name=MAP, max_steps=p.val_steps)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
@@ -176,22 +161,13 @@ def collect_rows(out: Path, seeds: int) -> list[dict[str, Any]]:
 def _select(out: Path, p: DynamicPreset, scenario: str, seeds: list[int], follow_out: Path) -> int:
     """The seed of ``scenario`` that does best on the selection set (other starts of follow-crowd,
     never the reported ones): fewest collisions, then most reached-and-held."""
-    from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
-    from alongside.experiments.reproduce_follow import SELECT_SEED
-    from alongside.experiments.train import load_policy
-
     scores = []
     for seed in seeds:
         folder = run_dir(out, scenario, seed)
         path = folder / "select" / "metrics.json"
         if not path.exists():
-            cfg = scenario_config(p, scenario, seed, follow_out)
-            agent, _ = load_policy(folder, "follow", "auto")
-            params = dataclasses.replace(follow_params(cfg), max_steps=p.val_steps)
-            res = evaluate_follow(agent, params, p.select_episodes, SELECT_SEED, MAP,
-                                  load_subpolicies(cfg.nav, cfg.left, cfg.right))
-            (folder / "select").mkdir(exist_ok=True)
-            atomic_write_json(path, res)
+            _validate(folder, scenario_config(p, scenario, seed, follow_out), p.select_episodes, SELECT_SEED,
+                      name="select", map_name=MAP, max_steps=p.val_steps, trajectories=0)
         m = json.loads(path.read_text())
         scores.append((m["collision"], -m["reached_and_held"], seed))
     return min(scores)[2]

@@ -32,7 +32,7 @@ from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendP
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
-                                             SubPolicies, clip_person, executed_choice, sigma_nav)
+                                             SubPolicies, clip_person, sigma_nav)
 from alongside.sim.maps import MapSpec
 from alongside.sim.procgen import CrowdParams
 
@@ -158,7 +158,7 @@ class FollowingTask(AttendingTask):
         # the attending task carries the episode length, collision range and step of following
         att = dataclasses.replace(fp.attend, max_steps=fp.max_steps, collision_penalty=fp.collision_penalty,
                                   smoothing="none")
-        super().__init__(num_worlds, map, att, sim_params, crowd=CrowdParams(n=fp.pedestrians) if fp.pedestrians else None)
+        super().__init__(num_worlds, map, att, sim_params, crowd=CrowdParams(n=fp.pedestrians))
         if fp.interface == "discrete":
             if policies is None:
                 raise ValueError("FollowingTask: the discrete interface needs the sub-policies. Fix: pass "
@@ -248,9 +248,7 @@ class FollowingTask(AttendingTask):
         if np.any((idx < 0) | (idx > 2)):
             raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
                              "0 (left attending), 1 (navigation) or 2 (right attending).")
-        d, union = self.d_person(), self.union_state()
-        cmd, self.candidates = self.generator(union, idx, self.prev_cmd, d)
-        self.choice = executed_choice(idx, d, self.generator.params, union)  # the policy that acted
+        cmd, self.candidates, self.choice = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person())
         return np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]])
 
     def observe(self) -> np.ndarray:

@@ -247,8 +247,10 @@ class ActionGenerator:
         return out
 
     def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        """(a_t (B, 2), candidates (B, 3, 2)) for the meta-agent's choices ``idx`` (B,) (the
-        policy that acts: :func:`executed_choice`)."""
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(a_t (B, 2), candidates (B, 3, 2), the policy that acted (B,)) for the meta-agent's
+        choices ``idx`` (B,): a choice outside its domain runs the policy of
+        :func:`executed_choice`."""
+        acted = executed_choice(idx, d_tgt, self.params, union)
         cands = self.candidates(union)
-        return adjust_action(cands, executed_choice(idx, d_tgt, self.params, union), prev, d_tgt, self.params), cands
+        return adjust_action(cands, acted, prev, d_tgt, self.params), cands, acted

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from alongside.sim import kernels
-from alongside.sim.world import LaserParams, SimParams, SimState, beam_angles
+from alongside.sim.world import LaserParams, PedestrianParams, SimParams, SimState, beam_angles
 
 __all__ = ["StepSpec", "beam_tables", "scan", "near_min_range", "tick", "advance", "STEP_MODES"]
 
@@ -56,13 +56,21 @@ def near_min_range(state: SimState, params: SimParams, eps: float) -> np.ndarray
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _apf(p: PedestrianParams) -> np.ndarray:
+    """The pedestrians' parameters packed for the kernels, once per parameter set (not per step)."""
+    a = p.array()
+    a.setflags(write=False)
+    return a
+
+
 def _dyn(state: SimState, params: SimParams) -> tuple:
     r, h, g = state.robot, state.humans, state.geometry
     rp = params.robot
     return (params.dt, rp.radius, rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
             r.pose, r.vel, r.cmd, r.odom, r.contact, state.rng,
             g.circles, g.n_circles, g.boxes, g.n_boxes, g.segments, g.n_segments,
-            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, params.pedestrians.array())
+            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, _apf(params.pedestrians))
 
 
 def tick(state: SimState, params: SimParams) -> None:

@@ -160,6 +160,36 @@ def test_attending_beyond_its_domain_runs_navigation():
     assert task.prev_cmd[0] == pytest.approx([0.75, 0.0])
 
 
+# ---- the robot's own side near the person (own_side_within) ----------------------------------------
+def test_near_the_person_only_the_robots_side_attends():
+    union = np.zeros((4, N_BEAMS + 5), np.float32)
+    # person ahead on the robot's right (robot on his left), on its left (robot on his right); α = 0
+    union[:, N_BEAMS:N_BEAMS + 2] = [[0.0, -1.0], [0.0, 1.0], [0.0, -3.0], [0.0, 3.0]]
+    d = np.hypot(union[:, N_BEAMS], union[:, N_BEAMS + 1]).astype(np.float64)
+    side = robot_side(union)
+    np.testing.assert_array_equal(side, [LEFT, RIGHT, LEFT, RIGHT])
+    gp = GeneratorParams(own_side_within=2.0)
+    # within 2 m the other side's policy is not admissible; beyond it both are
+    np.testing.assert_array_equal(admissible(d, gp, side), [[True, True, False], [False, True, True],
+                                                            [True, True, True], [True, True, True]])
+    with pytest.raises(ValueError, match="side"):
+        admissible(d, gp)
+    # the other side chosen within 2 m runs the robot's own side; beyond it the choice itself
+    np.testing.assert_array_equal(executed_choice(np.array([RIGHT, LEFT, RIGHT, LEFT]), d, gp, union),
+                                  [LEFT, RIGHT, RIGHT, LEFT])
+    np.testing.assert_array_equal(executed_choice(np.array([NAV] * 4), d, gp, union), [NAV] * 4)
+    import torch
+
+    t = torch.from_numpy(union)
+    assert robot_side(t).tolist() == side.tolist()
+    assert admissible(torch.from_numpy(d), gp, robot_side(t)).tolist() == admissible(d, gp, side).tolist()
+    # α rotates the person's frame: facing the robot (α = π), a person ahead on its right has it on his right
+    union[0, N_BEAMS + 4] = np.pi
+    assert robot_side(union[:1])[0] == RIGHT
+    with pytest.raises(ValueError, match="own_side_within"):
+        GeneratorParams(own_side_within=-1.0)
+
+
 # ---- candidates: own ranges, one batched call each ------------------------------------------------
 def test_each_output_is_scaled_into_its_own_range():
     gen = ActionGenerator(constant_set(left=(-1.0, 1.0), nav=(-1.0, -1.0), right=(1.0, 0.0)))

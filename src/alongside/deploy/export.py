@@ -173,15 +173,25 @@ def _sectors(g: _Graph, laser: str, n: int, view: Any) -> str:
     return g.op("ReduceMin", g.op("Gather", x, g.const(idx, np.int64), axis=1), axes=[2], keepdims=0)
 
 
-def _choice(g: _Graph, q: str, d: str, gp: Any) -> str:
+def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int = 0) -> str:
     """The meta-agent's greedy choice (B,): argmax Q over the sub-policies whose domain holds at
     the person's distance d (B, 1) (``GeneratorParams.attend_within``, ``nav_beyond``; all of
-    them where none is set), the first maximum as numpy's argmax."""
-    if gp.attend_within is not None or gp.nav_beyond is not None:
+    them where none is set) and, with ``own_side_within``, on the robot's side of him (from the
+    union state ``union``, n beams), the first maximum as numpy's argmax."""
+    if (gp.attend_within, gp.nav_beyond, gp.own_side_within) != (None, None, None):
         yes = g.op("Equal", d, d)  # (B, 1) true
         att = g.op("LessOrEqual", d, g.const(gp.attend_within)) if gp.attend_within is not None else yes
         nav = g.op("GreaterOrEqual", d, g.const(gp.nav_beyond)) if gp.nav_beyond is not None else yes
-        q = g.op("Where", g.op("Concat", att, nav, att, axis=1), q, g.const(-np.inf))
+        left = right = att
+        if gp.own_side_within is not None:  # robot_side: x sin α − y cos α ≥ 0 is his left
+            alpha = g.cols(union, n + 4, n + 5)
+            lhs = g.op("Sub", g.op("Mul", g.cols(union, n, n + 1), g.op("Sin", alpha)),
+                       g.op("Mul", g.cols(union, n + 1, n + 2), g.op("Cos", alpha)))
+            on_left = g.op("GreaterOrEqual", lhs, g.const([[0.0]]))
+            near = g.op("Less", d, g.const(gp.own_side_within))
+            left = g.op("And", att, g.op("Not", g.op("And", near, g.op("Not", on_left))))
+            right = g.op("And", att, g.op("Not", g.op("And", near, on_left)))
+        q = g.op("Where", g.op("Concat", left, nav, right, axis=1), q, g.const(-np.inf))
     return g.op("ArgMax", q, axis=1, keepdims=0)
 
 
@@ -195,7 +205,7 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, 
     meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA), axis=1)
     q = _mlp(g, meta.q_net, meta_obs)
     gp = fp.generator
-    choice = _choice(g, q, d, gp)
+    choice = _choice(g, q, d, gp, union, n)
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
     nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip), prev,
                    axis=1)
@@ -302,7 +312,8 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
                           "q": "(B, 3) meta-agent Q values", "candidates": "(B, 3, 2) each sub-policy's (v, w)"},
               "bounds": _bounds(fp.v_min, fp.v_max, fp.w_min, fp.w_max),
               "smoothing": {"variant": fp.smoothing, "k1": list(fp.k1), "k2": list(fp.k2), "xi_m": fp.xi},
-              "domains_m": {"attend_within": fp.attend_within, "nav_beyond": fp.nav_beyond},
+              "domains_m": {"attend_within": fp.attend_within, "nav_beyond": fp.nav_beyond,
+                            "own_side_within": fp.own_side_within},
               "person_clip_m": fp.person_clip, "nav_goal_clip_m": sub.nav_goal_clip,
               "nav_view": {"n": sub.nav_view.n, "l_max_m": sub.nav_view.l_max, "stat": sub.nav_view.stat},
               "nav_bounds": sub.nav_bounds.tolist(), "att_bounds": sub.att_bounds.tolist(),
@@ -339,11 +350,12 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     person = g.cols("obs", n, n + 2)
     d = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", person, person), g.const([1], np.int64), keepdims=1))
     gp = follow_params(cfg).generator
-    g.op("Identity", _choice(g, q, d, gp), out="choice")
+    g.op("Identity", _choice(g, q, d, gp, "obs", n), out="choice")
     md = {"kind": kind, "source": src, "inputs": {"obs": _union_layout(n)},
           "outputs": {"q": "(B, 3) Q values", "choice": "(B,) 0 left, 1 nav, 2 right, among the admissible ones"},
           "person_clip_m": cfg.person_clip, "note": "obs: the union state with the person clipped to person_clip_m",
-          "domains_m": {"attend_within": gp.attend_within, "nav_beyond": gp.nav_beyond}}
+          "domains_m": {"attend_within": gp.attend_within, "nav_beyond": gp.nav_beyond,
+                        "own_side_within": gp.own_side_within}}
     return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
 
 

@@ -153,6 +153,8 @@ class FollowTrainConfig(LearnerConfig):
                                         "this near the person (none: anywhere, the thesis)")
     nav_beyond: float | None = field(None, "m, meta-agent only: the navigation policy's domain — admissible only this "
                                      "far from the person (none: anywhere, the thesis)")
+    own_side_within: float | None = field(None, "m, meta-agent only: this near the person only the attending policy "
+                                          "of the side the robot is on is admissible (none: either side, the thesis)")
     pedestrians: int = field(0, "APF pedestrians added to every world at each episode's start (thesis ch. 6.2)")
     intrusion_penalty: float = field(0.0, "reward per step inside a non-target person's personal space (≤ 0; "
                                           "0: none, the thesis)")
@@ -193,7 +195,10 @@ class FollowTrainConfig(LearnerConfig):
         if None not in (self.attend_within, self.nav_beyond) and self.nav_beyond > self.attend_within:
             raise ValueError(f"config fields nav_beyond={self.nav_beyond} > attend_within={self.attend_within}: the "
                              "distances between them would have no policy. Fix: nav_beyond ≤ attend_within.")
-        for name in ("attend_within", "nav_beyond"):
+        if self.own_side_within is not None and not self.own_side_within > 0:
+            raise ValueError(f"config field 'own_side_within'={self.own_side_within}: must be > 0 m (or none). "
+                             "Fix: use 2.")
+        for name in ("attend_within", "nav_beyond", "own_side_within"):
             if getattr(self, name) is not None and not self.meta:
                 raise ValueError(f"config field '{name}' with method {self.method!r}: only the meta-agent chooses "
                                  f"policies. Fix: drop --{name.replace('_', '-')}.")
@@ -292,10 +297,11 @@ FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
     # the Huber loss's unit slope made −100 and −500 the same signal); a collision costing −500
     # anywhere and 10 per metre of progress, so that reaching a side safely is worth more than
     # getting near fast; the best round on selection starts kept as best.pt; the sub-policies'
-    # domains (attending within 4 m of the person, navigation beyond 2 m: docs/following.md).
+    # domains (attending within 4 m of the person, navigation beyond 2 m, within 2 m only the
+    # attending policy of the robot's side: docs/following.md).
     "follow-quick": FollowTrainConfig(episodes=1000, max_steps=600, num_envs=16, utd=0.125, learning_starts=5_000,
                                       net="sectors", dqn_loss="mse", k_crash=500.0, k_attr=10.0, eval_every=50,
-                                      eval_episodes=64, attend_within=4.0, nav_beyond=2.0),
+                                      eval_episodes=64, attend_within=4.0, nav_beyond=2.0, own_side_within=2.0),
 }
 
 

@@ -116,7 +116,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 intrusion_penalty=cfg.intrusion_penalty)
     if cfg.meta:
         return FollowParams(interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
-                            nav_beyond=cfg.nav_beyond, **base)
+                            nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)
     mode = {"sac-attending": "attending", "sac-navigation": "navigation", "sac-transfer": "sectors"}[cfg.method]
     if cfg.method == "sac-transfer":
         nav_cfg = nav_cfg if nav_cfg is not None else _nav_config(cfg)
@@ -157,10 +157,12 @@ def _layout(cfg: FollowTrainConfig, obs_dim: int) -> ObsLayout:
 
 
 def _domain_mask(gp, n: int):
-    """The meta-agent's action mask: the sub-policies admissible at the person's distance read
-    from its observation (the union state, person (x, y) after the n beams)."""
+    """The meta-agent's action mask: the sub-policies admissible at the person's distance (and
+    the robot's side of him) read from its observation (the union state, person (x, y) after the
+    n beams)."""
     def mask(obs):
-        return admissible((obs[:, n] * obs[:, n] + obs[:, n + 1] * obs[:, n + 1]) ** 0.5, gp)
+        side = robot_side(obs) if gp.own_side_within is not None else None
+        return admissible((obs[:, n] * obs[:, n] + obs[:, n + 1] * obs[:, n + 1]) ** 0.5, gp, side)
 
     return mask
 
@@ -174,7 +176,7 @@ def _make_agent(cfg: FollowTrainConfig, obs_space, act_space, seed: int):
                         target_update_every=cfg.target_update_every, loss=cfg.dqn_loss, **laser_net(cfg))
         agent = DoubleDQN(obs_space, act_space, dqn, layout=layout, seed=seed)
         gp = follow_params(cfg).generator
-        if gp.attend_within is not None or gp.nav_beyond is not None:
+        if (gp.attend_within, gp.nav_beyond, gp.own_side_within) != (None, None, None):
             agent.admissible = _domain_mask(gp, obs_space.shape[0] - UNION_EXTRA)
         return agent
     agent = make_agent(cfg, obs_space, act_space, seed, layout)

@@ -119,7 +119,7 @@ def _train_sub(args: tuple) -> str:
 def method_config(p: FollowPreset, method: str, seed: int, sub: dict[str, Path]) -> FollowTrainConfig:
     sac = method.startswith("sac")
     # the sub-policies' domains concern the meta-agent's choices; a SAC baseline drives itself
-    domains = dict(attend_within=None, nav_beyond=None) if sac else {}
+    domains = dict(attend_within=None, nav_beyond=None, own_side_within=None) if sac else {}
     return dataclasses.replace(p.follow, method=method, seed=seed, time_limit=p.sac_time_limit if sac else None,
                                nav=str(sub["nav"]), left=str(sub["left"]), right=str(sub["right"]), **domains)
 

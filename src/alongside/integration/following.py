@@ -79,6 +79,8 @@ class FollowParams:
     # anywhere, the thesis): attending only this near the person, navigation only this far
     attend_within: float | None = None
     nav_beyond: float | None = None
+    # m: this near the person only the attending policy of the robot's side (GeneratorParams.own_side_within)
+    own_side_within: float | None = None
     # APF pedestrians (thesis ch. 6.2) added to every world at each episode's start: how many
     # (alongside.sim.procgen.CrowdParams draws them); 0: none
     pedestrians: int = 0
@@ -106,7 +108,7 @@ class FollowParams:
         if self.person_clip is not None and not (np.isfinite(self.person_clip) and self.person_clip > 0):
             raise ValueError(f"FollowParams.person_clip={self.person_clip}: must be a distance > 0 m or None. "
                              "Fix: use 8.0.")
-        for name in ("attend_within", "nav_beyond"):  # the meta-agent reads them off its clipped view
+        for name in ("attend_within", "nav_beyond", "own_side_within"):  # the meta-agent reads them off its clipped view
             v = getattr(self, name)
             if v is not None and self.person_clip is not None and v > self.person_clip:
                 raise ValueError(f"FollowParams.{name}={v} > person_clip={self.person_clip}: the meta-agent's view "
@@ -136,7 +138,8 @@ class FollowParams:
     @property
     def generator(self) -> GeneratorParams:
         return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi,
-                               attend_within=self.attend_within, nav_beyond=self.nav_beyond)
+                               attend_within=self.attend_within, nav_beyond=self.nav_beyond,
+                               own_side_within=self.own_side_within)
 
     @property
     def bounds(self) -> np.ndarray:

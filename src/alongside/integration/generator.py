@@ -89,6 +89,12 @@ class GeneratorParams:
     # (:func:`admissible`).
     attend_within: float | None = None
     nav_beyond: float | None = None
+    # own_side_within (m): this near the person only the attending policy of the side the robot
+    # is on applies (:func:`robot_side`). Straight behind him the two sides' values are nearly
+    # equal, a greedy choice flips between them from step to step, and the smoothing averages
+    # their opposite turns to standing still; the robot's own side cannot flip that way (each
+    # side's policy takes it further onto its side). None: either side anywhere.
+    own_side_within: float | None = None
 
     def __post_init__(self) -> None:
         if self.variant not in SMOOTHING_VARIANTS:
@@ -107,6 +113,9 @@ class GeneratorParams:
         if self.nav_beyond is not None and not (np.isfinite(self.nav_beyond) and self.nav_beyond > 0):
             raise ValueError(f"GeneratorParams.nav_beyond={self.nav_beyond}: must be a distance > 0 m or None. "
                              "Fix: use e.g. 2.0, or None (any policy anywhere).")
+        if self.own_side_within is not None and not (np.isfinite(self.own_side_within) and self.own_side_within > 0):
+            raise ValueError(f"GeneratorParams.own_side_within={self.own_side_within}: must be a distance > 0 m or "
+                             "None. Fix: use e.g. 2.0 (ξ), or None (either side anywhere).")
         if None not in (self.attend_within, self.nav_beyond) and self.nav_beyond > self.attend_within:
             raise ValueError(f"GeneratorParams: nav_beyond={self.nav_beyond} > attend_within={self.attend_within} "
                              "leaves the distances between them with no policy. Fix: nav_beyond ≤ attend_within.")
@@ -167,44 +176,61 @@ def smoothing_mask(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams) 
     return attending | (d_tgt < params.xi)
 
 
-def admissible(d_tgt, params: GeneratorParams):
+def admissible(d_tgt, params: GeneratorParams, side=None):
     """(B, 3) bool: the policies whose domain holds at distances ``d_tgt`` (B,) m from the
-    person (left, nav, right). numpy or torch in, the same out (a meta-agent's action mask)."""
+    person (left, nav, right), the robot on ``side`` (B,) of him (LEFT or RIGHT, see
+    :func:`robot_side`; needed where ``params.own_side_within`` is set). numpy or torch in, the
+    same out (a meta-agent's action mask)."""
     att = d_tgt <= params.attend_within if params.attend_within is not None else d_tgt == d_tgt
     nav = d_tgt >= params.nav_beyond if params.nav_beyond is not None else d_tgt == d_tgt
+    left = right = att
+    if params.own_side_within is not None:
+        if side is None:
+            raise ValueError("admissible: own_side_within needs the robot's side. Fix: pass side=robot_side(union).")
+        near = d_tgt < params.own_side_within
+        left, right = att & ~(near & (side == RIGHT)), att & ~(near & (side == LEFT))
     if isinstance(d_tgt, np.ndarray):
-        return np.stack([att, nav, att], -1)
+        return np.stack([left, nav, right], -1)
     import torch
 
-    return torch.stack([att, nav, att], -1)
+    return torch.stack([left, nav, right], -1)
 
 
-def robot_side(union: np.ndarray) -> np.ndarray:
+def robot_side(union):
     """(B,) LEFT or RIGHT: the person's side the robot is on (its y > 0 in the person's frame is
-    his left), from union states (B, n + 5)."""
+    his left), from union states (B, n + 5), numpy or torch."""
     n = _check_union(union)
-    x, y, alpha = (np.asarray(union[:, n + k], np.float64) for k in (0, 1, 4))
+    x, y, alpha = (union[:, n + k] for k in (0, 1, 4))
     # the robot in the person frame: R(−α)·(−x, −y)
-    return np.where(x * np.sin(alpha) - y * np.cos(alpha) >= 0, LEFT, RIGHT)
+    if isinstance(union, np.ndarray):
+        x, y, alpha = (np.asarray(v, np.float64) for v in (x, y, alpha))
+        return np.where(x * np.sin(alpha) - y * np.cos(alpha) >= 0, LEFT, RIGHT)
+    import torch
+
+    return torch.where(x * alpha.sin() - y * alpha.cos() >= 0, LEFT, RIGHT)
 
 
 def executed_choice(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams,
                     union: np.ndarray | None = None) -> np.ndarray:
     """(B,) int64: the policy that acts for the meta-agent's choices ``idx`` (B,), the person
     ``d_tgt`` (B,) m away: the choice itself where it is admissible; navigation for an attending
-    choice beyond ``attend_within``; for navigation within ``nav_beyond`` the attending policy of
-    the side the robot is on (``union`` (B, n + 5) needed then)."""
+    choice beyond ``attend_within``; the attending policy of the side the robot is on for
+    navigation within ``nav_beyond`` and for the other side's within ``own_side_within``
+    (``union`` (B, n + 5) needed then)."""
     idx = np.asarray(idx, np.int64)
     d_tgt = np.asarray(d_tgt, np.float64)
     if params.attend_within is not None:
         idx = np.where((idx != NAV) & (d_tgt > params.attend_within), NAV, idx)
+    near = np.zeros(idx.shape, bool)
     if params.nav_beyond is not None:
-        near = (idx == NAV) & (d_tgt < params.nav_beyond)
-        if near.any():
-            if union is None:
-                raise ValueError("executed_choice: navigation chosen within nav_beyond needs the union state "
-                                 "(the robot's side). Fix: pass union=.")
-            idx = np.where(near, robot_side(union), idx)
+        near |= (idx == NAV) & (d_tgt < params.nav_beyond)
+    if params.own_side_within is not None:
+        near |= (idx != NAV) & (d_tgt < params.own_side_within)
+    if near.any():
+        if union is None:
+            raise ValueError("executed_choice: a choice outside its domain near the person needs the union state "
+                             "(the robot's side). Fix: pass union=.")
+        idx = np.where(near, robot_side(union), idx)
     return idx
 
 

@@ -60,7 +60,7 @@ def _train(args: argparse.Namespace) -> int:
 def _eval(args: argparse.Namespace) -> int:
     from alongside.experiments.evaluate import eval_run
 
-    result = eval_run(args.run, args.map, args.episodes, args.seed)
+    result = eval_run(args.run, args.map, args.episodes, args.seed, realism=args.realism)
     print(dumps_json(result))
     return 0
 
@@ -132,7 +132,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
     else:
         from alongside.experiments.reproduce_nav import reproduce_nav
 
-        summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs)
+        realism = [r.strip() for r in args.realism.split(",") if r.strip()]
+        summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs, realism)
         report = "navigation.md"
     print(f"wrote {args.out}/summary.json and {args.out}/{report} ({len(summary['rows'])} rows, "
           f"{sum(c['held'] for c in summary['claims'])}/{len(summary['claims'])} claims held, "
@@ -312,6 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
     p.add_argument("--episodes", type=_count, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
     p.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
+    p.add_argument("--realism", default=None, help="simulator realism profile: ideal | gazebo | a YAML file "
+                   "(default: the run's own, ideal for most; docs/simulator.md)")
     p.set_defaults(func=_eval)
 
     p = sub.add_parser("render", help="GIF of a run's policy driving to each goal",
@@ -345,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=_path, default="results/nav", help="results folder (default: results/nav)")
     r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.add_argument("--realism", default="ideal",
+                   help="comma-separated realism profiles, a table each: ideal (default), gazebo, or YAML files "
+                        "(docs/simulator.md); e.g. ideal,gazebo")
     r.set_defaults(func=_reproduce)
     for what, title, desc in (
         ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",

@@ -28,3 +28,19 @@ def test_reproduce_nav_smoke(tmp_path):
     assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0
     assert json.loads((out / "summary.json").read_text())["rows"] == summary["rows"]
     assert (out / "runs").stat().st_mtime == mtime
+
+
+def test_reproduce_nav_under_realism(tmp_path, capsys):
+    out = tmp_path / "nav"
+    assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--realism", "gazebo"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["realism"] == ["gazebo"] and len(summary["rows"]) == len(ROWS)
+    assert {r["realism"] for r in summary["rows"]} == {"gazebo"} and all(r["seeds"] == [0] for r in summary["rows"])
+    assert {r["algo"] for r in summary["rows"]} == {"sac-v1", "sac-v2"}  # the thesis' SAC, and today's as one row
+    configs = [json.loads(c.read_text()) for c in (out / "runs" / "gazebo").glob("*/config.json")]
+    assert len(configs) == len(ROWS) and {c["realism"] for c in configs} == {"gazebo"}
+    assert all(r["step_s"] > 0 for r in summary["rows"]) and {c["realism"] for c in summary["claims"]} == {"gazebo"}
+    assert "--realism gazebo" in (out / "navigation.md").read_text()
+    # a bad profile is refused before any training, naming the flag
+    assert main(["reproduce", "nav", "--preset", "smoke", "--out", str(out), "--realism", "gazebo,nowhere"]) != 0
+    assert "--realism" in capsys.readouterr().err

@@ -338,7 +338,7 @@ class AttendingTask(BatchTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
-        d_obs = self.scan.min(-1)
+        d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
         # the person's surface within eps_obs (seen) or touching the body (behind the laser)
@@ -384,8 +384,9 @@ class AttendingEnv(SingleEnv):
     ## Action Space
     ``Box(-1, 1, (2,), float32)``: (v, ω) normalised, mapped linearly to v ∈ [−0.75, 0.75] m/s
     and ω ∈ [−1.2, 1.2] rad/s, then smoothed with the previous executed command by Eq. 4.1
-    (``smoothing``: WSAS by default — no smoothing in episode 0, Δ = (0.7, 0.9) from episode
-    N = ``SmoothingParams.episodes`` on; ``"none"``; ``"fixed"``).
+    (``smoothing``: ``"none"`` by default; ``"wsas"``, the thesis' weight scheduling — no
+    smoothing in episode 0, Δ = (0.7, 0.9) from episode N = ``SmoothingParams.episodes`` on;
+    ``"fixed"``).
 
     ## Observation Space
     ``Box(667,) float32``: the 662 laser ranges (m, −110°…+110°), the person (x, y) in the robot

@@ -111,6 +111,18 @@ class BatchTask:
         """After an action: (reward (B,), terminated (B,), flags with 'success' and 'crash')."""
         raise NotImplementedError
 
+    def nearest_range(self, eps: float) -> np.ndarray:
+        """(B,) m: d_obs, the nearest range along the laser's beams that the crash test (< eps)
+        reads: the scan's minimum; with a noisy laser (realism) the noise-free distance decides
+        below eps — a dropout or a spurious short return is not a collision — and values
+        above it read the scan's minimum, at least eps."""
+        lp = self.sim_params.laser
+        d = self.scan.min(-1)
+        if lp.noise_std == 0.0 and lp.dropout == 0.0 and lp.spurious == 0.0:
+            return d
+        exact = sim.near_min_range(self.state, self.sim_params, eps)
+        return np.where(exact < eps, exact, np.maximum(d, eps)).astype(d.dtype)
+
     # ---- episodes ------------------------------------------------------------------------------
     def seed(self, seeds: list[int]) -> None:
         for b, s in enumerate(seeds):
@@ -137,7 +149,8 @@ class BatchTask:
             for b in worlds:
                 self.maps[b] = add_pedestrians(self.base_maps[b], self.crowd, self.gens[b], r.pose[b, :2])
                 load_world(self.state, int(b), self.maps[b])
-        r.vel[worlds] = r.cmd[worlds] = r.odom[worlds] = 0.0
+        r.vel[worlds] = r.cmd[worlds] = r.odom[worlds] = r.applied[worlds] = 0.0
+        r.est[worlds] = r.pose[worlds]
         r.contact[worlds] = False
         for arr in (self.steps, self.time, self.ret, self.path_length, self.sum_abs_da, self.prev_cmd, self.prev_reward):
             arr[worlds] = 0
@@ -161,6 +174,7 @@ class BatchTask:
         goal, eps_goal = self.goal_test()
         duration, stalled = sim.advance(self.state, self.sim_params, self.step_spec, goal, eps_goal, last, act)
         sim.scan(self.state, self.sim_params, self.scan, active=act)
+        duration = duration + sim.coast(self.state, self.sim_params, act)  # the scan lag (realism; none: zeros)
         self.steps += act
         self.time += duration
         self.path_length += np.hypot(*(r.pose[:, :2] - xy0).T)

@@ -220,7 +220,9 @@ class NavigationTask(BatchTask):
         return np.hypot(*(self.goal - self.state.robot.pose[:, :2]).T)
 
     def goal_in_robot_frame(self) -> np.ndarray:
-        pose = self.state.robot.pose
+        """(B, 2) m: the goal in the robot frame, seen from its true pose or, with the realism
+        model ``odom_pose``, from its own odometry estimate."""
+        pose = self.state.robot.est if self.sim_params.realism.odom_pose else self.state.robot.pose
         d = self.goal - pose[:, :2]
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
         return np.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], -1)
@@ -271,7 +273,7 @@ class NavigationTask(BatchTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
-        d_obs = self.scan.min(-1)
+        d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_goal = self.d_goal()
         success = ~crash & (d_goal < p.eps_goal)  # Algorithm 3.1 tests the crash first

@@ -44,6 +44,8 @@ class LearnerConfig:
     checkpoint_every: float = field(60.0, "wall-clock seconds between checkpoints")
     threads: int | None = field(1, "torch and numba threads; 1 is fastest for these network sizes (docs/agents.md); none: all cores")
     seed: int = field(0, "run seed: envs, networks, replay and exploration draw from it")
+    realism: str = field("ideal", "simulator realism models: ideal (none) | gazebo | a profile YAML file "
+                                  "(latency, pacing, scan lag, laser noise, slip, odometry: docs/simulator.md)")
 
 
 @dataclass(frozen=True)
@@ -238,6 +240,15 @@ def _check_common(cfg) -> None:
     if cfg.threads is not None and not 1 <= cfg.threads <= cores:
         raise ValueError(f"config field 'threads'={cfg.threads}: this machine has {cores} cores. Fix: use 1 to "
                          f"{cores}, or none for all of them.")
+    if not isinstance(cfg.realism, str) or not cfg.realism:
+        raise ValueError(f"config field 'realism'={cfg.realism!r}: must be a profile name or a file. Fix: use ideal, "
+                         "gazebo or a YAML path.")
+    from alongside.sim.realism import realism_fields
+
+    try:
+        realism_fields(cfg.realism)
+    except ValueError as exc:
+        raise ValueError(f"config field 'realism': {exc}") from None
     if cfg.algo not in ("sac-v1", "sac-v2"):
         raise ValueError(f"config field 'algo'={cfg.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
     if cfg.schedule not in ("episode", "steps"):

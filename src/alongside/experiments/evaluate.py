@@ -20,27 +20,33 @@ from alongside.experiments.train import (
     trained_episodes,
 )
 from alongside.sim.maps import load_map
+from alongside.sim.realism import realism_fields, realism_sim_params
 from alongside.sim.render import draw_scene, plot_trajectories, save_gif
 
 __all__ = ["eval_run", "render_run"]
 
 
 def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, seed: int = 0,
-             out: str | Path | None = None) -> dict:
+             out: str | Path | None = None, realism: str | None = None) -> dict:
     """Deterministic episodes of the run's final policy at the run's final speed; writes
-    ``eval-<map>/metrics.json`` and ``eval-<map>/trajectories.png`` in the run folder."""
+    ``eval-<map>/metrics.json`` and ``eval-<map>/trajectories.png`` in the run folder
+    (``eval-<map>-<realism>/`` under another realism profile than the run's own)."""
     if episodes < 1:
         raise ValueError(f"--episodes={episodes}: must be ≥ 1.")
+    if realism is not None:
+        realism_fields(realism)  # a bad profile is refused before any work
     kind = policy_kind(run)
     if kind == "attend":
-        return _eval_attend(run, map_name, episodes, seed, out)
+        return _eval_attend(run, map_name, episodes, seed, out, realism)
     if kind == "follow":
-        return _eval_follow(run, map_name, episodes, seed, out)
+        return _eval_follow(run, map_name, episodes, seed, out, realism)
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
-    result = evaluate_nav(agent, map_name, nav_params(cfg, final_speed=True), episodes, seed, trajectories=True)
-    out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
+    realism = realism or cfg.realism
+    result = evaluate_nav(agent, map_name, nav_params(cfg, final_speed=True), episodes, seed, trajectories=True,
+                          sim_params=realism_sim_params(realism))
+    out = _out(run, spec, out, realism, cfg)
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
     shown = trajs[: 3 * max(1, len(spec.goals))]
@@ -48,33 +54,44 @@ def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, 
                             title=f"{Path(run).name} on {spec.name}: success {result['success']:.0%}",
                             path=out / "trajectories.png", extent="world")
     del fig
-    result.update({"run": str(run), "map": spec.name, "seed": seed, "speed": cfg.to or cfg.speed, "step": cfg.step})
+    result.update({"run": str(run), "map": spec.name, "seed": seed, "speed": cfg.to or cfg.speed, "step": cfg.step,
+                   "realism": realism})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 
-def _eval_attend(run, map_name, episodes, seed, out) -> dict:
+def _out(run, spec, out, realism: str, cfg) -> Path:
+    if out is not None:
+        return Path(out)
+    tag = "" if realism == cfg.realism else "-" + Path(realism).stem
+    return Path(run) / f"eval-{spec.name}{tag}"
+
+
+def _eval_attend(run, map_name, episodes, seed, out, realism=None) -> dict:
     """Attending: deterministic episodes from the grid of starts behind the person (cycled)."""
     agent, cfg = load_policy(run, "attend")
     map_name = map_name or cfg.map
     spec = load_map(map_name)
     starts = ATTEND_EVAL_STARTS[np.arange(episodes) % len(ATTEND_EVAL_STARTS)]
     params = attend_params(cfg, final=True, episodes_run=trained_episodes(run))
-    result = evaluate_attend(agent, params, starts, seed, map_name, trajectories=True)
-    out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
+    realism = realism or cfg.realism
+    result = evaluate_attend(agent, params, starts, seed, map_name, trajectories=True,
+                             sim_params=realism_sim_params(realism))
+    out = _out(run, spec, out, realism, cfg)
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
     plot_trajectories(spec, [np.array(t["pose"])[:, :2] for t in trajs[: len(ATTEND_EVAL_STARTS)]],
                       person=spec.person, title=f"{Path(run).name}: left {result['success_left']:.0%}, "
                       f"right {result['success_right']:.0%}", path=out / "trajectories.png")
-    result.update({"run": str(run), "map": spec.name, "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing})
+    result.update({"run": str(run), "map": spec.name, "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing,
+                   "realism": realism})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 
-def _eval_follow(run, map_name, episodes, seed, out) -> dict:
+def _eval_follow(run, map_name, episodes, seed, out, realism=None) -> dict:
     """Following: the run's policy (its best round where it kept one) with its sub-policies, on
     its map or another with a person; seeds ``seed`` + episode for the starts."""
     from alongside.experiments.follow import evaluate_follow, follow_params, load_subpolicies
@@ -85,11 +102,14 @@ def _eval_follow(run, map_name, episodes, seed, out) -> dict:
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: give a map with a person (docs/maps.md).")
     policies = load_subpolicies(cfg.nav, cfg.left, cfg.right) if cfg.meta else None
-    result = evaluate_follow(agent, follow_params(cfg), episodes, seed, spec, policies, trajectories=True)
-    out = Path(out) if out is not None else Path(run) / f"eval-{spec.name}"
+    realism = realism or cfg.realism
+    result = evaluate_follow(agent, follow_params(cfg), episodes, seed, spec, policies, trajectories=True,
+                             sim_params=realism_sim_params(realism))
+    out = _out(run, spec, out, realism, cfg)
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
-    result.update({"run": str(run), "policy_file": policy_file(run, "auto").name, "method": cfg.method})
+    result.update({"run": str(run), "policy_file": policy_file(run, "auto").name, "method": cfg.method,
+                   "realism": realism})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result

@@ -23,6 +23,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from alongside import sim
 from alongside.agents import DoubleDQN, DQNConfig, ObsLayout
 from alongside.envs.attending import AttendParams
 from alongside.envs.mirror import MirroredPolicy
@@ -34,6 +35,7 @@ from alongside.experiments.train import (TASKS, TaskSpec, _load_agent, checkpoin
 from alongside.integration.following import FollowingTask, FollowingVectorEnv, FollowParams, FollowingEnv
 from alongside.integration.generator import LEFT, NAV, RIGHT, UNION_EXTRA, SubPolicies, admissible, robot_side
 from alongside.sim.maps import load_map
+from alongside.sim.realism import realism_sim_params
 
 __all__ = ["SHIPPED", "FOLLOW", "FOLLOW_COLUMNS", "shipped_policy_set", "load_subpolicies", "load_policy_set",
            "follow_params", "evaluate_follow", "DistanceSwitch", "write_policy_set", "follow_run", "FollowEnv",
@@ -136,7 +138,7 @@ def _nav_config(cfg: FollowTrainConfig) -> NavTrainConfig:
 def _make_env(cfg: FollowTrainConfig) -> FollowingVectorEnv:
     policies = load_subpolicies(cfg.nav, cfg.left, cfg.right) if cfg.meta else None
     return FollowingVectorEnv(num_envs=cfg.num_envs, map=follow_map(cfg), params=follow_params(cfg),
-                              policies=policies)
+                              policies=policies, sim_params=realism_sim_params(cfg.realism))
 
 
 def follow_map(cfg: FollowTrainConfig):
@@ -207,7 +209,8 @@ FOLLOW_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", 
 
 def _follow_eval(agent, cfg: FollowTrainConfig, env, seed: int) -> dict[str, Any]:
     policies = env.task.generator.policies if env.task.generator is not None else None
-    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, cfg.map, policies)
+    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, cfg.map, policies,
+                         sim_params=realism_sim_params(cfg.realism))
     return {"success": ev["reached_and_held"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
 
@@ -274,14 +277,15 @@ SUMMARY_KEYS = ("collision", "collision_obstacle", "hit_person", "time", "return
 
 
 def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int = VAL_SEED, map_name: str = "follow",
-                    policies: SubPolicies | None = None, trajectories: bool = False) -> dict[str, Any]:
+                    policies: SubPolicies | None = None, trajectories: bool = False,
+                    sim_params: sim.SimParams | None = None) -> dict[str, Any]:
     """Deterministic episodes, one per world (starts from the map's start region, world b seeded
     ``seed + b``): collision rates, duration, reward, reached / reached-and-held, time to a spot,
     time at a spot, distances, policy choices, smoothness and the Follow-Bench metrics.
     ``reached_and_held`` is over the episodes without a collision; the rest over all."""
     if episodes < 1:
         raise ValueError(f"episodes={episodes}: must be ≥ 1.")
-    task = FollowingTask(num_worlds=episodes, map=map_name, params=params, policies=policies)
+    task = FollowingTask(num_worlds=episodes, map=map_name, params=params, policies=policies, sim_params=sim_params)
     task.seed([seed + b for b in range(episodes)])
     task.reset(np.arange(episodes))
     active = np.ones(episodes, bool)

@@ -1,7 +1,11 @@
 """``alongside reproduce nav``: thesis Table 3.2 and Figures 3.7–3.9 from one command.
 
-Every row of the table is trained on ``nav-train`` and validated on ``nav-val``; runs are
-independent folders under ``OUT/runs/`` and a finished one is not redone. Tables, curves,
+Every row of the table is trained on ``nav-train`` and validated on ``nav-val`` with the
+thesis' SAC (v1: a V network, fixed α), plus one row of today's SAC (v2) for comparison, under
+each of the given realism profiles (``ideal``: the simulator without its realism models;
+``gazebo``: latency, pacing, scan lag, laser noise, slip and odometry errors, docs/simulator.md);
+runs are independent folders under ``OUT/runs/`` (``OUT/runs/<profile>/`` beyond ``ideal``) and
+a finished one is not redone. Tables, curves,
 trajectories and the list of the chapter's claims are drawn from the saved results only
 (``alongside.plots.navigation``), so they can be redrawn without training.
 """
@@ -47,23 +51,25 @@ PRESETS = {
     "full": NavPreset(episodes=10_000, vis_fraction=1.0, val_episodes=999, num_envs=8, utd=0.25, time_limit=None),
 }
 
-# (framework, speed, VIS target, reward) in the order of Table 3.2, plus the reward ablation.
+# (framework, speed, VIS target, reward, algorithm) in the order of Table 3.2 (the thesis' SAC
+# v1), plus the reward ablation and today's SAC (v2) on the proposed setting.
 ROWS = [
-    ("stc+vis", "A", "C", "progress"),
-    ("stc+vis", "A", "D", "progress"),
-    ("stc", "A", None, "progress"),
-    ("stc", "B", None, "progress"),
-    ("stc", "C", None, "progress"),
-    ("stc", "D", None, "progress"),
-    ("odometry", "A", None, "progress"),
-    ("odometry", "B", None, "progress"),
-    ("odometry", "C", None, "progress"),
-    ("odometry", "D", None, "progress"),
-    ("fixed", "A", None, "progress"),
-    ("fixed", "B", None, "progress"),
-    ("fixed", "C", None, "progress"),
-    ("fixed", "D", None, "progress"),
-    ("stc+vis", "A", "D", "literal"),
+    ("stc+vis", "A", "C", "progress", "sac-v1"),
+    ("stc+vis", "A", "D", "progress", "sac-v1"),
+    ("stc", "A", None, "progress", "sac-v1"),
+    ("stc", "B", None, "progress", "sac-v1"),
+    ("stc", "C", None, "progress", "sac-v1"),
+    ("stc", "D", None, "progress", "sac-v1"),
+    ("odometry", "A", None, "progress", "sac-v1"),
+    ("odometry", "B", None, "progress", "sac-v1"),
+    ("odometry", "C", None, "progress", "sac-v1"),
+    ("odometry", "D", None, "progress", "sac-v1"),
+    ("fixed", "A", None, "progress", "sac-v1"),
+    ("fixed", "B", None, "progress", "sac-v1"),
+    ("fixed", "C", None, "progress", "sac-v1"),
+    ("fixed", "D", None, "progress", "sac-v1"),
+    ("stc+vis", "A", "D", "literal", "sac-v1"),
+    ("stc+vis", "A", "D", "progress", "sac-v2"),
 ]
 
 # Thesis Table 3.2 (Gazebo): train success %, train time to goal s, episodes run, val success %, val time s.
@@ -89,70 +95,88 @@ def speed_label(speed: str, to: str | None) -> str:
     return f"{speed}->{to}" if to else speed
 
 
-def run_dir(out: Path, row: tuple, seed: int) -> Path:
-    framework, speed, to, reward = row
-    return out / "runs" / f"{framework.replace('+', '-')}_{speed_label(speed, to).replace('->', 'to')}_{reward}_s{seed}"
+def realism_tag(spec: str) -> str:
+    """A realism profile's name in folders and tables: the profile, or the file's stem."""
+    from alongside.sim.realism import PROFILES
+
+    return spec if spec in PROFILES else Path(spec).stem
 
 
-def row_config(row: tuple, preset: NavPreset, seed: int) -> NavTrainConfig:
+def run_dir(out: Path, row: tuple, seed: int, realism: str = "ideal") -> Path:
+    framework, speed, to, reward, algo = row
+    base = out / "runs" if realism == "ideal" else out / "runs" / realism_tag(realism)
+    return base / (f"{framework.replace('+', '-')}_{speed_label(speed, to).replace('->', 'to')}_{reward}_"
+                   f"{algo.removeprefix('sac-')}_s{seed}")
+
+
+def row_config(row: tuple, preset: NavPreset, seed: int, realism: str = "ideal") -> NavTrainConfig:
     # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
     # interrupted under one --jobs resumes under another (its config.json must match)
-    framework, speed, to, reward = row
+    framework, speed, to, reward, algo = row
     return NavTrainConfig(
         speed=speed, to=to, step="stc" if framework.startswith("stc") else framework, reward=reward,
         episodes=preset.episodes, vis_episodes=max(1, int(preset.episodes * preset.vis_fraction)) if to else None,
         num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-        threads=1, seed=seed,
+        threads=1, seed=seed, algo=algo, realism=realism,
     )
 
 
 def _run_one(args: tuple) -> str:
-    """Train and validate one (row, seed); skipped when its results exist. Runs in a worker."""
-    row, preset, seed, out = args
+    """Train and validate one (row, seed, realism); skipped when its results exist. Runs in a worker."""
+    row, preset, seed, out, realism = args
     from alongside.experiments.evaluate import eval_run
+    from alongside.experiments.pool import check_run_folder
     from alongside.experiments.train import train_nav
 
-    folder = run_dir(out, row, seed)
+    folder = run_dir(out, row, seed, realism)
+    cfg = row_config(row, preset, seed, realism)
+    check_run_folder(folder, cfg)
     val_path = folder / "eval-nav-val" / "metrics.json"
     if val_path.exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
-    train_nav(row_config(row, preset, seed), folder, progress=False, tensorboard=False)
+    train_nav(cfg, folder, progress=False, tensorboard=False)
     eval_run(folder, "nav-val", episodes=preset.val_episodes, seed=1_000 + seed)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
-def _train_success(folder: Path) -> tuple[float, float, int]:
-    """Success rate and mean time to goal over all training episodes, and episodes run."""
+def _train_success(folder: Path) -> tuple[float, float, int, float]:
+    """Success rate and mean time to goal over all training episodes, episodes run, and the
+    mean simulated length of one action (s) over all training steps."""
     data = np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True)
     data = np.atleast_1d(data)
     success = data["success"].astype(bool)
     ttg = data["time"][success]
-    return float(success.mean()) if len(data) else 0.0, float(ttg.mean()) if ttg.size else float("nan"), int(len(data))
+    step_s = float(data["time"].sum() / max(data["steps"].sum(), 1)) if len(data) else float("nan")
+    return (float(success.mean()) if len(data) else 0.0, float(ttg.mean()) if ttg.size else float("nan"),
+            int(len(data)), step_s)
 
 
-def collect_rows(out: Path, seeds: list[int], target: int) -> list[dict[str, Any]]:
+def collect_rows(out: Path, seeds: list[int], target: int, realism: str = "ideal") -> list[dict[str, Any]]:
     """The summary rows (mean over seeds) from the saved run folders; ``target``: the preset's
     episodes per run."""
     rows = []
     for row in ROWS:
-        framework, speed, to, reward = row
-        per_seed = []
+        framework, speed, to, reward, algo = row
+        per_seed, found = [], []
         for seed in seeds:
-            folder = run_dir(out, row, seed)
+            folder = run_dir(out, row, seed, realism)
             val_path = folder / "eval-nav-val" / "metrics.json"
             if not val_path.exists():
                 continue
             val = json.loads(val_path.read_text())
             summary = json.loads((folder / "summary.json").read_text())
-            ts, tt, n = _train_success(folder)
+            ts, tt, n, step_s = _train_success(folder)
+            found.append(seed)
             per_seed.append({"train_success": ts, "train_time_to_goal_s": tt, "episodes_run": n,
                              "val_success": val["success"], "val_time_to_goal_s": val["time_to_goal_s"],
                              "val_collision": val["collision"], "stalled": summary["stalled"],
-                             "train_success_last100": summary["train_success_last100"], "wall_s": summary["wall_s"]})
+                             "train_success_last100": summary["train_success_last100"], "wall_s": summary["wall_s"],
+                             "step_s": step_s})
         if not per_seed:
             continue
-        entry: dict[str, Any] = {"framework": framework, "speed": speed_label(speed, to), "reward": reward}
+        entry: dict[str, Any] = {"framework": framework, "speed": speed_label(speed, to), "reward": reward,
+                                 "algo": algo, "realism": realism_tag(realism)}
         for key in per_seed[0]:
             vals = np.array([p[key] for p in per_seed], float)
             finite = vals[np.isfinite(vals)]
@@ -163,31 +187,49 @@ def collect_rows(out: Path, seeds: list[int], target: int) -> list[dict[str, Any
         entry["stalled"] = bool(any(p["stalled"] for p in per_seed))
         # ended by the preset's wall-clock budget rather than by its episode count or a stall
         entry["time_limited"] = bool(any(p["episodes_run"] < target and not p["stalled"] for p in per_seed))
-        entry["seeds"] = len(per_seed)
+        entry["stalled_seeds"] = sum(bool(p["stalled"]) for p in per_seed)
+        entry["seeds"] = found
         rows.append(entry)
     return rows
 
 
 def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "results/nav", jobs: int = 2,
-                  docs: str | Path | None = None) -> dict[str, Any]:
-    """Train every missing run, then write summary.json, navigation.md and the figures."""
+                  docs: str | Path | None = None, realism: tuple[str, ...] | list[str] = ("ideal",)) -> dict[str, Any]:
+    """Train every missing run, then write summary.json, navigation.md and the figures.
+    ``realism``: the profiles to train and validate under, each a table of its own."""
+    from alongside.sim.realism import realism_fields
+
     p = check_preset(PRESETS, preset, seeds, jobs)
+    realism = list(dict.fromkeys(realism)) or ["ideal"]
+    for spec in realism:
+        try:
+            realism_fields(spec)
+        except ValueError as exc:
+            raise ValueError(f"--realism: {exc}") from None
+    tags = [realism_tag(r) for r in realism]
+    if len(set(tags)) < len(tags):
+        raise ValueError(f"--realism {','.join(realism)}: two profiles share the name {tags}. Fix: rename a file.")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    tasks = [(row, p, seed, out) for seed in seed_list for row in ROWS]
+    tasks = [(row, p, seed, out, r) for r in realism for seed in seed_list for row in ROWS]
     run_tasks(_run_one, tasks, jobs)
     wall = add_wall_time(out / "wall.json", start)
     from alongside.plots.navigation import claims, write_report
 
-    rows = collect_rows(out, seed_list, p.episodes)
+    rows, claim_list = [], []
+    for r in realism:
+        these = collect_rows(out, seed_list, p.episodes, r)
+        rows += these
+        claim_list += [{**c, "realism": realism_tag(r)} for c in claims(these, target_episodes=p.episodes)]
     summary = {"preset": preset, "preset_config": dataclasses.asdict(p), "seeds": seed_list, "git": git_revision(),
-               "wall_s": wall, "rows": rows, "claims": claims(rows, target_episodes=p.episodes),
+               "wall_s": wall, "realism": tags, "rows": rows, "claims": claim_list,
                # the runs and the thesis' figures, so that the report reads saved results only
-               "runs": [{"framework": fw, "speed": sp, "to": to, "reward": rw, "label": speed_label(sp, to),
-                         "folders": {str(sd): str(run_dir(Path("."), (fw, sp, to, rw), sd)) for sd in seed_list}}
-                        for fw, sp, to, rw in ROWS],
+               "runs": [{"framework": fw, "speed": sp, "to": to, "reward": rw, "algo": al, "label": speed_label(sp, to),
+                         "realism": realism_tag(r),
+                         "folders": {str(sd): str(run_dir(Path("."), (fw, sp, to, rw, al), sd, r)) for sd in seed_list}}
+                        for r in realism for fw, sp, to, rw, al in ROWS],
                "thesis": {f"{fw}|{sp}": list(v) for (fw, sp), v in THESIS_TABLE_3_2.items()}}
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
@@ -195,4 +237,5 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
 
 
 # joins `alongside reproduce all`
-register("nav", "Navigation (Table 3.2, Fig. 3.7–3.9)", "navigation.md", order=10)(lambda preset, seeds, out, jobs, docs, deps: reproduce_nav(preset, seeds, out, jobs, docs))
+register("nav", "Navigation (Table 3.2, Fig. 3.7–3.9)", "navigation.md", order=10)(
+    lambda preset, seeds, out, jobs, docs, deps: reproduce_nav(preset, seeds, out, jobs, docs))

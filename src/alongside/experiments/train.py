@@ -41,6 +41,7 @@ from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.smoothing import SmoothingParams, smoothing_weights
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
+from alongside.sim.realism import realism_sim_params
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
            "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
@@ -140,7 +141,8 @@ START_JITTER = (0.2, float(np.deg2rad(10.0)))
 
 def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: int,
                  bounds: np.ndarray | None = None, trajectories: bool = False,
-                 start_jitter: tuple[float, float] = START_JITTER) -> dict[str, Any]:
+                 start_jitter: tuple[float, float] = START_JITTER,
+                 sim_params: sim.SimParams | None = None) -> dict[str, Any]:
     """Deterministic-policy episodes, one per world, goals cycling over the map's candidates,
     starts jittered by ``start_jitter`` (m, rad) with each world's seeded generator.
     ``map_name`` may be a list of maps (a suite of rooms): one episode in each, to its first
@@ -152,7 +154,7 @@ def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: i
     suite = isinstance(map_name, (list, tuple))
     if suite:
         episodes, start_jitter = len(map_name), (0.0, 0.0)
-    task = NavigationTask(num_worlds=episodes, map=map_name, params=params)
+    task = NavigationTask(num_worlds=episodes, map=map_name, params=params, sim_params=sim_params)
     task.seed([seed + b for b in range(episodes)])
     task.reset(np.arange(episodes))
     goals = task.maps[0].goals
@@ -164,6 +166,7 @@ def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: i
             task.state.robot.pose[b] += task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw])
         if bounds is not None:
             task.bounds[b] = bounds
+    task.state.robot.est[:] = task.state.robot.pose  # the odometry starts from the jittered start
     sim.scan(task.state, task.sim_params, task.scan)
     task.potential[:] = task._potential()
     active = np.ones(episodes, bool)
@@ -240,7 +243,8 @@ ATTEND_EVAL_STARTS = np.array([(-dx, dy, 0.0) for dx in (1.5, 2.5, 3.5) for dy i
 
 
 def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None = ATTEND_EVAL_STARTS, seed: int = 0,
-                    map_name="attend", trajectories: bool = False) -> dict[str, Any]:
+                    map_name="attend", trajectories: bool = False,
+                    sim_params: sim.SimParams | None = None) -> dict[str, Any]:
     """Deterministic episodes from given starts (n, 3) in the person frame, or (``starts=None``)
     from each world's own start (the map's starts or start region; one world per room when
     ``map_name`` is a list of rooms, a suite). Given starts that break the start rule (a body or
@@ -251,7 +255,7 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None 
     smoothness, collisions, and ``side_time``: the share of the time the robot spent within 2 m
     of the person on the rewarded side (his left or right half-plane)."""
     n = len(map_name) if isinstance(map_name, (list, tuple)) else len(starts)
-    task = AttendingTask(num_worlds=n, map=map_name, params=params)
+    task = AttendingTask(num_worlds=n, map=map_name, params=params, sim_params=sim_params)
     task.seed([seed + b for b in range(n)])
     task.reset(np.arange(n))
     person = task.person_pose.copy()
@@ -263,6 +267,7 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None 
         task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
         task.state.robot.pose[:, 2] = person[:, 2] + starts[:, 2]
         keep = np.array([task.start_clear(b, task.state.robot.pose[b, :2]) for b in range(n)])
+        task.state.robot.est[:] = task.state.robot.pose
     sim.scan(task.state, task.sim_params, task.scan)
     active = keep.copy()
     keys = ("success", "success_left", "success_right", "collision", "time_to_spot", "mean_abs_dv", "mean_abs_dw",
@@ -345,7 +350,7 @@ def eval_rooms(name: str, task: str, n: int):
 def _nav_eval(agent: SAC, cfg: NavTrainConfig, env, seed: int) -> dict[str, Any]:
     b_now = env.task.speed_bounds(env.task.episode_count)
     ev = evaluate_nav(agent, eval_rooms(cfg.eval_map, "nav", cfg.eval_episodes), nav_params(cfg, final_speed=True),
-                      cfg.eval_episodes, seed=seed, bounds=b_now)
+                      cfg.eval_episodes, seed=seed, bounds=b_now, sim_params=realism_sim_params(cfg.realism))
     return {**{k: ev[k] for k in ("success", "collision", "time_to_goal_s", "path_length_m", "return")},
             "v_max": b_now[1], "w_max": b_now[3]}
 
@@ -359,7 +364,7 @@ def _nav_row(env, ep: dict, b: int) -> dict[str, Any]:
 def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
     starts = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
     ev = evaluate_attend(agent, attend_params(cfg, final=True, episodes_run=env.task.episode_count), starts,
-                         seed=seed, map_name=cfg.map)
+                         seed=seed, map_name=cfg.map, sim_params=realism_sim_params(cfg.realism))
     return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
 
@@ -370,7 +375,8 @@ def _attend_row(env, ep: dict, b: int) -> dict[str, Any]:
 
 NAV = TaskSpec(
     kind="nav", config_cls=NavTrainConfig,
-    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg), params=nav_params(cfg)),
+    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg), params=nav_params(cfg),
+                                             sim_params=realism_sim_params(cfg.realism)),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
     evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
     best_from=lambda cfg: max(cfg.vis_episodes or cfg.episodes if cfg.to else 0, cfg.clutter_episodes),
@@ -378,7 +384,7 @@ NAV = TaskSpec(
 ATTEND = TaskSpec(
     kind="attend", config_cls=AttendTrainConfig,
     make_env=lambda cfg: AttendingVectorEnv(num_envs=cfg.num_envs, map=room_map(cfg.map, "attend", cfg.clutter_episodes),
-                                            params=attend_params(cfg)),
+                                            params=attend_params(cfg), sim_params=realism_sim_params(cfg.realism)),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
 )

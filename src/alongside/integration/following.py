@@ -271,7 +271,7 @@ class FollowingTask(AttendingTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         fp, p, acc = self.follow, self.params, self._acc
-        d_obs = self.scan.min(-1)
+        d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_tgt = self.d_person()
         r_person = self.state.humans.radius[:, 0]

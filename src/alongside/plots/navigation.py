@@ -19,12 +19,14 @@ from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
 
+REALISM_TITLES = {"ideal": "Ideal simulator (`ideal`)", "gazebo": "Under the Gazebo-like realism models (`gazebo`)"}
 FRAMEWORK_TITLES = {"stc+vis": "Ours (stc + VIS)", "stc": "Ours w/o VIS (stc)", "odometry": "openai_ros (odometry)",
                     "fixed": "gym-gazebo (fixed 0.1 s)"}
 
 
-def _row(rows, framework, speed, reward="progress"):
-    return next((r for r in rows if r["framework"] == framework and r["speed"] == speed and r["reward"] == reward), None)
+def _row(rows, framework, speed, reward="progress", algo="sac-v1"):
+    return next((r for r in rows if r["framework"] == framework and r["speed"] == speed and r["reward"] == reward
+                 and r.get("algo", "sac-v1") == algo), None)
 
 
 # Why a claim can fail in this simulator although it held in Gazebo: shown beside a claim that
@@ -63,7 +65,7 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
         add("STC+VIS A→D validates at ≥ 91.1 % success on nav-val (the thesis' figure)",
             best["val_success"] >= 0.911, f"val success {fmt_pct(best['val_success'])} %, time to goal "
             f"{fmt_num(best['val_time_to_goal_s'])} s")
-        others = [r for r in rows if r["reward"] == "progress" and r is not best]
+        others = [r for r in rows if r["reward"] == "progress" and r.get("algo", "sac-v1") == "sac-v1" and r is not best]
         top = max(others, key=lambda r: r["val_success"], default=None)
         if top is not None:
             add("STC+VIS A→D gives the best validation success of all frameworks and speeds",
@@ -118,13 +120,20 @@ def _folder(out: Path, run: dict[str, Any], seed: int) -> Path:
     return Path(out) / run["folders"][str(seed)]
 
 
+def _shown(run: dict[str, Any], summary: dict[str, Any]) -> bool:
+    """The figures show the thesis' rows (SAC v1, progress reward) under the first realism profile."""
+    first = summary.get("realism", ["ideal"])[0]
+    return (run["reward"] == "progress" and run.get("algo", "sac-v1") == "sac-v1"
+            and run.get("realism", "ideal") == first)
+
+
 def curves_figure(out: Path, summary: dict[str, Any], metric: str) -> Figure:
     """Fig. 3.7 (metric 'success') or Fig. 3.8 ('time_to_goal'): rolling-100 curves per framework."""
     fig = Figure(figsize=(12, 8))
     axes = fig.subplots(2, 2, sharex=True).ravel()
     for ax, framework in zip(axes, FRAMEWORK_TITLES):
         for run in summary["runs"]:
-            if run["framework"] != framework or run["reward"] != "progress":
+            if run["framework"] != framework or not _shown(run, summary):
                 continue
             folder = _folder(out, run, summary["seeds"][0])
             if not (folder / "episodes.csv").exists():
@@ -163,8 +172,8 @@ def trajectories_figure(out: Path, summary: dict[str, Any], seed: int) -> Figure
         _plot_map(ax, spec, starts=True, person=False, goals=False)
         ax.plot(*goal, marker="*", color="green", markersize=16, zorder=8)
         for (framework, speed, to), color in zip(shown, colors):
-            run = next((r for r in summary["runs"] if (r["framework"], r["speed"], r["to"], r["reward"])
-                        == (framework, speed, to, "progress")), None)
+            run = next((r for r in summary["runs"] if (r["framework"], r["speed"], r["to"]) == (framework, speed, to)
+                        and _shown(r, summary)), None)
             path = _folder(out, run, seed) / "eval-nav-val" / "trajectories.json" if run else None
             if path is None or not path.exists():
                 continue
@@ -184,11 +193,13 @@ def trajectories_figure(out: Path, summary: dict[str, Any], seed: int) -> Figure
 
 
 def _table(rows: list[dict[str, Any]], thesis: dict[str, list]) -> str:
-    head = ("| Framework | Speed | Reward | Train success % (thesis) | Train time to goal s (thesis) | Eps. run (thesis) "
-            "| Val success % (thesis) | Val time to goal s (thesis) |\n|---|---|---|---|---|---|---|---|\n")
+    head = ("| Framework | Speed | Reward | SAC | Train success % (thesis) | Train time to goal s (thesis) "
+            "| Eps. run (thesis) | Val success % (thesis) | Val time to goal s (thesis) | Action s |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for r in rows:
-        th = thesis.get(f"{r['framework']}|{r['speed']}") if r["reward"] == "progress" else None
+        algo = r.get("algo", "sac-v1")
+        th = thesis.get(f"{r['framework']}|{r['speed']}") if r["reward"] == "progress" and algo == "sac-v1" else None
         th = th or (None,) * 5
 
         def pm(key, fmt):
@@ -199,13 +210,17 @@ def _table(rows: list[dict[str, Any]], thesis: dict[str, list]) -> str:
         def t(i, fmt):
             return "–" if th[i] is None else fmt(th[i])
 
-        eps = f"{r['episodes_run']}{' (stalled)' if r['stalled'] else ' (time limit)' if r.get('time_limited') else ''}"
-        lines.append(f"| {FRAMEWORK_TITLES[r['framework']]} | {r['speed']} | {r['reward']} "
+        n_seeds = len(r["seeds"]) if isinstance(r.get("seeds"), list) else r.get("seeds", 1)
+        stalled = (f" (stalled: {r['stalled_seeds']} of {n_seeds} seeds)" if r.get("stalled_seeds") and n_seeds > 1
+                   else " (stalled)" if r["stalled"] else "")
+        eps = f"{r['episodes_run']}{stalled or (' (time limit)' if r.get('time_limited') else '')}"
+        lines.append(f"| {FRAMEWORK_TITLES[r['framework']]} | {r['speed']} | {r['reward']} | {algo.removeprefix('sac-')} "
                      f"| {pm('train_success', fmt_pct)} ({t(0, lambda x: f'{x:.2f}')}) "
                      f"| {pm('train_time_to_goal_s', fmt_num)} ({t(1, lambda x: f'{x:.2f}')}) "
                      f"| {eps} ({t(2, lambda x: f'{x:,}')}) "
                      f"| {pm('val_success', fmt_pct)} ({t(3, lambda x: f'{x:.2f}')}) "
-                     f"| {pm('val_time_to_goal_s', fmt_num)} ({t(4, lambda x: f'{x:.2f}')}) |")
+                     f"| {pm('val_time_to_goal_s', fmt_num)} ({t(4, lambda x: f'{x:.2f}')}) "
+                     f"| {fmt_num(r.get('step_s'), '.3f')} |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -218,25 +233,44 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     traj = trajectories_figure(out, summary, seeds[0])
     if traj is not None:
         save_png(traj, out / "fig3_9_trajectories.png")
-    claim_lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
-                            + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c else "")
-                            for c in summary["claims"])
+    tags = summary.get("realism", ["ideal"])
+    tables, claim_parts = [], []
+    for tag in tags:
+        rows = [r for r in summary["rows"] if r.get("realism", "ideal") == tag]
+        title = REALISM_TITLES.get(tag, f"realism profile `{tag}`")
+        tables.append(f"### {title}\n\n{_table(rows, summary['thesis'])}")
+        these = [c for c in summary["claims"] if c.get("realism", "ideal") == tag]
+        lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
+                          + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c and tag == "ideal" else "")
+                          for c in these)
+        claim_parts.append(f"### {title}\n\n{lines}\n" if len(tags) > 1 else lines + "\n")
+    claim_lines = "\n".join(claim_parts)
+    realism_note = ""
+    if len(tags) > 1 or tags != ["ideal"]:
+        realism_note = (f" Realism profiles: {', '.join(f'`{t}`' for t in tags)} (docs/simulator.md, \"Realism "
+                        "models\": command latency, real-time pacing, scan lag, laser noise, wheel slip, odometry "
+                        "errors), each trained and validated under its own profile.")
     p = summary["preset_config"]
+    realism_flag = "" if tags == ["ideal"] else f" --realism {','.join(tags)}"
     md = f"""# Navigation results (thesis ch. 3): Table 3.2, Figures 3.7–3.9
 
-Produced by `alongside reproduce nav --preset {summary['preset']} --seeds {len(seeds)}` at git revision
+Produced by `alongside reproduce nav --preset {summary['preset']} --seeds {len(seeds)}{realism_flag}` at git revision
 `{summary['git']}`; wall time {summary['wall_s'] / 60:.1f} min on this machine (2 cores).
 Preset `{summary['preset']}`: {p['episodes']} training episodes per run (VIS over the first
 {p['vis_fraction']:.0%}), {p['num_envs']} worlds, {p['utd']} updates per transition, wall-clock
 limit {p['time_limit']} s per run, {p['val_episodes']} validation episodes on `nav-val` (goals
 (2,8), (5,8), (8,8) in turn, deterministic policy, final speed). Seeds: {seeds}. Thesis numbers
-(Gazebo, 10,000 episodes) in parentheses. Training success and time to goal are over all
-training episodes of the run (as the thesis' column), validation over the validation episodes.
+(Gazebo, 10,000 episodes, SAC v1) in parentheses; rows are the thesis' SAC v1 (a V network,
+fixed α) except the one marked v2 (twin target Q, learned α), for comparison. Validation starts
+are jittered ±0.2 m / ±10° per episode (the map's single start would make every episode to a
+goal the same one). Training success and time to goal are over all training episodes of the
+run (as the thesis' column), validation over the validation episodes; mean ± std over seeds.
 "Eps. run" is the number of training episodes completed; "(stalled)" marks a run the odometry
 step ended early because an action never finished (the thesis' openai_ros rows), "(time limit)"
-a run the preset's wall-clock budget per run ended first.
+a run the preset's wall-clock budget per run ended first. "Action s": the mean simulated length
+of one action over the run's training steps (the step procedure's actual durations).{realism_note}
 
-{_table(summary['rows'], summary['thesis'])}
+{chr(10).join(tables)}
 ## Claims of the chapter
 
 {claim_lines}

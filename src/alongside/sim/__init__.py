@@ -1,7 +1,7 @@
 """Batched 2D simulator: a differential-drive disc robot with a 662-beam laser among circles,
 rotated boxes, walls and humans. Pure numpy/numba: no torch, no gymnasium."""
 
-from alongside.sim.core import STEP_MODES, StepSpec, advance, beam_tables, near_min_range, scan, tick
+from alongside.sim.core import STEP_MODES, StepSpec, advance, beam_tables, coast, near_min_range, scan, tick
 from alongside.sim.world import (
     HUMAN_APF,
     HUMAN_PATH,
@@ -10,6 +10,7 @@ from alongside.sim.world import (
     Humans,
     LaserParams,
     PedestrianParams,
+    RealismParams,
     Robot,
     RobotParams,
     SimParams,
@@ -22,8 +23,8 @@ from alongside.sim.world import (
 )
 
 __all__ = [
-    "STEP_MODES", "StepSpec", "advance", "beam_tables", "near_min_range", "scan", "tick",
-    "HUMAN_APF", "HUMAN_PATH", "HUMAN_STATIC", "Geometry", "Humans", "LaserParams", "PedestrianParams", "Robot",
+    "STEP_MODES", "StepSpec", "advance", "beam_tables", "coast", "near_min_range", "scan", "tick",
+    "HUMAN_APF", "HUMAN_PATH", "HUMAN_STATIC", "Geometry", "Humans", "LaserParams", "PedestrianParams", "RealismParams", "Robot",
     "RobotParams", "SimParams", "SimState", "beam_angles", "make_geometry", "make_humans",
     "make_state", "seed_worlds",
 ]

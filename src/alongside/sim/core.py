@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from alongside.sim import kernels
-from alongside.sim.world import LaserParams, PedestrianParams, SimParams, SimState, beam_angles
+from alongside.sim.world import LaserParams, PedestrianParams, RealismParams, SimParams, SimState, beam_angles
 
-__all__ = ["StepSpec", "beam_tables", "scan", "near_min_range", "tick", "advance", "STEP_MODES"]
+__all__ = ["StepSpec", "beam_tables", "scan", "near_min_range", "tick", "advance", "coast", "STEP_MODES"]
 
 STEP_MODES = {"stc": kernels.STEP_STC, "odometry": kernels.STEP_ODOMETRY, "fixed": kernels.STEP_FIXED}
 
@@ -42,7 +42,7 @@ def scan(state: SimState, params: SimParams, out: np.ndarray | None = None, acti
     if out is None:
         out = np.empty((state.batch, laser.n_beams), np.float32)
     kernels.scan(state.robot.pose, *_geo(state), ca, sa, laser.range_min, laser.range_max,
-                 laser.noise_std, laser.dropout, state.rng,
+                 laser.noise_std, laser.dropout, laser.spurious, state.rng,
                  np.ones(state.batch, bool) if active is None else np.ascontiguousarray(active, bool), out)
     return out
 
@@ -57,8 +57,8 @@ def near_min_range(state: SimState, params: SimParams, eps: float) -> np.ndarray
 
 
 @functools.lru_cache(maxsize=16)
-def _apf(p: PedestrianParams) -> np.ndarray:
-    """The pedestrians' parameters packed for the kernels, once per parameter set (not per step)."""
+def _packed(p: PedestrianParams | RealismParams) -> np.ndarray:
+    """Parameters packed for the kernels, once per parameter set (not per step)."""
     a = p.array()
     a.setflags(write=False)
     return a
@@ -70,7 +70,8 @@ def _dyn(state: SimState, params: SimParams) -> tuple:
     return (params.dt, rp.radius, rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
             r.pose, r.vel, r.cmd, r.odom, r.contact, state.rng,
             g.circles, g.n_circles, g.boxes, g.n_boxes, g.segments, g.n_segments,
-            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, _apf(params.pedestrians))
+            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, _packed(params.pedestrians),
+            _packed(params.realism), r.applied, r.est)
 
 
 def tick(state: SimState, params: SimParams) -> None:
@@ -124,3 +125,15 @@ def advance(state: SimState, params: SimParams, step: StepSpec, goal: np.ndarray
                     step.stall_limit, max(1, int(round(step.fixed_duration / params.dt))), *_dyn(state, params), ca, sa,
                     laser.range_min, laser.range_max, out_time, out_stalled)
     return out_time, out_stalled
+
+
+def coast(state: SimState, params: SimParams, active: np.ndarray | None = None) -> np.ndarray:
+    """The scan-lag model (``RealismParams.scan_lag``): after the scan, every active world moves
+    on under its command for a uniform [0, scan_lag] (whole ticks), the time between a real
+    laser's scan and the next command. Returns the extra time (B,) s (zeros when scan_lag is 0)."""
+    out = np.zeros(state.batch)
+    ticks = int(round(params.realism.scan_lag / params.dt))
+    if ticks > 0:
+        active = np.ones(state.batch, bool) if active is None else np.ascontiguousarray(active, bool)
+        kernels.coast(ticks, active, *_dyn(state, params), out)
+    return out

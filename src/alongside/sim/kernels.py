@@ -25,6 +25,8 @@ __all__ = [
     "advance",
     "tick",
     "APF_FIELDS",
+    "REALISM_FIELDS",
+    "coast",
 ]
 
 STEP_STC = 0
@@ -154,10 +156,13 @@ def _fill_world(b, pose, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h, 
 
 
 @njit(parallel=True, **_KW)
-def scan(pose, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h, ca, sa, rmin, rmax, noise_std, dropout, rng, active, out):
+def scan(pose, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h, ca, sa, rmin, rmax, noise_std, dropout,
+         spurious, rng, active, out):
     """Laser scans of the active worlds into out (B, n_beams) float32, in metres, clipped to
-    [range_min, range_max]. Noise and dropouts draw from each world's own generator; rows of
-    inactive worlds are left as they are."""
+    [range_min, range_max]. Per beam: a dropout (probability ``dropout``) reads rmax, else a
+    spurious short return (probability ``spurious``) reads uniformly between rmin and the true
+    range, else the range gets Gaussian noise (std ``noise_std``). The draws come from each
+    world's own generator; rows of inactive worlds are left as they are."""
     rmin32 = np.float32(rmin)
     rmax32 = np.float32(rmax)
     for b in prange(pose.shape[0]):
@@ -165,10 +170,12 @@ def scan(pose, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h, ca, sa, rm
             continue
         row = out[b]
         _fill_world(b, pose, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h, ca, sa, rmax32, row)
-        if noise_std > 0.0 or dropout > 0.0:
+        if noise_std > 0.0 or dropout > 0.0 or spurious > 0.0:
             for j in range(row.shape[0]):
                 if dropout > 0.0 and _uniform(rng, b) < dropout:
                     row[j] = rmax32
+                elif spurious > 0.0 and _uniform(rng, b) < spurious:
+                    row[j] = rmin32 + np.float32(_uniform(rng, b)) * (row[j] - rmin32)
                 elif noise_std > 0.0 and row[j] < rmax32:
                     row[j] = row[j] + np.float32(noise_std * _normal(rng, b))
         for j in range(row.shape[0]):
@@ -471,18 +478,9 @@ def _apf_walk(b, k, dt, rx, ry, robot_radius, circles, n_c, boxes, n_b, segs, n_
     hpose[b, k, 1] = hy + dy * moved
 
 
-@njit(**_KW)
-def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u):
-    """One physics tick of world b: velocity tracking, unicycle motion with contact, humans.
-    u (27,): scratch for the APF pedestrians."""
-    # Acceleration-limited tracking of the command.
-    v = vel[b, 0] + min(max(cmd[b, 0] - vel[b, 0], -acc_v * dt), acc_v * dt)
-    w = vel[b, 1] + min(max(cmd[b, 1] - vel[b, 1], -acc_w * dt), acc_w * dt)
-    x = pose[b, 0]
-    y = pose[b, 1]
-    th = pose[b, 2]
-    # Exact unicycle integration over the tick.
+@njit(inline="always", **_KW)
+def _unicycle(x, y, th, v, w, dt):
+    """Exact unicycle integration over dt: the pose after (x, y, θ) moves at (v, ω)."""
     if abs(w) > 1e-9:
         x1 = x + v / w * (math.sin(th + w * dt) - math.sin(th))
         y1 = y - v / w * (math.cos(th + w * dt) - math.cos(th))
@@ -490,7 +488,29 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
         x1 = x + v * dt * math.cos(th)
         y1 = y + v * dt * math.sin(th)
     th1 = th + w * dt
-    th1 = math.atan2(math.sin(th1), math.cos(th1))
+    return x1, y1, math.atan2(math.sin(th1), math.cos(th1))
+
+
+@njit(**_KW)
+def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u,
+                tv, tw, real, est):
+    """One physics tick of world b: velocity tracking toward (tv, tw), unicycle motion with
+    contact (and wheel slip), odometry and its pose estimate ``est``, humans. u (27,): scratch
+    for the APF pedestrians; real: the realism parameters (``REALISM_FIELDS``)."""
+    # Acceleration-limited tracking of the command: the wheels' velocity state.
+    v = vel[b, 0] + min(max(tv - vel[b, 0], -acc_v * dt), acc_v * dt)
+    w = vel[b, 1] + min(max(tw - vel[b, 1], -acc_w * dt), acc_w * dt)
+    x = pose[b, 0]
+    y = pose[b, 1]
+    th = pose[b, 2]
+    # Wheel slip: the body moves (1 − s) of what the wheels turn (s drawn per tick, per axis).
+    vb = v
+    wb = w
+    if real[5] > 0.0 or real[6] > 0.0:
+        vb = v * (1.0 - min(max(real[5] + real[6] * _normal(rng, b), 0.0), 0.95))
+        wb = w * (1.0 - min(max(real[5] + real[6] * _normal(rng, b), 0.0), 0.95))
+    x1, y1, th1 = _unicycle(x, y, th, vb, wb, dt)
     mx = x1 - x
     my = y1 - y
     length = math.hypot(mx, my)
@@ -514,12 +534,20 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
     contact[b] = blocked
     ov = v
     ow = w
+    if real[7] != 1.0:  # the encoders' calibration error
+        ov *= real[7]
+        ow *= real[7]
     if noise_v > 0.0:
         ov += noise_v * _normal(rng, b)
     if noise_w > 0.0:
         ow += noise_w * _normal(rng, b)
     odom[b, 0] = ov
     odom[b, 1] = ow
+    # The robot's own pose estimate: the odometry integrated (drifts with slip, scale and noise).
+    ex, ey, eth = _unicycle(est[b, 0], est[b, 1], est[b, 2], ov, ow, dt)
+    est[b, 0] = ex
+    est[b, 1] = ey
+    est[b, 2] = eth
     # Humans on scripted paths walk toward their next waypoint; they wait rather than walk into
     # the robot (paths are assumed clear of static obstacles).
     for k in range(n_h[b]):
@@ -554,21 +582,47 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
                 hpidx[b, k] = 0
 
 
+# realism parameters packed for the kernels (``alongside.sim.world.RealismParams.array``)
+REALISM_FIELDS = ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip", "slip_std", "odom_scale")
+
+
 @njit(parallel=True, **_KW)
 def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf):
-    """One physics tick of every world."""
+         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
+         real, applied, est):
+    """One physics tick of every world under its command (no latency: the command applies now)."""
     for b in prange(pose.shape[0]):
         u = np.empty(27)
+        applied[b, 0] = cmd[b, 0]
+        applied[b, 1] = cmd[b, 1]
         _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u)
+                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u,
+                    cmd[b, 0], cmd[b, 1], real, est)
+
+
+@njit(parallel=True, **_KW)
+def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+          circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
+          real, applied, est, out_time):
+    """The scan-lag model: every active world goes on under its applied command for a uniform
+    whole number of ticks in [0, ticks_max] (drawn from its generator); out_time (B,) += s."""
+    for b in prange(pose.shape[0]):
+        if not active[b]:
+            continue
+        u = np.empty(27)
+        k = int(_uniform(rng, b) * (ticks_max + 1))
+        for _ in range(k):
+            _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h,
+                        apf, u, applied[b, 0], applied[b, 1], real, est)
+        out_time[b] += k * dt
 
 
 @njit(parallel=True, **_KW)
 def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time, fixed_ticks,
             dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
             circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-            ca, sa, rmin, rmax, out_time, out_stalled):
+            real, applied, est, ca, sa, rmin, rmax, out_time, out_stalled):
     """Carry out one agent action in every active world: tick until its step procedure says the
     action is over (thesis Algorithm 3.1 and its baselines, SPEC §2).
 
@@ -579,6 +633,10 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
     mode STEP_FIXED: exactly fixed_ticks ticks.
     Any mode: an action longer than max_time marks the world stalled. A world with last[b] set
     (t = N) has its robot stopped after the action.
+    Realism (``real``, off when latency 0, rtf 1 and rtf_std 0): the command takes effect after a
+    delay drawn per action (the previous ``applied`` one runs meanwhile; a delay is at most its
+    action), and the wall-timed waits — fixed_ticks and min_time — last ``rtf`` × (1 + rtf_std·N)
+    of their nominal sim time.
     out_time (B,) s, out_stalled (B,) bool.
     """
     for b in prange(pose.shape[0]):
@@ -590,14 +648,26 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
         elapsed = 0.0
         stalled = False
         terminal = False
+        delay = 0
+        if real[0] > 0.0 or real[1] > 0.0:
+            delay = int(round(max(real[0] + real[1] * _normal(rng, b), 0.0) / dt))
+        f_ticks = fixed_ticks
+        m_time = min_time
+        if real[2] != 1.0 or real[3] > 0.0:
+            f = real[2] * max(1.0 + real[3] * _normal(rng, b), 0.05)
+            f_ticks = max(1, int(round(fixed_ticks * f)))
+            m_time = min_time * f
         while True:
+            if n >= delay:
+                applied[b, 0] = cmd[b, 0]
+                applied[b, 1] = cmd[b, 1]
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-                        u)
+                        u, applied[b, 0], applied[b, 1], real, est)
             n += 1
             elapsed = n * dt
             if mode == STEP_FIXED:
-                if n >= fixed_ticks:
+                if n >= f_ticks:
                     break
                 continue
             if mode == STEP_STC:
@@ -608,13 +678,17 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
                 if d_obs < eps_obs:
                     terminal = True
                     break
-            if elapsed >= min_time - 1e-9 and abs(odom[b, 0] - cmd[b, 0]) < xi and abs(odom[b, 1] - cmd[b, 1]) < xi:
+            if elapsed >= m_time - 1e-9 and abs(odom[b, 0] - cmd[b, 0]) < xi and abs(odom[b, 1] - cmd[b, 1]) < xi:
                 break
             if elapsed >= max_time - 1e-9:
                 stalled = True
                 break
+        applied[b, 0] = cmd[b, 0]  # a delay is at most its action
+        applied[b, 1] = cmd[b, 1]
         if terminal or last[b]:
             cmd[b, 0] = 0.0
             cmd[b, 1] = 0.0
+            applied[b, 0] = 0.0
+            applied[b, 1] = 0.0
         out_time[b] = elapsed
         out_stalled[b] = stalled

@@ -20,6 +20,7 @@ __all__ = [
     "RobotParams",
     "LaserParams",
     "PedestrianParams",
+    "RealismParams",
     "SimParams",
     "Geometry",
     "Humans",
@@ -63,6 +64,7 @@ class LaserParams:
     range_max: float = 25.0  # m; a beam that hits nothing reads range_max
     noise_std: float = 0.0  # m, std of Gaussian range noise
     dropout: float = 0.0  # probability that a beam reads range_max
+    spurious: float = 0.0  # probability that a beam reads a short return, uniform in [range_min, true range)
 
     def __post_init__(self) -> None:
         if self.n_beams < 2:
@@ -74,8 +76,10 @@ class LaserParams:
                 f"LaserParams range_min={self.range_min}, range_max={self.range_max}: need 0 ≤ range_min < range_max."
             )
         _non_negative(self, "noise_std")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ValueError(f"LaserParams.dropout={self.dropout}: must be in [0, 1). Fix: use 0.0 for none.")
+        for name in ("dropout", "spurious"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise ValueError(f"LaserParams.{name}={getattr(self, name)}: must be a probability in [0, 1). "
+                                 "Fix: use 0.0 for none.")
 
 
 @dataclass(frozen=True)
@@ -104,11 +108,52 @@ class PedestrianParams:
 
 
 @dataclass(frozen=True)
+class RealismParams:
+    """Departures from an ideal simulator, all off by default (docs/simulator.md, "Realism
+    models"): a real robot's command latency, a simulator's or an OS's real-time pacing, wheel
+    slip and encoder calibration. The laser's noise and the odometry's noise are in
+    :class:`LaserParams` and :class:`RobotParams`."""
+
+    latency: float = 0.0  # s, mean delay before a new command reaches the wheels (the previous one runs meanwhile)
+    latency_std: float = 0.0  # s, its std (normal, cut at 0; at most the action's length)
+    rtf: float = 1.0  # real-time factor: sim seconds per wall second of a wall-timed wait (fixed step, min_duration)
+    rtf_std: float = 0.0  # relative std of each wall-timed wait's sim length (normal, per action)
+    scan_lag: float = 0.0  # s, the robot moves on under its command a uniform [0, scan_lag] after the scan
+    slip: float = 0.0  # mean share of the wheels' motion lost to slip, per tick (v and ω drawn apart)
+    slip_std: float = 0.0  # its std (normal, cut to [0, 0.95])
+    odom_scale: float = 1.0  # the encoders' scale: odometry reports this times the wheels' (v, ω)
+    # the navigation goal is seen from the robot's own pose estimate (Robot.est: the odometry
+    # integrated from the episode's start, as openai_ros tasks read /odom), not from its true pose
+    odom_pose: bool = False
+
+    def __post_init__(self) -> None:
+        _non_negative(self, "latency", "latency_std", "rtf_std", "scan_lag", "slip", "slip_std")
+        _positive(self, "rtf", "odom_scale")
+        for name in ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip", "slip_std", "odom_scale"):
+            if not np.isfinite(getattr(self, name)):
+                raise ValueError(f"RealismParams.{name}={getattr(self, name)}: must be finite.")
+        if not isinstance(self.odom_pose, (bool, np.bool_)):
+            raise ValueError(f"RealismParams.odom_pose={self.odom_pose!r}: must be true or false.")
+        if self.slip >= 0.95:
+            raise ValueError(f"RealismParams.slip={self.slip}: must be < 0.95 (a share of the motion). Fix: e.g. 0.05.")
+
+    @property
+    def ideal(self) -> bool:
+        return self == RealismParams()
+
+    def array(self) -> np.ndarray:
+        """The kernels' packing (``kernels.REALISM_FIELDS`` order)."""
+        return np.array([self.latency, self.latency_std, self.rtf, self.rtf_std, self.scan_lag, self.slip,
+                         self.slip_std, self.odom_scale])
+
+
+@dataclass(frozen=True)
 class SimParams:
     dt: float = 0.02  # s, physics tick
     robot: RobotParams = field(default_factory=RobotParams)
     laser: LaserParams = field(default_factory=LaserParams)
     pedestrians: PedestrianParams = field(default_factory=PedestrianParams)
+    realism: RealismParams = field(default_factory=RealismParams)
 
     def __post_init__(self) -> None:
         _positive(self, "dt")
@@ -185,8 +230,11 @@ class Humans:
 class Robot:
     """Robot state of B worlds, (B,) float64 arrays mutated in place by the kernels.
 
-    pose (B, 3) x, y, yaw; vel (B, 2) actual (v, ω); cmd (B, 2) commanded (v, ω);
-    odom (B, 2) reported (v, ω) with noise; contact (B,) bool, true while pushed against a body.
+    pose (B, 3) x, y, yaw; vel (B, 2) actual (v, ω) of the wheels (with slip the body moves
+    less); cmd (B, 2) commanded (v, ω); applied (B, 2) the command the wheels follow now (the
+    previous one while a latency runs); odom (B, 2) reported (v, ω) with noise; est (B, 3) the
+    robot's own pose estimate, the odometry integrated from the episode's start; contact (B,)
+    bool, true while pushed against a body.
     """
 
     pose: np.ndarray
@@ -194,6 +242,8 @@ class Robot:
     cmd: np.ndarray
     odom: np.ndarray
     contact: np.ndarray
+    applied: np.ndarray
+    est: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -298,5 +348,7 @@ def make_state(geometry: Geometry, humans: Humans, rng_state: np.ndarray) -> Sim
         cmd=np.zeros((batch, 2)),
         odom=np.zeros((batch, 2)),
         contact=np.zeros(batch, bool),
+        applied=np.zeros((batch, 2)),
+        est=np.zeros((batch, 3)),
     )
     return SimState(geometry, humans, robot, rng_state.astype(np.uint64).copy())

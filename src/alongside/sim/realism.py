@@ -1,0 +1,133 @@
+"""Realism profiles: named or YAML sets of the simulator's departures from an ideal world
+(command latency, real-time pacing, scan lag, laser noise, wheel slip, odometry errors), applied
+to a :class:`~alongside.sim.world.SimParams`. ``ideal`` (every model off) is the simulator as
+it is without them, bit for bit; ``gazebo`` is the thesis' set-up as this package models it.
+docs/simulator.md, "Realism models", gives every value's unit and source.
+
+A profile file is flat YAML: ``base`` (a profile name to start from, default ``ideal``) and any
+of the fields of ``FIELDS``::
+
+    base: gazebo
+    latency: 0.05      # s
+    laser_noise: 0.03  # m
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from alongside.sim.maps import MapError, _compose
+from alongside.sim.world import RealismParams, SimParams
+
+__all__ = ["FIELDS", "PROFILES", "realism_fields", "apply_realism", "realism_sim_params"]
+
+# field → (where it goes: "realism" | "laser" | "robot", its name there, unit and meaning)
+FIELDS: dict[str, tuple[str, str, str]] = {
+    "latency": ("realism", "latency", "s, mean delay before a new command reaches the wheels"),
+    "latency_std": ("realism", "latency_std", "s, its std"),
+    "rtf": ("realism", "rtf", "real-time factor: sim seconds per wall second of a wall-timed wait"),
+    "rtf_std": ("realism", "rtf_std", "relative std of each wall-timed wait's length"),
+    "scan_lag": ("realism", "scan_lag", "s, the robot moves on up to this long after the scan"),
+    "slip": ("realism", "slip", "mean share of the wheels' motion lost to slip"),
+    "slip_std": ("realism", "slip_std", "its std"),
+    "odom_scale": ("realism", "odom_scale", "the encoders' scale error (1: exact)"),
+    "odom_pose": ("realism", "odom_pose", "true: the navigation goal is seen from the odometry's pose estimate"),
+    "odom_noise_v": ("robot", "odom_noise_v", "m/s, std of the odometry's linear velocity noise"),
+    "odom_noise_w": ("robot", "odom_noise_w", "rad/s, std of the odometry's angular velocity noise"),
+    "laser_noise": ("laser", "noise_std", "m, std of the laser's range noise"),
+    "laser_dropout": ("laser", "dropout", "probability that a beam reads the maximum range"),
+    "laser_spurious": ("laser", "spurious", "probability that a beam reads a short return"),
+}
+
+PROFILES: dict[str, dict[str, float | bool]] = {
+    "ideal": {},
+    # The thesis' Gazebo + ROS set-up as modelled here (sources in docs/simulator.md).
+    "gazebo": {
+        "latency": 0.03, "latency_std": 0.01,  # ROS topic + base controller
+        "rtf": 0.95, "rtf_std": 0.1,  # Gazebo's real-time factor on a loaded machine, and its jitter
+        "scan_lag": 0.06,  # the TIM571's 15 Hz: the newest scan is up to 1/15 s old
+        "slip": 0.02, "slip_std": 0.02,  # wheels on an indoor floor
+        "odom_scale": 1.01,  # 1 % encoder calibration
+        "odom_pose": True,  # openai_ros tasks locate the robot by /odom
+        "odom_noise_v": 0.01, "odom_noise_w": 0.02,
+        "laser_noise": 0.02,  # TIM571 statistical error, 1σ (datasheet: 20 mm)
+        "laser_dropout": 0.01, "laser_spurious": 0.001,
+    },
+}
+
+
+def realism_fields(spec: str | os.PathLike[str]) -> dict[str, float | bool]:
+    """The fields of a realism profile: a name of ``PROFILES`` or a YAML file (see the module
+    docstring). Errors name the file, the field and the fix."""
+    text = str(spec)
+    if text in PROFILES:
+        return dict(PROFILES[text])
+    path = Path(text)
+    if not (path.suffix in (".yaml", ".yml") or path.exists()):
+        raise ValueError(f"realism {text!r}: neither a profile nor a file. Fix: use one of {sorted(PROFILES)} or "
+                         "the path of a YAML file.")
+    try:
+        raw = path.read_text()
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the realism file ({exc.strerror or exc}). Fix: check the path.") from None
+    doc, lines = _compose(raw, str(path))
+    if doc is None:
+        doc = {}
+    if not isinstance(doc, dict):
+        raise MapError(str(path), None, "a realism file is a mapping of field names to numbers",
+                       f"write e.g. 'base: gazebo' and 'latency: 0.05' on separate lines")
+    base = doc.pop("base", "ideal")
+    if base not in PROFILES:
+        raise MapError(str(path), "base", f"unknown profile {base!r}", f"use one of {sorted(PROFILES)}",
+                       lines.get("base"))
+    out = dict(PROFILES[base])
+    for key, value in doc.items():
+        if key not in FIELDS:
+            raise MapError(str(path), key, "not a realism field", f"use base or one of {sorted(FIELDS)}",
+                           lines.get(key))
+        if key == "odom_pose":
+            if not isinstance(value, bool):
+                raise MapError(str(path), key, f"must be true or false, got {value!r}", "write true or false",
+                               lines.get(key))
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            raise MapError(str(path), key, f"must be a finite number, got {value!r}",
+                           f"write a number ({FIELDS[key][2]})", lines.get(key))
+        out[key] = value if key == "odom_pose" else float(value)
+    try:
+        apply_realism(SimParams(), out)
+    except ValueError as exc:  # the models' own range checks, named by the file's field
+        field = next((k for k in out if FIELDS[k][1] in str(exc)), None)
+        raise MapError(str(path), field, str(exc).split(": ", 1)[-1].rstrip("."), "use a value in range",
+                       lines.get(field) if field else None) from None
+    return out
+
+
+def apply_realism(params: SimParams, fields: dict[str, float | bool]) -> SimParams:
+    """``params`` with a profile's fields set (the others as they are)."""
+    groups: dict[str, dict[str, Any]] = {"realism": {}, "laser": {}, "robot": {}}
+    for key, value in fields.items():
+        if key not in FIELDS:
+            raise ValueError(f"realism field {key!r} is unknown. Fix: use one of {sorted(FIELDS)}.")
+        where, name, _ = FIELDS[key]
+        groups[where][name] = value if key == "odom_pose" else float(value)
+    return dataclasses.replace(
+        params,
+        realism=dataclasses.replace(params.realism, **groups["realism"]),
+        laser=dataclasses.replace(params.laser, **groups["laser"]),
+        robot=dataclasses.replace(params.robot, **groups["robot"]),
+    )
+
+
+def realism_sim_params(spec: str | os.PathLike[str] | None, base: SimParams | None = None) -> SimParams:
+    """The simulator's parameters under a realism profile (None or "ideal": ``base`` itself)."""
+    base = base or SimParams()
+    if spec is None:
+        return base
+    return apply_realism(base, realism_fields(spec))
+
+

@@ -104,7 +104,12 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}/report.md and report.html ({len(result['parts'])} reproductions, "
               f"{result['wall_s'] / 60:.1f} min)")
         return 0
-    if args.what == "generalise":
+    if args.what == "robustness":
+        from alongside.experiments.reproduce_robustness import reproduce_robustness
+
+        summary = reproduce_robustness(args.preset, args.seeds, args.out, args.jobs, args.docs, args.nav)
+        report = "robustness.md"
+    elif args.what == "generalise":
         from alongside.experiments.reproduce_generalise import reproduce_generalise
 
         summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust)
@@ -420,8 +425,22 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
     r.set_defaults(func=_reproduce)
 
+    r = rsub.add_parser("robustness", help="navigation trained ideal vs under the realism models, at rising latency, "
+                                           "laser noise and slip",
+                        description="Train (in the reproduce nav folder --nav, where missing) the proposed navigation "
+                                    "row under ideal and gazebo realism, validate each at every level of latency, "
+                                    "laser noise and slip and under the gazebo profile, and write the report.")
+    r.add_argument("--preset", default="quick", help="the reproduce nav preset: quick, smoke (seconds) or full")
+    r.add_argument("--seeds", type=_count, default=1, help="seeds per policy (default: 1)")
+    r.add_argument("--out", type=_path, default="results/robustness", help="results folder (default: results/robustness)")
+    r.add_argument("--nav", type=_path, default="results/nav",
+                   help="the reproduce nav folder whose runs it uses and trains into (default: results/nav)")
+    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    r.set_defaults(func=_reproduce)
+
     r = rsub.add_parser("all", help="every reproduction in dependency order, one report (Markdown and HTML)",
-                        description="nav → attend → generalise → follow → dynamic (every registered reproduction), "
+                        description="nav → robustness → attend → generalise → follow → dynamic (every registered reproduction), "
                                     "each into OUT/<name>, reusing finished runs; then OUT/report.md and report.html "
                                     "with every table beside the thesis' numbers, the claims, wall time, machine and "
                                     "revision.")

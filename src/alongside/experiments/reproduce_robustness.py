@@ -1,0 +1,143 @@
+"""``alongside reproduce robustness``: how policies trained in the ideal simulator and under the
+realism models hold up as latency, laser noise and wheel slip grow (the sim-to-real readiness a
+user needs before a robot).
+
+The policies are the proposed navigation row of Table 3.2 (stc + VIS A→D, the thesis' SAC v1,
+the ``reproduce nav`` preset) trained under ``ideal`` and under ``gazebo``, one per seed; they
+live in a ``reproduce nav`` folder (``--nav``, default ``results/nav``) and missing ones are
+trained there with the same settings, so the two reproductions share their runs. Each policy is
+validated on ``nav-val`` (the jittered starts of ``reproduce nav``) at every level of one model
+at a time, the others off, and under the whole ``gazebo`` profile. The report is drawn from the
+saved results (``alongside.plots.robustness``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from alongside.experiments.checkpoint import atomic_write_json
+from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
+from alongside.experiments.reproduce_all import register
+from alongside.experiments.reproduce_nav import PRESETS, ROWS, _run_one, row_config, run_dir
+from alongside.experiments.train import git_revision
+
+__all__ = ["AXES", "TRAINED", "reproduce_robustness", "level_fields", "collect_rows"]
+
+ROW = ROWS[1]  # stc + VIS A→D, progress reward, SAC v1
+assert ROW[:2] == ("stc+vis", "A") and ROW[2:] == ("D", "progress", "sac-v1")
+TRAINED = ("ideal", "gazebo")  # the realism each policy was trained under
+# each model alone, from off to well beyond the gazebo profile's value (docs/simulator.md)
+AXES: dict[str, tuple[float, ...]] = {
+    "latency": (0.0, 0.05, 0.1, 0.2),  # s, mean command latency (std a third of it)
+    "laser_noise": (0.0, 0.02, 0.05, 0.1),  # m, range noise std
+    "slip": (0.0, 0.05, 0.1, 0.2),  # mean share of the motion lost (std half of it)
+}
+VAL_SEED = 5_000
+VAL_EPISODES = 99
+
+
+def level_fields(axis: str, level: float | str) -> dict[str, float]:
+    """The realism fields of one level of one axis (on top of ideal); axis "profile": a profile."""
+    if axis == "profile":
+        from alongside.sim.realism import realism_fields
+
+        return realism_fields(str(level))
+    if axis == "latency":
+        return {"latency": level, "latency_std": level / 3}
+    if axis == "laser_noise":
+        return {"laser_noise": level}
+    if axis == "slip":
+        return {"slip": level, "slip_std": level / 2}
+    raise ValueError(f"robustness axis {axis!r}: unknown. Fix: use one of {[*AXES, 'profile']}.")
+
+
+def _levels() -> list[tuple[str, float | str]]:
+    return [(a, lv) for a, levels in AXES.items() for lv in levels] + [("profile", "gazebo")]
+
+
+def _evaluate(args: tuple) -> str:
+    """Validate one trained policy at every level; writes robustness.json in its folder. A worker."""
+    folder, episodes = args
+    from alongside.experiments.train import evaluate_nav, load_policy, nav_params
+    from alongside.sim.realism import apply_realism
+    from alongside.sim.world import SimParams
+
+    path = Path(folder) / "robustness.json"
+    if path.exists():
+        return f"{Path(folder).name}: evaluated before"
+    agent, cfg = load_policy(folder)
+    out = []
+    for axis, level in _levels():
+        sp = apply_realism(SimParams(), level_fields(axis, level))
+        r = evaluate_nav(agent, "nav-val", nav_params(cfg, final_speed=True), episodes, VAL_SEED, sim_params=sp)
+        out.append({"axis": axis, "level": level, "success": r["success"], "collision": r["collision"],
+                    "stall": r["stall"], "time_to_goal_s": r["time_to_goal_s"], "episodes": episodes})
+    atomic_write_json(path, out)
+    return f"{Path(folder).name}: evaluated"
+
+
+def collect_rows(nav: Path, seeds: list[int]) -> list[dict[str, Any]]:
+    """Mean ± std over seeds per (trained, axis, level), from the saved robustness.json files."""
+    rows = []
+    for trained in TRAINED:
+        per_seed = {}
+        for seed in seeds:
+            path = run_dir(nav, ROW, seed, trained) / "robustness.json"
+            if path.exists():
+                per_seed[seed] = json.loads(path.read_text())
+        if not per_seed:
+            continue
+        for i, (axis, level) in enumerate(_levels()):
+            vals = [v[i] for v in per_seed.values()]
+            row = {"task": "nav", "trained": trained, "axis": axis, "level": level, "seeds": sorted(per_seed),
+                   "episodes": int(sum(v["episodes"] for v in vals))}
+            for key in ("success", "collision", "stall"):
+                x = np.array([v[key] for v in vals], float)
+                row[key], row[key + "_std"] = float(x.mean()), float(x.std())
+            rows.append(row)
+    return rows
+
+
+def _runs_git(nav: Path, seeds: list[int]) -> list[str]:
+    metas = [run_dir(nav, ROW, s, r) / "meta.json" for r in TRAINED for s in seeds]
+    return sorted({json.loads(m.read_text()).get("git", "unknown") for m in metas if m.exists()})
+
+
+def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path = "results/robustness", jobs: int = 2,
+                         docs: str | Path | None = None, nav: str | Path = "results/nav") -> dict[str, Any]:
+    """Train the missing policies (in the ``reproduce nav`` folder ``nav``), validate each at
+    every level, then write summary.json and robustness.md."""
+    p = check_preset(PRESETS, preset, seeds, jobs)
+    out, nav = Path(out), Path(nav)
+    out.mkdir(parents=True, exist_ok=True)
+    seed_list = list(range(seeds))
+    start = time.perf_counter()
+    run_tasks(_run_one, [(ROW, p, s, nav, r) for r in TRAINED for s in seed_list], jobs)
+    episodes = min(VAL_EPISODES, p.val_episodes)
+    run_tasks(_evaluate, [(run_dir(nav, ROW, s, r), episodes) for r in TRAINED for s in seed_list], jobs)
+    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    from alongside.plots.robustness import claims, write_report
+
+    rows = collect_rows(nav, seed_list)
+    summary = {"preset": preset, "command": f"alongside reproduce robustness --preset {preset} --seeds {seeds}",
+               "git": git_revision(), "runs_git": _runs_git(nav, seed_list),
+               "wall_s": wall, "seeds": seed_list, "nav": str(nav), "episodes": episodes,
+               "policy": {"framework": ROW[0], "speed": "A->D", "reward": ROW[3], "algo": ROW[4],
+                          "config": dataclasses.asdict(row_config(ROW, p, 0))},
+               "axes": {a: list(v) for a, v in AXES.items()}, "rows": rows}
+    summary["claims"] = claims(summary)
+    atomic_write_json(out / "summary.json", summary)
+    write_report(out, summary, docs=Path(docs) if docs else None)
+    return summary
+
+
+# joins `alongside reproduce all` (after nav: it shares nav's runs)
+register("robustness", "Robustness to latency, laser noise and slip", "robustness.md", after=("nav",), order=15)(
+    lambda preset, seeds, out, jobs, docs, deps: reproduce_robustness(preset, seeds, out, jobs, docs,
+                                                                      deps["nav"]))

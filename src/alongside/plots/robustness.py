@@ -1,0 +1,121 @@
+"""The robustness report: success and collision of the navigation policy trained ideal and
+trained under the realism models, at rising latency, laser noise and slip, drawn from a
+``reproduce robustness`` summary (saved results only)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.plots._common import claim_lines, copy_to_docs, fmt_pct, save_png
+
+__all__ = ["claims", "write_report", "robustness_figure"]
+
+UNITS = {"latency": "mean latency s (std a third)", "laser_noise": "laser noise std m",
+         "slip": "mean slip share (std half)", "profile": "profile"}
+
+
+def _get(rows, trained, axis, level):
+    return next((r for r in rows if r["trained"] == trained and r["axis"] == axis and r["level"] == level), None)
+
+
+def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    rows, out = summary["rows"], []
+    for axis, levels in summary["axes"].items():
+        top = levels[-1]
+        i, g = _get(rows, "ideal", axis, top), _get(rows, "gazebo", axis, top)
+        if i is None or g is None:
+            continue
+        out.append({"claim": f"Trained under the realism models, the policy keeps more of its success at the "
+                             f"highest {axis.replace('_', ' ')} ({top})",
+                    "held": bool(g["success"] >= i["success"]),
+                    "evidence": f"success {fmt_pct(g['success'])} % (trained gazebo) vs {fmt_pct(i['success'])} % "
+                                f"(trained ideal); collision {fmt_pct(g['collision'])} vs {fmt_pct(i['collision'])} %"})
+    i, g = _get(rows, "ideal", "profile", "gazebo"), _get(rows, "gazebo", "profile", "gazebo")
+    if i is not None and g is not None:
+        out.append({"claim": "Under the whole gazebo profile the policy trained with it does at least as well as the "
+                             "one trained ideal", "held": bool(g["success"] >= i["success"]),
+                    "evidence": f"success {fmt_pct(g['success'])} vs {fmt_pct(i['success'])} %, collision "
+                                f"{fmt_pct(g['collision'])} vs {fmt_pct(i['collision'])} %"})
+    i0, g0 = (_get(rows, t, "latency", 0.0) for t in ("ideal", "gazebo"))
+    if i0 is not None and g0 is not None:
+        out.append({"claim": "Training under the realism models costs nothing in the ideal simulator (within 5 points)",
+                    "held": bool(g0["success"] >= i0["success"] - 0.05),
+                    "evidence": f"ideal-simulator success {fmt_pct(g0['success'])} % (trained gazebo) vs "
+                                f"{fmt_pct(i0['success'])} % (trained ideal)"})
+    return out
+
+
+def _pm(r: dict[str, Any], key: str) -> str:
+    seeds = len(r["seeds"])
+    return fmt_pct(r[key]) + (f" ± {fmt_pct(r[key + '_std'])}" if seeds > 1 else "")
+
+
+def _table(rows: list[dict[str, Any]]) -> str:
+    lines = ["| Model | Level | Trained ideal: success % | collision % | Trained gazebo: success % | collision % |",
+             "|---|---|---|---|---|---|"]
+    keys = list(dict.fromkeys((r["axis"], r["level"]) for r in rows))
+    for axis, level in keys:
+        cells = []
+        for trained in ("ideal", "gazebo"):
+            r = _get(rows, trained, axis, level)
+            cells += [_pm(r, "success"), _pm(r, "collision")] if r else ["n/a", "n/a"]
+        lines.append(f"| {axis} | {level} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def robustness_figure(summary: dict[str, Any]) -> Figure:
+    """Success against the level of each model, one line per training realism."""
+    axes_names = list(summary["axes"])
+    fig = Figure(figsize=(4.2 * len(axes_names), 3.6))
+    axs = fig.subplots(1, len(axes_names), squeeze=False)[0]
+    for ax, axis in zip(axs, axes_names):
+        for trained, color in (("ideal", "tab:blue"), ("gazebo", "tab:orange")):
+            pts = [(r["level"], r["success"], r["success_std"]) for r in summary["rows"]
+                   if r["trained"] == trained and r["axis"] == axis]
+            if pts:
+                x, y, e = zip(*pts)
+                ax.errorbar(x, [100 * v for v in y], yerr=[100 * v for v in e], marker="o", color=color,
+                            label=f"trained {trained}", capsize=3)
+        ax.set_xlabel(UNITS[axis])
+        ax.set_ylabel("nav-val success %")
+        ax.set_ylim(0, 105)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
+    out = Path(out)
+    held = sum(c["held"] for c in summary["claims"])
+    pol = summary["policy"]
+    save_png(robustness_figure(summary), out / "robustness.png")
+    md = [
+        "# Robustness: latency, laser noise and wheel slip",
+        "",
+        f"Produced by `{summary['command']}` (git `{summary['git']}`; runs trained at "
+        f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
+        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; the runs live in `{summary['nav']}`).",
+        "",
+        f"Policy: the proposed navigation row of Table 3.2 ({pol['framework']} {pol['speed']}, {pol['algo']}, the "
+        f"`reproduce nav --preset {summary['preset']}` settings), trained in the ideal simulator and under the "
+        "`gazebo` realism profile (docs/simulator.md), seeds "
+        f"{summary['seeds']}. Each is validated on `nav-val` ({summary['episodes']} episodes, goals cycling, starts "
+        "jittered ±0.2 m / ±10°) with one model at a time at each level, the others off, and under the whole "
+        "`gazebo` profile. Mean ± std over seeds.",
+        "",
+        _table(summary["rows"]),
+        "![robustness](robustness.png)",
+        "",
+        f"## Claims ({held}/{len(summary['claims'])} held)",
+        "",
+    ]
+    md += claim_lines(summary["claims"])
+    atomic_write_text(out / "robustness.md", "\n".join(md) + "\n")
+    atomic_write_json(out / "robustness.json", summary)
+    copy_to_docs(out, docs, ["robustness.md", "robustness.json", "robustness.png"])
+    return out / "robustness.md"

@@ -1,0 +1,26 @@
+"""Smoke run of `alongside reproduce robustness` (the pipeline and the output contract, not the numbers)."""
+
+import json
+
+from alongside.cli import main
+from alongside.experiments.reproduce_robustness import AXES
+
+
+def test_reproduce_robustness_smoke(tmp_path):
+    nav, out, docs = tmp_path / "nav", tmp_path / "rob", tmp_path / "docs"
+    assert main(["reproduce", "robustness", "--preset", "smoke", "--nav", str(nav), "--out", str(out),
+                 "--jobs", "1", "--docs", str(docs)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    levels = sum(len(v) for v in AXES.values()) + 1  # every level of every model, and the gazebo profile
+    assert len(summary["rows"]) == 2 * levels
+    for row in summary["rows"]:
+        assert {"task", "trained", "axis", "level", "success", "collision", "episodes", "seeds"} <= set(row)
+        assert row["trained"] in ("ideal", "gazebo") and 0.0 <= row["success"] <= 1.0 and row["seeds"] == [0]
+    # the runs live in the reproduce nav folder, under its layout (ideal: runs/, gazebo: runs/gazebo/)
+    assert len(list(nav.glob("runs/*/robustness.json"))) == 1 and len(list(nav.glob("runs/gazebo/*/robustness.json"))) == 1
+    assert json.loads((docs / "robustness.json").read_text())["rows"] == summary["rows"]
+    assert (out / "robustness.png").exists() and "## Claims" in (out / "robustness.md").read_text()
+    # a second call redoes nothing
+    mtime = (nav / "runs").stat().st_mtime
+    assert main(["reproduce", "robustness", "--preset", "smoke", "--nav", str(nav), "--out", str(out), "--jobs", "1"]) == 0
+    assert json.loads((out / "summary.json").read_text())["rows"] == summary["rows"] and (nav / "runs").stat().st_mtime == mtime

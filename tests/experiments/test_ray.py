@@ -58,7 +58,7 @@ def test_ray_grid_gives_the_local_pools_results(cluster, tmp_path):
     from alongside.experiments.reproduce_nav import PRESETS, ROWS, _run_one, run_dir
 
     local, remote = tmp_path / "local", tmp_path / "ray"
-    tasks = lambda out: [(row, PRESETS["smoke"], 0, out) for row in ROWS[:2]]  # noqa: E731
+    tasks = lambda out: [(row, PRESETS["smoke"], 0, out, "ideal") for row in ROWS[:2]]  # noqa: E731
     assert pool.run_tasks(_run_one, tasks(local), jobs=2) == []
     with pool.use_executor("ray", cluster):
         assert pool.run_tasks(_run_one, tasks(remote), jobs=2) == []

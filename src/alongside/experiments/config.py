@@ -266,10 +266,10 @@ def _check_common(cfg) -> None:
 
 
 PRESETS: dict[str, NavTrainConfig] = {
-    # The thesis' proposed setting: stc + VIS A→D over 10,000 episodes.
-    "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000),
-    # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all.
-    "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5),
+    # The thesis' proposed setting: stc + VIS A→D over 10,000 episodes, the thesis' SAC (v1).
+    "nav-thesis": NavTrainConfig(speed="A", to="D", episodes=10_000, algo="sac-v1"),
+    # Fits in minutes on a laptop: VIS over the first 1,500 episodes, 2,000 in all (SAC v1).
+    "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5, algo="sac-v1"),
     # Rooms it has never seen (docs/navigation.md): a new procedural room per episode from every
     # kind (open, cluttered, doorways, narrow, slalom), clutter and speed growing over the first
     # half; 20 sectors of the nearest range to 3 m; progress measured along the shortest path, a

@@ -241,7 +241,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         tables.append(f"### {title}\n\n{_table(rows, summary['thesis'])}")
         these = [c for c in summary["claims"] if c.get("realism", "ideal") == tag]
         lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
-                          + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c and tag == "ideal" else "")
+                          + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c
+                             and (tag == "ideal" or c["why_not"] == WHY_NOT["noise"]) else "")
                           for c in these)
         claim_parts.append(f"### {title}\n\n{lines}\n" if len(tags) > 1 else lines + "\n")
     claim_lines = "\n".join(claim_parts)

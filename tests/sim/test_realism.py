@@ -110,7 +110,7 @@ def test_scan_lag_moves_the_robot_on_after_the_scan():
 
 
 def test_wheel_slip_moves_the_body_less_than_the_wheels_report():
-    dist, duration, state = _one_action(_real(slip=0.1, slip_std=0.02), batch=500)
+    dist, duration, state = _one_action(_real(slip=0.1, slip_std=0.02, odom_pose=True), batch=500)
     share = dist / (0.5 * duration)
     assert share.mean() == pytest.approx(0.9, abs=0.003)
     # ten ticks of independent draws: std of the mean share ≈ 0.02 / √10
@@ -121,8 +121,10 @@ def test_wheel_slip_moves_the_body_less_than_the_wheels_report():
 
 
 def test_odometry_scale_and_noise_make_the_estimate_drift():
-    dist, _, state = _one_action(_real(odom_scale=1.05), batch=4)
+    dist, _, state = _one_action(_real(odom_scale=1.05, odom_pose=True), batch=4)
     assert state.robot.est[:, 0] == pytest.approx(1.05 * dist)
+    _, _, state = _one_action(_real(odom_scale=1.05), batch=4)  # nothing reads the estimate: not kept
+    assert (state.robot.est == 0).all()
     params = dataclasses.replace(FAST, robot=dataclasses.replace(FAST.robot, odom_noise_v=0.05))
     _, _, state = _one_action(params, batch=4000)
     assert state.robot.odom[:, 0].std() == pytest.approx(0.05, rel=0.05)

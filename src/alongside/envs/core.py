@@ -174,7 +174,8 @@ class BatchTask:
         goal, eps_goal = self.goal_test()
         duration, stalled = sim.advance(self.state, self.sim_params, self.step_spec, goal, eps_goal, last, act)
         sim.scan(self.state, self.sim_params, self.scan, active=act)
-        duration = duration + sim.coast(self.state, self.sim_params, act)  # the scan lag (realism; none: zeros)
+        if self.sim_params.realism.scan_lag > 0:  # the robot moves on after the scan (realism)
+            duration = duration + sim.coast(self.state, self.sim_params, act)
         self.steps += act
         self.time += duration
         self.path_length += np.hypot(*(r.pose[:, :2] - xy0).T)

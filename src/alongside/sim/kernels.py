@@ -494,10 +494,10 @@ def _unicycle(x, y, th, v, w, dt):
 @njit(**_KW)
 def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                 circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u,
-                tv, tw, real, est):
+                tv, tw, slip, slip_std, odom_scale, est_on, est):
     """One physics tick of world b: velocity tracking toward (tv, tw), unicycle motion with
-    contact (and wheel slip), odometry and its pose estimate ``est``, humans. u (27,): scratch
-    for the APF pedestrians; real: the realism parameters (``REALISM_FIELDS``)."""
+    contact (and wheel slip: mean ``slip``, std ``slip_std``), odometry (× ``odom_scale``) and,
+    with ``est_on``, its pose estimate ``est``, humans. u (27,): scratch for the APF pedestrians."""
     # Acceleration-limited tracking of the command: the wheels' velocity state.
     v = vel[b, 0] + min(max(tv - vel[b, 0], -acc_v * dt), acc_v * dt)
     w = vel[b, 1] + min(max(tw - vel[b, 1], -acc_w * dt), acc_w * dt)
@@ -507,9 +507,9 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
     # Wheel slip: the body moves (1 − s) of what the wheels turn (s drawn per tick, per axis).
     vb = v
     wb = w
-    if real[5] > 0.0 or real[6] > 0.0:
-        vb = v * (1.0 - min(max(real[5] + real[6] * _normal(rng, b), 0.0), 0.95))
-        wb = w * (1.0 - min(max(real[5] + real[6] * _normal(rng, b), 0.0), 0.95))
+    if slip > 0.0 or slip_std > 0.0:
+        vb = v * (1.0 - min(max(slip + slip_std * _normal(rng, b), 0.0), 0.95))
+        wb = w * (1.0 - min(max(slip + slip_std * _normal(rng, b), 0.0), 0.95))
     x1, y1, th1 = _unicycle(x, y, th, vb, wb, dt)
     mx = x1 - x
     my = y1 - y
@@ -534,20 +534,22 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
     contact[b] = blocked
     ov = v
     ow = w
-    if real[7] != 1.0:  # the encoders' calibration error
-        ov *= real[7]
-        ow *= real[7]
+    if odom_scale != 1.0:  # the encoders' calibration error
+        ov *= odom_scale
+        ow *= odom_scale
     if noise_v > 0.0:
         ov += noise_v * _normal(rng, b)
     if noise_w > 0.0:
         ow += noise_w * _normal(rng, b)
     odom[b, 0] = ov
     odom[b, 1] = ow
-    # The robot's own pose estimate: the odometry integrated (drifts with slip, scale and noise).
-    ex, ey, eth = _unicycle(est[b, 0], est[b, 1], est[b, 2], ov, ow, dt)
-    est[b, 0] = ex
-    est[b, 1] = ey
-    est[b, 2] = eth
+    # The robot's own pose estimate, the odometry integrated (drifts with slip, scale and noise):
+    # only where something reads it (odom_pose), so the ideal tick pays nothing
+    if est_on:
+        ex, ey, eth = _unicycle(est[b, 0], est[b, 1], est[b, 2], ov, ow, dt)
+        est[b, 0] = ex
+        est[b, 1] = ey
+        est[b, 2] = eth
     # Humans on scripted paths walk toward their next waypoint; they wait rather than walk into
     # the robot (paths are assumed clear of static obstacles).
     for k in range(n_h[b]):
@@ -583,7 +585,8 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
 
 
 # realism parameters packed for the kernels (``alongside.sim.world.RealismParams.array``)
-REALISM_FIELDS = ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip", "slip_std", "odom_scale")
+REALISM_FIELDS = ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip", "slip_std", "odom_scale",
+                  "odom_pose")
 
 
 @njit(parallel=True, **_KW)
@@ -597,7 +600,7 @@ def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, conta
         applied[b, 1] = cmd[b, 1]
         _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                     circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf, u,
-                    cmd[b, 0], cmd[b, 1], real, est)
+                    cmd[b, 0], cmd[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
 
 
 @njit(parallel=True, **_KW)
@@ -614,7 +617,7 @@ def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, v
         for _ in range(k):
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h,
-                        apf, u, applied[b, 0], applied[b, 1], real, est)
+                        apf, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
         out_time[b] += k * dt
 
 
@@ -663,7 +666,7 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
                 applied[b, 1] = cmd[b, 1]
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-                        u, applied[b, 0], applied[b, 1], real, est)
+                        u, applied[b, 0], applied[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
             n += 1
             elapsed = n * dt
             if mode == STEP_FIXED:

@@ -144,7 +144,7 @@ class RealismParams:
     def array(self) -> np.ndarray:
         """The kernels' packing (``kernels.REALISM_FIELDS`` order)."""
         return np.array([self.latency, self.latency_std, self.rtf, self.rtf_std, self.scan_lag, self.slip,
-                         self.slip_std, self.odom_scale])
+                         self.slip_std, self.odom_scale, float(self.odom_pose)])
 
 
 @dataclass(frozen=True)
@@ -233,7 +233,8 @@ class Robot:
     pose (B, 3) x, y, yaw; vel (B, 2) actual (v, ω) of the wheels (with slip the body moves
     less); cmd (B, 2) commanded (v, ω); applied (B, 2) the command the wheels follow now (the
     previous one while a latency runs); odom (B, 2) reported (v, ω) with noise; est (B, 3) the
-    robot's own pose estimate, the odometry integrated from the episode's start; contact (B,)
+    robot's own pose estimate, the odometry integrated from the episode's start (with
+    ``RealismParams.odom_pose``; otherwise it stays where the episode started); contact (B,)
     bool, true while pushed against a body.
     """
 

@@ -342,21 +342,29 @@ def build_parser() -> argparse.ArgumentParser:
                         "output ω, the variant the thesis shows to be insufficient")
     p.set_defaults(func=_mirror)
 
+    def common(r, out: str, preset: str, seeds: tuple[int, str] | None = (1, "seeds per row (default: 1)"),
+               jobs: str = "runs trained at once, one thread each (default: 2)",
+               docs: str = "also copy the report to this folder (e.g. docs/results)") -> None:
+        """The flags every reproduction takes: --preset, --seeds (unless None), --out, --jobs, --docs."""
+        r.add_argument("--preset", default="quick", help=preset)
+        if seeds is not None:
+            r.add_argument("--seeds", type=_count, default=seeds[0], help=seeds[1])
+        r.add_argument("--out", type=_path, default=out, help=f"results folder (default: {out})")
+        r.add_argument("--jobs", type=_count, default=2, help=jobs)
+        r.add_argument("--docs", default=None, help=docs)
+        r.set_defaults(func=_reproduce)
+
     p = sub.add_parser("reproduce", help="reproduce a thesis table/figure set (see `reproduce nav --help`)",
                        description="Train and evaluate every row of a thesis table; finished runs are not redone.")
     rsub = p.add_subparsers(dest="what", required=True)
     r = rsub.add_parser("nav", help="Table 3.2 and Figures 3.7–3.9 (navigation)",
                         description="Every row of Table 3.2 on nav-train, validated on nav-val, with curves, "
                                     "trajectories and the chapter's claims.")
-    r.add_argument("--preset", default="quick", help="quick (≈ 30 min on 2 cores) or full (10,000 episodes per run)")
-    r.add_argument("--seeds", type=_count, default=1, help="seeds per row (default: 1; the thesis ran one)")
-    r.add_argument("--out", type=_path, default="results/nav", help="results folder (default: results/nav)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    common(r, "results/nav", "quick (≈ 30 min on 2 cores) or full (10,000 episodes per run)",
+           (1, "seeds per row (default: 1; the thesis ran one)"))
     r.add_argument("--realism", default="ideal",
                    help="comma-separated realism profiles, a table each: ideal (default), gazebo, or YAML files "
                         "(docs/simulator.md); e.g. ideal,gazebo")
-    r.set_defaults(func=_reproduce)
     for what, title, desc in (
         ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",
          "Train the laser-CNN SAC on the attending task with WSAS (left, right, symmetric reward over several "
@@ -367,14 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
          "from one grid of starts; shares the results folder of `reproduce attend`."),
     ):
         r = rsub.add_parser(what, help=title, description=desc)
-        r.add_argument("--preset", default="quick", help="quick (≈ 75 min on 2 cores), smoke (seconds, numbers "
-                                                         "meaningless) or full (5,000 × 1,000 steps per run)")
-        r.add_argument("--seeds", type=_count, default=1, help="seeds per run (default: 1; side 'both' uses at least "
-                                                            "the preset's both_seeds)")
-        r.add_argument("--out", type=_path, default="results/attend", help="results folder (default: results/attend)")
-        r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-        r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
-        r.set_defaults(func=_reproduce)
+        common(r, "results/attend", "quick (≈ 75 min on 2 cores), smoke (seconds, numbers meaningless) or full "
+                                    "(5,000 × 1,000 steps per run)",
+               (1, "seeds per run (default: 1; side 'both' uses at least the preset's both_seeds)"))
 
     r = rsub.add_parser("follow", help="Table 5.2 and Fig. 5.5–5.7 (person following by policy integration)",
                         description="Train the sub-policies (navigation, left attending; right by mirroring) unless "
@@ -382,75 +385,55 @@ def build_parser() -> argparse.ArgumentParser:
                                     "with the proposed, full and half smoothing and the SAC baselines; validate each "
                                     "on follow, run the best proposed seed on the corridor, and write the report and "
                                     "a policy set.")
-    r.add_argument("--preset", default="quick", help="quick (≈ 100 min on 2 cores), smoke (seconds, numbers "
-                                                     "meaningless) or full (1,000 × 1,500 steps per method)")
-    r.add_argument("--seeds", type=_count, default=3, help="seeds per method (default: 3, as the thesis' trials)")
-    r.add_argument("--out", type=_path, default="results/follow", help="results folder (default: results/follow)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    common(r, "results/follow", "quick (≈ 100 min on 2 cores), smoke (seconds, numbers meaningless) or full "
+                                "(1,000 × 1,500 steps per method)",
+           (3, "seeds per method (default: 3, as the thesis' trials)"))
     r.add_argument("--nav", default=None, help="navigation run folder to use instead of training one")
     r.add_argument("--left", default=None, help="left attending run folder to use instead of training one")
     r.add_argument("--right", default=None, help="right attending run folder (default: the left one mirrored)")
     r.add_argument("--methods", default=None, help="comma-separated subset of the methods (default: all six)")
     r.add_argument("--ship", action="store_true", help="copy the policy set into the package (alongside/policies/follow)")
-    r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("dynamic", help="Table 6.1 and Fig. 6.7–6.8 (person following among APF pedestrians)",
                         description="On follow-crowd (six APF pedestrians): the meta-agent trained from scratch, with "
                                     "transfer from the static meta-agent, and ours (transfer + a personal-space "
                                     "penalty), over --seeds; validated there with the social metrics, beside the "
                                     "thesis' Table 6.1. Needs a `reproduce follow` folder (--follow).")
-    r.add_argument("--preset", default="quick", help="quick (≈ 25 min on 2 cores), smoke (seconds, numbers "
-                                                     "meaningless) or full (3,000 × 1,500 steps per run)")
-    r.add_argument("--seeds", type=_count, default=3, help="seeds per scenario (default: 3, as the thesis' trials)")
-    r.add_argument("--out", type=_path, default="results/dynamic", help="results folder (default: results/dynamic)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    common(r, "results/dynamic", "quick (≈ 25 min on 2 cores), smoke (seconds, numbers meaningless) or full "
+                                 "(3,000 × 1,500 steps per run)",
+           (3, "seeds per scenario (default: 3, as the thesis' trials)"))
     r.add_argument("--follow", type=_path, default="results/follow",
                    help="the `reproduce follow` folder whose sub-policies and static meta-agents are used")
     r.add_argument("--scenarios", default=None, help="comma-separated subset of scratch, transfer, social (default: all)")
     r.add_argument("--ship", action="store_true", help="copy the best scenario's policy set into the package "
                                                        "(alongside/policies/crowd)")
-    r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",
                         description="Train (unless given) a thesis-protocol and a robust navigation policy, evaluate "
                                     "both on nav-train, nav-val and the fixed generated validation suite (per "
                                     "category), and write the report.")
-    r.add_argument("--preset", default="quick", help="quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)")
-    r.add_argument("--out", type=_path, default="results/generalise", help="results folder (default: results/generalise)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
+    common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)", None)
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
     r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
-    r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("robustness", help="navigation trained ideal vs under the realism models, at rising latency, "
                                            "laser noise and slip",
                         description="Train (in the reproduce nav folder --nav, where missing) the proposed navigation "
                                     "row under ideal and gazebo realism, validate each at every level of latency, "
                                     "laser noise and slip and under the gazebo profile, and write the report.")
-    r.add_argument("--preset", default="quick", help="the reproduce nav preset: quick, smoke (seconds) or full")
-    r.add_argument("--seeds", type=_count, default=1, help="seeds per policy (default: 1)")
-    r.add_argument("--out", type=_path, default="results/robustness", help="results folder (default: results/robustness)")
+    common(r, "results/robustness", "the reproduce nav preset: quick, smoke (seconds) or full",
+           (1, "seeds per policy (default: 1)"))
     r.add_argument("--nav", type=_path, default="results/nav",
                    help="the reproduce nav folder whose runs it uses and trains into (default: results/nav)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once, one thread each (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
-    r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("all", help="every reproduction in dependency order, one report (Markdown and HTML)",
                         description="nav → robustness → attend → generalise → follow → dynamic (every registered reproduction), "
                                     "each into OUT/<name>, reusing finished runs; then OUT/report.md and report.html "
                                     "with every table beside the thesis' numbers, the claims, wall time, machine and "
                                     "revision.")
-    r.add_argument("--preset", default="quick", help="quick, smoke (seconds, numbers meaningless) or full")
-    r.add_argument("--seeds", type=_count, default=1, help="seeds per row (default: 1)")
-    r.add_argument("--out", type=_path, default="results/all", help="results folder (default: results/all)")
-    r.add_argument("--jobs", type=_count, default=2, help="runs trained at once by the local executor (default: 2)")
-    r.add_argument("--docs", default=None, help="also copy the report to this folder")
+    common(r, "results/all", "quick, smoke (seconds, numbers meaningless) or full",
+           jobs="runs trained at once by the local executor (default: 2)", docs="also copy the report to this folder")
     r.add_argument("--only", default=None, help="comma-separated subset (and what they need), e.g. follow,dynamic")
-    r.set_defaults(func=_reproduce)
     for r in rsub.choices.values():  # where every reproduction's runs train
         r.add_argument("--executor", default="local", choices=("local", "ray"),
                        help="local: a process pool of --jobs workers; ray: one Ray task per run (pip install "

@@ -3,10 +3,12 @@
 import json
 
 from alongside.cli import main
-from alongside.experiments.reproduce_robustness import AXES
+from alongside.experiments.reproduce_nav import ROWS
+from alongside.experiments.reproduce_robustness import AXES, ROW
 
 
 def test_reproduce_robustness_smoke(tmp_path):
+    assert ROW in ROWS  # its runs are reproduce nav's, shared
     nav, out, docs = tmp_path / "nav", tmp_path / "rob", tmp_path / "docs"
     assert main(["reproduce", "robustness", "--preset", "smoke", "--nav", str(nav), "--out", str(out),
                  "--jobs", "1", "--docs", str(docs)]) == 0

@@ -123,6 +123,13 @@ class BatchTask:
         exact = sim.near_min_range(self.state, self.sim_params, eps)
         return np.where(exact < eps, exact, np.maximum(d, eps)).astype(d.dtype)
 
+    def place(self, worlds: np.ndarray, poses: np.ndarray) -> None:
+        """Put the robots of ``worlds`` at ``poses`` (k, 3) after a reset (evaluation starts):
+        the pose and the robot's own estimate of it, which the odometry integrates from there."""
+        r = self.state.robot
+        r.pose[worlds] = poses
+        r.est[worlds] = r.pose[worlds]
+
     # ---- episodes ------------------------------------------------------------------------------
     def seed(self, seeds: list[int]) -> None:
         for b, s in enumerate(seeds):

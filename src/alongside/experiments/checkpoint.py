@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 __all__ = ["FORMAT", "save_checkpoint", "load_checkpoint", "atomic_write_text", "atomic_write_json", "dumps_json",
-           "json_safe", "np_to_torch", "torch_to_np"]
+           "json_safe", "np_to_torch", "torch_to_np", "replace_tree"]
 
 FORMAT = "alongside-checkpoint"
 VERSION = 1
@@ -50,6 +50,17 @@ def _disk_full(path: Path) -> bool:
         return shutil.disk_usage(path.parent).free < 1_000_000
     except OSError:
         return False
+
+
+def replace_tree(src: str | Path, dst: str | Path) -> None:
+    """Replace the folder ``dst`` by a copy of ``src``: copied beside it first, then swapped in,
+    so a failed copy leaves the old folder as it was."""
+    dst = Path(dst)
+    tmp = dst.with_name(dst.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src, tmp)
+    shutil.rmtree(dst, ignore_errors=True)
+    tmp.rename(dst)
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json
+from alongside.experiments.checkpoint import atomic_write_json, replace_tree
 from alongside.experiments.config import FollowTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.reproduce_follow import PRESETS as FOLLOW_PRESETS, SELECT_SEED, VAL_SEED, _mean_std, _train_stats
@@ -240,14 +240,7 @@ def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "
         _gif(out, p, best["scenario"], chosen, follow_out)
         ps = _policy_set(out, p, preset, seeds, best["scenario"], chosen, follow_out)
         if ship:
-            import shutil
-
-            dst = shipped_crowd_set()
-            tmp = dst.with_name(dst.name + ".tmp")
-            shutil.rmtree(tmp, ignore_errors=True)
-            shutil.copytree(ps, tmp)
-            shutil.rmtree(dst, ignore_errors=True)
-            tmp.rename(dst)
+            replace_tree(ps, shipped_crowd_set())
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.dynamic import claims, write_report
 

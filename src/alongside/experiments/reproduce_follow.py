@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.experiments.checkpoint import atomic_write_json
+from alongside.experiments.checkpoint import atomic_write_json, replace_tree
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.reproduce_all import register
@@ -353,12 +352,7 @@ def reproduce_follow(preset: str = "quick", seeds: int = 3, out: str | Path = "r
         if ship:
             from alongside.experiments.follow import shipped_policy_set
 
-            dst = shipped_policy_set()
-            tmp = dst.with_name(dst.name + ".tmp")
-            shutil.rmtree(tmp, ignore_errors=True)
-            shutil.copytree(ps, tmp)
-            shutil.rmtree(dst, ignore_errors=True)
-            tmp.rename(dst)
+            replace_tree(ps, shipped_policy_set())
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     return _report(out, preset, p, seeds, wall, docs, chosen, sub)
 

@@ -24,13 +24,12 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
 from alongside.experiments.reproduce_all import register
-from alongside.experiments.reproduce_nav import PRESETS, ROWS, _run_one, row_config, run_dir
+from alongside.experiments.reproduce_nav import PRESETS, _run_one, row_config, run_dir
 from alongside.experiments.train import git_revision
 
 __all__ = ["AXES", "TRAINED", "reproduce_robustness", "level_fields", "collect_rows"]
 
-ROW = ROWS[1]  # stc + VIS A→D, progress reward, SAC v1
-assert ROW[:2] == ("stc+vis", "A") and ROW[2:] == ("D", "progress", "sac-v1")
+ROW = ("stc+vis", "A", "D", "progress", "sac-v1")  # the proposed row of Table 3.2 (one of reproduce nav's ROWS)
 TRAINED = ("ideal", "gazebo")  # the realism each policy was trained under
 # each model alone, from off to well beyond the gazebo profile's value (docs/simulator.md)
 AXES: dict[str, tuple[float, ...]] = {

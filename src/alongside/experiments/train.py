@@ -163,10 +163,9 @@ def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: i
         own = task.maps[b].goals
         task.goal[b] = own[b % len(own)] if not suite else own[0]
         if dxy or dyaw:
-            task.state.robot.pose[b] += task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw])
+            task.place(b, task.state.robot.pose[b] + task.gens[b].uniform([-dxy, -dxy, -dyaw], [dxy, dxy, dyaw]))
         if bounds is not None:
             task.bounds[b] = bounds
-    task.state.robot.est[:] = task.state.robot.pose  # the odometry starts from the jittered start
     sim.scan(task.state, task.sim_params, task.scan)
     task.potential[:] = task._potential()
     active = np.ones(episodes, bool)
@@ -263,11 +262,10 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None 
     if starts is not None:
         starts = np.asarray(starts, np.float64)
         c, s_ = np.cos(person[:, 2]), np.sin(person[:, 2])
-        task.state.robot.pose[:, 0] = person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1]
-        task.state.robot.pose[:, 1] = person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1]
-        task.state.robot.pose[:, 2] = person[:, 2] + starts[:, 2]
+        task.place(np.arange(n), np.stack([person[:, 0] + c * starts[:, 0] - s_ * starts[:, 1],
+                                           person[:, 1] + s_ * starts[:, 0] + c * starts[:, 1],
+                                           person[:, 2] + starts[:, 2]], -1))
         keep = np.array([task.start_clear(b, task.state.robot.pose[b, :2]) for b in range(n)])
-        task.state.robot.est[:] = task.state.robot.pose
     sim.scan(task.state, task.sim_params, task.scan)
     active = keep.copy()
     keys = ("success", "success_left", "success_right", "collision", "time_to_spot", "mean_abs_dv", "mean_abs_dw",

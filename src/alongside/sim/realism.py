@@ -97,13 +97,13 @@ def realism_fields(spec: str | os.PathLike[str]) -> dict[str, float | bool]:
         elif isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
             raise MapError(str(path), key, f"must be a finite number, got {value!r}",
                            f"write a number ({FIELDS[key][2]})", lines.get(key))
-        out[key] = value if key == "odom_pose" else float(value)
-    try:
-        apply_realism(SimParams(), out)
-    except ValueError as exc:  # the models' own range checks, named by the file's field
-        field = next((k for k in out if FIELDS[k][1] in str(exc)), None)
-        raise MapError(str(path), field, str(exc).split(": ", 1)[-1].rstrip("."), "use a value in range",
-                       lines.get(field) if field else None) from None
+        value = value if key == "odom_pose" else float(value)
+        try:  # the models' own range checks, one field at a time so the error names it
+            apply_realism(SimParams(), {key: value})
+        except ValueError as exc:
+            raise MapError(str(path), key, str(exc).split(": ", 1)[-1].rstrip("."), "use a value in range",
+                           lines.get(key)) from None
+        out[key] = value
     return out
 
 

@@ -19,6 +19,13 @@ def _bench(args: argparse.Namespace) -> int:
         from alongside.experiments.bench_sim import run
     elif args.what == "env":
         from alongside.experiments.bench_env import run
+    elif args.what == "train":
+        from alongside.experiments.bench_train import run as run_train
+
+        tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
+        result = run_train(quick=args.quick, seeds=args.seeds, tasks=tasks, jobs=args.jobs)
+        print(dumps_json(result, indent=None if args.json else 2))
+        return 0
     else:
         from alongside.experiments.bench_learn import run
     # The learner is fastest with one torch thread here (docs/agents.md); sim and env rows add
@@ -138,7 +145,7 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         from alongside.experiments.reproduce_nav import reproduce_nav
 
         realism = [r.strip() for r in args.realism.split(",") if r.strip()]
-        summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs, realism)
+        summary = reproduce_nav(args.preset, args.seeds, args.out, args.jobs, args.docs, realism, args.stack)
         report = "navigation.md"
     print(f"wrote {args.out}/summary.json and {args.out}/{report} ({len(summary['rows'])} rows, "
           f"{sum(c['held'] for c in summary['claims'])}/{len(summary['claims'])} claims held, "
@@ -254,10 +261,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="throughput benchmarks, printed as JSON",
                        description="Measure throughput and print one JSON object on stdout.")
-    p.add_argument("what", choices=["sim", "env", "learn"], help="sim: laser and physics; env: env steps; learn: SAC updates")
+    p.add_argument("what", choices=["sim", "env", "learn", "train"],
+                   help="sim: laser and physics; env: env steps; learn: SAC updates; train: wall time until a policy "
+                        "passes its bar, ours vs Stable-Baselines3")
     p.add_argument("--json", action="store_true", help="compact one-line JSON (default: indented)")
     p.add_argument("--quick", action="store_true", help="short measurement (sim, env: < 30 s; learn: < 60 s)")
     p.add_argument("--threads", type=int, default=None, help="sim/env: threads of the multi-threaded rows (default: all cores); learn: torch threads (default: 1)")
+    p.add_argument("--seeds", type=_count, default=3, help="train: seeds per task and implementation (default: 3)")
+    p.add_argument("--tasks", default="nav,attend", help="train: nav, attend or both (default: nav,attend)")
+    p.add_argument("--jobs", type=_count, default=2, help="train: cases at once, one thread each; ours and SB3 of a "
+                                                          "seed side by side (default: 2)")
     p.set_defaults(func=_bench)
 
     from alongside.experiments.config import (ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS, AttendTrainConfig,
@@ -365,6 +378,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--realism", default="ideal",
                    help="comma-separated realism profiles, a table each: ideal (default), gazebo, or YAML files "
                         "(docs/simulator.md); e.g. ideal,gazebo")
+    r.add_argument("--stack", type=_count, default=4,
+                   help="runs of one architecture trained as one stacked learner per worker, a row's seeds first "
+                        "(default: 4; 1: every run alone; docs/agents.md)")
     for what, title, desc in (
         ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",
          "Train the laser-CNN SAC on the attending task with WSAS (left, right, symmetric reward over several "

@@ -55,13 +55,13 @@ def cluster(tmp_path_factory):
 def test_ray_grid_gives_the_local_pools_results(cluster, tmp_path):
     """Two runs of Table 3.2's grid (smoke preset): trained by the local pool and by Ray, the same
     validation numbers."""
-    from alongside.experiments.reproduce_nav import PRESETS, ROWS, _run_one, run_dir
+    from alongside.experiments.reproduce_nav import PRESETS, ROWS, _run_stack, run_dir
 
     local, remote = tmp_path / "local", tmp_path / "ray"
-    tasks = lambda out: [(row, PRESETS["smoke"], 0, out, "ideal") for row in ROWS[:2]]  # noqa: E731
-    assert pool.run_tasks(_run_one, tasks(local), jobs=2) == []
+    tasks = lambda out: [([(row, 0, "ideal")], PRESETS["smoke"], out) for row in ROWS[:2]]  # noqa: E731
+    assert pool.run_tasks(_run_stack, tasks(local), jobs=2) == []
     with pool.use_executor("ray", cluster):
-        assert pool.run_tasks(_run_one, tasks(remote), jobs=2) == []
+        assert pool.run_tasks(_run_stack, tasks(remote), jobs=2) == []
     for row in ROWS[:2]:
         a, b = (json.loads((run_dir(d, row, 0) / "eval-nav-val" / "metrics.json").read_text()) for d in (local, remote))
         assert {k: v for k, v in a.items() if k != "run" and "wall" not in k} == {k: v for k, v in b.items() if k != "run" and "wall" not in k}

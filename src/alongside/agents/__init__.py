@@ -9,10 +9,12 @@ from .networks import MLP, LaserEncoder, ObsLayout
 from .replay import Batch, ReplayBuffer
 from .sac import SAC, SACConfig, squashed_gaussian
 from .schedule import UpdateSchedule
+from .stack import SACStack
 
 __all__ = [
     "SAC",
     "SACConfig",
+    "SACStack",
     "DoubleDQN",
     "DQNConfig",
     "ReplayBuffer",

@@ -103,9 +103,9 @@ class _StackedMLPFn(torch.autograd.Function):
     ``w1_lp``, ``b1_lp``, ``w2_lp``: optional ready-made ``dtype`` copies of w1, b1, w2 (see
     :meth:`MLP.mark_updated`); None casts them here.
 
-    Inputs: x (B, Dx) shared by all members, or (n, B, Dx) one per member (CNN features);
-    act (B, A) or None, appended to every member's input; w1 (Dx+A, n·H) shared / (n, Dx+A, H)
-    per member; b1 (n, 1, H); w2 (n, H, H); b2 (n, 1, H); w3 (n, H, O); b3 (n, 1, O).
+    Inputs: x (B, Dx) shared by all members, or (n, B, Dx) one per member (CNN features, stacked
+    runs); act (B, A) appended to every member's input, (n, B, A) one per member (only with a
+    per-member x), or None; w1 (Dx+A, n·H) shared / (n, Dx+A, H) per member; b1 (n, 1, H); w2 (n, H, H); b2 (n, 1, H); w3 (n, H, O); b3 (n, 1, O).
     Output: (n, B, O), or (n, k, O) and (n, B − k, O).
     """
 
@@ -116,10 +116,13 @@ class _StackedMLPFn(torch.autograd.Function):
         n, h = w2.shape[0], w2.shape[1]
         shared = x.dim() == 2
         b = x.shape[-2]
+        act_member = act is not None and act.dim() == 3
         if act is None:
             xa = _to(x, dtype)
         elif shared:
             xa = torch.cat([_to(x, dtype), _to(act, dtype)], dim=1)
+        elif act_member:
+            xa = torch.cat([_to(x, dtype), _to(act, dtype)], dim=2)
         else:
             xa = torch.cat([_to(x, dtype), _to(act, dtype).expand(n, *act.shape)], dim=2)
         if w1_lp is None:
@@ -139,7 +142,7 @@ class _StackedMLPFn(torch.autograd.Function):
         k = b if grad_rows is None else grad_rows
         xa_k = xa[:k] if shared else xa[:, :k]
         ctx.save_for_backward(xa_k, w1, h1_lp[:, :k], w2_lp, h2[:, :k], w3)
-        ctx.shared, ctx.dtype, ctx.dx, ctx.b = shared, dtype, x.shape[-1], b
+        ctx.shared, ctx.dtype, ctx.dx, ctx.b, ctx.act_member = shared, dtype, x.shape[-1], b, act_member
         if grad_rows is None:
             return out
         const = out[:, k:]
@@ -194,12 +197,13 @@ class _StackedMLPFn(torch.autograd.Function):
             if need_x or need_act:
                 g_xa = torch.bmm(g_z1, w1.transpose(1, 2))
                 g_x = g_xa[..., :dx] if need_x else None
-                g_act = g_xa[..., dx:].sum(0) if need_act else None
+                if need_act:
+                    g_act = g_xa[..., dx:] if ctx.act_member else g_xa[..., dx:].sum(0)
         if k < ctx.b:  # rows [k, B) were constants: zero gradient
             if g_x is not None:
                 g_x = _pad_rows(g_x, ctx.b, dim=0 if ctx.shared else 1)
             if g_act is not None:
-                g_act = _pad_rows(g_act, ctx.b, dim=0)
+                g_act = _pad_rows(g_act, ctx.b, dim=1 if ctx.act_member else 0)
         return g_x, g_act, g_w1, g_b1, g_w2, g_b2, g_w3, g_b3, None, None, None, None, None
 
 
@@ -224,7 +228,8 @@ class LaserEncoder(nn.Module):
     adaptive pooling at ~10× the cost). The members' filters stay apart through grouped
     convolutions (``groups=members``), so twin critics cost one conv call.
 
-    Input: laser (B, n_beams) in m, read as min(range, ``clip``)/``clip`` ∈ [0, 1].
+    Input: laser (B, n_beams) in m, read as min(range, ``clip``)/``clip`` ∈ [0, 1], the same for
+    every member, or (members, B, n_beams), one scan per member (stacked runs).
     Output: (members, B, features).
     """
 
@@ -258,11 +263,12 @@ class LaserEncoder(nn.Module):
             _uniform_(p, fan_in, generator)
 
     def forward(self, laser: torch.Tensor) -> torch.Tensor:
-        """laser (B, n_beams) → features (members, B, features)."""
-        b, m = laser.shape[0], self.members
+        """laser (B, n_beams) or (members, B, n_beams) → features (members, B, features)."""
+        b, m = laser.shape[-2], self.members
         # ranges beyond `clip` read as `clip`, scaled to [0, 1]: the near field matters, and raw
         # ranges (up to 25 m) would drown the few other inputs next to the CNN features
-        x = (laser.clamp(max=self.clip) * (1.0 / self.clip)).unsqueeze(1).expand(b, m, self.n_beams)
+        x = laser.clamp(max=self.clip) * (1.0 / self.clip)
+        x = x.unsqueeze(1).expand(b, m, self.n_beams) if laser.dim() == 2 else x.transpose(0, 1)
         x = torch.relu(F.conv1d(x, self.conv1_w, self.conv1_b, stride=self.S1, groups=m))
         x = torch.relu(F.conv1d(x, self.conv2_w, self.conv2_b, stride=self.S2, groups=m))
         x = x.reshape(b, m, self.flat).transpose(0, 1)
@@ -310,7 +316,10 @@ class MLP(nn.Module):
     with its own :class:`LaserEncoder` and reads [features, extras, act] (thesis Fig. 4.3).
     Weights are stacked on a leading member axis and evaluated by :class:`_StackedMLPFn`.
 
-    Shapes: obs (B, layout.obs_dim), act (B, act_dim) → (members, B, out_dim).
+    Shapes: obs (B, layout.obs_dim), act (B, act_dim) → (members, B, out_dim). With
+    ``member_inputs=True`` every member reads its own input (the networks of several runs
+    stacked, :class:`~alongside.agents.stack.SACStack`): obs (members, B, obs_dim), act
+    (members, B, act_dim), and every first layer is a (members, in, hidden) weight.
     """
 
     def __init__(
@@ -325,10 +334,11 @@ class MLP(nn.Module):
         laser_clip: float = 5.0,
         laser_encoder: str = "cnn",
         generator: torch.Generator,
+        member_inputs: bool = False,
     ) -> None:
         super().__init__()
         self.layout, self.out_dim, self.act_dim = layout, out_dim, act_dim
-        self.hidden, self.members = hidden, members
+        self.hidden, self.members, self.member_inputs = hidden, members, member_inputs
         n, h = members, hidden
         if laser_encoder not in LASER_ENCODERS:
             raise ValueError(f"MLP: laser_encoder={laser_encoder!r}: use one of {list(LASER_ENCODERS)}")
@@ -360,6 +370,8 @@ class MLP(nn.Module):
             fan_in = layout.obs_dim + act_dim
             # Shared input: all members' first layers as one (in, n·H) matrix, one wide matmul.
             self.w1 = nn.Parameter(torch.empty(fan_in, n * h))
+        if member_inputs:  # one input per member: per-member first layers
+            self.w1 = nn.Parameter(torch.empty(n, fan_in, h))
         self.b1 = nn.Parameter(torch.empty(n, 1, h))
         self.w2 = nn.Parameter(torch.empty(n, h, h))
         self.b2 = nn.Parameter(torch.empty(n, 1, h))
@@ -412,6 +424,8 @@ class MLP(nn.Module):
         """
         if self.act_dim and (act is None or act.shape[-1] != self.act_dim):
             raise ValueError(f"MLP expects act of shape (B, {self.act_dim})")
+        if self.member_inputs:
+            return self._forward_members(obs, act, frozen, matmul_dtype, grad_rows)
         if self.skip_laser:
             x = obs[:, self.layout.laser :]
         elif self.pool is not None:
@@ -431,6 +445,37 @@ class MLP(nn.Module):
                     feats = self.encoder(laser)  # (n, B, F)
             extra = obs[:, self.layout.laser :]
             x = torch.cat([feats, extra.unsqueeze(0).expand(self.members, *extra.shape)], dim=-1)
+        weights = (self.w1, self.b1, self.w2, self.b2, self.w3, self.b3)
+        if frozen:
+            weights = tuple(w.detach() for w in weights)
+        act = act if self.act_dim else None
+        lp = (None,) * 3 if matmul_dtype is None else self._low_precision_weights(matmul_dtype)
+        return _StackedMLPFn.apply(x, act, *weights, matmul_dtype, grad_rows, *lp)
+
+    def _forward_members(self, obs, act, frozen, matmul_dtype, grad_rows):
+        """forward() with one input per member: obs (n, B, obs_dim), act (n, B, act_dim)."""
+        n, laser_n = self.members, self.layout.laser
+        if obs.dim() != 3 or obs.shape[0] != n:
+            raise ValueError(f"MLP(member_inputs=True) expects obs of shape ({n}, B, obs_dim), got {tuple(obs.shape)}")
+        if self.skip_laser:
+            x = obs[..., laser_n:]
+        elif self.pool is not None:
+            laser = obs[..., :laser_n].float()
+            feats = self.pool(laser.reshape(-1, laser_n)).view(n, obs.shape[1], -1)
+            x = torch.cat([feats.to(obs.dtype), obs[..., laser_n:]], dim=-1)
+        elif self.encoder is None:
+            x = obs
+        else:
+            laser = obs[..., :laser_n]
+            grad = torch.is_grad_enabled() and not frozen
+            if grad and grad_rows is not None:  # no encoder backward through constant rows
+                with torch.no_grad():
+                    tail = self.encoder(laser[:, grad_rows:])
+                feats = torch.cat([self.encoder(laser[:, :grad_rows]), tail], dim=1)
+            else:
+                with torch.set_grad_enabled(grad):
+                    feats = self.encoder(laser)
+            x = torch.cat([feats, obs[..., laser_n:]], dim=-1)
         weights = (self.w1, self.b1, self.w2, self.b2, self.w3, self.b3)
         if frozen:
             weights = tuple(w.detach() for w in weights)

@@ -13,6 +13,10 @@ Rows: ``sac-v1`` and ``sac-v2`` (default :class:`~alongside.agents.SACConfig`) o
 on ``attend-mlp`` and ``nav-mlp``. ``ratio_vs_sb3_attend_mlp`` = sac-v2 ÷ sb3-sac on
 attend-mlp: the median over rounds of the ratio of the two, run back to back in each round.
 
+Stacked rows (``runs`` > 1): ``STACK_RUNS`` runs of sac-v1 as one :class:`~alongside.agents.SACStack`
+(each with its own buffer), ``updates_per_s`` summed over the runs; ``stack_ratio`` = that ÷ the
+same network's one-run row (``runs`` 1), per net.
+
 Run: ``python -m alongside.experiments.bench_learn [--quick] [--threads T]`` (prints JSON).
 """
 
@@ -29,7 +33,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig
+from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig, SACStack
 
 __all__ = ["run"]
 
@@ -64,6 +68,28 @@ def _ours(variant: str, net: str) -> Callable[[int], None]:
     def updates(n: int) -> None:
         for _ in range(n):
             agent.update(buf.sample(BATCH))
+
+    return updates
+
+
+STACK_RUNS = 8
+
+
+def _stacked(variant: str, net: str, runs: int) -> Callable[[int], None]:
+    obs_dim, layout = NETS[net]
+    obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+    act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
+    stack = SACStack([SAC(obs_space, act_space, SACConfig(variant=variant), layout=layout, seed=s)
+                      for s in range(runs)])
+    bufs = []
+    for s in range(runs):
+        buf = ReplayBuffer(obs_space, act_space, BUFFER, rng=np.random.default_rng(s))
+        buf.add(*_random_transitions(obs_dim, BUFFER, seed=1 + s))
+        bufs.append(buf)
+
+    def updates(n: int) -> None:  # n stacked updates = n · runs run-updates
+        for _ in range(n):
+            stack.update([b.sample(BATCH) for b in bufs])
 
     return updates
 
@@ -116,6 +142,8 @@ def run(quick: bool = False, threads: int | None = None) -> dict[str, Any]:
         for net in NETS:
             for variant in ("v1", "v2"):
                 cases[(f"sac-{variant}", net)] = _ours(variant, net)
+        for net in ("nav-mlp", "attend-cnn"):
+            cases[(f"sac-v1-stack{STACK_RUNS}", net)] = _stacked("v1", net, STACK_RUNS)
         try:
             for net in ("attend-mlp", "nav-mlp"):
                 cases[("sb3-sac", net)] = _sb3(net)
@@ -132,23 +160,29 @@ def run(quick: bool = False, threads: int | None = None) -> dict[str, Any]:
             pair = [ours_key, sb3_key] if sb3_key in cases else [ours_key]
             order += pair if i % 2 == 0 else pair[::-1]  # the compared pair runs back to back
             for key in order:
+                runs = STACK_RUNS if "-stack" in key[0] else 1
+                n = max(1, chunk // runs) if runs > 1 else chunk
                 start = time.perf_counter()
-                cases[key](chunk)
-                rates[key].append(chunk / (time.perf_counter() - start))
+                cases[key](n)
+                rates[key].append(n * runs / (time.perf_counter() - start))
             if sb3_key in cases:
                 paired.append(rates[ours_key][-1] / rates[sb3_key][-1])
     finally:
         torch.set_num_threads(previous)
 
     rows = [
-        {"impl": impl, "net": net, "batch": BATCH, "threads": t,
-         "updates_per_s": round(statistics.median(r), 1)}
+        {"impl": impl.split("-stack")[0], "net": net, "batch": BATCH, "threads": t,
+         "runs": STACK_RUNS if "-stack" in impl else 1, "updates_per_s": round(statistics.median(r), 1)}
         for (impl, net), r in rates.items()
     ]  # fmt: skip
+    one = {(r["impl"], r["net"]): r["updates_per_s"] for r in rows if r["runs"] == 1}
+    stack_ratio = {r["net"]: round(r["updates_per_s"] / one[(r["impl"], r["net"])], 2)
+                   for r in rows if r["runs"] > 1 and (r["impl"], r["net"]) in one}
     # Median of the per-round ratios of the back-to-back pair: a neighbour's burst of CPU use
     # hits both members of a pair alike, so this is steadier than a ratio of medians.
     ratio = round(statistics.median(paired), 2) if paired else None
-    return {"benchmark": "learn", "rows": rows, "ratio_vs_sb3_attend_mlp": ratio}
+    return {"benchmark": "learn", "rows": rows, "ratio_vs_sb3_attend_mlp": ratio, "stack_runs": STACK_RUNS,
+            "stack_ratio": stack_ratio}
 
 
 if __name__ == "__main__":

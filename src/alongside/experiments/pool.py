@@ -15,8 +15,30 @@ from pathlib import Path
 
 from alongside.experiments.checkpoint import atomic_write_json
 
-__all__ = ["run_tasks", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "check_preset", "check_run_folder",
+__all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "check_preset", "check_run_folder",
            "runs_git"]
+
+
+# Runs per stacked learner in a reproduction's worker (``--stack``): beyond ~4 the stacked update
+# gains little more per run on one core (docs/agents.md), and fewer, longer tasks balance worse.
+STACK = 4
+
+
+def stack_runs(runs: list, key: Callable, size: int) -> list[list]:
+    """``runs`` cut into stacks of at most ``size`` neighbours with equal ``key(run)`` (the
+    order kept: a row's seeds side by side stack first). ``size`` 1: one run per stack."""
+    if not isinstance(size, int) or size < 1:
+        raise ValueError(f"--stack {size!r}: must be a whole number ≥ 1 (1: every run alone).")
+    stacks: list[list] = []
+    open_: dict = {}
+    for run in runs:
+        k = key(run)
+        if k in open_ and len(open_[k]) < size:
+            open_[k].append(run)
+        else:
+            open_[k] = [run]
+            stacks.append(open_[k])
+    return stacks
 
 
 # Where run_tasks sends its tasks: set for a whole reproduction (or `reproduce all`) by

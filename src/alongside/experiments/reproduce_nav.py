@@ -23,9 +23,9 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import NavTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
+from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
 from alongside.experiments.reproduce_all import register
-from alongside.experiments.train import git_revision
+from alongside.experiments.train import git_revision, stack_group
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
 
@@ -121,23 +121,27 @@ def row_config(row: tuple, preset: NavPreset, seed: int, realism: str = "ideal")
     )
 
 
-def _run_one(args: tuple) -> str:
-    """Train and validate one (row, seed, realism); skipped when its results exist. Runs in a worker."""
-    row, preset, seed, out, realism = args
+def _run_stack(args: tuple) -> str:
+    """Train and validate a stack of (row, seed, realism) runs (one stacked learner,
+    ``train_many``); a run whose validation exists is skipped. Runs in a worker."""
+    members, preset, out = args
     from alongside.experiments.evaluate import eval_run
     from alongside.experiments.pool import check_run_folder
-    from alongside.experiments.train import train_nav
+    from alongside.experiments.train import NAV, train_many
 
-    folder = run_dir(out, row, seed, realism)
-    cfg = row_config(row, preset, seed, realism)
-    check_run_folder(folder, cfg)
-    val_path = folder / "eval-nav-val" / "metrics.json"
-    if val_path.exists():
-        return f"{folder.name}: done before"
+    todo = []
+    for row, seed, realism in members:
+        folder, cfg = run_dir(out, row, seed, realism), row_config(row, preset, seed, realism)
+        check_run_folder(folder, cfg)
+        if not (folder / "eval-nav-val" / "metrics.json").exists():
+            todo.append((folder, cfg, seed))
+    if not todo:
+        return f"{', '.join(run_dir(out, r, s, x).name for r, s, x in members)}: done before"
     start = time.perf_counter()
-    train_nav(cfg, folder, progress=False, tensorboard=False)
-    eval_run(folder, "nav-val", episodes=preset.val_episodes, seed=1_000 + seed)
-    return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+    train_many(NAV, [c for _, c, _ in todo], [f for f, _, _ in todo], progress=False, tensorboard=False)
+    for folder, _, seed in todo:
+        eval_run(folder, "nav-val", episodes=preset.val_episodes, seed=1_000 + seed)
+    return f"{', '.join(f.name for f, _, _ in todo)}: {time.perf_counter() - start:.0f} s"
 
 
 def _train_success(folder: Path) -> tuple[float, float, int, float]:
@@ -194,9 +198,12 @@ def collect_rows(out: Path, seeds: list[int], target: int, realism: str = "ideal
 
 
 def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "results/nav", jobs: int = 2,
-                  docs: str | Path | None = None, realism: tuple[str, ...] | list[str] = ("ideal",)) -> dict[str, Any]:
+                  docs: str | Path | None = None, realism: tuple[str, ...] | list[str] = ("ideal",),
+                  stack: int = STACK) -> dict[str, Any]:
     """Train every missing run, then write summary.json, navigation.md and the figures.
-    ``realism``: the profiles to train and validate under, each a table of its own."""
+    ``realism``: the profiles to train and validate under, each a table of its own. ``stack``:
+    at most this many runs of one architecture (the seeds of a row first) train as one stacked
+    learner in each worker (1: every run alone)."""
     from alongside.sim.realism import realism_fields
 
     p = check_preset(PRESETS, preset, seeds, jobs)
@@ -213,8 +220,9 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    tasks = [(row, p, seed, out, r) for r in realism for seed in seed_list for row in ROWS]
-    run_tasks(_run_one, tasks, jobs)
+    runs = [(row, seed, r) for r in realism for row in ROWS for seed in seed_list]
+    groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), stack)
+    run_tasks(_run_stack, [(g, p, out) for g in groups], jobs)
     wall = add_wall_time(out / "wall.json", start)
     from alongside.plots.navigation import claims, write_report
 

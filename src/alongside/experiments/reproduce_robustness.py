@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
-from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
+from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
 from alongside.experiments.reproduce_all import register
-from alongside.experiments.reproduce_nav import PRESETS, _run_one, row_config, run_dir
-from alongside.experiments.train import git_revision
+from alongside.experiments.reproduce_nav import PRESETS, _run_stack, row_config, run_dir
+from alongside.experiments.train import git_revision, stack_group
 
 __all__ = ["AXES", "TRAINED", "reproduce_robustness", "level_fields", "collect_rows"]
 
@@ -117,7 +117,9 @@ def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path 
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    run_tasks(_run_one, [(ROW, p, s, nav, r) for r in TRAINED for s in seed_list], jobs)
+    runs = [(ROW, s, r) for r in TRAINED for s in seed_list]
+    groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), STACK)
+    run_tasks(_run_stack, [(g, p, nav) for g in groups], jobs)
     episodes = min(VAL_EPISODES, p.val_episodes)
     run_tasks(_evaluate, [(run_dir(nav, ROW, s, r), episodes) for r in TRAINED for s in seed_list], jobs)
     wall = add_wall_time(out / f"wall-{preset}.json", start)

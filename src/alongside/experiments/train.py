@@ -45,7 +45,7 @@ from alongside.sim.realism import realism_sim_params
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
            "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
-           "TASKS", "task_spec", "use_threads", "TrainingInterrupted", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
+           "TASKS", "task_spec", "use_threads", "train_many", "stack_group", "TrainingInterrupted", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
            "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
@@ -91,8 +91,8 @@ class LogProgress:
     """Progress for output that is not a terminal (a log file, CI): one plain line per
     ``every`` seconds and one at the end, where tqdm would redraw its bar on every update."""
 
-    def __init__(self, total: int, initial: int = 0, every: float = 30.0, file: Any = None) -> None:
-        self.total, self.n, self.every = int(total), int(initial), float(every)
+    def __init__(self, total: int, initial: int = 0, every: float = 30.0, file: Any = None, label: str = "") -> None:
+        self.total, self.n, self.every, self.label = int(total), int(initial), float(every), label
         self.file = file or sys.stderr
         self.start = self.last = time.perf_counter()
         self.postfix = ""
@@ -109,7 +109,7 @@ class LogProgress:
 
     def _line(self, now: float) -> None:
         pct = 100.0 * self.n / max(self.total, 1)
-        print(f"{self.n}/{self.total} episodes ({pct:.0f} %), {now - self.start:.0f} s"
+        print(f"{self.label + ': ' if self.label else ''}{self.n}/{self.total} episodes ({pct:.0f} %), {now - self.start:.0f} s"
               + (f", {self.postfix}" if self.postfix else ""), file=self.file, flush=True)
 
     def close(self) -> None:
@@ -495,7 +495,200 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
     ``stop_after_episodes`` ends this call early (a checkpoint is written), as a kill would; the
     run resumes on the next call.
     """
-    out = Path(out)
+    return train_many(spec, [cfg], [out], progress=progress, tensorboard=tensorboard,
+                      stop_after_episodes=stop_after_episodes)[0]
+
+
+def stack_group(cfg) -> tuple:
+    """Runs whose groups are equal train in lockstep as one stacked learner (``train_many``):
+    one agent architecture and hyperparameters, and an update schedule that asks for the same
+    number of updates at every vector step (the ``steps`` schedule with equal worlds, ratio,
+    period and learning start)."""
+    if cfg.schedule != "steps":
+        return ("alone", id(cfg))
+    agent = {k: getattr(cfg, k) for k in ("algo", "lr", "gamma", "tau", "batch_size", "buffer_size", "hidden",
+                                          "alpha", "net", "laser_sectors") if hasattr(cfg, k)}
+    return (tuple(sorted(agent.items())), cfg.num_envs, cfg.utd, cfg.update_every, cfg.learning_starts)
+
+
+def train_many(spec: TaskSpec, cfgs: list, outs: list, *, progress: bool = True, tensorboard: bool = True,
+               stop_after_episodes: int | None = None, stack: bool = True) -> list[dict[str, Any]]:
+    """Train (or resume) several runs of ``spec``'s task in one process; returns their summaries.
+
+    Every run keeps its own folder, envs, replay buffer, generators, logs and checkpoints, exactly
+    as ``train`` alone would write them. Runs of one :func:`stack_group` (the seeds of a row, the
+    rows of a table) step in lockstep and their SAC agents update as one stacked model
+    (:class:`~alongside.agents.stack.SACStack`): one batched pass of every network for all of
+    them. A run's time limit counts the wall time of the whole call. ``stack=False`` steps the
+    runs in lockstep but updates each agent on its own (for comparison).
+
+    A run's time limit counts its share of the process: the wall time divided by the number of
+    runs training in it at the moment (``charged_s`` in its counters), so a run in a stack gets
+    at least the compute it would get alone within its limit; ``wall_s`` stays the wall time."""
+    if len(cfgs) != len(outs) or not cfgs:
+        raise ValueError("train_many: give one out folder per config (and at least one run)")
+    if len({str(Path(o).resolve()) for o in outs}) != len(outs):
+        raise ValueError(f"train_many: two runs share a folder ({[str(o) for o in outs]}). Fix: one --out per run.")
+    threads = {c.threads for c in cfgs}
+    if len(threads) > 1:
+        raise ValueError(f"train_many: the runs ask for different thread counts {sorted(map(str, threads))}; one "
+                         "process has one. Fix: give them the same 'threads'.")
+    stop = _StopRequest().install()
+    try:
+        return _drive(spec, cfgs, [Path(o) for o in outs], stop, progress=progress, tensorboard=tensorboard,
+                      stop_after_episodes=stop_after_episodes, stack=stack)
+    finally:
+        stop.uninstall()
+
+
+class _Learner:
+    """The agents of one stack group: a :class:`SACStack` over those that are still training, or
+    each agent on its own (one run, a non-SAC agent, ``stack=False``)."""
+
+    def __init__(self, runs: list[int], agents: dict[int, Any], stack: bool) -> None:
+        self.agents, self.want_stack = agents, stack
+        self.runs: list[int] = []
+        self.stack = None
+        self.set_runs(runs)
+
+    def set_runs(self, runs: list[int]) -> None:
+        from alongside.agents.stack import SACStack
+
+        self.sync()
+        self.runs = list(runs)
+        members = [self.agents[i] for i in self.runs]
+        stackable = (self.want_stack and len(members) > 1 and all(isinstance(a, SAC) for a in members)
+                     and len({a.updates for a in members}) == 1)
+        self.stack = SACStack(members) if stackable else None
+
+    def sync(self) -> None:
+        if self.stack is not None:
+            self.stack.sync()
+
+    def act(self, obs: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
+        if self.stack is None:
+            return {i: self.agents[i].act(o) for i, o in obs.items()}
+        want = [k for k, i in enumerate(self.runs) if i in obs]
+        some = next(iter(obs.values()))
+        full = [obs.get(i, np.zeros_like(some)) for i in self.runs]
+        acts = self.stack.act(full, runs=want)
+        return {self.runs[k]: acts[k] for k in want}
+
+    def update(self, requests: dict[int, tuple]) -> dict[int, tuple[int, dict]]:
+        """requests: run → (updates asked, updates so far, buffer, batch size, stop check)."""
+        if self.stack is None:
+            out = {}
+            for i, (k, u0, buffer, bs, check) in requests.items():
+                done, losses = 0, {}
+                while done < k:
+                    losses = self.agents[i].update(buffer.sample(bs))
+                    done += 1
+                    if (u0 + done) % 64 == 0 and check():
+                        break
+                out[i] = (done, losses)
+            return out
+        asked = {r[0] for r in requests.values()}
+        if len(asked) != 1 or set(requests) != set(self.runs):
+            raise RuntimeError(f"stacked runs asked for different update counts {asked}: they left lockstep")
+        k = asked.pop()
+        u0 = next(iter(requests.values()))[1]
+        done, losses = 0, [{}] * len(self.runs)
+        while done < k:
+            losses = self.stack.update([requests[i][2].sample(requests[i][3]) for i in self.runs])
+            done += 1
+            if (u0 + done) % 64 == 0 and any(requests[i][4]() for i in self.runs):
+                break
+        return {i: (done, losses[j]) for j, i in enumerate(self.runs)}
+
+
+def _drive(spec: TaskSpec, cfgs: list, outs: list[Path], stop: "_StopRequest", *, progress: bool,
+           tensorboard: bool, stop_after_episodes: int | None, stack: bool) -> list[dict[str, Any]]:
+    """Step every run's loop (``_run_loop``, a generator) in lockstep: each vector step a run asks
+    for actions, then for updates; the runs of one group are served together."""
+    use_threads(cfgs[0].threads)
+    results: dict[int, dict[str, Any]] = {}
+    agents: dict[int, Any] = {}
+    loops: dict[int, Any] = {}
+    requests: dict[int, tuple] = {}
+    groups: dict[tuple, list[int]] = {}
+    learners: dict[int, _Learner] = {}  # run → its group's learner
+    position = 0
+    for i, (cfg, out) in enumerate(zip(cfgs, outs)):
+        loop = _run_loop(spec, cfg, out, stop, progress=progress, tensorboard=tensorboard,
+                         stop_after_episodes=stop_after_episodes, position=position,
+                         sync=lambda i=i: learners[i].sync(), share=lambda: max(1, len(loops)))
+        first = next(loop)
+        if first[0] == "done":  # finished before: nothing to train
+            results[i] = first[1]
+            continue
+        agents[i] = first[1]
+        learners[i] = _Learner([i], agents, False)  # alone until the groups are formed
+        try:
+            requests[i] = next(loop)
+        except StopIteration as end:  # nothing left to train (e.g. resumed at its last episode)
+            results[i] = end.value
+            continue
+        loops[i] = loop
+        position += 1
+        groups.setdefault((stack_group(cfg), agents[i].updates if isinstance(agents[i], SAC) else 0), []).append(i)
+    for runs in groups.values():
+        learner = _Learner(runs, agents, stack)
+        for i in runs:
+            learners[i] = learner
+    last_ckpt = time.perf_counter()
+    interrupted: TrainingInterrupted | None = None
+
+    def send(i: int, value: Any) -> None:
+        """Hand run i its answer; a run that ends leaves its group's stack."""
+        nonlocal interrupted
+        try:
+            requests[i] = loops[i].send(value)
+            return
+        except StopIteration as end:
+            results[i] = end.value
+        except TrainingInterrupted as exc:  # the others still write their checkpoints
+            interrupted = interrupted or exc
+            results[i] = {"interrupted": True}
+        loops.pop(i)
+        requests.pop(i, None)
+        learners[i].set_runs([r for r in learners[i].runs if r != i])
+
+    def active_learners() -> list[_Learner]:
+        return list({id(lr): lr for i, lr in learners.items() if i in loops}.values())
+
+    while loops:
+        # 1) actions: every run is at its "act" request
+        for learner in active_learners():
+            want = {i: requests[i][1] for i in learner.runs if requests[i][1] is not None}
+            acts = learner.act(want) if want else {}
+            for i in list(learner.runs):
+                send(i, acts.get(i))
+        if not loops:
+            break
+        # 2) updates: every run still going is at its "update" request
+        due = time.perf_counter() - last_ckpt >= min(cfgs[i].checkpoint_every for i in loops)
+        if due:
+            last_ckpt = time.perf_counter()
+        for learner in active_learners():
+            asked = {i: requests[i][1:] for i in learner.runs if requests[i][1] > 0}
+            served = learner.update(asked) if asked else {}
+            for i in list(learner.runs):
+                send(i, (*served.get(i, (0, {})), due))
+    if interrupted is not None:
+        raise interrupted
+    return [results[i] for i in range(len(cfgs))]
+
+
+def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress: bool, tensorboard: bool,
+              stop_after_episodes: int | None, position: int, sync: Callable[[], None],
+              share: Callable[[], int] = lambda: 1):
+    """One run's training loop as a generator (driven by ``_drive``). Yields ("agent", agent)
+    once, then per vector step ("act", obs or None) — sent back the actions (None: the run drew
+    random ones itself) — and ("update", k, updates so far, buffer, batch size, stop check) —
+    sent back (updates done, last losses, checkpoint due). Returns the summary; yields
+    ("done", summary) first when the run had finished before. ``sync`` brings the agent's
+    weights up to date (a stacked learner trains them elsewhere) before it is read; ``share``
+    says how many runs share the process now (the time limit counts wall time / share)."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder for the run.")
     cfg_path, ckpt_path = out / "config.json", out / "checkpoint.pt"
@@ -512,8 +705,8 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
         done = json.loads(summary_path.read_text())
         print(f"{out}: this run finished before ({done.get('episodes_run')} episodes); nothing to do. To train it "
               "longer, give a higher --episodes or --time-limit.", file=sys.stderr)
+        yield ("done", done)
         return done
-    use_threads(cfg.threads)
     seeds = np.random.SeedSequence(cfg.seed).spawn(4)
     env = spec.make_env(cfg)  # before anything is written: a bad map or sub-policy fails here
     out.mkdir(parents=True, exist_ok=True)
@@ -532,6 +725,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                 "best_score": -math.inf}
     recent: deque = deque(maxlen=100)
     ep_rows = eval_rows = None
+    fresh = not ckpt_path.exists()
     if not ckpt_path.exists() and spec.init_agent is not None:
         spec.init_agent(cfg, agent)
     if ckpt_path.exists():
@@ -540,6 +734,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
         buffer.load_state_dict(torch_to_np(ck["buffer"]))
         explore.bit_generator.state = ck["explore_rng"]
         counters.update(ck["counters"])
+        counters.setdefault("charged_s", counters["wall_s"])  # checkpoints of runs that trained alone
         recent.extend(ck["recent"])
         env.task.load_curriculum_state(ck["curriculum"])
         env.task.episode_count -= cfg.num_envs  # the episodes in flight at the checkpoint restart now
@@ -559,6 +754,7 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
         writer = SummaryWriter(str(out / "tb"), purge_step=counters["episodes"])
 
     def checkpoint() -> None:
+        sync()
         episodes_csv.flush()
         eval_csv.flush()
         save_checkpoint(ckpt_path, {
@@ -571,37 +767,49 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
             "csv_rows": episodes_csv.rows, "eval_rows": eval_csv.rows,
         })
 
+    def close() -> None:
+        for f in (episodes_csv, eval_csv, bar, writer):
+            if f is not None:
+                f.close()
+
     bar = None
     if progress and sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=cfg.episodes, initial=counters["episodes"], unit="ep", dynamic_ncols=True)
+        bar = tqdm(total=cfg.episodes, initial=counters["episodes"], unit="ep", dynamic_ncols=True,
+                   position=position, desc=out.name if position else None)
     elif progress:  # a log file, not a terminal: a plain line now and then, not a redrawn bar
-        bar = LogProgress(cfg.episodes, counters["episodes"])
+        bar = LogProgress(cfg.episodes, counters["episodes"], label=out.name if position else "")
     start_wall = time.perf_counter() - counters["wall_s"]
-    last_ckpt = time.perf_counter()
     pending_updates = 0.0
     next_eval = (counters["evals"] + 1) * cfg.eval_every if cfg.eval_every else None
     stop_at = None if stop_after_episodes is None else counters["episodes"] + stop_after_episodes
     losses: dict[str, float] = {}
-    stop = _StopRequest().install()
+    yield ("agent", agent)
+
+    if fresh:
+        counters["charged_s"] = 0.0
+    clock = [time.perf_counter()]
 
     def out_of_time() -> bool:
-        return cfg.time_limit is not None and time.perf_counter() - start_wall >= cfg.time_limit
+        now = time.perf_counter()
+        counters["charged_s"] += (now - clock[0]) / share()
+        clock[0] = now
+        return cfg.time_limit is not None and counters["charged_s"] >= cfg.time_limit
+
+    def stop_check() -> bool:
+        return out_of_time() or stop.signal is not None
 
     while counters["episodes"] < cfg.episodes and not counters["stalled"]:
         if stop.signal is not None:  # Ctrl-C or SIGTERM: keep everything, say how to resume
             counters["wall_s"] = time.perf_counter() - start_wall
             checkpoint()
-            for f in (episodes_csv, eval_csv, bar, writer):
-                if f is not None:
-                    f.close()
-            stop.uninstall()
+            close()
             raise TrainingInterrupted(stop.signal, out, counters["episodes"])
-        if len(buffer) < cfg.learning_starts:
+        learning = len(buffer) >= cfg.learning_starts
+        actions = yield ("act", obs if learning else None)
+        if not learning:
             actions = _random_actions(env.single_action_space, explore, cfg.num_envs)
-        else:
-            actions = agent.act(obs)
         next_obs, reward, term, trunc, info = env.step(actions)
         done = term | trunc
         real_next = np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
@@ -630,23 +838,24 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
                 if ttg:
                     writer.add_scalar("train/time_to_goal_100", float(np.mean(ttg)), counters["episodes"])
         # Updates (SPEC §5): the thesis' schedule, or every k vector steps at a chosen ratio.
+        asked = 0
         if len(buffer) >= max(cfg.learning_starts, cfg.batch_size):
             if cfg.schedule == "episode":
                 pending_updates += ended_steps
             elif counters["env_steps"] // cfg.num_envs % cfg.update_every == 0:
                 pending_updates += cfg.utd * cfg.num_envs * cfg.update_every
-            while pending_updates >= 1.0:
-                losses = agent.update(buffer.sample(cfg.batch_size))
-                counters["updates"] += 1
-                pending_updates -= 1.0
-                # the time limit (and a stop request) hold inside a long round of updates too
-                if counters["updates"] % 64 == 0 and (out_of_time() or stop.signal is not None):
-                    pending_updates = 0.0
-                    break
+            asked = int(pending_updates)
+        # the time limit (and a stop request) hold inside a long round of updates too
+        n_done, new_losses, ckpt_due = yield ("update", asked, counters["updates"], buffer, cfg.batch_size, stop_check)
+        if asked:
+            counters["updates"] += n_done
+            pending_updates = pending_updates - n_done if n_done == asked else 0.0
+            losses = new_losses or losses
             if writer is not None and losses and counters["updates"] % 1000 < 8:
                 for k, v in losses.items():
                     writer.add_scalar(f"loss/{k}", v, counters["updates"])
         if next_eval is not None and counters["episodes"] >= next_eval:
+            sync()
             counters["evals"] += 1
             next_eval = (counters["evals"] + 1) * cfg.eval_every
             ev = spec.evaluate(agent, cfg, env, 10_000 + counters["evals"])
@@ -666,27 +875,14 @@ def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensor
         counters["wall_s"] = time.perf_counter() - start_wall
         if out_of_time():
             break
-        if time.perf_counter() - last_ckpt >= cfg.checkpoint_every:
+        if ckpt_due:
             checkpoint()
-            last_ckpt = time.perf_counter()
         if stop_at is not None and counters["episodes"] >= stop_at:
             checkpoint()
-            stop.uninstall()
-            episodes_csv.close()
-            eval_csv.close()
-            if bar is not None:
-                bar.close()
-            if writer is not None:
-                writer.close()
+            close()
             return {"interrupted": True, **counters}
-    stop.uninstall()
     checkpoint()  # kept: a finished run can be continued with a higher --episodes or --time-limit
-    if bar is not None:
-        bar.close()
-    if writer is not None:
-        writer.close()
-    episodes_csv.close()
-    eval_csv.close()
+    close()
     save_checkpoint(out / "policy.pt", {"kind": f"{spec.kind}-policy", "config": json.dumps(dataclasses.asdict(cfg)),
                                         "agent": agent.state_dict(), "episodes_run": counters["episodes"]})
     rate = float(np.mean([s for s, _ in recent])) if recent else 0.0

@@ -1,0 +1,247 @@
+"""``alongside bench train``: wall time until a policy first passes a quality bar, ours against
+Stable-Baselines3's SAC on the same env, the same machine, one thread each.
+
+What a user waits for is minutes until a policy works, not updates/s. Each (impl, task, seed)
+trains in slices of ``slice_s`` seconds of training wall time; after every slice its current
+policy is evaluated — outside the timed training, with the same evaluator and episodes for both
+implementations — and the first slice whose policy passes the bar gives ``wall_s_to_bar`` (the
+training wall time so far; null when the budget ran out first).
+
+- ``nav``: `Navigation-v0` on nav-train at speed A, stc steps (the env SB3 reached 100 % on in
+  docs/navigation.md); bar: ≥ 90 % success over ``nav_episodes`` nav-val episodes (goals cycling,
+  starts jittered ±0.2 m / ±10°). Ours: the training loop (``train_nav``) with 8 worlds, SAC v2,
+  0.5 updates per transition; SB3: ``SAC("MlpPolicy")`` on one env with the same Table 3.1
+  hyperparameters (batch 128, lr 3e-4, γ 0.99, τ 0.01, 256 × 256, 2,000 random steps).
+- ``attend``: the attending task of ``attend-quick`` (300-step episodes, collision −100, WSAS);
+  bar: ≥ 90 % of the 20 validation starts (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend``
+  with the laser CNN; SB3: ``SAC("MlpPolicy")`` with the same 1D CNN (``LaserEncoder``) as its
+  features extractor.
+
+Ours resumes each slice from its checkpoint (the episodes in flight restart: a small handicap,
+not an advantage). Rows: ``impl`` (``alongside`` | ``sb3``), ``task``, ``seed``,
+``wall_s_to_bar``, ``env_steps``, ``updates``, ``evaluations`` (success after each slice);
+``ratio_vs_sb3`` = {task: SB3's median time ÷ ours}, a missed bar counting as the budget (then
+``ratio_is_lower_bound`` says so for that task; null when ours missed it too).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import statistics
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import multiprocessing as mp
+
+import numpy as np
+
+__all__ = ["Budget", "BUDGETS", "run", "BAR"]
+
+BAR = 0.9
+IMPLS = ("alongside", "sb3")
+TASKS = ("nav", "attend")
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How long each (impl, task, seed) may train, and how its bar is checked."""
+
+    slice_s: dict  # task → training seconds between two checks
+    budget_s: dict  # task → training seconds before giving up
+    nav_episodes: int  # nav-val episodes per check
+    attend_starts: int  # validation starts per check (the first n of VAL_STARTS)
+
+
+BUDGETS = {
+    "full": Budget(slice_s={"nav": 15.0, "attend": 90.0}, budget_s={"nav": 900.0, "attend": 2_400.0},
+                   nav_episodes=30, attend_starts=20),
+    # seconds: checks that the whole benchmark runs (tests); its numbers mean nothing
+    "quick": Budget(slice_s={"nav": 3.0, "attend": 3.0}, budget_s={"nav": 6.0, "attend": 3.0},
+                    nav_episodes=3, attend_starts=2),
+}
+
+
+def _nav_config(seed: int):
+    from alongside.experiments.config import NavTrainConfig
+
+    return NavTrainConfig(speed="A", to=None, step="stc", episodes=1_000_000, num_envs=8, utd=0.5, algo="sac-v2",
+                          eval_every=0, threads=1, seed=seed)
+
+
+def _attend_config(seed: int):
+    from alongside.experiments.config import ATTEND_PRESETS
+
+    return dataclasses.replace(ATTEND_PRESETS["attend-quick"], eval_every=0, threads=1, seed=seed)
+
+
+def _check(task: str, agent, cfg, budget: Budget, episodes_run: int) -> float:
+    """The bar's quantity for a policy ``agent`` (anything with ``act(obs, deterministic)``)."""
+    from alongside.experiments.train import attend_params, evaluate_attend, evaluate_nav, nav_params
+
+    if task == "nav":
+        return evaluate_nav(agent, "nav-val", nav_params(cfg, final_speed=True), budget.nav_episodes,
+                            seed=20_000)["success"]
+    from alongside.experiments.reproduce_attend import VAL_STARTS
+
+    params = attend_params(cfg, final=True, episodes_run=episodes_run)
+    return evaluate_attend(agent, params, VAL_STARTS[: budget.attend_starts], seed=20_000)["success"]
+
+
+def _ours(task: str, seed: int, budget: Budget, folder: Path) -> dict[str, Any]:
+    from alongside.experiments.train import load_policy, train_attend, train_nav
+
+    cfg = _nav_config(seed) if task == "nav" else _attend_config(seed)
+    train_fn = train_nav if task == "nav" else train_attend
+    limit, evaluations, summary = 0.0, [], {}
+    while limit < budget.budget_s[task]:
+        limit = min(limit + budget.slice_s[task], budget.budget_s[task])
+        cfg = dataclasses.replace(cfg, time_limit=limit)
+        summary = train_fn(cfg, folder, progress=False, tensorboard=False)
+        agent, _ = load_policy(folder, task)
+        evaluations.append(_check(task, agent, cfg, budget, summary["episodes_run"]))
+        if evaluations[-1] >= BAR:
+            return _row("alongside", task, seed, summary["wall_s"], summary, evaluations)
+    return _row("alongside", task, seed, None, summary, evaluations)
+
+
+class _SB3Policy:
+    """An SB3 model behind the ``act(obs, deterministic)`` the evaluators call."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+
+    def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        return self.model.predict(obs, deterministic=deterministic)[0]
+
+
+def _laser_extractor():
+    """SB3 features extractor: the project's 1D laser CNN (Fig. 4.3) + the extra values."""
+    import torch
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    from alongside.agents.networks import LaserEncoder
+
+    class LaserCNN(BaseFeaturesExtractor):
+        def __init__(self, observation_space, laser: int = 662, features: int = 64, seed: int = 0) -> None:
+            extra = observation_space.shape[0] - laser
+            super().__init__(observation_space, features + extra)
+            g = torch.Generator().manual_seed(seed)
+            self.laser, self.encoder = laser, LaserEncoder(laser, 1, features, generator=g)
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            return torch.cat([self.encoder(obs[:, : self.laser])[0], obs[:, self.laser:]], dim=1)
+
+    return LaserCNN
+
+
+def _sb3(task: str, seed: int, budget: Budget) -> dict[str, Any]:
+    import torch
+    from stable_baselines3 import SAC as SB3SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from alongside.envs.attending import AttendingEnv
+    from alongside.envs.navigation import NavigationEnv
+    from alongside.experiments.train import attend_params, nav_params
+
+    torch.set_num_threads(1)
+    if task == "nav":
+        cfg = _nav_config(seed)
+        env = NavigationEnv(map="nav-train", params=nav_params(cfg))
+        kwargs: dict[str, Any] = {"net_arch": [256, 256]}
+    else:
+        cfg = _attend_config(seed)
+        env = AttendingEnv(map=cfg.map, params=attend_params(cfg))
+        kwargs = {"net_arch": [256, 256], "features_extractor_class": _laser_extractor(),
+                  "features_extractor_kwargs": {"seed": seed}}
+    model = SB3SAC("MlpPolicy", env, batch_size=cfg.batch_size, learning_rate=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
+                   buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts, policy_kwargs=kwargs,
+                   seed=seed, device="cpu", verbose=0)
+
+    class WallStop(BaseCallback):
+        def __init__(self, seconds: float) -> None:
+            super().__init__()
+            self.seconds = seconds
+
+        def _on_training_start(self) -> None:
+            self.t0 = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            return time.perf_counter() - self.t0 < self.seconds
+
+    trained, evaluations = 0.0, []
+    while trained < budget.budget_s[task]:
+        step = min(budget.slice_s[task], budget.budget_s[task] - trained)
+        start = time.perf_counter()
+        model.learn(total_timesteps=10**9, callback=WallStop(step), reset_num_timesteps=False)
+        trained += time.perf_counter() - start
+        evaluations.append(_check(task, _SB3Policy(model), cfg, budget, env.task.episode_count))
+        counts = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)}
+        if evaluations[-1] >= BAR:
+            return _row("sb3", task, seed, trained, counts, evaluations)
+    return _row("sb3", task, seed, None, {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)},
+                evaluations)
+
+
+def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, evaluations: list) -> dict[str, Any]:
+    return {"impl": impl, "task": task, "seed": seed, "wall_s_to_bar": None if wall is None else round(float(wall), 1),
+            "env_steps": int(counts.get("env_steps", 0)), "updates": int(counts.get("updates", 0)),
+            "evaluations": [round(float(e), 3) for e in evaluations]}
+
+
+def _case(args: tuple) -> dict[str, Any]:
+    impl, task, seed, budget, root = args
+    from alongside.experiments.train import use_threads
+
+    use_threads(1)
+    if impl == "sb3":
+        return _sb3(task, seed, budget)
+    return _ours(task, seed, budget, Path(root) / f"{task}_s{seed}")
+
+
+def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, jobs: int = 2) -> dict[str, Any]:
+    """Every (impl, task, seed), ``jobs`` at once (each pair of ours and SB3 side by side, so a
+    neighbour's load hits both alike); returns the JSON-able result."""
+    unknown = sorted(set(tasks) - set(TASKS))
+    if unknown:
+        raise ValueError(f"bench train --tasks {','.join(tasks)}: unknown {unknown}. Fix: use nav, attend or both.")
+    if seeds < 1 or jobs < 1:
+        raise ValueError("bench train: --seeds and --jobs must be ≥ 1.")
+    budget = BUDGETS["quick" if quick else "full"]
+    with tempfile.TemporaryDirectory(prefix="bench-train-") as root:
+        cases = [(impl, task, seed, budget, root) for task in tasks for seed in range(seeds) for impl in IMPLS]
+        start = time.perf_counter()
+        if jobs == 1:
+            rows = [_case(c) for c in cases]
+        else:
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+                rows = list(pool.map(_case, cases))
+    ratio, lower = {}, {}
+    for task in tasks:
+        def median(impl: str) -> float:  # a missed bar counts as never (inf)
+            return statistics.median([math.inf if r["wall_s_to_bar"] is None else r["wall_s_to_bar"]
+                                      for r in rows if r["impl"] == impl and r["task"] == task])
+
+        ours, sb3 = median("alongside"), median("sb3")
+        lower[task] = math.isinf(sb3)  # SB3 missed it: its budget stands for its time
+        ratio[task] = None if math.isinf(ours) else round(min(sb3, budget.budget_s[task]) / ours, 2)
+    return {"benchmark": "train", "bar": BAR, "quick": quick, "budget": dataclasses.asdict(budget),
+            "wall_s": round(time.perf_counter() - start, 1), "rows": rows, "ratio_vs_sb3": ratio,
+            "ratio_is_lower_bound": lower}
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--tasks", default="nav,attend")
+    parser.add_argument("--jobs", type=int, default=2)
+    a = parser.parse_args()
+    print(json.dumps(run(a.quick, a.seeds, tuple(t for t in a.tasks.split(",") if t), a.jobs), indent=2))

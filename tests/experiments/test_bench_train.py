@@ -1,0 +1,30 @@
+"""bench train: the time-to-bar benchmark runs end to end and keeps its output contract."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+
+def test_bench_train_quick_gives_the_contract(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "alongside.cli", "bench", "train", "--quick", "--seeds", "1",
+                          "--tasks", "nav", "--jobs", "1", "--json"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    result = json.loads(out.stdout)
+    assert result["benchmark"] == "train" and result["bar"] == 0.9
+    assert {(r["impl"], r["task"], r["seed"]) for r in result["rows"]} == {("alongside", "nav", 0), ("sb3", "nav", 0)}
+    for r in result["rows"]:
+        assert set(r) >= {"impl", "task", "seed", "wall_s_to_bar", "env_steps", "updates"}
+        assert r["env_steps"] > 0 and r["evaluations"] and all(0.0 <= e <= 1.0 for e in r["evaluations"])
+        assert r["wall_s_to_bar"] is None or r["wall_s_to_bar"] > 0
+    assert set(result["ratio_vs_sb3"]) == {"nav"} and set(result["ratio_is_lower_bound"]) == {"nav"}
+
+
+def test_bench_train_refuses_an_unknown_task():
+    from alongside.experiments.bench_train import run
+
+    with pytest.raises(ValueError, match="unknown"):
+        run(quick=True, tasks=("swim",))

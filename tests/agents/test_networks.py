@@ -159,3 +159,32 @@ def test_obs_layout_validation():
     with pytest.raises(ValueError, match="extra"):
         ObsLayout(extra=-1)
     assert ObsLayout(laser=662, extra=5).obs_dim == 667
+
+
+def test_laser_cnn_covering_all_beams_reads_every_beam_mirror_symmetrically():
+    """cover="all": the scan is padded so that both convolutions tile it; every beam moves the
+    features, and reversing the beams equals the encoder with every window reversed."""
+    import torch
+
+    from alongside.agents.networks import LaserEncoder
+
+    g = torch.Generator().manual_seed(0)
+    old = LaserEncoder(662, 1, 16, generator=g)
+    enc = LaserEncoder(662, 1, 16, generator=torch.Generator().manual_seed(0), cover="all")
+    assert old.pad == 0 and old.flat == 16 * 40 and enc.pad == 5 and enc.flat == 16 * 41
+    x = torch.rand(3, 662) * 4
+    for e, reads_last in ((old, False), (enc, True)):
+        y = x.clone()
+        y[:, 658] = 0.1  # one of the last 6 beams
+        assert bool((e(x) - e(y)).abs().max() > 0) is reads_last
+    # the mirror image: reversed kernels, and the linear layer reading the positions reversed
+    mirror = LaserEncoder(662, 1, 16, generator=torch.Generator().manual_seed(1), cover="all")
+    with torch.no_grad():
+        mirror.conv1_w.copy_(enc.conv1_w.flip(-1))
+        mirror.conv1_b.copy_(enc.conv1_b)
+        mirror.conv2_w.copy_(enc.conv2_w.flip(-1))
+        mirror.conv2_b.copy_(enc.conv2_b)
+        w = enc.w.view(1, 16, 41, 16)  # (member, channel, position, feature)
+        mirror.w.copy_(w.flip(2).reshape(1, 16 * 41, 16))
+        mirror.b.copy_(enc.b)
+    torch.testing.assert_close(mirror(x.flip(-1)), enc(x), rtol=1e-5, atol=1e-5)

@@ -68,3 +68,21 @@ def test_cli_export_refuses(tmp_path, capsys):
     assert "no policy.pt and no policy set" in capsys.readouterr().err
     assert main(["export", "shipped", "--onnx", str(tmp_path / "f.txt")]) == 2
     assert "must end in .onnx" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("cover", ["all", "stride"])
+def test_laser_cnn_policy_matches_torch(tmp_path, cover):
+    """An attending run with the laser CNN (padded to read every beam, or the earlier layout)."""
+    from alongside.experiments.config import AttendTrainConfig
+    from alongside.experiments.train import load_policy, train_attend
+
+    cfg = AttendTrainConfig(episodes=2, max_steps=10, num_envs=2, hidden=16, batch_size=8, buffer_size=200,
+                            learning_starts=10, eval_every=0, threads=1, laser_cover=cover)
+    train_attend(cfg, tmp_path / "run", progress=False, tensorboard=False)
+    agent, _ = load_policy(tmp_path / "run", "attend")
+    assert agent.actor.encoder.pad == (5 if cover == "all" else 0)
+    export_onnx(tmp_path / "run", tmp_path / "p.onnx")
+    obs = np.random.default_rng(0).uniform(0.0, 6.0, (5, 667)).astype(np.float32)
+    obs[:, 662:] = np.random.default_rng(1).normal(size=(5, 5))
+    got = OnnxPolicy(tmp_path / "p.onnx")(obs=obs)["action"]
+    np.testing.assert_allclose(got, agent.act(obs, deterministic=True), atol=TOL)

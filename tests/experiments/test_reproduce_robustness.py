@@ -4,7 +4,7 @@ import json
 
 from alongside.cli import main
 from alongside.experiments.reproduce_nav import ROWS
-from alongside.experiments.reproduce_robustness import AXES, ROW
+from alongside.experiments.reproduce_robustness import AXES, ROW, TRAINED
 
 
 def test_reproduce_robustness_smoke(tmp_path):
@@ -14,12 +14,14 @@ def test_reproduce_robustness_smoke(tmp_path):
                  "--jobs", "1", "--docs", str(docs)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     levels = sum(len(v) for v in AXES.values()) + 1  # every level of every model, and the gazebo profile
-    assert len(summary["rows"]) == 2 * levels
+    assert len(summary["rows"]) == len(TRAINED) * levels
     for row in summary["rows"]:
         assert {"task", "trained", "axis", "level", "success", "collision", "episodes", "seeds"} <= set(row)
-        assert row["trained"] in ("ideal", "gazebo") and 0.0 <= row["success"] <= 1.0 and row["seeds"] == [0]
+        assert row["trained"] in ("ideal", "gazebo", "random-gazebo") and 0.0 <= row["success"] <= 1.0 and row["seeds"] == [0]
     # the runs live in the reproduce nav folder, under its layout (ideal: runs/, gazebo: runs/gazebo/)
     assert len(list(nav.glob("runs/*/robustness.json"))) == 1 and len(list(nav.glob("runs/gazebo/*/robustness.json"))) == 1
+    assert len(list(nav.glob("runs/random-gazebo/*/robustness.json"))) == 1
+    assert "Trained random-gazebo" in (out / "robustness.md").read_text()
     assert json.loads((docs / "robustness.json").read_text())["rows"] == summary["rows"]
     assert (out / "robustness.png").exists() and "## Claims" in (out / "robustness.md").read_text()
     # a second call redoes nothing

@@ -206,3 +206,43 @@ def test_a_noisy_laser_does_not_fake_collisions():
         _, _, term, _, info = task.step(np.tile([-1.0, 0.0], (8, 1)))  # v = 0: standing
         assert not info["crash"].any()
         assert (task.scan.min(-1) < 0.4).any()  # while the scan itself shows short returns
+
+
+def test_randomised_profiles_draw_around_the_profile_and_resume():
+    """random:gazebo: each set of episodes draws every model's strength uniform in [0, 2×] the
+    profile's (mean the profile), the same seed the same draws, and a checkpoint's curriculum
+    state brings the current draw back."""
+    from alongside.envs.navigation import NavigationTask
+    from alongside.sim.realism import PROFILES, is_randomised, randomised, realism_fields
+
+    assert is_randomised("random:gazebo") and not is_randomised("gazebo")
+    assert realism_fields("random:gazebo") == PROFILES["gazebo"]
+    with pytest.raises(ValueError, match="name the profile"):
+        realism_fields("random:")
+    g = np.random.default_rng(0)
+    draws = [randomised(PROFILES["gazebo"], g) for _ in range(4000)]
+    lat = np.array([d["latency"] for d in draws])
+    assert lat.min() >= 0 and lat.max() <= 0.06 and abs(lat.mean() - 0.03) < 0.002
+    rtf = np.array([d["rtf"] for d in draws])
+    assert rtf.max() <= 1.0 and rtf.min() >= 0.9 and abs(rtf.mean() - 0.95) < 0.003
+    assert all(d["odom_pose"] is True for d in draws)
+
+    def task():
+        t = NavigationTask(num_worlds=4, map="nav-train")
+        t.randomise_realism(PROFILES["gazebo"], seed=5)
+        t.seed([1, 2, 3, 4])
+        return t
+
+    a = task()
+    seen = []
+    for _ in range(3):
+        a.reset(np.arange(4))
+        seen.append(a.sim_params.realism.latency)
+    assert len(set(seen)) == 3  # a new draw for every set of 4 episodes
+    state = a.curriculum_state()
+    b = task()
+    b.load_curriculum_state(state)
+    assert b.sim_params == a.sim_params
+    a.reset(np.arange(4))
+    b.reset(np.arange(4))
+    assert b.sim_params == a.sim_params  # the generator went on from the same state

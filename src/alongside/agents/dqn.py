@@ -63,6 +63,8 @@ class DQNConfig:
     laser_clip: float = field(5.0, "m: the encoder reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
     laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector; "
                                       "'none': the beams are not read (the extras only)")
+    laser_cover: str = field("stride", "the CNN's beams: 'stride' (the last 6 of 662 unread; earlier runs) or "
+                                       "'all' (padded with free space, mirror-symmetric)")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -86,6 +88,7 @@ class DQNConfig:
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
             "laser_encoder": (lambda e: e in LASER_ENCODERS, f"use one of {list(LASER_ENCODERS)}"),
+            "laser_cover": (lambda c: c in ("stride", "all"), "use 'stride' or 'all'"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -156,7 +159,7 @@ class DoubleDQN:
         ss_init, ss_explore = split_seed(seed, 2)
         self.q_net = MLP(
             self.layout, self.n_actions, hidden=cfg.hidden, laser_features=cfg.laser_features,
-            laser_clip=cfg.laser_clip, laser_encoder=cfg.laser_encoder,
+            laser_clip=cfg.laser_clip, laser_encoder=cfg.laser_encoder, laser_cover=cfg.laser_cover,
             generator=torch_generator(ss_init, self.device),
         ).to(self.device)  # fmt: skip
         self.q_target = copy.deepcopy(self.q_net).requires_grad_(False)  # θ⁻ = θ (line 3)

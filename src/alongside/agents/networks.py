@@ -21,11 +21,13 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-__all__ = ["ObsLayout", "LaserEncoder", "SectorPool", "sector_bounds", "MLP", "LASER_ENCODERS"]
+__all__ = ["ObsLayout", "LaserEncoder", "SectorPool", "sector_bounds", "MLP", "LASER_ENCODERS", "LASER_COVERS"]
 
 # How an MLP reads the beams of its layout: the 1D CNN (thesis Fig. 4.3), the nearest range per
 # sector, or not at all.
 LASER_ENCODERS = ("cnn", "sectors", "none")
+# How the 1D CNN covers the beams (LaserEncoder): "stride" leaves the last few unread, "all" pads
+LASER_COVERS = ("stride", "all")
 
 # Smallest beam count the two convolutions accept (output length >= 1).
 _MIN_BEAMS = 20
@@ -228,6 +230,13 @@ class LaserEncoder(nn.Module):
     adaptive pooling at ~10× the cost). The members' filters stay apart through grouped
     convolutions (``groups=members``), so twin critics cost one conv call.
 
+    ``cover="stride"`` (the layout above, kept so that earlier policies load): the last 6 of 662
+    beams are never read (82 × 8 = 656), so the network does not see the two sides alike.
+    ``cover="all"``: the scan is padded on both sides with ``clip`` (free space) by the fewest
+    beams that make both convolutions tile it exactly (5 each side for 662: 84 then 41
+    positions, flatten 656), so every beam is read and reversing the beams reverses every
+    unit's window (mirror-symmetric).
+
     Input: laser (B, n_beams) in m, read as min(range, ``clip``)/``clip`` ∈ [0, 1], the same for
     every member, or (members, B, n_beams), one scan per member (stacked runs).
     Output: (members, B, features).
@@ -238,16 +247,20 @@ class LaserEncoder(nn.Module):
 
     def __init__(
         self, n_beams: int, members: int = 1, features: int = 64, *, clip: float = 5.0,
-        generator: torch.Generator,
+        generator: torch.Generator, cover: str = "stride",
     ) -> None:
         super().__init__()
         if n_beams < _MIN_BEAMS:
             raise ValueError(f"LaserEncoder needs n_beams >= {_MIN_BEAMS}, got {n_beams}")
         if not clip > 0:
             raise ValueError(f"LaserEncoder needs clip > 0 (m), got {clip}")
+        if cover not in LASER_COVERS:
+            raise ValueError(f"LaserEncoder: cover={cover!r}: use one of {list(LASER_COVERS)}")
         self.n_beams, self.members, self.features, self.clip = n_beams, members, features, float(clip)
+        self.cover, self.pad = cover, (_full_cover_pad(n_beams, self.K1, self.S1, self.K2, self.S2)
+                                       if cover == "all" else 0)
         m, c1, c2 = members, self.C1, self.C2
-        self.flat = c2 * _conv_len(_conv_len(n_beams, self.K1, self.S1), self.K2, self.S2)
+        self.flat = c2 * _conv_len(_conv_len(n_beams + 2 * self.pad, self.K1, self.S1), self.K2, self.S2)
         # Parameters made by hand (not nn.Conv1d) so that no init touches the global torch RNG.
         self.conv1_w = nn.Parameter(torch.empty(c1 * m, 1, self.K1))
         self.conv1_b = nn.Parameter(torch.empty(c1 * m))
@@ -269,10 +282,23 @@ class LaserEncoder(nn.Module):
         # ranges (up to 25 m) would drown the few other inputs next to the CNN features
         x = laser.clamp(max=self.clip) * (1.0 / self.clip)
         x = x.unsqueeze(1).expand(b, m, self.n_beams) if laser.dim() == 2 else x.transpose(0, 1)
+        if self.pad:  # free space beyond both ends (cover="all")
+            x = F.pad(x, (self.pad, self.pad), value=1.0)
         x = torch.relu(F.conv1d(x, self.conv1_w, self.conv1_b, stride=self.S1, groups=m))
         x = torch.relu(F.conv1d(x, self.conv2_w, self.conv2_b, stride=self.S2, groups=m))
         x = x.reshape(b, m, self.flat).transpose(0, 1)
         return torch.relu(torch.baddbmm(self.b, x, self.w))
+
+
+def _full_cover_pad(n: int, k1: int, s1: int, k2: int, s2: int) -> int:
+    """The fewest beams p added at each end so that both convolutions tile n + 2p beams exactly."""
+    for p in range(0, 4 * s1 * s2 + 1):
+        total = n + 2 * p
+        if total >= k1 and (total - k1) % s1 == 0:
+            length = (total - k1) // s1 + 1
+            if length >= k2 and (length - k2) % s2 == 0:
+                return p
+    raise ValueError(f"LaserEncoder: no symmetric padding makes the convolutions tile {n} beams")
 
 
 def sector_bounds(n_beams: int, sectors: int) -> list[int]:
@@ -335,6 +361,7 @@ class MLP(nn.Module):
         laser_encoder: str = "cnn",
         generator: torch.Generator,
         member_inputs: bool = False,
+        laser_cover: str = "stride",
     ) -> None:
         super().__init__()
         self.layout, self.out_dim, self.act_dim = layout, out_dim, act_dim
@@ -360,7 +387,7 @@ class MLP(nn.Module):
             self.w1 = nn.Parameter(torch.empty(fan_in, n * h))
         elif layout.laser > 0:
             self.encoder: LaserEncoder | None = LaserEncoder(
-                layout.laser, members, laser_features, clip=laser_clip, generator=generator
+                layout.laser, members, laser_features, clip=laser_clip, generator=generator, cover=laser_cover
             )
             fan_in = laser_features + layout.extra + act_dim
             # Member-specific inputs (each member has its own CNN features): (n, in, H).

@@ -77,6 +77,8 @@ class SACConfig:
     laser_features: int = field(64, "features out of the 1D laser CNN (Fig. 4.3), or sectors of 'sectors'")
     laser_clip: float = field(5.0, "m: the encoder reads min(range, laser_clip)/laser_clip ∈ [0, 1]")
     laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector")
+    laser_cover: str = field("stride", "the CNN's beams: 'stride' (the last 6 of 662 unread; earlier runs) or "
+                                       "'all' (padded with free space, mirror-symmetric)")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -98,6 +100,7 @@ class SACConfig:
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
             "laser_encoder": (lambda e: e in ("cnn", "sectors"), "use 'cnn' or 'sectors'"),
+            "laser_cover": (lambda c: c in ("stride", "all"), "use 'stride' or 'all'"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -251,7 +254,7 @@ class SAC:
             return MLP(
                 self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
                 laser_features=cfg.laser_features, laser_clip=cfg.laser_clip,
-                laser_encoder=cfg.laser_encoder, generator=g_init,
+                laser_encoder=cfg.laser_encoder, generator=g_init, laser_cover=cfg.laser_cover,
             ).to(self.device)  # fmt: skip
 
         # Networks (Fig. 3.6): the actor outputs [μ, log σ] from one fused head.

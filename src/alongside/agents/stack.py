@@ -86,7 +86,8 @@ class SACStack:
         def mlp(out_dim: int, act_dim: int, members: int) -> MLP:
             return MLP(self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
                        laser_features=cfg.laser_features, laser_clip=cfg.laser_clip,
-                       laser_encoder=cfg.laser_encoder, generator=g, member_inputs=True).to(self.device)
+                       laser_encoder=cfg.laser_encoder, generator=g, member_inputs=True,
+                       laser_cover=cfg.laser_cover).to(self.device)
 
         names = ["actor", "critic"] + (["value", "value_target"] if cfg.variant == "v1" else ["critic_target"])
         self.nets: dict[str, MLP] = {}

@@ -97,6 +97,8 @@ def _mlp(g: _Graph, mlp: Any, obs: str) -> str:
         else:  # LaserEncoder (thesis Fig. 4.3): conv → ReLU → conv → ReLU → flatten → linear → ReLU
             e = mlp.encoder
             h = g.op("Unsqueeze", x, g.const([1], np.int64))
+            if e.pad:  # cover="all": free space (1.0 after the clip) beyond both ends of the scan
+                h = g.op("Pad", h, g.const([0, 0, e.pad, 0, 0, e.pad], np.int64), g.const(1.0), mode="constant")
             h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv1_w)), g.const(_t(e.conv1_b)),
                                   kernel_shape=[e.K1], strides=[e.S1]))
             h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv2_w)), g.const(_t(e.conv2_b)),

@@ -85,6 +85,23 @@ class BatchTask:
         self.prev_cmd = np.zeros((b, 2))  # last executed command (v, ω): part of the observation
         self.prev_reward = np.zeros(b)
         self.scan = np.zeros((b, sim_params.laser.n_beams), np.float32)
+        # domain randomisation of the realism models (``randomise_realism``): off
+        self._realism: dict[str, Any] | None = None
+
+    def randomise_realism(self, fields: dict[str, float | bool], seed: int) -> None:
+        """Train under a randomised realism profile: before every ``batch`` episodes started,
+        the models' strengths are drawn anew around ``fields`` (``alongside.sim.realism.randomised``)
+        from a generator seeded by ``seed``, for all worlds (the kernels take one parameter set)."""
+        self._realism = {"fields": dict(fields), "base": self.sim_params, "next": self.episode_count,
+                         "rng": np.random.default_rng([int(seed), 0x5EA1]), "now": None}
+
+    def _draw_realism(self) -> None:
+        from alongside.sim.realism import apply_realism, randomised
+
+        r = self._realism
+        r["now"] = randomised(r["fields"], r["rng"])
+        r["next"] = self.episode_count + self.batch
+        self.sim_params = apply_realism(r["base"], r["now"])
 
     # ---- hooks ---------------------------------------------------------------------------------
     def reset_worlds(self, worlds: np.ndarray) -> None:
@@ -142,6 +159,8 @@ class BatchTask:
         worlds = np.asarray(worlds, np.int64)
         if worlds.size == 0:
             return
+        if self._realism is not None and self.episode_count >= self._realism["next"]:
+            self._draw_realism()
         r = self.state.robot
         if self.rooms is not None:
             for i, b in enumerate(worlds):
@@ -241,11 +260,23 @@ class BatchTask:
         }
 
     # ---- checkpoints ---------------------------------------------------------------------------
-    def curriculum_state(self) -> dict[str, int]:
-        return {"episode_count": int(self.episode_count)}
+    def curriculum_state(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"episode_count": int(self.episode_count)}
+        if self._realism is not None:
+            r = self._realism
+            out["realism"] = {"rng": r["rng"].bit_generator.state, "next": int(r["next"]), "now": r["now"]}
+        return out
 
-    def load_curriculum_state(self, state: dict[str, int]) -> None:
+    def load_curriculum_state(self, state: dict[str, Any]) -> None:
+        from alongside.sim.realism import apply_realism
+
         self.episode_count = int(state["episode_count"])
+        if self._realism is not None and "realism" in state:
+            r, saved = self._realism, state["realism"]
+            r["rng"].bit_generator.state = saved["rng"]
+            r["next"], r["now"] = int(saved["next"]), saved["now"]
+            if r["now"] is not None:
+                self.sim_params = apply_realism(r["base"], r["now"])
 
 
 def resolve_maps(map_name: str | MapSpec | RoomParams | list[MapSpec], n: int, task: str = "nav"

@@ -45,7 +45,8 @@ class LearnerConfig:
     threads: int | None = field(1, "torch and numba threads; 1 is fastest for these network sizes (docs/agents.md); none: all cores")
     seed: int = field(0, "run seed: envs, networks, replay and exploration draw from it")
     realism: str = field("ideal", "simulator realism models: ideal (none) | gazebo | a profile YAML file "
-                                  "(latency, pacing, scan lag, laser noise, slip, odometry: docs/simulator.md)")
+                                  "(latency, pacing, scan lag, laser noise, slip, odometry: docs/simulator.md) | "
+                                  "random:<profile> (drawn anew for every set of episodes, none to twice the profile)")
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,9 @@ class AttendTrainConfig(LearnerConfig):
     net: str = field("cnn", "laser encoder: cnn (1D CNN over the 662 beams, Fig. 4.3) | sectors (nearest range "
                             "per sector, then the MLP) | mlp (no encoder)")
     laser_sectors: int = field(30, "net sectors: how many sectors")
+    laser_cover: str = field("all", "net cnn: the beams the CNN reads: all (padded with free space, mirror-"
+                                    "symmetric) | stride (the last 6 of 662 unread, as runs made before this field; "
+                                    "other nets record stride)")
     clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
     collision_penalty: float = field(-500.0, "reward of a collision or of hitting the person (SPEC default -500; "
                                              "attend-quick: -100, docs/attending.md)")
@@ -108,6 +112,10 @@ class AttendTrainConfig(LearnerConfig):
     eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
 
     def __post_init__(self) -> None:
+        if self.net != "cnn":  # only the CNN reads it: other nets keep the layout their earlier runs recorded
+            object.__setattr__(self, "laser_cover", "stride")
+        if self.laser_cover not in ("all", "stride"):
+            raise ValueError(f"config field 'laser_cover'={self.laser_cover!r}: unknown. Fix: use all or stride.")
         if self.side not in ("left", "right", "both"):
             raise ValueError(f"config field 'side'={self.side!r}: unknown. Fix: use left, right or both.")
         if self.smoothing not in ("wsas", "none", "fixed"):
@@ -166,10 +174,17 @@ class FollowTrainConfig(LearnerConfig):
                             "no-laser (meta-agent only: it reads the person, the previous action and α; the "
                             "sub-policies see the obstacles)")
     laser_sectors: int = field(30, "net sectors: how many sectors")
+    laser_cover: str = field("all", "net cnn: the beams the CNN reads: all (padded with free space, mirror-"
+                                    "symmetric) | stride (the last 6 of 662 unread, as runs made before this field; "
+                                    "other nets record stride)")
     eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(16, "episodes per evaluation round")
 
     def __post_init__(self) -> None:
+        if self.net != "cnn":  # only the CNN reads it: other nets keep the layout their earlier runs recorded
+            object.__setattr__(self, "laser_cover", "stride")
+        if self.laser_cover not in ("all", "stride"):
+            raise ValueError(f"config field 'laser_cover'={self.laser_cover!r}: unknown. Fix: use all or stride.")
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -316,6 +331,17 @@ FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
 }
 
 
+# Fields added after runs were saved whose default for new runs differs from what those runs had:
+# a saved config without the field gets this value (it describes the run as it was trained).
+LEGACY: dict[str, Any] = {"laser_cover": "stride"}
+
+
+def with_legacy(data: dict[str, Any], cls: type) -> dict[str, Any]:
+    """A saved config's fields with ``LEGACY`` values for the fields it lacks."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    return {**{k: v for k, v in LEGACY.items() if k in names and k not in data}, **data}
+
+
 def config_from_json(path: str | Path, cls: type = NavTrainConfig) -> Any:
     """Load a config saved by a run, with a clear error for unknown or bad fields."""
     path = Path(path)
@@ -331,7 +357,7 @@ def config_from_json(path: str | Path, cls: type = NavTrainConfig) -> Any:
     if unknown:
         raise ValueError(f"{path}: unknown config field(s) {unknown}. Fix: remove them (known: {sorted(names)}).")
     try:
-        return cls(**data)
+        return cls(**with_legacy(data, cls))
     except TypeError as exc:
         raise ValueError(f"{path}: {exc}. Fix: restore the file from the run, or start a new run.") from None
 

@@ -97,8 +97,10 @@ def speed_label(speed: str, to: str | None) -> str:
 
 def realism_tag(spec: str) -> str:
     """A realism profile's name in folders and tables: the profile, or the file's stem."""
-    from alongside.sim.realism import PROFILES
+    from alongside.sim.realism import PROFILES, RANDOM
 
+    if spec.startswith(RANDOM):
+        return "random-" + realism_tag(spec[len(RANDOM):])
     return spec if spec in PROFILES else Path(spec).stem
 
 
@@ -220,7 +222,8 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    runs = [(row, seed, r) for r in realism for row in ROWS for seed in seed_list]
+    runs = [(row, seed, r) for r in realism for row in ROWS for seed in seed_list
+            if not (run_dir(out, row, seed, r) / "eval-nav-val" / "metrics.json").exists()]  # the rest are done
     groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), stack)
     run_tasks(_run_stack, [(g, p, out) for g in groups], jobs)
     wall = add_wall_time(out / "wall.json", start)

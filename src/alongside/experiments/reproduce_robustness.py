@@ -3,7 +3,8 @@ realism models hold up as latency, laser noise and wheel slip grow (the sim-to-r
 user needs before a robot).
 
 The policies are the proposed navigation row of Table 3.2 (stc + VIS A→D, the thesis' SAC v1,
-the ``reproduce nav`` preset) trained under ``ideal`` and under ``gazebo``, one per seed; they
+the ``reproduce nav`` preset) trained under ``ideal``, under ``gazebo`` and with its models randomised
+(``random:gazebo``), one per seed; they
 live in a ``reproduce nav`` folder (``--nav``, default ``results/nav``) and missing ones are
 trained there with the same settings, so the two reproductions share their runs. Each policy is
 validated on ``nav-val`` (the jittered starts of ``reproduce nav``) at every level of one model
@@ -24,13 +25,15 @@ import numpy as np
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
 from alongside.experiments.reproduce_all import register
-from alongside.experiments.reproduce_nav import PRESETS, _run_stack, row_config, run_dir
+from alongside.experiments.reproduce_nav import PRESETS, _run_stack, realism_tag, row_config, run_dir
 from alongside.experiments.train import git_revision, stack_group
 
 __all__ = ["AXES", "TRAINED", "reproduce_robustness", "level_fields", "collect_rows"]
 
 ROW = ("stc+vis", "A", "D", "progress", "sac-v1")  # the proposed row of Table 3.2 (one of reproduce nav's ROWS)
-TRAINED = ("ideal", "gazebo")  # the realism each policy was trained under
+# the realism each policy was trained under: none, the gazebo profile, and domain randomisation
+# around it (every model between none and twice gazebo's, drawn anew for each set of episodes)
+TRAINED = ("ideal", "gazebo", "random:gazebo")
 # each model alone, from off to well beyond the gazebo profile's value (docs/simulator.md)
 AXES: dict[str, tuple[float, ...]] = {
     "latency": (0.0, 0.05, 0.1, 0.2),  # s, mean command latency (std a third of it)
@@ -94,7 +97,7 @@ def collect_rows(nav: Path, seeds: list[int]) -> list[dict[str, Any]]:
             continue
         for i, (axis, level) in enumerate(_levels()):
             vals = [v[i] for v in per_seed.values()]
-            row = {"task": "nav", "trained": trained, "axis": axis, "level": level, "seeds": sorted(per_seed),
+            row = {"task": "nav", "trained": realism_tag(trained), "axis": axis, "level": level, "seeds": sorted(per_seed),
                    "episodes": int(sum(v["episodes"] for v in vals))}
             for key in ("success", "collision", "stall"):
                 x = np.array([v[key] for v in vals], float)
@@ -117,7 +120,8 @@ def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path 
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    runs = [(ROW, s, r) for r in TRAINED for s in seed_list]
+    runs = [(ROW, s, r) for r in TRAINED for s in seed_list
+            if not (run_dir(nav, ROW, s, r) / "eval-nav-val" / "metrics.json").exists()]  # the rest are done
     groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), STACK)
     run_tasks(_run_stack, [(g, p, nav) for g in groups], jobs)
     episodes = min(VAL_EPISODES, p.val_episodes)
@@ -131,7 +135,8 @@ def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path 
                "wall_s": wall, "seeds": seed_list, "nav": str(nav), "episodes": episodes,
                "policy": {"framework": ROW[0], "speed": "A->D", "reward": ROW[3], "algo": ROW[4],
                           "config": dataclasses.asdict(row_config(ROW, p, 0))},
-               "axes": {a: list(v) for a, v in AXES.items()}, "rows": rows}
+               "axes": {a: list(v) for a, v in AXES.items()}, "trained": [realism_tag(t) for t in TRAINED],
+               "rows": rows}
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)

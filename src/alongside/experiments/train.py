@@ -123,7 +123,7 @@ def laser_net(cfg) -> dict[str, Any]:
         return {"laser_encoder": "sectors", "laser_features": cfg.laser_sectors}
     if net == "no-laser":
         return {"laser_encoder": "none"}
-    return {}
+    return {"laser_cover": getattr(cfg, "laser_cover", "stride")}
 
 
 def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None) -> SAC:
@@ -371,18 +371,31 @@ def _attend_row(env, ep: dict, b: int) -> dict[str, Any]:
     return {k: ep[k][b] for k in ATTEND_COLUMNS[4:]}
 
 
+def randomised_env(env, cfg):
+    """``env`` with its realism models drawn anew for every set of episodes when the run's
+    ``realism`` is ``random:<profile>`` (domain randomisation, docs/simulator.md)."""
+    from alongside.sim.realism import is_randomised, realism_fields
+
+    if is_randomised(cfg.realism):
+        env.task.randomise_realism(realism_fields(cfg.realism), seed=cfg.seed)
+    return env
+
+
 NAV = TaskSpec(
     kind="nav", config_cls=NavTrainConfig,
-    make_env=lambda cfg: NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg), params=nav_params(cfg),
-                                             sim_params=realism_sim_params(cfg.realism)),
+    make_env=lambda cfg: randomised_env(NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg),
+                                                            params=nav_params(cfg),
+                                                            sim_params=realism_sim_params(cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
     evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
     best_from=lambda cfg: max(cfg.vis_episodes or cfg.episodes if cfg.to else 0, cfg.clutter_episodes),
 )
 ATTEND = TaskSpec(
     kind="attend", config_cls=AttendTrainConfig,
-    make_env=lambda cfg: AttendingVectorEnv(num_envs=cfg.num_envs, map=room_map(cfg.map, "attend", cfg.clutter_episodes),
-                                            params=attend_params(cfg), sim_params=realism_sim_params(cfg.realism)),
+    make_env=lambda cfg: randomised_env(AttendingVectorEnv(num_envs=cfg.num_envs,
+                                                           map=room_map(cfg.map, "attend", cfg.clutter_episodes),
+                                                           params=attend_params(cfg),
+                                                           sim_params=realism_sim_params(cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
 )
@@ -918,7 +931,9 @@ def _load_agent(agent: SAC, ck: dict, path: Path) -> None:
 def checkpoint_config(ck: dict, cls: type, path: Path) -> Any:
     """The training config a checkpoint or policy file ``path`` was written with."""
     try:
-        return cls(**json.loads(ck["config"]))
+        from alongside.experiments.config import with_legacy
+
+        return cls(**with_legacy(json.loads(ck["config"]), cls))
     except (TypeError, KeyError) as exc:
         raise ValueError(f"{path}: field 'config' does not fit this release ({exc}). Fix: retrain the run.") from exc
 

@@ -22,6 +22,10 @@ def _get(rows, trained, axis, level):
     return next((r for r in rows if r["trained"] == trained and r["axis"] == axis and r["level"] == level), None)
 
 
+def _trained(summary: dict[str, Any]) -> list[str]:
+    return summary.get("trained") or list(dict.fromkeys(r["trained"] for r in summary["rows"]))
+
+
 def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
     rows, out = summary["rows"], []
     for axis, levels in summary["axes"].items():
@@ -46,6 +50,16 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
                     "held": bool(g0["success"] >= i0["success"] - 0.05),
                     "evidence": f"ideal-simulator success {fmt_pct(g0['success'])} % (trained gazebo) vs "
                                 f"{fmt_pct(i0['success'])} % (trained ideal)"})
+    r0, rg = _get(rows, "random-gazebo", "latency", 0.0), _get(rows, "random-gazebo", "profile", "gazebo")
+    if r0 is not None and rg is not None:
+        loss = r0["success"] - rg["success"]
+        ideal_loss = (f"; trained ideal: {fmt_pct(i0['success'])} → {fmt_pct(i['success'])} %, a loss of "
+                      f"{fmt_pct(i0['success'] - i['success'])} points" if i0 is not None and i is not None else "")
+        out.append({"claim": "Trained with the realism models randomised, the policy loses ≤ 10 points of success "
+                             "under the gazebo profile",
+                    "held": bool(loss <= 0.10),
+                    "evidence": f"{fmt_pct(r0['success'])} % in the ideal simulator → {fmt_pct(rg['success'])} % under "
+                                f"gazebo, a loss of {fmt_pct(loss)} points{ideal_loss}"})
     return out
 
 
@@ -54,14 +68,14 @@ def _pm(r: dict[str, Any], key: str) -> str:
     return fmt_pct(r[key]) + (f" ± {fmt_pct(r[key + '_std'])}" if seeds > 1 else "")
 
 
-def _table(rows: list[dict[str, Any]]) -> str:
-    lines = ["| Model | Level | Trained ideal: success % | collision % | Trained gazebo: success % | collision % |",
-             "|---|---|---|---|---|---|"]
+def _table(rows: list[dict[str, Any]], trained: list[str]) -> str:
+    head = " | ".join(f"Trained {t}: success % | collision %" for t in trained)
+    lines = [f"| Model | Level | {head} |", "|---|---|" + "---|---|" * len(trained)]
     keys = list(dict.fromkeys((r["axis"], r["level"]) for r in rows))
     for axis, level in keys:
         cells = []
-        for trained in ("ideal", "gazebo"):
-            r = _get(rows, trained, axis, level)
+        for t in trained:
+            r = _get(rows, t, axis, level)
             cells += [_pm(r, "success"), _pm(r, "collision")] if r else ["n/a", "n/a"]
         lines.append(f"| {axis} | {level} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -73,7 +87,7 @@ def robustness_figure(summary: dict[str, Any]) -> Figure:
     fig = Figure(figsize=(4.2 * len(axes_names), 3.6))
     axs = fig.subplots(1, len(axes_names), squeeze=False)[0]
     for ax, axis in zip(axs, axes_names):
-        for trained, color in (("ideal", "tab:blue"), ("gazebo", "tab:orange")):
+        for trained, color in zip(_trained(summary), ("tab:blue", "tab:orange", "tab:green", "tab:red")):
             pts = [(r["level"], r["success"], r["success_std"]) for r in summary["rows"]
                    if r["trained"] == trained and r["axis"] == axis]
             if pts:
@@ -102,13 +116,14 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; the runs live in `{summary['nav']}`).",
         "",
         f"Policy: the proposed navigation row of Table 3.2 ({pol['framework']} {pol['speed']}, {pol['algo']}, the "
-        f"`reproduce nav --preset {summary['preset']}` settings), trained in the ideal simulator and under the "
-        "`gazebo` realism profile (docs/simulator.md), seeds "
+        f"`reproduce nav --preset {summary['preset']}` settings), trained in the ideal simulator, under the "
+        "`gazebo` realism profile and (`random-gazebo`) with every model's strength drawn anew for each set of "
+        "episodes between none and twice gazebo's (docs/simulator.md), seeds "
         f"{summary['seeds']}. Each is validated on `nav-val` ({summary['episodes']} episodes, goals cycling, starts "
         "jittered ±0.2 m / ±10°) with one model at a time at each level, the others off, and under the whole "
         "`gazebo` profile. Mean ± std over seeds.",
         "",
-        _table(summary["rows"]),
+        _table(summary["rows"], _trained(summary)),
         "![robustness](robustness.png)",
         "",
         f"## Claims ({held}/{len(summary['claims'])} held)",

@@ -10,6 +10,11 @@ of the fields of ``FIELDS``::
     base: gazebo
     latency: 0.05      # s
     laser_noise: 0.03  # m
+
+``random:<profile or file>`` trains under domain randomisation around a profile: for each new
+set of episodes (``BatchTask.randomise_realism``) every model's strength is drawn anew,
+uniform between none and twice the profile's (``randomised``); its evaluations use the profile
+itself (the draws' mean).
 """
 
 from __future__ import annotations
@@ -24,7 +29,10 @@ import numpy as np
 from alongside.sim.maps import MapError, _compose
 from alongside.sim.world import RealismParams, SimParams
 
-__all__ = ["FIELDS", "PROFILES", "realism_fields", "apply_realism", "realism_sim_params"]
+__all__ = ["FIELDS", "PROFILES", "RANDOM", "realism_fields", "apply_realism", "realism_sim_params", "is_randomised",
+           "randomised"]
+
+RANDOM = "random:"  # prefix of a randomised profile: random:gazebo, random:my-robot.yaml
 
 # field → (where it goes: "realism" | "laser" | "robot", its name there, unit and meaning)
 FIELDS: dict[str, tuple[str, str, str]] = {
@@ -65,6 +73,11 @@ def realism_fields(spec: str | os.PathLike[str]) -> dict[str, float | bool]:
     """The fields of a realism profile: a name of ``PROFILES`` or a YAML file (see the module
     docstring). Errors name the file, the field and the fix."""
     text = str(spec)
+    if text.startswith(RANDOM):
+        inner = text[len(RANDOM):]
+        if not inner or inner.startswith(RANDOM):
+            raise ValueError(f"realism {text!r}: name the profile to randomise around. Fix: e.g. random:gazebo.")
+        return realism_fields(inner)
     if text in PROFILES:
         return dict(PROFILES[text])
     path = Path(text)
@@ -131,3 +144,30 @@ def realism_sim_params(spec: str | os.PathLike[str] | None, base: SimParams | No
     return apply_realism(base, realism_fields(spec))
 
 
+
+
+def is_randomised(spec: str | os.PathLike[str] | None) -> bool:
+    """True for a ``random:<profile>`` spec (domain randomisation around the profile)."""
+    return spec is not None and str(spec).startswith(RANDOM)
+
+
+def randomised(fields: dict[str, float | bool], rng: np.random.Generator) -> dict[str, float | bool]:
+    """One draw of a randomised profile: every model's strength times u ~ U(0, 2), drawn apart
+    per field (so the mean is the profile, the range runs from none to twice it) — ``rtf`` as
+    1 − (1 − rtf)·u, ``odom_scale`` as 1 + (scale − 1)·u; ``odom_pose`` as in the profile."""
+    out: dict[str, float | bool] = {}
+    for key in sorted(fields):
+        value = fields[key]
+        if key == "odom_pose":
+            out[key] = value
+            continue
+        u = float(rng.uniform(0.0, 2.0))
+        if key == "rtf":
+            out[key] = 1.0 - (1.0 - float(value)) * u
+        elif key == "odom_scale":
+            out[key] = 1.0 + (float(value) - 1.0) * u
+        elif key == "slip":
+            out[key] = min(float(value) * u, 0.9)
+        else:
+            out[key] = float(value) * u
+    return out

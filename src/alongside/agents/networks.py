@@ -461,17 +461,26 @@ class MLP(nn.Module):
         elif self.encoder is None:
             x = obs
         else:
-            laser = obs[:, : self.layout.laser]
-            grad = torch.is_grad_enabled() and not frozen
-            if grad and grad_rows is not None:  # no encoder backward through constant rows
-                with torch.no_grad():
-                    tail = self.encoder(laser[grad_rows:])
-                feats = torch.cat([self.encoder(laser[:grad_rows]), tail], dim=1)
-            else:
-                with torch.set_grad_enabled(grad):
-                    feats = self.encoder(laser)  # (n, B, F)
+            feats = self._encode(obs[:, : self.layout.laser], frozen, grad_rows)  # (n, B, F)
             extra = obs[:, self.layout.laser :]
             x = torch.cat([feats, extra.unsqueeze(0).expand(self.members, *extra.shape)], dim=-1)
+        return self._layers(x, act, frozen, matmul_dtype, grad_rows)
+
+    def _encode(self, laser: torch.Tensor, frozen: bool, grad_rows: int | None) -> torch.Tensor:
+        """The CNN features (n, B, F) of laser (B, beams) or (n, B, beams); with ``grad_rows=k``
+        rows [k, B) are encoded without a backward (constants)."""
+        grad = torch.is_grad_enabled() and not frozen
+        if grad and grad_rows is not None:
+            head, tail = (laser[:grad_rows], laser[grad_rows:]) if laser.dim() == 2 else \
+                (laser[:, :grad_rows], laser[:, grad_rows:])
+            with torch.no_grad():
+                const = self.encoder(tail)
+            return torch.cat([self.encoder(head), const], dim=1)
+        with torch.set_grad_enabled(grad):
+            return self.encoder(laser)
+
+    def _layers(self, x, act, frozen: bool, matmul_dtype, grad_rows):
+        """The three stacked layers over the first layer's input x (see :class:`_StackedMLPFn`)."""
         weights = (self.w1, self.b1, self.w2, self.b2, self.w3, self.b3)
         if frozen:
             weights = tuple(w.detach() for w in weights)
@@ -493,19 +502,5 @@ class MLP(nn.Module):
         elif self.encoder is None:
             x = obs
         else:
-            laser = obs[..., :laser_n]
-            grad = torch.is_grad_enabled() and not frozen
-            if grad and grad_rows is not None:  # no encoder backward through constant rows
-                with torch.no_grad():
-                    tail = self.encoder(laser[:, grad_rows:])
-                feats = torch.cat([self.encoder(laser[:, :grad_rows]), tail], dim=1)
-            else:
-                with torch.set_grad_enabled(grad):
-                    feats = self.encoder(laser)
-            x = torch.cat([feats, obs[..., laser_n:]], dim=-1)
-        weights = (self.w1, self.b1, self.w2, self.b2, self.w3, self.b3)
-        if frozen:
-            weights = tuple(w.detach() for w in weights)
-        act = act if self.act_dim else None
-        lp = (None,) * 3 if matmul_dtype is None else self._low_precision_weights(matmul_dtype)
-        return _StackedMLPFn.apply(x, act, *weights, matmul_dtype, grad_rows, *lp)
+            x = torch.cat([self._encode(obs[..., :laser_n], frozen, grad_rows), obs[..., laser_n:]], dim=-1)
+        return self._layers(x, act, frozen, matmul_dtype, grad_rows)

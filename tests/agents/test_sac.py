@@ -268,3 +268,41 @@ def test_seed_may_be_an_int_or_a_generator_and_never_touches_global_rng():
     assert np.array_equal(np.random.get_state()[1], np_state)
     with pytest.raises(ValueError, match="seed"):
         SAC(OBS, ACT, SACConfig(**SMALL), seed=-1)
+
+
+@pytest.mark.parametrize("variant", ["v1", "v2"])
+def test_one_shared_laser_cnn_learns_from_the_critics_only(variant):
+    """laser_shared: one CNN; a step moves it (the critics' losses), its target copy follows by
+    Polyak; only the critics' optimizer steps it; checkpoints and acting-only files carry it."""
+    import copy
+
+    from alongside.agents.replay import Batch
+
+    layout = ObsLayout(laser=662, extra=5)
+    cfg = SACConfig(variant=variant, hidden=32, laser_features=16, laser_shared=True, laser_cover="all",
+                    matmul_dtype="float32")
+    make = lambda: SAC(spaces.Box(-np.inf, np.inf, (667,), np.float32), spaces.Box(-1, 1, (2,), np.float32),  # noqa: E731
+                       cfg, layout=layout, seed=0)
+    agent = make()
+    assert agent.encoder is not None and agent.actor.encoder is None and agent.critic.encoder is None
+    g = np.random.default_rng(0)
+    batch = Batch(*(torch.from_numpy(np.asarray(a, np.float32)) for a in (
+        g.uniform(0, 5, (16, 667)), g.uniform(-1, 1, (16, 2)), g.normal(size=16), g.uniform(0, 5, (16, 667)),
+        np.zeros(16), np.zeros(16))))
+    before, target_before = copy.deepcopy(agent.encoder.state_dict()), copy.deepcopy(agent.encoder_target.state_dict())
+    agent.update(batch)
+    moved = any(not torch.equal(before[k], v) for k, v in agent.encoder.state_dict().items())
+    followed = all(torch.allclose(agent.encoder_target.state_dict()[k],
+                                  (1 - cfg.tau) * target_before[k] + cfg.tau * agent.encoder.state_dict()[k])
+                   for k in before)
+    assert moved and followed
+    # the CNN's parameters are the critics' optimizer's, not the actor's
+    enc = {id(p) for p in agent.encoder.parameters()}
+    assert enc <= {id(p) for p in agent.critic_opt.params} and not enc & {id(p) for p in agent.actor_opt.params}
+    twin = make()
+    twin.load_state_dict(agent.state_dict())
+    obs = batch.obs.numpy()
+    np.testing.assert_allclose(twin.act(obs, deterministic=True), agent.act(obs, deterministic=True), atol=1e-6)
+    shipped = make()
+    shipped.load_state_dict(agent.state_dict(acting_only=True))
+    np.testing.assert_allclose(shipped.act(obs, deterministic=True), agent.act(obs, deterministic=True), atol=1e-6)

@@ -70,17 +70,18 @@ def test_cli_export_refuses(tmp_path, capsys):
     assert "must end in .onnx" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("cover", ["all", "stride"])
-def test_laser_cnn_policy_matches_torch(tmp_path, cover):
-    """An attending run with the laser CNN (padded to read every beam, or the earlier layout)."""
+@pytest.mark.parametrize("cover,shared", [("all", False), ("stride", False), ("all", True)])
+def test_laser_cnn_policy_matches_torch(tmp_path, cover, shared):
+    """An attending run with the laser CNN (padded to read every beam, or the earlier layout; one
+    CNN per network, or one shared)."""
     from alongside.experiments.config import AttendTrainConfig
     from alongside.experiments.train import load_policy, train_attend
 
     cfg = AttendTrainConfig(episodes=2, max_steps=10, num_envs=2, hidden=16, batch_size=8, buffer_size=200,
-                            learning_starts=10, eval_every=0, threads=1, laser_cover=cover)
+                            learning_starts=10, eval_every=0, threads=1, laser_cover=cover, laser_shared=shared)
     train_attend(cfg, tmp_path / "run", progress=False, tensorboard=False)
     agent, _ = load_policy(tmp_path / "run", "attend")
-    assert agent.actor.encoder.pad == (5 if cover == "all" else 0)
+    assert (agent.encoder if shared else agent.actor.encoder).pad == (5 if cover == "all" else 0)
     export_onnx(tmp_path / "run", tmp_path / "p.onnx")
     obs = np.random.default_rng(0).uniform(0.0, 6.0, (5, 667)).astype(np.float32)
     obs[:, 662:] = np.random.default_rng(1).normal(size=(5, 5))

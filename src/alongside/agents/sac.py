@@ -41,7 +41,7 @@ from ._common import (
     split_seed,
     torch_generator,
 )
-from .networks import MLP, ObsLayout
+from .networks import MLP, LaserEncoder, ObsLayout
 from .replay import Batch
 
 __all__ = [
@@ -79,6 +79,8 @@ class SACConfig:
     laser_encoder: str = field("cnn", "'cnn': the 1D CNN (Fig. 4.3); 'sectors': the nearest range per sector")
     laser_cover: str = field("stride", "the CNN's beams: 'stride' (the last 6 of 662 unread; earlier runs) or "
                                        "'all' (padded with free space, mirror-symmetric)")
+    laser_shared: bool = field(False, "one laser CNN for every network, trained by the critics' losses; the actor "
+                                      "reads its features detached (SAC-AE / DrQ); False: each network its own")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
 
@@ -101,6 +103,7 @@ class SACConfig:
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
             "laser_encoder": (lambda e: e in ("cnn", "sectors"), "use 'cnn' or 'sectors'"),
             "laser_cover": (lambda c: c in ("stride", "all"), "use 'stride' or 'all'"),
+            "laser_shared": (lambda b: isinstance(b, bool), "use True or False"),
             "matmul_dtype": (lambda d: d in ("auto", "float32", "bfloat16"),
                              "use 'auto', 'float32' or 'bfloat16'"),
             "device": (lambda d: isinstance(d, str), "use a torch device string, e.g. 'cpu'"),
@@ -250,9 +253,19 @@ class SAC:
             torch_generator(ss, self.device) for ss in split_seed(seed, 3)
         )
 
+        # One shared laser CNN (laser_shared): the networks read its features and the extras
+        # as a plain vector; its target copy (Polyak, τ) encodes s' for the critic targets.
+        self.encoder: LaserEncoder | None = None
+        net_layout = self.layout
+        if cfg.laser_shared and self.layout.laser > 0 and cfg.laser_encoder == "cnn":
+            self.encoder = LaserEncoder(self.layout.laser, 1, cfg.laser_features, clip=cfg.laser_clip,
+                                        generator=g_init, cover=cfg.laser_cover).to(self.device)
+            self.encoder_target = copy.deepcopy(self.encoder).requires_grad_(False)
+            net_layout = ObsLayout(extra=cfg.laser_features + self.layout.extra)
+
         def mlp(out_dim: int, act_dim: int = 0, members: int = 1) -> MLP:
             return MLP(
-                self.layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
+                net_layout, out_dim, act_dim=act_dim, hidden=cfg.hidden, members=members,
                 laser_features=cfg.laser_features, laser_clip=cfg.laser_clip,
                 laser_encoder=cfg.laser_encoder, generator=g_init, laser_cover=cfg.laser_cover,
             ).to(self.device)  # fmt: skip
@@ -277,11 +290,15 @@ class SAC:
             )
             self._critic_params = list(self.critic.parameters())
             self._actor_params = [*self.actor.parameters(), self.log_alpha]
+        if self.encoder is not None:  # the critics' losses train it
+            self._critic_params += list(self.encoder.parameters())
         self.critic_opt = Adam(self._critic_params, cfg.lr)
         self.actor_opt = Adam(self._actor_params, cfg.lr)
         self.updates = 0
         # (torch.compile was measured slower here and is not offered: docs/agents.md.)
         self._update_fn = self._update_v1 if cfg.variant == "v1" else self._update_v2
+        if self.encoder is not None:
+            self._update_fn = self._update_v1_shared if cfg.variant == "v1" else self._update_v2_shared
 
     # ---------------------------------------------------------------------------- acting
     def _policy(
@@ -314,7 +331,7 @@ class SAC:
         """
         obs_t = as_obs_tensor(obs, self.obs_dim, self.device, "SAC")
         with torch.inference_mode():
-            mean, log_std = self._policy(obs_t)
+            mean, log_std = self._policy(obs_t if self.encoder is None else self._features(obs_t))
             noise = None if deterministic else self._noise(mean, self._gen_act)
             a, _ = squashed_gaussian(mean, log_std, noise)
         return a.cpu().numpy()
@@ -411,16 +428,93 @@ class SAC:
             "q": q.detach().mean(),
         }  # fmt: skip
 
+    def _features(self, obs: torch.Tensor, target: bool = False) -> torch.Tensor:
+        """laser_shared: obs (B, obs_dim) → [CNN features, extras] (B, features + extra)."""
+        enc = self.encoder_target if target else self.encoder
+        return torch.cat([enc(obs[:, : self.layout.laser])[0], obs[:, self.layout.laser :]], dim=1)
+
+    def _update_v1_shared(self, b: Batch) -> dict[str, torch.Tensor]:
+        """v1 with one shared CNN: V's and both Q's losses train it, π reads its features detached."""
+        cfg, dt = self.config, self._mm_dtype
+        alpha = self.log_alpha.exp()
+        n = b.obs.shape[0]
+        with torch.no_grad():
+            v_next = self.value_target(self._cast(self._features(b.next_obs, target=True)), matmul_dtype=dt)[0, :, 0]
+            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
+        f = self._cast(self._features(b.obs))
+        f_d = f.detach()
+        mean, log_std = self._policy(f_d, dt)
+        a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
+        q, q_pi = self.critic(torch.cat([f, f_d]), torch.cat([b.act, a_pi.detach()]), matmul_dtype=dt, grad_rows=n)
+        q = q[..., 0]
+        with torch.no_grad():
+            v_hat = soft_value_target(q_pi[..., 0].min(0).values, logp.detach(), alpha)
+        v = self.value(f, matmul_dtype=dt)[0, :, 0]
+        loss_v = 0.5 * (v - v_hat).square().mean()
+        loss_q = critic_loss(q, q_hat)
+        self.critic_opt.step(torch.autograd.grad(loss_v + loss_q, self._critic_params))
+        self.value.mark_updated()
+        self.critic.mark_updated()
+        q_pi_new = self.critic(f_d, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
+        loss_pi = policy_loss(q_pi_new, logp, alpha)
+        self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
+        self.actor.mark_updated()
+        soft_update_([*self.value_target.parameters(), *self.encoder_target.parameters()],
+                     [*self.value.parameters(), *self.encoder.parameters()], cfg.tau)
+        self.value_target.mark_updated()
+        return {
+            "loss_v": loss_v.detach(), "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
+            "alpha": alpha.detach(), "entropy": -logp.detach().mean(), "q": q.detach().mean(),
+        }  # fmt: skip
+
+    def _update_v2_shared(self, b: Batch) -> dict[str, torch.Tensor]:
+        """v2 with one shared CNN: both Q's losses train it, π reads its features detached; the
+        targets encode s' with the target CNN (SAC-AE)."""
+        cfg, dt = self.config, self._mm_dtype
+        alpha = self.log_alpha.detach().exp()
+        n = b.obs.shape[0]
+        f = self._cast(self._features(b.obs))
+        with torch.no_grad():
+            f_next = self._cast(self._features(b.next_obs))
+            f_next_t = self._cast(self._features(b.next_obs, target=True))
+        mean, log_std = self._policy(torch.cat([f.detach(), f_next]), dt, grad_rows=n)
+        a_all, logp_all = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
+        a_pi, logp = a_all[:n], logp_all[:n]
+        with torch.no_grad():
+            q_next = self.critic_target(f_next_t, a_all[n:], matmul_dtype=dt)[..., 0].min(0).values
+            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp_all[n:], alpha, cfg.gamma)
+        q = self.critic(f, b.act, matmul_dtype=dt)[..., 0]
+        loss_q = critic_loss(q, y)
+        self.critic_opt.step(torch.autograd.grad(loss_q, self._critic_params))
+        self.critic.mark_updated()
+        q_pi = self.critic(f.detach(), a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
+        loss_pi = policy_loss(q_pi, logp, alpha)
+        loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
+        self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
+        self.actor.mark_updated()
+        soft_update_([*self.critic_target.parameters(), *self.encoder_target.parameters()],
+                     [*self.critic.parameters(), *self.encoder.parameters()], cfg.tau)
+        self.critic_target.mark_updated()
+        return {
+            "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
+            "loss_alpha": loss_alpha.detach(), "alpha": alpha, "entropy": -logp.detach().mean(),
+            "q": q.detach().mean(),
+        }  # fmt: skip
+
+    def _cast(self, x: torch.Tensor) -> torch.Tensor:
+        return x if self._mm_dtype is None else x.to(self._mm_dtype)
+
     def _acting_only(self, b: Batch) -> dict[str, torch.Tensor]:
         raise ValueError("SAC.update: this agent was loaded from an acting-only file (the actor without its "
                          "critics); it can act but not learn. Fix: train from the full run folder's policy.pt.")
 
     # ---------------------------------------------------------------------- checkpointing
     def _modules(self) -> dict[str, torch.nn.Module]:
+        shared = {} if self.encoder is None else {"encoder": self.encoder, "encoder_target": self.encoder_target}
         if self.config.variant == "v1":
             return {"actor": self.actor, "critic": self.critic, "value": self.value,
-                    "value_target": self.value_target}  # fmt: skip
-        return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target}
+                    "value_target": self.value_target, **shared}  # fmt: skip
+        return {"actor": self.actor, "critic": self.critic, "critic_target": self.critic_target, **shared}
 
     def _optimizers(self) -> dict[str, Adam]:
         return {"actor": self.actor_opt, "critic": self.critic_opt}
@@ -434,7 +528,9 @@ class SAC:
         ship); an agent loaded from it acts but cannot be trained on."""
         if acting_only:
             return {"config": dataclasses.asdict(self.config), "layout": dataclasses.asdict(self.layout),
-                    "nets": {"actor": self.actor.state_dict()}, "acting_only": True}
+                    "nets": {"actor": self.actor.state_dict(),
+                             **({} if self.encoder is None else {"encoder": self.encoder.state_dict()})},
+                    "acting_only": True}
         return {
             "config": dataclasses.asdict(self.config),
             "layout": dataclasses.asdict(self.layout),
@@ -460,14 +556,17 @@ class SAC:
                 f"SAC.load_state_dict: checkpoint layout {sd['layout']} != {self.layout}; "
                 "build SAC with the checkpoint's ObsLayout"
             )
-        if sd.get("acting_only"):  # a shipped policy: the actor alone
+        if sd.get("acting_only"):  # a shipped policy: the actor alone (and the CNN it reads)
             self.actor.load_state_dict(sd["nets"]["actor"])
             self.actor.mark_updated()
+            if self.encoder is not None:
+                self.encoder.load_state_dict(sd["nets"]["encoder"])
             self._update_fn = self._acting_only
             return
         for k, m in self._modules().items():
             m.load_state_dict(sd["nets"][k])
-            m.mark_updated()
+            if isinstance(m, MLP):  # its cached low-precision copies
+                m.mark_updated()
         for k, o in self._optimizers().items():
             o.load_state_dict(sd["optimizers"][k])
         with torch.no_grad():

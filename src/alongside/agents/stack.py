@@ -71,6 +71,9 @@ class SACStack:
                                  f"(got {a.config} beside {agents[0].config}); stack runs of one architecture")
             if a._update_fn == a._acting_only:
                 raise ValueError("SACStack: an acting-only agent (a shipped policy) cannot be trained")
+            if a.encoder is not None:
+                raise ValueError("SACStack: agents with one shared laser CNN (laser_shared) are not stacked yet; "
+                                 "train them apart")
         if len({a.updates for a in agents}) > 1 or len({float(a.actor_opt.step_count) for a in agents}) > 1:
             raise ValueError("SACStack: the agents have made different numbers of updates; stack runs that "
                              "started together (or train them apart)")

@@ -94,18 +94,8 @@ def _mlp(g: _Graph, mlp: Any, obs: str) -> str:
             feats = g.op("ReduceMin", g.op("Gather", x, g.const(mlp.pool.index.cpu().numpy(), np.int64), axis=1),
                          axes=[2], keepdims=0)
             w1 = _t(mlp.w1)
-        else:  # LaserEncoder (thesis Fig. 4.3): conv → ReLU → conv → ReLU → flatten → linear → ReLU
-            e = mlp.encoder
-            h = g.op("Unsqueeze", x, g.const([1], np.int64))
-            if e.pad:  # cover="all": free space (1.0 after the clip) beyond both ends of the scan
-                h = g.op("Pad", h, g.const([0, 0, e.pad, 0, 0, e.pad], np.int64), g.const(1.0), mode="constant")
-            h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv1_w)), g.const(_t(e.conv1_b)),
-                                  kernel_shape=[e.K1], strides=[e.S1]))
-            h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv2_w)), g.const(_t(e.conv2_b)),
-                                  kernel_shape=[e.K2], strides=[e.S2]))
-            h = g.op("Flatten", h, axis=1)  # channel-major, as torch's reshape
-            feats = g.op("Relu", g.op("Add", g.op("MatMul", h, g.const(_t(e.w)[0])), g.const(_t(e.b)[0])))
-            w1 = _t(mlp.w1)[0]
+        else:
+            feats, w1 = _encoder(g, mlp.encoder, x), _t(mlp.w1)[0]
         x = g.op("Concat", feats, g.cols(obs, n, mlp.layout.obs_dim), axis=1)
     else:
         x, w1 = obs, _t(mlp.w1)
@@ -114,8 +104,26 @@ def _mlp(g: _Graph, mlp: Any, obs: str) -> str:
     return g.op("Add", g.op("MatMul", h, g.const(_t(mlp.w3)[0])), g.const(_t(mlp.b3)[0]))
 
 
+def _encoder(g: _Graph, e: Any, x: str) -> str:
+    """LaserEncoder (thesis Fig. 4.3) on scaled beams x (B, n): conv → ReLU → conv → ReLU →
+    flatten → linear → ReLU, (B, features)."""
+    h = g.op("Unsqueeze", x, g.const([1], np.int64))
+    if e.pad:  # cover="all": free space (1.0 after the clip) beyond both ends of the scan
+        h = g.op("Pad", h, g.const([0, 0, e.pad, 0, 0, e.pad], np.int64), g.const(1.0), mode="constant")
+    h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv1_w)), g.const(_t(e.conv1_b)),
+                          kernel_shape=[e.K1], strides=[e.S1]))
+    h = g.op("Relu", g.op("Conv", h, g.const(_t(e.conv2_w)), g.const(_t(e.conv2_b)),
+                          kernel_shape=[e.K2], strides=[e.S2]))
+    h = g.op("Flatten", h, axis=1)  # channel-major, as torch's reshape
+    return g.op("Relu", g.op("Add", g.op("MatMul", h, g.const(_t(e.w)[0])), g.const(_t(e.b)[0])))
+
+
 def _actor(g: _Graph, sac: Any, obs: str) -> str:
     """SAC's deterministic action tanh(μ) (B, A) ∈ (−1, 1)."""
+    if sac.encoder is not None:  # laser_shared: the one CNN's features and the extras, then the actor
+        n, e = sac.layout.laser, sac.encoder
+        x = g.op("Mul", g.op("Min", g.cols(obs, 0, n), g.const(e.clip)), g.const(1.0 / e.clip))
+        obs = g.op("Concat", _encoder(g, e, x), g.cols(obs, n, sac.layout.obs_dim), axis=1)
     out = _mlp(g, sac.actor, obs)
     return g.op("Tanh", g.cols(out, 0, sac.act_dim))
 

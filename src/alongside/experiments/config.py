@@ -105,6 +105,8 @@ class AttendTrainConfig(LearnerConfig):
     laser_cover: str = field("all", "net cnn: the beams the CNN reads: all (padded with free space, mirror-"
                                     "symmetric) | stride (the last 6 of 662 unread, as runs made before this field; "
                                     "other nets record stride)")
+    laser_shared: bool = field(False, "net cnn: one CNN for the actor and the critics, trained by the critics' "
+                                      "losses, the actor reading its features detached (SAC-AE / DrQ; docs/agents.md)")
     clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
     collision_penalty: float = field(-500.0, "reward of a collision or of hitting the person (SPEC default -500; "
                                              "attend-quick: -100, docs/attending.md)")

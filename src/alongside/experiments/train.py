@@ -123,7 +123,10 @@ def laser_net(cfg) -> dict[str, Any]:
         return {"laser_encoder": "sectors", "laser_features": cfg.laser_sectors}
     if net == "no-laser":
         return {"laser_encoder": "none"}
-    return {"laser_cover": getattr(cfg, "laser_cover", "stride")}
+    out: dict[str, Any] = {"laser_cover": getattr(cfg, "laser_cover", "stride")}
+    if hasattr(cfg, "laser_shared"):  # SAC only
+        out["laser_shared"] = cfg.laser_shared
+    return out
 
 
 def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None) -> SAC:
@@ -520,7 +523,8 @@ def stack_group(cfg) -> tuple:
     if cfg.schedule != "steps":
         return ("alone", id(cfg))
     agent = {k: getattr(cfg, k) for k in ("algo", "lr", "gamma", "tau", "batch_size", "buffer_size", "hidden",
-                                          "alpha", "net", "laser_sectors") if hasattr(cfg, k)}
+                                          "alpha", "net", "laser_sectors", "laser_cover", "laser_shared")
+             if hasattr(cfg, k)}
     return (tuple(sorted(agent.items())), cfg.num_envs, cfg.utd, cfg.update_every, cfg.learning_starts)
 
 
@@ -565,13 +569,14 @@ class _Learner:
         self.set_runs(runs)
 
     def set_runs(self, runs: list[int]) -> None:
-        from alongside.agents.stack import SACStack
+        from alongside.agents.stack import SACStack, stack_key
 
         self.sync()
         self.runs = list(runs)
         members = [self.agents[i] for i in self.runs]
-        stackable = (self.want_stack and len(members) > 1 and all(isinstance(a, SAC) for a in members)
-                     and len({a.updates for a in members}) == 1)
+        stackable = (self.want_stack and len(members) > 1 and all(isinstance(a, SAC) and a.encoder is None
+                                                                  for a in members)
+                     and len({a.updates for a in members}) == 1 and len({stack_key(a) for a in members}) == 1)
         self.stack = SACStack(members) if stackable else None
 
     def sync(self) -> None:

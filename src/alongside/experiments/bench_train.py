@@ -74,10 +74,10 @@ def _nav_config(seed: int):
                           eval_every=0, threads=1, seed=seed)
 
 
-def _attend_config(seed: int):
+def _attend_config(seed: int, **changes):
     from alongside.experiments.config import ATTEND_PRESETS
 
-    return dataclasses.replace(ATTEND_PRESETS["attend-quick"], eval_every=0, threads=1, seed=seed)
+    return dataclasses.replace(ATTEND_PRESETS["attend-quick"], eval_every=0, threads=1, seed=seed, **changes)
 
 
 def _check(task: str, agent, cfg, budget: Budget, episodes_run: int) -> float:
@@ -93,10 +93,11 @@ def _check(task: str, agent, cfg, budget: Budget, episodes_run: int) -> float:
     return evaluate_attend(agent, params, VAL_STARTS[: budget.attend_starts], seed=20_000)["success"]
 
 
-def _ours(task: str, seed: int, budget: Budget, folder: Path) -> dict[str, Any]:
+def _ours(task: str, seed: int, budget: Budget, folder: Path, **changes) -> dict[str, Any]:
+    """Our training loop in slices until the bar (``changes``: config fields to set)."""
     from alongside.experiments.train import load_policy, train_attend, train_nav
 
-    cfg = _nav_config(seed) if task == "nav" else _attend_config(seed)
+    cfg = dataclasses.replace(_nav_config(seed), **changes) if task == "nav" else _attend_config(seed, **changes)
     train_fn = train_nav if task == "nav" else train_attend
     limit, evaluations, summary = 0.0, [], {}
     while limit < budget.budget_s[task]:

@@ -47,6 +47,9 @@ WHY_NOT = {
     "noise": "One seed and a few hundred episodes per run (quick preset): differences between rows of a few "
              "points, and orderings of three rows, are within seed-to-seed variation; rerun with --seeds 3 "
              "or --preset full to separate them.",
+    "noise-seeds": "A few hundred episodes per run (quick preset): the rows' seed-to-seed spread (± std in the "
+                   "table) is often as large as the differences the claim orders; the thesis' 10,000 episodes "
+                   "(--preset full) would be needed to separate them.",
 }
 
 
@@ -54,10 +57,12 @@ def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, A
     """The chapter's claims, each checked against the rows; evidence quotes the numbers."""
     out = []
 
+    seeded = max((len(r.get("seeds", [])) for r in rows), default=1) > 1
+
     def add(claim: str, held: bool | None, evidence: str, why: str = "noise") -> None:
         entry = {"claim": claim, "held": bool(held) if held is not None else False, "evidence": evidence}
         if not entry["held"]:
-            entry["why_not"] = WHY_NOT[why]
+            entry["why_not"] = WHY_NOT["noise-seeds" if why == "noise" and seeded else why]
         out.append(entry)
 
     best = _row(rows, "stc+vis", "A->D")
@@ -242,7 +247,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         these = [c for c in summary["claims"] if c.get("realism", "ideal") == tag]
         lines = "\n".join(f"- **{'held' if c['held'] else 'not held'}** — {c['claim']}: {c['evidence']}"
                           + (f"\n  *Why not here:* {c['why_not']}" if "why_not" in c
-                             and (tag == "ideal" or c["why_not"] == WHY_NOT["noise"]) else "")
+                             and (tag == "ideal" or c["why_not"] in (WHY_NOT["noise"], WHY_NOT["noise-seeds"]))
+                             else "")
                           for c in these)
         claim_parts.append(f"### {title}\n\n{lines}\n" if len(tags) > 1 else lines + "\n")
     claim_lines = "\n".join(claim_parts)

@@ -146,16 +146,20 @@ def _run_stack(args: tuple) -> str:
     return f"{', '.join(f.name for f, _, _ in todo)}: {time.perf_counter() - start:.0f} s"
 
 
-def _train_success(folder: Path) -> tuple[float, float, int, float]:
-    """Success rate and mean time to goal over all training episodes, episodes run, and the
-    mean simulated length of one action (s) over all training steps."""
+def _train_success(folder: Path) -> tuple[float, float, int, float, float, float]:
+    """Success rate and mean time to goal over all training episodes, episodes run, the mean
+    simulated length of one action (s) over all training steps, and the 10th and 90th
+    percentiles over episodes of each episode's mean action length (how the step procedure's
+    actual durations spread)."""
     data = np.genfromtxt(folder / "episodes.csv", delimiter=",", names=True)
     data = np.atleast_1d(data)
     success = data["success"].astype(bool)
     ttg = data["time"][success]
     step_s = float(data["time"].sum() / max(data["steps"].sum(), 1)) if len(data) else float("nan")
+    per_episode = data["time"] / np.maximum(data["steps"], 1)
+    p10, p90 = (float(np.percentile(per_episode, q)) for q in (10, 90)) if len(data) else (float("nan"),) * 2
     return (float(success.mean()) if len(data) else 0.0, float(ttg.mean()) if ttg.size else float("nan"),
-            int(len(data)), step_s)
+            int(len(data)), step_s, p10, p90)
 
 
 def collect_rows(out: Path, seeds: list[int], target: int, realism: str = "ideal") -> list[dict[str, Any]]:
@@ -172,13 +176,13 @@ def collect_rows(out: Path, seeds: list[int], target: int, realism: str = "ideal
                 continue
             val = json.loads(val_path.read_text())
             summary = json.loads((folder / "summary.json").read_text())
-            ts, tt, n, step_s = _train_success(folder)
+            ts, tt, n, step_s, step_p10, step_p90 = _train_success(folder)
             found.append(seed)
             per_seed.append({"train_success": ts, "train_time_to_goal_s": tt, "episodes_run": n,
                              "val_success": val["success"], "val_time_to_goal_s": val["time_to_goal_s"],
                              "val_collision": val["collision"], "stalled": summary["stalled"],
                              "train_success_last100": summary["train_success_last100"], "wall_s": summary["wall_s"],
-                             "step_s": step_s})
+                             "step_s": step_s, "step_s_p10": step_p10, "step_s_p90": step_p90})
         if not per_seed:
             continue
         entry: dict[str, Any] = {"framework": framework, "speed": speed_label(speed, to), "reward": reward,

@@ -53,6 +53,12 @@ WHY_NOT = {
 }
 
 
+def _spread(r: dict[str, Any]) -> str:
+    """" (p10–p90)" of the episodes' mean action length, where the row has it."""
+    lo, hi = r.get("step_s_p10"), r.get("step_s_p90")
+    return "" if lo is None or hi is None else f" ({lo:.3f}–{hi:.3f})"
+
+
 def claims(rows: list[dict[str, Any]], target_episodes: int) -> list[dict[str, Any]]:
     """The chapter's claims, each checked against the rows; evidence quotes the numbers."""
     out = []
@@ -225,7 +231,7 @@ def _table(rows: list[dict[str, Any]], thesis: dict[str, list]) -> str:
                      f"| {eps} ({t(2, lambda x: f'{x:,}')}) "
                      f"| {pm('val_success', fmt_pct)} ({t(3, lambda x: f'{x:.2f}')}) "
                      f"| {pm('val_time_to_goal_s', fmt_num)} ({t(4, lambda x: f'{x:.2f}')}) "
-                     f"| {fmt_num(r.get('step_s'), '.3f')} |")
+                     f"| {fmt_num(r.get('step_s'), '.3f')}{_spread(r)} |")
     return head + "\n".join(lines) + "\n"
 
 
@@ -275,7 +281,9 @@ run (as the thesis' column), validation over the validation episodes; mean ± st
 "Eps. run" is the number of training episodes completed; "(stalled)" marks a run the odometry
 step ended early because an action never finished (the thesis' openai_ros rows), "(time limit)"
 a run the preset's wall-clock budget per run ended first. "Action s": the mean simulated length
-of one action over the run's training steps (the step procedure's actual durations).{realism_note}
+of one action over the run's training steps (the step procedure's actual durations), and in
+parentheses the 10th–90th percentiles over its training episodes of each episode's mean action
+(means over seeds).{realism_note}
 
 {chr(10).join(tables)}
 ## Claims of the chapter

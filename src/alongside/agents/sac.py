@@ -297,8 +297,7 @@ class SAC:
         self.updates = 0
         # (torch.compile was measured slower here and is not offered: docs/agents.md.)
         self._update_fn = self._update_v1 if cfg.variant == "v1" else self._update_v2
-        if self.encoder is not None:
-            self._update_fn = self._update_v1_shared if cfg.variant == "v1" else self._update_v2_shared
+
 
     # ---------------------------------------------------------------------------- acting
     def _policy(
@@ -354,38 +353,48 @@ class SAC:
     def _update_v1(self, b: Batch) -> dict[str, torch.Tensor]:
         cfg, dt = self.config, self._mm_dtype
         alpha = self.log_alpha.exp()  # fixed in v1 (= 1/reward scale)
+        n = b.obs.shape[0]
+        # What the networks read: the observations (cast once), or with one shared CNN its
+        # features — with gradient for V and Q (they train it), detached for π, and s' through
+        # the target CNN.
+        if self.encoder is None:
+            x = x_pi = self._obs_for_mlp(b.obs)
+            x_next = self._obs_for_mlp(b.next_obs)
+        else:
+            x = self._cast(self._features(b.obs))
+            x_pi = x.detach()
+            with torch.no_grad():
+                x_next = self._cast(self._features(b.next_obs, target=True))
         with torch.no_grad():
-            v_next = self.value_target(self._obs_for_mlp(b.next_obs), matmul_dtype=dt)[0, :, 0]
+            v_next = self.value_target(x_next, matmul_dtype=dt)[0, :, 0]
             q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
         # ã ~ π(·|s), reparameterised; reused by the V target (detached) and the policy loss.
-        n = b.obs.shape[0]
-        obs = self._obs_for_mlp(b.obs)
-        mean, log_std = self._policy(obs, dt)
+        mean, log_std = self._policy(x_pi, dt)
         a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
         # One critic pass (θ before its step) over [(s, a); (s, ã)]: rows [0, B) for J_Q with
         # gradient, rows [B, 2B) as constants for the V target.
         q, q_pi = self.critic(
-            torch.cat([obs, obs]), torch.cat([b.act, a_pi.detach()]), matmul_dtype=dt, grad_rows=n
+            torch.cat([x, x_pi]), torch.cat([b.act, a_pi.detach()]), matmul_dtype=dt, grad_rows=n
         )
         q = q[..., 0]  # (2, B)
         with torch.no_grad():
             v_hat = soft_value_target(q_pi[..., 0].min(0).values, logp.detach(), alpha)
-        v = self.value(obs, matmul_dtype=dt)[0, :, 0]
+        v = self.value(x, matmul_dtype=dt)[0, :, 0]
         loss_v = 0.5 * (v - v_hat).square().mean()  # J_V(ψ), 2018 Eq. 5
         loss_q = critic_loss(q, q_hat)  # J_Q(θ), 2018 Eq. 7
         # 1) V and 2) both Q. J_V uses Q_θ before its step and J_Q uses V_ψ̄, not V_ψ, so the
         # thesis' sequential order is exactly one backward of the sum and one Adam step over
-        # V's and both Q's parameters.
+        # V's and both Q's parameters (and the shared CNN's).
         self.critic_opt.step(torch.autograd.grad(loss_v + loss_q, self._critic_params))
         self.value.mark_updated()
         self.critic.mark_updated()
         # 3) π against the *updated* Q (thesis order); critics frozen: no weight gradients.
-        q_pi_new = self.critic(obs, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
+        q_pi_new = self.critic(x_pi, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi_new, logp, alpha)
         self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
         self.actor.mark_updated()
-        # 4) target V: ψ̄ ← τ ψ + (1 − τ) ψ̄.
-        soft_update_(list(self.value_target.parameters()), list(self.value.parameters()), cfg.tau)
+        # 4) target V (and target CNN): ψ̄ ← τ ψ + (1 − τ) ψ̄.
+        soft_update_(*self._targets("value"), cfg.tau)
         self.value_target.mark_updated()
         return {
             "loss_v": loss_v.detach(), "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
@@ -396,110 +405,58 @@ class SAC:
         cfg, dt = self.config, self._mm_dtype
         alpha = self.log_alpha.detach().exp()
         n = b.obs.shape[0]
-        obs_all = self._obs_for_mlp(torch.cat([b.obs, b.next_obs]))
-        obs, next_obs = obs_all[:n], obs_all[n:]
         # π's parameters do not change before step 2, so one actor pass over [s; s'] gives both
         # ã ~ π(·|s) (policy loss, with gradient) and a' ~ π(·|s') (critic target, detached).
-        mean, log_std = self._policy(obs_all, dt, grad_rows=n)
+        # With one shared CNN the critics read its features with gradient (they train it), π
+        # reads them detached, and the target critics read s' through the target CNN (SAC-AE).
+        if self.encoder is None:
+            x_pi_all = self._obs_for_mlp(torch.cat([b.obs, b.next_obs]))
+            x, x_next = x_pi_all[:n], x_pi_all[n:]
+        else:
+            x = self._cast(self._features(b.obs))
+            with torch.no_grad():
+                x_pi_all = torch.cat([x.detach(), self._cast(self._features(b.next_obs))])
+                x_next = self._cast(self._features(b.next_obs, target=True))
+        mean, log_std = self._policy(x_pi_all, dt, grad_rows=n)
         a_all, logp_all = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
         a_pi, logp = a_all[:n], logp_all[:n]
         # 1) both Q towards y = r + γ(1 − d)(min Q̄(s', a') − α log π(a'|s')).
         with torch.no_grad():
             a2, logp2 = a_all[n:], logp_all[n:]
-            q_next = self.critic_target(next_obs, a2, matmul_dtype=dt)[..., 0].min(0).values
+            q_next = self.critic_target(x_next, a2, matmul_dtype=dt)[..., 0].min(0).values
             y = soft_q_target_v2(b.rew, b.terminated, q_next, logp2, alpha, cfg.gamma)
-        q = self.critic(obs, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
+        q = self.critic(x, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
         loss_q = critic_loss(q, y)
         self.critic_opt.step(torch.autograd.grad(loss_q, self._critic_params))
         self.critic.mark_updated()
         # 2) π against the updated Q (critics frozen), and α towards the target entropy. The
         # two losses share no parameters (α enters J_π detached), so one backward serves both.
-        q_pi = self.critic(obs, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
+        q_pi = self.critic(x_pi_all[:n], a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi, logp, alpha)
         loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
         self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
         self.actor.mark_updated()
-        # 3) target Qs: θ̄ ← τ θ + (1 − τ) θ̄.
-        soft_update_(list(self.critic_target.parameters()), self._critic_params, cfg.tau)
+        # 3) target Qs (and target CNN): θ̄ ← τ θ + (1 − τ) θ̄.
+        soft_update_(*self._targets("critic"), cfg.tau)
         self.critic_target.mark_updated()
         return {
             "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
             "loss_alpha": loss_alpha.detach(), "alpha": alpha, "entropy": -logp.detach().mean(),
             "q": q.detach().mean(),
         }  # fmt: skip
+
+    def _targets(self, online: str) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+        """(target tensors, online tensors) of the Polyak average: V's or the critics', and the
+        shared CNN's where there is one."""
+        pairs = [(getattr(self, f"{online}_target"), getattr(self, online))]
+        if self.encoder is not None:
+            pairs.append((self.encoder_target, self.encoder))
+        return ([p for t, _ in pairs for p in t.parameters()], [p for _, o in pairs for p in o.parameters()])
 
     def _features(self, obs: torch.Tensor, target: bool = False) -> torch.Tensor:
         """laser_shared: obs (B, obs_dim) → [CNN features, extras] (B, features + extra)."""
         enc = self.encoder_target if target else self.encoder
         return torch.cat([enc(obs[:, : self.layout.laser])[0], obs[:, self.layout.laser :]], dim=1)
-
-    def _update_v1_shared(self, b: Batch) -> dict[str, torch.Tensor]:
-        """v1 with one shared CNN: V's and both Q's losses train it, π reads its features detached."""
-        cfg, dt = self.config, self._mm_dtype
-        alpha = self.log_alpha.exp()
-        n = b.obs.shape[0]
-        with torch.no_grad():
-            v_next = self.value_target(self._cast(self._features(b.next_obs, target=True)), matmul_dtype=dt)[0, :, 0]
-            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
-        f = self._cast(self._features(b.obs))
-        f_d = f.detach()
-        mean, log_std = self._policy(f_d, dt)
-        a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
-        q, q_pi = self.critic(torch.cat([f, f_d]), torch.cat([b.act, a_pi.detach()]), matmul_dtype=dt, grad_rows=n)
-        q = q[..., 0]
-        with torch.no_grad():
-            v_hat = soft_value_target(q_pi[..., 0].min(0).values, logp.detach(), alpha)
-        v = self.value(f, matmul_dtype=dt)[0, :, 0]
-        loss_v = 0.5 * (v - v_hat).square().mean()
-        loss_q = critic_loss(q, q_hat)
-        self.critic_opt.step(torch.autograd.grad(loss_v + loss_q, self._critic_params))
-        self.value.mark_updated()
-        self.critic.mark_updated()
-        q_pi_new = self.critic(f_d, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
-        loss_pi = policy_loss(q_pi_new, logp, alpha)
-        self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
-        self.actor.mark_updated()
-        soft_update_([*self.value_target.parameters(), *self.encoder_target.parameters()],
-                     [*self.value.parameters(), *self.encoder.parameters()], cfg.tau)
-        self.value_target.mark_updated()
-        return {
-            "loss_v": loss_v.detach(), "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
-            "alpha": alpha.detach(), "entropy": -logp.detach().mean(), "q": q.detach().mean(),
-        }  # fmt: skip
-
-    def _update_v2_shared(self, b: Batch) -> dict[str, torch.Tensor]:
-        """v2 with one shared CNN: both Q's losses train it, π reads its features detached; the
-        targets encode s' with the target CNN (SAC-AE)."""
-        cfg, dt = self.config, self._mm_dtype
-        alpha = self.log_alpha.detach().exp()
-        n = b.obs.shape[0]
-        f = self._cast(self._features(b.obs))
-        with torch.no_grad():
-            f_next = self._cast(self._features(b.next_obs))
-            f_next_t = self._cast(self._features(b.next_obs, target=True))
-        mean, log_std = self._policy(torch.cat([f.detach(), f_next]), dt, grad_rows=n)
-        a_all, logp_all = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
-        a_pi, logp = a_all[:n], logp_all[:n]
-        with torch.no_grad():
-            q_next = self.critic_target(f_next_t, a_all[n:], matmul_dtype=dt)[..., 0].min(0).values
-            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp_all[n:], alpha, cfg.gamma)
-        q = self.critic(f, b.act, matmul_dtype=dt)[..., 0]
-        loss_q = critic_loss(q, y)
-        self.critic_opt.step(torch.autograd.grad(loss_q, self._critic_params))
-        self.critic.mark_updated()
-        q_pi = self.critic(f.detach(), a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
-        loss_pi = policy_loss(q_pi, logp, alpha)
-        loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
-        self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
-        self.actor.mark_updated()
-        soft_update_([*self.critic_target.parameters(), *self.encoder_target.parameters()],
-                     [*self.critic.parameters(), *self.encoder.parameters()], cfg.tau)
-        self.critic_target.mark_updated()
-        return {
-            "loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(),
-            "loss_alpha": loss_alpha.detach(), "alpha": alpha, "entropy": -logp.detach().mean(),
-            "q": q.detach().mean(),
-        }  # fmt: skip
 
     def _cast(self, x: torch.Tensor) -> torch.Tensor:
         return x if self._mm_dtype is None else x.to(self._mm_dtype)

@@ -378,9 +378,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--realism", default="ideal",
                    help="comma-separated realism profiles, a table each: ideal (default), gazebo, or YAML files "
                         "(docs/simulator.md); e.g. ideal,gazebo")
-    r.add_argument("--stack", type=_count, default=4,
+    from alongside.experiments.pool import STACK
+
+    r.add_argument("--stack", type=_count, default=STACK,
                    help="runs of one architecture trained as one stacked learner per worker, a row's seeds first "
-                        "(default: 4; 1: every run alone; docs/agents.md)")
+                        f"(default: {STACK}; 1: every run alone; docs/agents.md)")
     for what, title, desc in (
         ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",
          "Train the laser-CNN SAC on the attending task with WSAS (left, right, symmetric reward over several "

@@ -28,9 +28,10 @@ import torch
 from ._common import Adam, soft_update_
 from .networks import MLP
 from .replay import Batch
-from .sac import LOG_STD_MAX, LOG_STD_MIN, SAC, squashed_gaussian
+from .sac import (LOG_STD_MAX, LOG_STD_MIN, SAC, soft_q_target_v1, soft_q_target_v2, soft_value_target,
+                  squashed_gaussian)
 
-__all__ = ["SACStack", "stack_key"]
+__all__ = ["SACStack", "stack_key", "stack_refusal"]
 
 
 def stack_key(agent: SAC) -> tuple:
@@ -38,19 +39,40 @@ def stack_key(agent: SAC) -> tuple:
     return (tuple(sorted(dataclasses.asdict(agent.config).items())), agent.layout, agent.act_dim)
 
 
-def _member_w1(w: torch.Tensor, members: int) -> torch.Tensor:
-    """A first-layer weight of one agent as (members, in, H): the shared layout (in, m·H) split."""
-    if w.dim() == 3:
-        return w
-    fan_in = w.shape[0]
-    return w.view(fan_in, members, -1).permute(1, 0, 2)
+def stack_refusal(agents: list[SAC]) -> str | None:
+    """Why these agents cannot share one :class:`SACStack` (None: they can)."""
+    if not agents:
+        return "give at least one agent"
+    key = stack_key(agents[0])
+    for a in agents:
+        if stack_key(a) != key:
+            return (f"every agent needs the same SACConfig, ObsLayout and action size (got {a.config} beside "
+                    f"{agents[0].config}); stack runs of one architecture")
+        if a._update_fn == a._acting_only:
+            return "an acting-only agent (a shipped policy) cannot be trained"
+        if a.encoder is not None:
+            return "agents with one shared laser CNN (laser_shared) are not stacked yet; train them apart"
+    if len({a.updates for a in agents}) > 1 or len({float(a.actor_opt.step_count) for a in agents}) > 1:
+        return "the agents have made different numbers of updates; stack runs that started together (or train them apart)"
+    return None
 
 
-def _agent_w1(w: torch.Tensor, like: torch.Tensor) -> torch.Tensor:
-    """(members, in, H) back to the agent's own layout ``like`` (shared (in, m·H) or per member)."""
-    if like.dim() == 3:
-        return w
-    return w.permute(1, 0, 2).reshape(like.shape)
+def _join(name: str, parts: list[torch.Tensor], hidden: int) -> torch.Tensor:
+    """One tensor (parameter or Adam moment) of every agent → the stacked one: a first-layer
+    weight in the shared layout (in, m·H) is split into its members (m, in, H) first."""
+    if name == "w1":
+        parts = [t if t.dim() == 3 else t.view(t.shape[0], -1, hidden).permute(1, 0, 2) for t in parts]
+    return torch.cat(parts, dim=0)
+
+
+def _cut(name: str, stacked: torch.Tensor, like: list[torch.Tensor], hidden: int) -> list[torch.Tensor]:
+    """The inverse of :func:`_join`: ``stacked`` cut into one piece per agent, each in the layout
+    of its ``like`` tensor."""
+    if name != "w1":
+        return list(stacked.split([t.shape[0] for t in like], dim=0))
+    sizes = [t.shape[0] if t.dim() == 3 else t.shape[1] // hidden for t in like]
+    return [piece if t.dim() == 3 else piece.permute(1, 0, 2).reshape(t.shape)
+            for piece, t in zip(stacked.split(sizes, dim=0), like)]
 
 
 class SACStack:
@@ -62,21 +84,9 @@ class SACStack:
     """
 
     def __init__(self, agents: list[SAC]) -> None:
-        if not agents:
-            raise ValueError("SACStack: give at least one agent")
-        key = stack_key(agents[0])
-        for a in agents:
-            if stack_key(a) != key:
-                raise ValueError("SACStack: every agent needs the same SACConfig, ObsLayout and action size "
-                                 f"(got {a.config} beside {agents[0].config}); stack runs of one architecture")
-            if a._update_fn == a._acting_only:
-                raise ValueError("SACStack: an acting-only agent (a shipped policy) cannot be trained")
-            if a.encoder is not None:
-                raise ValueError("SACStack: agents with one shared laser CNN (laser_shared) are not stacked yet; "
-                                 "train them apart")
-        if len({a.updates for a in agents}) > 1 or len({float(a.actor_opt.step_count) for a in agents}) > 1:
-            raise ValueError("SACStack: the agents have made different numbers of updates; stack runs that "
-                             "started together (or train them apart)")
+        refusal = stack_refusal(agents)
+        if refusal is not None:
+            raise ValueError(f"SACStack: {refusal}")
         self.agents = list(agents)
         a0 = agents[0]
         self.updates = a0.updates
@@ -119,100 +129,54 @@ class SACStack:
         self._update_fn = self._update_v1 if cfg.variant == "v1" else self._update_v2
 
     # ------------------------------------------------------------------------ stacking
-    def _stack_params(self, per_agent: list[list[torch.Tensor]], module: MLP, names: list[str]) -> list[torch.Tensor]:
-        """Per-agent tensors of one module (in ``names`` order) → the stacked module's tensors."""
-        out = []
-        for j, name in enumerate(names):
-            parts = [p[j] for p in per_agent]
-            if name == "w1":
-                parts = [_member_w1(t, t.shape[-1] // module.hidden if t.dim() == 2 else t.shape[0]) for t in parts]
-            out.append(torch.cat(parts, dim=0))
-        return out
-
-    def _pieces(self, name: str) -> tuple[list[str], list[torch.nn.Parameter]]:
-        module = self.nets[name]
-        names, params = zip(*module.named_parameters())
-        return [n.rsplit(".", 1)[-1] if n.startswith("encoder.") else n for n in names], list(params)
-
-    def _split(self, stacked: torch.Tensor, name: str, like: list[torch.Tensor]) -> list[torch.Tensor]:
-        """The stacked tensor ``stacked`` cut back into one piece per agent, in each agent's layout."""
-        sizes = [t.shape[0] if name != "w1" or t.dim() == 3 else t.shape[1] // self.config.hidden for t in like]
-        if name == "w1":
-            return [_agent_w1(piece, t) for piece, t in zip(stacked.split(sizes, dim=0), like)]
-        return list(stacked.split([t.shape[0] for t in like], dim=0))
-
-    def _load_from_agents(self) -> None:
-        with torch.no_grad():
-            for name, module in self.nets.items():
-                pnames, params = self._pieces(name)
-                per_agent = [list(getattr(a, name).parameters()) for a in self.agents]
-                for dst, src in zip(params, self._stack_params(per_agent, module, pnames)):
-                    dst.copy_(src)
-                module.mark_updated()
-            self.log_alpha.copy_(torch.stack([a.log_alpha.detach() for a in self.agents]))
-            for opt_name, opt in (("critic", self.critic_opt), ("actor", self.actor_opt)):
-                agent_opts = [getattr(a, f"{opt_name}_opt") for a in self.agents]
-                opt.step_count.copy_(agent_opts[0].step_count)
-                for moment in ("exp_avg", "exp_avg_sq"):
-                    stacked = self._stack_moments([getattr(o, moment) for o in agent_opts], opt_name)
-                    for dst, src in zip(getattr(opt, moment), stacked):
-                        dst.copy_(src)
+    def _names(self, name: str) -> list[str]:
+        """The parameter names of one stacked module, in order (the encoder's without its prefix)."""
+        return [n.rsplit(".", 1)[-1] for n, _ in self.nets[name].named_parameters()]
 
     def _opt_layout(self, opt_name: str) -> list[tuple[str, str]]:
         """(module, parameter name) of every tensor of one optimizer, in its order."""
-        out = []
-        for mod in self._opt_modules[opt_name]:
-            if mod == "log_alpha":
-                out.append(("log_alpha", "log_alpha"))
-            else:
-                out += [(mod, n) for n in self._pieces(mod)[0]]
-        return out
+        return [(mod, n) for mod in self._opt_modules[opt_name]
+                for n in (["log_alpha"] if mod == "log_alpha" else self._names(mod))]
 
-    def _stack_moments(self, per_agent: list[list[torch.Tensor]], opt_name: str) -> list[torch.Tensor]:
-        out = []
-        for j, (mod, name) in enumerate(self._opt_layout(opt_name)):
-            parts = [p[j] for p in per_agent]
-            if mod == "log_alpha":
-                out.append(torch.stack(parts))
-            elif name == "w1":
-                h = self.config.hidden
-                out.append(torch.cat([_member_w1(t, t.shape[-1] // h if t.dim() == 2 else t.shape[0]) for t in parts]))
-            else:
-                out.append(torch.cat(parts, dim=0))
-        return out
+    def _pairs(self):
+        """(name, the stacked tensor, each agent's tensor) for every parameter and Adam moment."""
+        for name, module in self.nets.items():
+            per_agent = [list(getattr(a, name).parameters()) for a in self.agents]
+            for j, (pname, p) in enumerate(zip(self._names(name), module.parameters())):
+                yield pname, p, [t[j] for t in per_agent]
+        for opt_name, opt in (("critic", self.critic_opt), ("actor", self.actor_opt)):
+            agent_opts = [getattr(a, f"{opt_name}_opt") for a in self.agents]
+            for moment in ("exp_avg", "exp_avg_sq"):
+                for j, (_, pname) in enumerate(self._opt_layout(opt_name)):
+                    yield pname, getattr(opt, moment)[j], [getattr(o, moment)[j] for o in agent_opts]
+
+    def _load_from_agents(self) -> None:
+        h = self.config.hidden
+        with torch.no_grad():
+            for pname, stacked, parts in self._pairs():
+                stacked.copy_(torch.stack(parts) if pname == "log_alpha" else _join(pname, parts, h))
+            self.log_alpha.copy_(torch.stack([a.log_alpha.detach() for a in self.agents]))
+            for opt_name, opt in (("critic", self.critic_opt), ("actor", self.actor_opt)):
+                opt.step_count.copy_(getattr(self.agents[0], f"{opt_name}_opt").step_count)
+        for module in self.nets.values():
+            module.mark_updated()
 
     def sync(self) -> None:
         """Write the stacked state back into every agent (weights, Adam moments, α, update count)."""
+        h = self.config.hidden
         with torch.no_grad():
-            for name in self.nets:
-                pnames, params = self._pieces(name)
-                agent_params = [list(getattr(a, name).parameters()) for a in self.agents]
-                for j, (pname, p) in enumerate(zip(pnames, params)):
-                    for dst, piece in zip([ap[j] for ap in agent_params], self._split(p, pname, [ap[j] for ap in agent_params])):
-                        dst.copy_(piece)
-                for a in self.agents:
-                    getattr(a, name).mark_updated()
+            for pname, stacked, parts in self._pairs():
+                pieces = list(stacked) if pname == "log_alpha" else _cut(pname, stacked, parts, h)
+                for dst, piece in zip(parts, pieces):
+                    dst.copy_(piece)
             for i, a in enumerate(self.agents):
                 a.log_alpha.copy_(self.log_alpha[i])
                 a.updates = self.updates
-            for opt_name, opt in (("critic", self.critic_opt), ("actor", self.actor_opt)):
-                agent_opts = [getattr(a, f"{opt_name}_opt") for a in self.agents]
-                for o in agent_opts:
-                    o.step_count.copy_(opt.step_count)
-                for moment in ("exp_avg", "exp_avg_sq"):
-                    for j, ((mod, pname), stacked) in enumerate(zip(self._opt_layout(opt_name), getattr(opt, moment))):
-                        like = [getattr(o, moment)[j] for o in agent_opts]
-                        pieces = list(stacked) if mod == "log_alpha" else self._split(stacked, pname, like)
-                        for dst, piece in zip(like, pieces):
-                            dst.copy_(piece)
-
-    @property
-    def updates(self) -> int:
-        return self._updates
-
-    @updates.setter
-    def updates(self, n: int) -> None:
-        self._updates = int(n)
+                a.critic_opt.step_count.copy_(self.critic_opt.step_count)
+                a.actor_opt.step_count.copy_(self.actor_opt.step_count)
+        for a in self.agents:
+            for name in self.nets:
+                getattr(a, name).mark_updated()
 
     # ---------------------------------------------------------------------------- acting
     def act(self, obs: list[np.ndarray] | np.ndarray, deterministic: bool = False,
@@ -245,10 +209,7 @@ class SACStack:
         mean, log_std = out.chunk(2, dim=-1)
         return mean, log_std.clamp(LOG_STD_MIN, LOG_STD_MAX)
 
-    def _obs_for_mlp(self, obs: torch.Tensor) -> torch.Tensor:
-        if self._mm_dtype is None or self.layout.laser > 0:
-            return obs
-        return obs.to(self._mm_dtype)
+    _obs_for_mlp = SAC._obs_for_mlp  # reads only _mm_dtype and layout, which the stack has too
 
     def _noise(self, shape: tuple[int, ...]) -> torch.Tensor:
         return torch.stack([torch.randn(shape, generator=a._gen_update, device=self.device) for a in self.agents])
@@ -280,13 +241,13 @@ class SACStack:
         obs, next_obs = self._obs_for_mlp(b.obs), self._obs_for_mlp(b.next_obs)
         with torch.no_grad():
             v_next = self.value_target(next_obs, matmul_dtype=dt)[..., 0]
-            q_hat = b.rew + cfg.gamma * (1.0 - b.terminated) * v_next  # 2018 Eq. 8, per run
+            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)  # (R, B)
         mean, log_std = self._policy(obs, dt)
         a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean.shape[1:]))
         q, q_pi = self._q(self.critic, torch.cat([obs, obs], 1), torch.cat([b.act, a_pi.detach()], 1), grad_rows=n)
         q = q[..., 0].view(r, 2, n)
         with torch.no_grad():
-            v_hat = q_pi[..., 0].view(r, 2, n).min(1).values - alpha * logp.detach()
+            v_hat = soft_value_target(q_pi[..., 0].view(r, 2, n).min(1).values, logp.detach(), alpha)
         v = self.value(obs, matmul_dtype=dt)[..., 0]
         loss_v = 0.5 * (v - v_hat).square().mean(-1)  # (R,)
         loss_q = 0.5 * (q - q_hat[:, None]).square().mean(-1).sum(-1)
@@ -313,7 +274,7 @@ class SACStack:
         a_pi, logp = a_all[:, :n], logp_all[:, :n]
         with torch.no_grad():
             q_next = self._q(self.critic_target, next_obs, a_all[:, n:])[..., 0].view(r, 2, n).min(1).values
-            y = b.rew + cfg.gamma * (1.0 - b.terminated) * (q_next - alpha * logp_all[:, n:])
+            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp_all[:, n:], alpha, cfg.gamma)
         q = self._q(self.critic, obs, b.act)[..., 0].view(r, 2, n)
         loss_q = 0.5 * (q - y[:, None]).square().mean(-1).sum(-1)
         self.critic_opt.step(torch.autograd.grad(loss_q.sum(), self._critic_params))

@@ -57,13 +57,19 @@ def _random_transitions(obs_dim: int, n: int, seed: int) -> tuple[np.ndarray, ..
     return obs, act, rew, next_obs, terminated, np.zeros(n, np.float32)
 
 
+def _filled_buffer(obs_space, act_space, seed: int) -> ReplayBuffer:
+    """A replay buffer of BUFFER random transitions (sampler seeded ``seed``, data ``seed`` + 1)."""
+    buf = ReplayBuffer(obs_space, act_space, BUFFER, rng=np.random.default_rng(seed))
+    buf.add(*_random_transitions(obs_space.shape[0], BUFFER, seed=1 + seed))
+    return buf
+
+
 def _ours(variant: str, net: str) -> Callable[[int], None]:
     obs_dim, layout = NETS[net]
     obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
     agent = SAC(obs_space, act_space, SACConfig(variant=variant), layout=layout, seed=0)
-    buf = ReplayBuffer(obs_space, act_space, BUFFER, rng=np.random.default_rng(0))
-    buf.add(*_random_transitions(obs_dim, BUFFER, seed=1))
+    buf = _filled_buffer(obs_space, act_space, 0)
 
     def updates(n: int) -> None:
         for _ in range(n):
@@ -81,11 +87,7 @@ def _stacked(variant: str, net: str, runs: int) -> Callable[[int], None]:
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
     stack = SACStack([SAC(obs_space, act_space, SACConfig(variant=variant), layout=layout, seed=s)
                       for s in range(runs)])
-    bufs = []
-    for s in range(runs):
-        buf = ReplayBuffer(obs_space, act_space, BUFFER, rng=np.random.default_rng(s))
-        buf.add(*_random_transitions(obs_dim, BUFFER, seed=1 + s))
-        bufs.append(buf)
+    bufs = [_filled_buffer(obs_space, act_space, s) for s in range(runs)]
 
     def updates(n: int) -> None:  # n stacked updates = n · runs run-updates
         for _ in range(n):
@@ -161,7 +163,7 @@ def run(quick: bool = False, threads: int | None = None) -> dict[str, Any]:
             order += pair if i % 2 == 0 else pair[::-1]  # the compared pair runs back to back
             for key in order:
                 runs = STACK_RUNS if "-stack" in key[0] else 1
-                n = max(1, chunk // runs) if runs > 1 else chunk
+                n = max(1, chunk // runs)  # stacked updates: chunk run-updates, as the other rows
                 start = time.perf_counter()
                 cases[key](n)
                 rates[key].append(n * runs / (time.perf_counter() - start))

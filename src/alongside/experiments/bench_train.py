@@ -182,11 +182,10 @@ def _sb3(task: str, seed: int, budget: Budget) -> dict[str, Any]:
         model.learn(total_timesteps=10**9, callback=WallStop(step), reset_num_timesteps=False)
         trained += time.perf_counter() - start
         evaluations.append(_check(task, _SB3Policy(model), cfg, budget, env.task.episode_count))
-        counts = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)}
         if evaluations[-1] >= BAR:
-            return _row("sb3", task, seed, trained, counts, evaluations)
-    return _row("sb3", task, seed, None, {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)},
-                evaluations)
+            break
+    counts = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)}
+    return _row("sb3", task, seed, trained if evaluations and evaluations[-1] >= BAR else None, counts, evaluations)
 
 
 def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, evaluations: list) -> dict[str, Any]:

@@ -114,10 +114,7 @@ class AttendTrainConfig(LearnerConfig):
     eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
 
     def __post_init__(self) -> None:
-        if self.net != "cnn":  # only the CNN reads it: other nets keep the layout their earlier runs recorded
-            object.__setattr__(self, "laser_cover", "stride")
-        if self.laser_cover not in ("all", "stride"):
-            raise ValueError(f"config field 'laser_cover'={self.laser_cover!r}: unknown. Fix: use all or stride.")
+        _check_laser_cover(self)
         if self.side not in ("left", "right", "both"):
             raise ValueError(f"config field 'side'={self.side!r}: unknown. Fix: use left, right or both.")
         if self.smoothing not in ("wsas", "none", "fixed"):
@@ -183,10 +180,7 @@ class FollowTrainConfig(LearnerConfig):
     eval_episodes: int = field(16, "episodes per evaluation round")
 
     def __post_init__(self) -> None:
-        if self.net != "cnn":  # only the CNN reads it: other nets keep the layout their earlier runs recorded
-            object.__setattr__(self, "laser_cover", "stride")
-        if self.laser_cover not in ("all", "stride"):
-            raise ValueError(f"config field 'laser_cover'={self.laser_cover!r}: unknown. Fix: use all or stride.")
+        _check_laser_cover(self)
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -241,6 +235,15 @@ class FollowTrainConfig(LearnerConfig):
     def meta(self) -> bool:
         """The Double-DQN meta-agent (not a SAC baseline)."""
         return self.method in ("proposed", "full", "half")
+
+
+def _check_laser_cover(cfg) -> None:
+    """``laser_cover`` is read by the CNN only: other nets record ``stride``, the layout their runs
+    made before the field had, so those runs stay valid."""
+    if cfg.net != "cnn":
+        object.__setattr__(cfg, "laser_cover", "stride")
+    if cfg.laser_cover not in ("all", "stride"):
+        raise ValueError(f"config field 'laser_cover'={cfg.laser_cover!r}: unknown. Fix: use all or stride.")
 
 
 def _check_common(cfg) -> None:

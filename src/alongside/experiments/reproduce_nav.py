@@ -97,9 +97,9 @@ def speed_label(speed: str, to: str | None) -> str:
 
 def realism_tag(spec: str) -> str:
     """A realism profile's name in folders and tables: the profile, or the file's stem."""
-    from alongside.sim.realism import PROFILES, RANDOM
+    from alongside.sim.realism import PROFILES, RANDOM, is_randomised
 
-    if spec.startswith(RANDOM):
+    if is_randomised(spec):
         return "random-" + realism_tag(spec[len(RANDOM):])
     return spec if spec in PROFILES else Path(spec).stem
 
@@ -123,6 +123,19 @@ def row_config(row: tuple, preset: NavPreset, seed: int, realism: str = "ideal")
     )
 
 
+def validated(out: Path, row: tuple, seed: int, realism: str = "ideal") -> bool:
+    """The run of (row, seed, realism) under ``out`` is trained and validated on nav-val."""
+    return (run_dir(out, row, seed, realism) / "eval-nav-val" / "metrics.json").exists()
+
+
+def train_runs(runs: list[tuple], preset: NavPreset, out: Path, jobs: int, stack: int = STACK) -> None:
+    """Train and validate the (row, seed, realism) runs not done yet, up to ``stack`` runs of one
+    stack group per worker task (``_run_stack``)."""
+    todo = [m for m in runs if not validated(out, *m)]
+    groups = stack_runs(todo, lambda m: stack_group(row_config(m[0], preset, m[1], m[2])), stack)
+    run_tasks(_run_stack, [(g, preset, out) for g in groups], jobs)
+
+
 def _run_stack(args: tuple) -> str:
     """Train and validate a stack of (row, seed, realism) runs (one stacked learner,
     ``train_many``); a run whose validation exists is skipped. Runs in a worker."""
@@ -135,7 +148,7 @@ def _run_stack(args: tuple) -> str:
     for row, seed, realism in members:
         folder, cfg = run_dir(out, row, seed, realism), row_config(row, preset, seed, realism)
         check_run_folder(folder, cfg)
-        if not (folder / "eval-nav-val" / "metrics.json").exists():
+        if not validated(out, row, seed, realism):
             todo.append((folder, cfg, seed))
     if not todo:
         return f"{', '.join(run_dir(out, r, s, x).name for r, s, x in members)}: done before"
@@ -226,10 +239,7 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    runs = [(row, seed, r) for r in realism for row in ROWS for seed in seed_list
-            if not (run_dir(out, row, seed, r) / "eval-nav-val" / "metrics.json").exists()]  # the rest are done
-    groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), stack)
-    run_tasks(_run_stack, [(g, p, out) for g in groups], jobs)
+    train_runs([(row, seed, r) for r in realism for row in ROWS for seed in seed_list], p, out, jobs, stack)
     wall = add_wall_time(out / "wall.json", start)
     from alongside.plots.navigation import claims, write_report
 

@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
-from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
+from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
 from alongside.experiments.reproduce_all import register
-from alongside.experiments.reproduce_nav import PRESETS, _run_stack, realism_tag, row_config, run_dir
-from alongside.experiments.train import git_revision, stack_group
+from alongside.experiments.reproduce_nav import PRESETS, realism_tag, row_config, run_dir, train_runs
+from alongside.experiments.train import git_revision
 
 __all__ = ["AXES", "TRAINED", "reproduce_robustness", "level_fields", "collect_rows"]
 
@@ -120,10 +120,7 @@ def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path 
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
     start = time.perf_counter()
-    runs = [(ROW, s, r) for r in TRAINED for s in seed_list
-            if not (run_dir(nav, ROW, s, r) / "eval-nav-val" / "metrics.json").exists()]  # the rest are done
-    groups = stack_runs(runs, lambda m: stack_group(row_config(m[0], p, m[1], m[2])), STACK)
-    run_tasks(_run_stack, [(g, p, nav) for g in groups], jobs)
+    train_runs([(ROW, s, r) for r in TRAINED for s in seed_list], p, nav, jobs)
     episodes = min(VAL_EPISODES, p.val_episodes)
     run_tasks(_evaluate, [(run_dir(nav, ROW, s, r), episodes) for r in TRAINED for s in seed_list], jobs)
     wall = add_wall_time(out / f"wall-{preset}.json", start)

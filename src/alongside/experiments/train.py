@@ -536,8 +536,8 @@ def train_many(spec: TaskSpec, cfgs: list, outs: list, *, progress: bool = True,
     as ``train`` alone would write them. Runs of one :func:`stack_group` (the seeds of a row, the
     rows of a table) step in lockstep and their SAC agents update as one stacked model
     (:class:`~alongside.agents.stack.SACStack`): one batched pass of every network for all of
-    them. A run's time limit counts the wall time of the whole call. ``stack=False`` steps the
-    runs in lockstep but updates each agent on its own (for comparison).
+    them. ``stack=False`` steps the runs in lockstep but updates each agent on its own (for
+    comparison).
 
     A run's time limit counts its share of the process: the wall time divided by the number of
     runs training in it at the moment (``charged_s`` in its counters), so a run in a stack gets
@@ -569,14 +569,13 @@ class _Learner:
         self.set_runs(runs)
 
     def set_runs(self, runs: list[int]) -> None:
-        from alongside.agents.stack import SACStack, stack_key
+        from alongside.agents.stack import SACStack, stack_refusal
 
         self.sync()
         self.runs = list(runs)
         members = [self.agents[i] for i in self.runs]
-        stackable = (self.want_stack and len(members) > 1 and all(isinstance(a, SAC) and a.encoder is None
-                                                                  for a in members)
-                     and len({a.updates for a in members}) == 1 and len({stack_key(a) for a in members}) == 1)
+        stackable = (self.want_stack and len(members) > 1 and all(isinstance(a, SAC) for a in members)
+                     and stack_refusal(members) is None)
         self.stack = SACStack(members) if stackable else None
 
     def sync(self) -> None:
@@ -739,11 +738,10 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
     buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
                           rng=np.random.Generator(np.random.PCG64(seeds[1])))
     explore = np.random.Generator(np.random.PCG64(seeds[2]))
-    counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "evals": 0, "stalled": False,
-                "best_score": -math.inf}
+    counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "charged_s": 0.0, "evals": 0,
+                "stalled": False, "best_score": -math.inf}
     recent: deque = deque(maxlen=100)
     ep_rows = eval_rows = None
-    fresh = not ckpt_path.exists()
     if not ckpt_path.exists() and spec.init_agent is not None:
         spec.init_agent(cfg, agent)
     if ckpt_path.exists():
@@ -751,8 +749,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         _load_agent(agent, ck, ckpt_path)
         buffer.load_state_dict(torch_to_np(ck["buffer"]))
         explore.bit_generator.state = ck["explore_rng"]
-        counters.update(ck["counters"])
-        counters.setdefault("charged_s", counters["wall_s"])  # checkpoints of runs that trained alone
+        counters.update({"charged_s": ck["counters"]["wall_s"], **ck["counters"]})  # older files: wall time
         recent.extend(ck["recent"])
         env.task.load_curriculum_state(ck["curriculum"])
         env.task.episode_count -= cfg.num_envs  # the episodes in flight at the checkpoint restart now
@@ -805,8 +802,6 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
     losses: dict[str, float] = {}
     yield ("agent", agent)
 
-    if fresh:
-        counters["charged_s"] = 0.0
     clock = [time.perf_counter()]
 
     def out_of_time() -> bool:

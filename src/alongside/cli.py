@@ -114,7 +114,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
     if args.what == "robustness":
         from alongside.experiments.reproduce_robustness import reproduce_robustness
 
-        summary = reproduce_robustness(args.preset, args.seeds, args.out, args.jobs, args.docs, args.nav)
+        summary = reproduce_robustness(args.preset, args.seeds, args.out, args.jobs, args.docs, args.nav,
+                                       None if args.no_attend else args.attend)
         report = "robustness.md"
     elif args.what == "generalise":
         from alongside.experiments.reproduce_generalise import reproduce_generalise
@@ -434,18 +435,23 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
     r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
 
-    r = rsub.add_parser("robustness", help="navigation trained ideal vs under the realism models, at rising latency, "
-                                           "laser noise and slip",
-                        description="Train (in the reproduce nav folder --nav, where missing) the proposed navigation "
-                                    "row under ideal and gazebo realism, validate each at every level of latency, "
-                                    "laser noise and slip and under the gazebo profile, and write the report.")
+    r = rsub.add_parser("robustness", help="navigation and attending trained ideal vs under the realism models, at "
+                                           "rising latency, laser noise and slip",
+                        description="Train (where missing) the proposed navigation row under ideal, gazebo and "
+                                    "randomised realism (in the reproduce nav folder --nav) and the WSAS left attending "
+                                    "policy ideal and randomised (in the reproduce attend folder --attend), validate "
+                                    "each at every level of latency, laser noise and slip and under the gazebo "
+                                    "profile, and write the report.")
     common(r, "results/robustness", "the reproduce nav preset: quick, smoke (seconds) or full",
            (1, "seeds per policy (default: 1)"))
     r.add_argument("--nav", type=_path, default="results/nav",
                    help="the reproduce nav folder whose runs it uses and trains into (default: results/nav)")
+    r.add_argument("--attend", type=_path, default="results/attend",
+                   help="the reproduce attend folder whose runs it uses and trains into (default: results/attend)")
+    r.add_argument("--no-attend", action="store_true", help="navigation only (no attending policies)")
 
     r = rsub.add_parser("all", help="every reproduction in dependency order, one report (Markdown and HTML)",
-                        description="nav → robustness → attend → generalise → follow → dynamic (every registered reproduction), "
+                        description="nav → attend → robustness → generalise → follow → dynamic (every registered reproduction), "
                                     "each into OUT/<name>, reusing finished runs; then OUT/report.md and report.html "
                                     "with every table beside the thesis' numbers, the claims, wall time, machine and "
                                     "revision.")

@@ -8,7 +8,7 @@ from alongside.experiments import reproduce_all as ra
 
 def test_reproductions_register_themselves_in_dependency_order():
     names = [r.name for r in ra.discover()]
-    assert names == ["nav", "robustness", "attend", "generalise", "follow", "dynamic"]
+    assert names == ["nav", "attend", "robustness", "generalise", "follow", "dynamic"]
 
     @ra.register("late", "A reproduction added later", "late.md", after=("dynamic",), order=1)
     def late(preset, seeds, out, jobs, docs, deps):

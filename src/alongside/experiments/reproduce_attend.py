@@ -27,8 +27,9 @@ from alongside.experiments.config import AttendTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
+from alongside.sim.realism import realism_tag
 
-__all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "reproduce_attend",
+__all__ = ["AttendPreset", "PRESETS", "TRAINED", "MIRRORED", "VAL_STARTS", "run_dir", "train_runs", "reproduce_attend",
            "reproduce_mirror", "collect_rows"]
 
 
@@ -75,16 +76,19 @@ def policy_name(smoothing: str, side: str) -> str:
     return f"{smoothing}-{side}"
 
 
-def run_dir(out: Path, name: str, seed: int) -> Path:
-    return Path(out) / "runs" / f"{name}_s{seed}"
+def run_dir(out: Path, name: str, seed: int, realism: str = "ideal") -> Path:
+    """A run's folder: ``runs/<name>_s<seed>``, or under ``runs/<realism tag>/`` when trained
+    under realism models (``reproduce robustness``), as ``reproduce nav`` lays them out."""
+    base = Path(out) / "runs" if realism == "ideal" else Path(out) / "runs" / realism_tag(realism)
+    return base / f"{name}_s{seed}"
 
 
-def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int) -> AttendTrainConfig:
+def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, realism: str = "ideal") -> AttendTrainConfig:
     # one torch thread per run whatever --jobs is (fastest here, docs/agents.md), so a run
     # interrupted under one --jobs resumes under another
     return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
                              num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-                             collision_penalty=preset.collision_penalty, threads=1, seed=seed)
+                             collision_penalty=preset.collision_penalty, threads=1, seed=seed, realism=realism)
 
 
 def validate(folder: Path, max_steps: int) -> dict[str, Any]:
@@ -106,11 +110,11 @@ def validate(folder: Path, max_steps: int) -> dict[str, Any]:
 
 def _run_one(args: tuple) -> str:
     """Train and validate one run; skipped when its results exist. Runs in a worker."""
-    smoothing, side, preset, seed, out = args
+    smoothing, side, preset, seed, out, realism = args
     from alongside.experiments.train import train_attend
 
-    folder = run_dir(out, policy_name(smoothing, side), seed)
-    cfg = row_config(smoothing, side, preset, seed)
+    folder = run_dir(out, policy_name(smoothing, side), seed, realism)
+    cfg = row_config(smoothing, side, preset, seed, realism)
     check_run_folder(folder, cfg, ignore=("threads",))
     if (folder / "val" / "metrics.json").exists():
         return f"{folder.name}: done before"
@@ -118,6 +122,11 @@ def _run_one(args: tuple) -> str:
     train_attend(cfg, folder, progress=False, tensorboard=False)
     validate(folder, preset.max_steps)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def train_runs(runs: list[tuple[str, str, int, str]], preset: AttendPreset, out: Path, jobs: int) -> None:
+    """Train and validate the (smoothing, side, seed, realism) runs not done yet, one per worker task."""
+    run_tasks(_run_one, [(sm, side, preset, seed, Path(out), realism) for sm, side, seed, realism in runs], jobs)
 
 
 def _mirror_one(out: Path, name: str, source: tuple[str, str], variant: str, preset: AttendPreset, seed: int) -> None:
@@ -195,8 +204,7 @@ def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
-    tasks = [(smoothing, side, p, s, out) for smoothing, side in TRAINED for s in _seeds(p, seeds, side)]
-    run_tasks(_run_one, tasks, jobs)
+    train_runs([(smoothing, side, s, "ideal") for smoothing, side in TRAINED for s in _seeds(p, seeds, side)], p, out, jobs)
     if mirrored:
         for s in range(seeds):
             for name, source, variant in MIRRORED:
@@ -212,7 +220,7 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
     start = time.perf_counter()
-    run_tasks(_run_one, [(sm, side, p, s, out) for sm, side in TRAINED[:2] for s in range(seeds)], jobs)
+    train_runs([(sm, side, s, "ideal") for sm, side in TRAINED[:2] for s in range(seeds)], p, out, jobs)
     for s in range(seeds):
         for name, source, variant in MIRRORED:
             _mirror_one(out, name, source, variant, p, s)

@@ -26,6 +26,7 @@ from alongside.experiments.config import NavTrainConfig
 from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision, stack_group
+from alongside.sim.realism import realism_tag
 
 __all__ = ["NavPreset", "PRESETS", "ROWS", "THESIS_TABLE_3_2", "run_dir", "reproduce_nav", "collect_rows"]
 
@@ -93,15 +94,6 @@ THESIS_TABLE_3_2 = {
 
 def speed_label(speed: str, to: str | None) -> str:
     return f"{speed}->{to}" if to else speed
-
-
-def realism_tag(spec: str) -> str:
-    """A realism profile's name in folders and tables: the profile, or the file's stem."""
-    from alongside.sim.realism import PROFILES, RANDOM, is_randomised
-
-    if is_randomised(spec):
-        return "random-" + realism_tag(spec[len(RANDOM):])
-    return spec if spec in PROFILES else Path(spec).stem
 
 
 def run_dir(out: Path, row: tuple, seed: int, realism: str = "ideal") -> Path:

@@ -30,7 +30,7 @@ from alongside.sim.maps import MapError, _compose
 from alongside.sim.world import RealismParams, SimParams
 
 __all__ = ["FIELDS", "PROFILES", "RANDOM", "realism_fields", "apply_realism", "realism_sim_params", "is_randomised",
-           "randomised"]
+           "realism_tag", "randomised"]
 
 RANDOM = "random:"  # prefix of a randomised profile: random:gazebo, random:my-robot.yaml
 
@@ -149,6 +149,14 @@ def realism_sim_params(spec: str | os.PathLike[str] | None, base: SimParams | No
 def is_randomised(spec: str | os.PathLike[str] | None) -> bool:
     """True for a ``random:<profile>`` spec (domain randomisation around the profile)."""
     return spec is not None and str(spec).startswith(RANDOM)
+
+
+def realism_tag(spec: str | os.PathLike[str]) -> str:
+    """A realism spec's name in folders and tables: the profile, or the file's stem
+    (``random:gazebo`` → ``random-gazebo``)."""
+    if is_randomised(spec):
+        return "random-" + realism_tag(str(spec)[len(RANDOM):])
+    return str(spec) if str(spec) in PROFILES else Path(spec).stem
 
 
 def randomised(fields: dict[str, float | bool], rng: np.random.Generator) -> dict[str, float | bool]:

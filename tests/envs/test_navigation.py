@@ -41,6 +41,30 @@ def test_observation_goal_in_robot_frame():
     assert obs[12:] == pytest.approx((0.0, 0.0))
 
 
+def test_waypoint_leads_along_the_shortest_path():
+    from alongside.sim.maps import Segment
+
+    # open room: the waypoint lies 1.5 m along the straight line to the goal (within a cell)
+    task = make(open_map(goal=(8.0, 5.0), start=(1.0, 5.0, np.pi / 2)), obs_waypoint=1.5)
+    obs = task.observe()[0]
+    assert obs.shape == (16,) and task.observation_space.shape == (16,)
+    assert task.waypoint()[0] == pytest.approx((2.5, 5.0), abs=0.1)
+    assert obs[12:14] == pytest.approx((0.0, -1.5), abs=0.1)  # in the robot frame: to its right (it faces +y)
+    # a wall across the room with its doorway at the left: the waypoint heads for the doorway,
+    # not straight through the wall toward the goal
+    wall = MapSpec(name="door", source="<test>", width=10.0, height=10.0, border_walls=True,
+                   walls=(Segment(2.5, 5.0, 10.0, 5.0),), cylinders=(), boxes=(), humans=(),
+                   robot_starts=(Pose(7.0, 2.0, 0.0),), robot_start_region=None, goals=((7.0, 8.0),), person=None)
+    task = make(wall, obs_waypoint=3.0)
+    wp = task.waypoint()[0]
+    assert wp[0] < 5.0 and wp[1] < 5.0  # toward the doorway (x < 2.5 at y = 5), still below the wall
+    # once the path to the goal is shorter than the lookahead: the goal itself
+    task.place(0, np.array([7.0, 7.5, 0.0]))
+    assert task.waypoint()[0] == pytest.approx((7.0, 8.0))
+    with pytest.raises(ValueError, match="obs_waypoint"):
+        NavParams(obs_waypoint=0.0)
+
+
 def test_progress_reward_known_value():
     # Free space (walls farther than l_max): U_rep = 0, so r = k_attr (d_{t-1} - d_t).
     task = make(open_map(goal=(8.0, 5.0), start=(4.0, 5.0, 0.0)), step="fixed", speed="A")

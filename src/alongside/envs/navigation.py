@@ -11,7 +11,7 @@ import numpy as np
 from alongside import sim
 from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.sim.maps import MapSpec
-from alongside.sim.procgen import distance_field
+from alongside.sim.procgen import distance_field, path_waypoints
 
 __all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "NavigationTask",
            "NavigationEnv", "NavigationVectorEnv"]
@@ -74,6 +74,10 @@ class NavParams:
     obs_sectors: int | None = None  # sectors in the observation; None: n_sectors
     obs_stat: str = "mean"  # "mean" (Eq. 3.3) | "min" (the nearest range of each sector)
     obs_l_max: float | None = None  # m, the observation's laser clip; None: l_max
+    # m: the observation also gets a waypoint, where the shortest path round the obstacles (a grid
+    # planner on the room's map, the geodesic reward's distance field) leads after this much path,
+    # in the robot frame — a global planner's carrot for the local policy; None: none (the thesis)
+    obs_waypoint: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("n_sectors", "eps_goal", "eps_obs", "l_max", "xi", "max_steps", "vis_episodes"):
@@ -89,6 +93,9 @@ class NavParams:
                 raise ValueError(f"NavParams.{name}={value!r}: unknown speed. Fix: use one of {sorted(SPEEDS)}.")
         if self.step not in sim.STEP_MODES:
             raise ValueError(f"NavParams.step={self.step!r}: unknown. Fix: use one of {sorted(sim.STEP_MODES)}.")
+        if self.obs_waypoint is not None and not (np.isfinite(self.obs_waypoint) and self.obs_waypoint > 0):
+            raise ValueError(f"NavParams.obs_waypoint={self.obs_waypoint}: must be a path length > 0 m or None. "
+                             "Fix: use 1.5.")
         _ = self.view  # validates the observation's sectors
 
     @property
@@ -179,18 +186,21 @@ class NavigationTask(BatchTask):
         top = SPEEDS[params.speed_to or params.speed]
         diag = world_diagonal(maps, rooms)
         view = params.view
-        low = np.r_[np.zeros(view.n), -diag, -diag, min(top.v_min, 0.0), min(top.w_min, SPEEDS[params.speed].w_min)]
-        high = np.r_[np.full(view.n, view.l_max), diag, diag, max(top.v_max, SPEEDS[params.speed].v_max),
+        wp = [] if params.obs_waypoint is None else [diag, diag]
+        low = np.r_[np.zeros(view.n), -diag, -diag, np.negative(wp), min(top.v_min, 0.0),
+                    min(top.w_min, SPEEDS[params.speed].w_min)]
+        high = np.r_[np.full(view.n, view.l_max), diag, diag, wp, max(top.v_max, SPEEDS[params.speed].v_max),
                      max(top.w_max, SPEEDS[params.speed].w_max)]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
-        # reward "geodesic": each world's distance field to its goal, padded to one array so the
-        # per-step lookup is one gather over all worlds
-        if params.reward == "geodesic":
+        # reward "geodesic" and the waypoint: each world's distance field to its goal, padded to
+        # one array so the per-step lookup is one gather over all worlds
+        if params.reward == "geodesic" or params.obs_waypoint is not None:
             w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
             self._field = np.zeros((num_worlds, int(np.ceil(h / _FIELD_CELL)) + 1, int(np.ceil(w / _FIELD_CELL)) + 1))
             self._field_cell = np.ones((num_worlds, 2))
             self._field_goal = np.full((num_worlds, 2), np.nan)
+            self._field_shape = np.ones((num_worlds, 2), np.int64)
             self._field_cache: dict = {}
 
     # ---- curriculum ----------------------------------------------------------------------------
@@ -222,19 +232,33 @@ class NavigationTask(BatchTask):
     def goal_in_robot_frame(self) -> np.ndarray:
         """(B, 2) m: the goal in the robot frame, seen from its true pose or, with the realism
         model ``odom_pose``, from its own odometry estimate."""
+        return self._in_robot_frame(self.goal)
+
+    def _in_robot_frame(self, points: np.ndarray) -> np.ndarray:
         pose = self.state.robot.est if self.sim_params.realism.odom_pose else self.state.robot.pose
-        d = self.goal - pose[:, :2]
+        d = points - pose[:, :2]
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
         return np.stack([c * d[:, 0] + s * d[:, 1], c * d[:, 1] - s * d[:, 0]], -1)
 
     def observe(self) -> np.ndarray:
         p = self.params
-        return np.concatenate([p.view(self.scan), self.goal_in_robot_frame(), self.prev_cmd], -1).astype(np.float32)
+        parts = [p.view(self.scan), self.goal_in_robot_frame()]
+        if p.obs_waypoint is not None:
+            parts.append(self._in_robot_frame(self.waypoint()))
+        return np.concatenate([*parts, self.prev_cmd], -1).astype(np.float32)
 
-    def geodesic(self) -> np.ndarray:
-        """(B,) m: the shortest-path distance from each robot to its goal, round the obstacles
-        (through gaps the robot passes, ``alongside.sim.procgen.distance_field``). Fields are
-        made when a world's goal changes (cached for fixed maps)."""
+    def waypoint(self) -> np.ndarray:
+        """(B, 2) m, world frame: where the shortest path from each robot to its goal leads after
+        ``obs_waypoint`` m (``alongside.sim.procgen.path_waypoints``), or the goal itself once the
+        path to it is shorter. The path starts at the true position (the planner's localisation
+        is taken as exact)."""
+        self._refresh_fields()
+        pts, arrived = path_waypoints(self._field, self._field_shape, self._field_cell,
+                                      np.ascontiguousarray(self.state.robot.pose[:, :2]), self.params.obs_waypoint)
+        return np.where(arrived[:, None], self.goal, pts)
+
+    def _refresh_fields(self) -> None:
+        """Make the distance field of every world whose goal changed (cached for fixed maps)."""
         stale = np.nonzero(~np.all(self._field_goal == self.goal, axis=1))[0]
         for b in stale:
             key = (self.maps[b], tuple(self.goal[b]))
@@ -251,7 +275,14 @@ class NavigationTask(BatchTask):
             self._field[b] = 0.0
             self._field[b, :ny, :nx] = f.values
             self._field_cell[b] = (f.cx, f.cy)
+            self._field_shape[b] = (ny, nx)
             self._field_goal[b] = self.goal[b]
+
+    def geodesic(self) -> np.ndarray:
+        """(B,) m: the shortest-path distance from each robot to its goal, round the obstacles
+        (through gaps the robot passes, ``alongside.sim.procgen.distance_field``). Fields are
+        made when a world's goal changes (cached for fixed maps)."""
+        self._refresh_fields()
         # bilinear between the four nearest cell centres: the field is smooth in the position, so
         # the progress reward has no steps at cell borders
         xy = self.state.robot.pose[:, :2]

@@ -72,6 +72,7 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
     paths = {"nav": _resolve(nav, "nav"), "left": _resolve(left, "left"), "right": _resolve(right, "right")}
     _check_run(paths["nav"], "nav", "--nav")
     nav_agent, nav_cfg = load_policy(paths["nav"], "nav", "auto")
+    _check_no_waypoint(nav_cfg, paths["nav"])
     view = nav_params(nav_cfg).view
     agents = {}
     for side in ("left", "right"):
@@ -132,7 +133,16 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
 def _nav_config(cfg: FollowTrainConfig) -> NavTrainConfig:
     path = _resolve(cfg.nav, "nav")
     _check_run(path, "nav", "--nav")
-    return checkpoint_config(load_checkpoint(path / "policy.pt"), NavTrainConfig, path / "policy.pt")
+    nav_cfg = checkpoint_config(load_checkpoint(path / "policy.pt"), NavTrainConfig, path / "policy.pt")
+    _check_no_waypoint(nav_cfg, path)
+    return nav_cfg
+
+
+def _check_no_waypoint(nav_cfg: NavTrainConfig, path: Path) -> None:
+    if nav_cfg.obs_waypoint is not None:
+        raise ValueError(f"--nav {path}: its policy reads a path waypoint (config field 'obs_waypoint'="
+                         f"{nav_cfg.obs_waypoint}), which following does not compute. Fix: give a navigation run "
+                         "trained without it (the nav-quick preset, say).")
 
 
 def _make_env(cfg: FollowTrainConfig) -> FollowingVectorEnv:

@@ -58,7 +58,7 @@ def _presets() -> dict[str, GeneralisePreset]:
                                       eval_every=0, **tiny),
             nav_robust=NavTrainConfig(map="random:mixed", speed="D", episodes=4, num_envs=2, max_steps=15,
                                       learning_starts=20, obs_sectors=20, obs_stat="min", obs_clip=3.0,
-                                      reward="geodesic", eval_map="suite:select", eval_every=2, eval_episodes=5,
+                                      obs_waypoint=1.5, reward="geodesic", eval_map="suite:select", eval_every=2, eval_episodes=5,
                                       **tiny),
             attend_thesis=None, attend_robust=None, suite_episodes=10),
     }

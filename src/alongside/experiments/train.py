@@ -66,7 +66,8 @@ def git_revision() -> str:
 def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
     """Env parameters of a run; ``final_speed`` gives the speed the curriculum ends at, fixed."""
     common = dict(step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps, obs_sectors=cfg.obs_sectors,
-                  obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip, k_crash=cfg.k_crash)
+                  obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip, k_crash=cfg.k_crash,
+                  obs_waypoint=cfg.obs_waypoint)
     if final_speed:
         return NavParams(speed=cfg.to or cfg.speed, **common)
     return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes, **common)

@@ -28,7 +28,7 @@ import numpy as np
 from alongside.sim.maps import HUMAN_RADIUS, ROBOT_RADIUS, Box, Cylinder, HumanSpec, MapSpec, Pose, Segment
 
 __all__ = ["ROOM_TASKS", "RoomParams", "ROOM_PRESETS", "TASK_DEFAULTS", "room_params", "generate_room", "room_capacity",
-           "clearance", "reachable", "distance_field", "DistanceField", "room_yaml", "room_category", "SUITE_CATEGORIES", "SUITE_SEEDS", "generated_suite",
+           "clearance", "reachable", "distance_field", "DistanceField", "room_yaml", "room_category", "path_waypoints", "SUITE_CATEGORIES", "SUITE_SEEDS", "generated_suite",
            "CrowdParams", "add_pedestrians"]
 
 ROOM_TASKS = ("nav", "attend", "follow")
@@ -402,6 +402,45 @@ def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float 
     straight = np.hypot(xs[None, :] - goal[0], ys[:, None] - goal[1])
     far = straight + float(np.hypot(spec.width, spec.height))
     return DistanceField(np.where(np.isfinite(d), d, far), grid.cx, grid.cy)
+
+
+@numba.njit(cache=True)
+def path_waypoints(fields: np.ndarray, shapes: np.ndarray, cells: np.ndarray, xy: np.ndarray,
+                   lookahead: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the shortest path to each world's goal leads: from the cell of ``xy[b]`` follow the
+    distance field ``fields[b]`` (its first ``shapes[b]`` = (ny, nx) cells of ``cells[b]`` =
+    (cx, cy) m) downhill, each step to the neighbour on the shortest path (the least value + step
+    length), until ``lookahead`` m of path lie behind or the goal's cell is reached. Returns the
+    (B, 2) points (cell centres, m) and (B,) bool: the goal's cell was reached."""
+    n = xy.shape[0]
+    out = np.empty((n, 2))
+    arrived = np.zeros(n, np.bool_)
+    for b in range(n):
+        ny, nx = shapes[b, 0], shapes[b, 1]
+        cx, cy = cells[b, 0], cells[b, 1]
+        diag = math.hypot(cx, cy)
+        j = min(max(int(xy[b, 0] / cx), 0), nx - 1)
+        i = min(max(int(xy[b, 1] / cy), 0), ny - 1)
+        travelled = 0.0
+        while travelled < lookahead:
+            here = fields[b, i, j]
+            score, bi, bj, bw = np.inf, i, j, 0.0
+            for di in range(-1, 2):
+                for dj in range(-1, 2):
+                    a, c = i + di, j + dj
+                    if (di == 0 and dj == 0) or a < 0 or a >= ny or c < 0 or c >= nx:
+                        continue
+                    w = diag if di != 0 and dj != 0 else (cx if dj != 0 else cy)
+                    v = fields[b, a, c]
+                    if v < here and v + w < score:
+                        score, bi, bj, bw = v + w, a, c, w
+            if bw == 0.0:  # no neighbour nearer the goal: its cell
+                arrived[b] = True
+                break
+            i, j = bi, bj
+            travelled += bw
+        out[b, 0], out[b, 1] = (j + 0.5) * cx, (i + 0.5) * cy
+    return out, arrived
 
 
 def _spec_arrays(spec: MapSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

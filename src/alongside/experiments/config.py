@@ -295,14 +295,13 @@ PRESETS: dict[str, NavTrainConfig] = {
     "nav-quick": NavTrainConfig(speed="A", to="D", episodes=2_000, vis_episodes=1_500, utd=0.5, algo="sac-v1"),
     # Rooms it has never seen (docs/navigation.md): a new procedural room per episode from every
     # kind (open, cluttered, doorways, narrow, slalom), clutter and speed growing over the first
-    # half; 20 sectors of the nearest range to 3 m and where the shortest path round the obstacles
-    # leads 1.5 m on (a grid planner on the room's map); progress measured along that path, a
+    # half; 20 sectors of the nearest range to 3 m; progress measured along the shortest path, a
     # collision costing 300; batches of 512 at a quarter of the update rate (as many samples, a
     # quarter of the dispatches); the best round on the selection suite kept as best.pt.
     "nav-robust": NavTrainConfig(map="random:mixed", speed="A", to="D", episodes=3_000, vis_episodes=1_500,
                                  clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
                                  reward="geodesic", k_crash=300.0, batch_size=512, utd=0.125,
-                                 obs_waypoint=1.5, eval_map="suite:select", eval_every=250, eval_episodes=100),
+                                 eval_map="suite:select", eval_every=250, eval_episodes=100),
 }
 
 

@@ -45,6 +45,8 @@ SPEEDS = {
 
 REWARDS = ("progress", "literal", "geodesic")
 _FIELD_CELL = 0.1  # m, cell of the geodesic reward's distance field
+# m: the waypoint's planner costs steps nearer a body than ε_obs + this three times their length
+WAYPOINT_MARGIN = 0.3
 
 
 @dataclass(frozen=True)
@@ -156,6 +158,53 @@ def sector_means(scan: np.ndarray, n_sectors: int, l_max: float) -> np.ndarray:
     return np.add.reduceat(np.minimum(scan, l_max), starts, axis=-1) / counts
 
 
+class _Fields:
+    """Every world's distance field to its goal (``alongside.sim.procgen.distance_field`` with
+    ``margin``), padded to one array so a per-step lookup is one gather over all worlds; made
+    when a world's goal changes (cached for fixed maps)."""
+
+    def __init__(self, maps, batch: int, margin: float) -> None:
+        w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
+        self.values = np.zeros((batch, int(np.ceil(h / _FIELD_CELL)) + 1, int(np.ceil(w / _FIELD_CELL)) + 1))
+        self.cell = np.ones((batch, 2))
+        self.shape = np.ones((batch, 2), np.int64)
+        self.goal = np.full((batch, 2), np.nan)
+        self.margin = margin
+        self.cache: dict = {}
+
+    def refresh(self, task: "NavigationTask") -> "_Fields":
+        for b in np.nonzero(~np.all(self.goal == task.goal, axis=1))[0]:
+            key = (task.maps[b], tuple(task.goal[b]))
+            f = self.cache.get(key) if task.rooms is None else None
+            if f is None:
+                f = distance_field(task.maps[b], tuple(task.goal[b]), cell=_FIELD_CELL, margin=self.margin)
+                if task.rooms is None:
+                    self.cache[key] = f
+            ny, nx = f.values.shape
+            if ny > self.values.shape[1] or nx > self.values.shape[2]:  # a bigger room than any before
+                grown = np.zeros((len(self.values), max(ny, self.values.shape[1]), max(nx, self.values.shape[2])))
+                grown[:, : self.values.shape[1], : self.values.shape[2]] = self.values
+                self.values = grown
+            self.values[b] = 0.0
+            self.values[b, :ny, :nx] = f.values
+            self.cell[b] = (f.cx, f.cy)
+            self.shape[b] = (ny, nx)
+            self.goal[b] = task.goal[b]
+        return self
+
+    def at(self, xy: np.ndarray) -> np.ndarray:
+        """(B,) the field at the points (B, 2), bilinear between the four nearest cell centres: the
+        field is smooth in the position, so the progress reward has no steps at cell borders."""
+        _, ny, nx = self.values.shape
+        u = np.clip(xy[:, 0] / self.cell[:, 0] - 0.5, 0.0, nx - 1.001)
+        v = np.clip(xy[:, 1] / self.cell[:, 1] - 0.5, 0.0, ny - 1.001)
+        j, i = u.astype(np.int64), v.astype(np.int64)
+        fu, fv, b = u - j, v - i, np.arange(len(xy))
+        f = self.values
+        return ((1 - fv) * ((1 - fu) * f[b, i, j] + fu * f[b, i, j + 1])
+                + fv * ((1 - fu) * f[b, i + 1, j] + fu * f[b, i + 1, j + 1]))
+
+
 def apf_potential(d_goal: np.ndarray, sectors: np.ndarray, params: NavParams) -> np.ndarray:
     """Φ = U_attr + U_rep (Eq. 3.10–3.11): U_attr = k_attr·d_goal, U_rep = k_rep Σ_i (1/(c + d_i)
     − 1/(c + l_max)) over the clipped sector values d_i (B, M) m. (B,)."""
@@ -193,15 +242,10 @@ class NavigationTask(BatchTask):
                      max(top.w_max, SPEEDS[params.speed].w_max)]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
-        # reward "geodesic" and the waypoint: each world's distance field to its goal, padded to
-        # one array so the per-step lookup is one gather over all worlds
-        if params.reward == "geodesic" or params.obs_waypoint is not None:
-            w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
-            self._field = np.zeros((num_worlds, int(np.ceil(h / _FIELD_CELL)) + 1, int(np.ceil(w / _FIELD_CELL)) + 1))
-            self._field_cell = np.ones((num_worlds, 2))
-            self._field_goal = np.full((num_worlds, 2), np.nan)
-            self._field_shape = np.ones((num_worlds, 2), np.int64)
-            self._field_cache: dict = {}
+        # reward "geodesic": the distance field to each world's goal; the waypoint: a path cost that
+        # keeps away from bodies where the room lets it (WAYPOINT_MARGIN)
+        self._geodesic = _Fields(maps, num_worlds, 0.0) if params.reward == "geodesic" else None
+        self._planner = _Fields(maps, num_worlds, WAYPOINT_MARGIN) if params.obs_waypoint is not None else None
 
     # ---- curriculum ----------------------------------------------------------------------------
     def speed_bounds(self, episode: int) -> np.ndarray:
@@ -248,52 +292,21 @@ class NavigationTask(BatchTask):
         return np.concatenate([*parts, self.prev_cmd], -1).astype(np.float32)
 
     def waypoint(self) -> np.ndarray:
-        """(B, 2) m, world frame: where the shortest path from each robot to its goal leads after
-        ``obs_waypoint`` m (``alongside.sim.procgen.path_waypoints``), or the goal itself once the
-        path to it is shorter. The path starts at the true position (the planner's localisation
-        is taken as exact)."""
-        self._refresh_fields()
-        pts, arrived = path_waypoints(self._field, self._field_shape, self._field_cell,
-                                      np.ascontiguousarray(self.state.robot.pose[:, :2]), self.params.obs_waypoint)
+        """(B, 2) m, world frame: where the planned path from each robot to its goal leads after
+        ``obs_waypoint`` m (``alongside.sim.procgen.path_waypoints`` over a distance field that
+        costs steps within ``WAYPOINT_MARGIN`` of the clearance ε_obs three times their length),
+        or the goal itself once the path reaches it. The path starts at the true position (the
+        planner's localisation is taken as exact)."""
+        f = self._planner.refresh(self)
+        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(self.state.robot.pose[:, :2]),
+                                      self.params.obs_waypoint)
         return np.where(arrived[:, None], self.goal, pts)
-
-    def _refresh_fields(self) -> None:
-        """Make the distance field of every world whose goal changed (cached for fixed maps)."""
-        stale = np.nonzero(~np.all(self._field_goal == self.goal, axis=1))[0]
-        for b in stale:
-            key = (self.maps[b], tuple(self.goal[b]))
-            f = self._field_cache.get(key) if self.rooms is None else None
-            if f is None:
-                f = distance_field(self.maps[b], tuple(self.goal[b]), cell=_FIELD_CELL)
-                if self.rooms is None:
-                    self._field_cache[key] = f
-            ny, nx = f.values.shape
-            if ny > self._field.shape[1] or nx > self._field.shape[2]:  # a bigger room than any before
-                grown = np.zeros((self.batch, max(ny, self._field.shape[1]), max(nx, self._field.shape[2])))
-                grown[:, : self._field.shape[1], : self._field.shape[2]] = self._field
-                self._field = grown
-            self._field[b] = 0.0
-            self._field[b, :ny, :nx] = f.values
-            self._field_cell[b] = (f.cx, f.cy)
-            self._field_shape[b] = (ny, nx)
-            self._field_goal[b] = self.goal[b]
 
     def geodesic(self) -> np.ndarray:
         """(B,) m: the shortest-path distance from each robot to its goal, round the obstacles
         (through gaps the robot passes, ``alongside.sim.procgen.distance_field``). Fields are
         made when a world's goal changes (cached for fixed maps)."""
-        self._refresh_fields()
-        # bilinear between the four nearest cell centres: the field is smooth in the position, so
-        # the progress reward has no steps at cell borders
-        xy = self.state.robot.pose[:, :2]
-        _, ny, nx = self._field.shape
-        u = np.clip(xy[:, 0] / self._field_cell[:, 0] - 0.5, 0.0, nx - 1.001)
-        v = np.clip(xy[:, 1] / self._field_cell[:, 1] - 0.5, 0.0, ny - 1.001)
-        j, i = u.astype(np.int64), v.astype(np.int64)
-        fu, fv, b = u - j, v - i, np.arange(self.batch)
-        f = self._field
-        return ((1 - fv) * ((1 - fu) * f[b, i, j] + fu * f[b, i, j + 1])
-                + fv * ((1 - fu) * f[b, i + 1, j] + fu * f[b, i + 1, j + 1]))
+        return self._geodesic.refresh(self).at(self.state.robot.pose[:, :2])
 
     def _potential(self, d_goal: np.ndarray | None = None) -> np.ndarray:
         """Φ = U_attr + U_rep (Eq. 3.10–3.11) over the clipped sector values; U_attr on the

@@ -308,15 +308,17 @@ class _Grid:
 
 
 @numba.njit(cache=True)
-def _dijkstra(free: np.ndarray, start: int, cx: float, cy: float) -> np.ndarray:
-    """Path length (m) from the cell ``start`` to every cell over free cells, 8-connected
-    (diagonal steps cost their length); inf where unreachable. A binary heap of (dist, cell)."""
+def _dijkstra(free: np.ndarray, start: int, cx: float, cy: float, weight: np.ndarray) -> np.ndarray:
+    """Path cost from the cell ``start`` to every cell over free cells, 8-connected: a step costs
+    its length (m) times the mean ``weight`` of its two cells (all ones: the path length); inf
+    where unreachable. A binary heap of (dist, cell)."""
     ny, nx = free.shape
     n = ny * nx
     dist = np.full(n, np.inf)
     if start < 0:
         return dist
     flat = free.ravel()
+    wflat = weight.ravel()
     heap_d = np.empty(8 * n + 8)
     heap_c = np.empty(8 * n + 8, np.int64)
     size = 0
@@ -347,11 +349,12 @@ def _dijkstra(free: np.ndarray, start: int, cx: float, cy: float) -> np.ndarray:
             a, b = a0 + da, b0 + db
             if 0 <= a < ny and 0 <= b < nx:
                 q = a * nx + b
-                if flat[q] and d + w < dist[q]:
-                    dist[q] = d + w
+                dq = d + w * 0.5 * (wflat[k] + wflat[q])
+                if flat[q] and dq < dist[q]:
+                    dist[q] = dq
                     j = size  # push and sift up
                     size += 1
-                    heap_d[j], heap_c[j] = d + w, q
+                    heap_d[j], heap_c[j] = dq, q
                     while j > 0:
                         parent = (j - 1) // 2
                         if heap_d[parent] <= heap_d[j]:
@@ -380,16 +383,25 @@ class DistanceField:
         return self.values[i, j]
 
 
-def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float = 0.4, cell: float = 0.1) -> DistanceField:
+def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float = 0.4, cell: float = 0.1,
+                   margin: float = 0.0, margin_cost: float = 3.0) -> DistanceField:
     """The geodesic distance to ``goal`` over the cells of ``spec`` whose centre keeps
     ``clearance_m`` (ε_obs) from every surface: only gaps the robot can pass without its laser
     reading a collision connect. The band of cells just inside the clearance (where a robot still
     alive may sit, a cell being 0.1 m) takes the value of the free cells beside it plus the step;
     cells cut off from the goal keep the straight-line distance plus the room's diagonal, so the
-    field stays finite and still falls toward the goal."""
+    field stays finite and still falls toward the goal. ``margin`` > 0 m: a path cost instead, a
+    step through cells nearer a surface than ``clearance_m + margin`` costing ``margin_cost``
+    times its length (a planner's inflated costmap: paths keep away from bodies where the room
+    lets them, and still pass narrower gaps)."""
     arrays = _spec_arrays(spec)
     grid = _Grid(arrays, spec.width, spec.height, clearance_m, cell)
-    d = _dijkstra(grid.free, grid.cell(np.asarray(goal, np.float64)), grid.cx, grid.cy).reshape(grid.ny, grid.nx)
+    weight = np.ones((grid.ny, grid.nx))
+    if margin > 0:
+        roomy = _Grid(arrays, spec.width, spec.height, clearance_m + margin, cell).free
+        weight = np.where(roomy, 1.0, float(margin_cost))
+    d = _dijkstra(grid.free, grid.cell(np.asarray(goal, np.float64)), grid.cx, grid.cy,
+                  weight).reshape(grid.ny, grid.nx)
     diag = math.hypot(grid.cx, grid.cy)
     for _ in range(2):  # two cells of the band: value of the best neighbour + the step to it
         pad = np.pad(d, 1, constant_values=np.inf)

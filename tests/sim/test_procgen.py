@@ -12,6 +12,7 @@ from alongside.sim.procgen import (
     ROOM_PRESETS,
     RoomParams,
     clearance,
+    distance_field,
     generate_room,
     generated_suite,
     reachable,
@@ -19,6 +20,7 @@ from alongside.sim.procgen import (
     room_params,
     room_yaml,
 )
+from alongside.sim.maps import Cylinder, MapSpec, Pose, Segment
 
 NOTHING = (np.zeros((0, 3)), np.zeros((0, 5)), np.zeros((0, 4)), np.zeros((0, 3)))
 
@@ -68,6 +70,42 @@ def test_reachability_sees_a_closed_wall():
     narrow = (np.zeros((0, 3)), np.zeros((0, 5)), np.concatenate([[[5, 0, 5, 4], [5, 4.8, 5, 10]], border]),
               np.zeros((0, 3)))
     assert not reachable(narrow, 10, 10, start, goal, 0.45)[0]  # 0.8 m: narrower than 2 × 0.45 m
+
+
+def _room(walls=(), cylinders=()):
+    return MapSpec(name="t", source="<test>", width=10.0, height=10.0, border_walls=True, walls=tuple(walls),
+                   cylinders=tuple(cylinders), boxes=(), humans=(), robot_starts=(Pose(2.0, 5.0, 0.0),),
+                   robot_start_region=None, goals=((8.0, 5.0),), person=None)
+
+
+def test_distance_field_is_the_path_length_round_the_walls():
+    open_f = distance_field(_room(), (8.0, 5.0))
+    # open room: the straight line, to within the grid's 8-connected steps (≤ 8 % longer) and a cell
+    assert open_f.at(np.array([[2.05, 5.05]]))[0] == pytest.approx(6.0, abs=0.15)
+    # a wall across x = 5 with its doorway at y ∈ (0, 2): the path goes down through it
+    door = distance_field(_room(walls=[Segment(5.0, 2.0, 5.0, 10.0)]), (8.0, 5.0))
+    via = 2 * np.hypot(3.0, 4.0)  # (2, 5) → the doorway near (5, 1) → (8, 5)
+    assert door.at(np.array([[2.05, 5.05]]))[0] == pytest.approx(via, rel=0.08)
+
+
+def test_path_margin_keeps_the_planned_path_away_from_bodies():
+    from alongside.sim.procgen import path_waypoints
+
+    # a pillar just off the straight line from (2, 5) to (8, 5): the shortest path grazes it at the
+    # clearance (0.4 m), the planned one with a margin keeps clear of it by more
+    room = _room(cylinders=[Cylinder(5.0, 5.6, 0.3)])
+    pillar = np.array([5.0, 5.6])
+
+    def nearest_approach(field):
+        xy, far = np.array([[2.05, 5.05]]), np.inf
+        for _ in range(60):
+            xy, _ = path_waypoints(field.values[None], np.array([field.values.shape]), np.array([[field.cx, field.cy]]),
+                                   xy, 0.1)
+            far = min(far, float(np.hypot(*(xy[0] - pillar))) - 0.3)
+        return far
+
+    plain, planned = distance_field(room, (8.0, 5.0)), distance_field(room, (8.0, 5.0), margin=0.3)
+    assert nearest_approach(plain) < 0.55 <= nearest_approach(planned)
 
 
 def test_clearance_known_values():

@@ -283,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     t = tsub.add_parser("nav", help="navigation (thesis ch. 3): SAC with stc/odometry/fixed steps and VIS",
                         description="Train SAC on the navigation task. Every option overrides a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) , nav-thesis (10,000 episodes) or nav-robust (procedural rooms, docs/navigation.md)")
+    t.add_argument("--preset", default="nav-quick", help="starting config: nav-quick (2,000 episodes, VIS over 1,500; ≈ 15 min on 2 cores) , nav-thesis (10,000 episodes) nav-robust (procedural rooms, docs/navigation.md) or nav-planner (nav-robust with a planner's waypoint)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, preset=PRESETS["nav-quick"], preset_name="nav-quick")
     t.set_defaults(func=_train)
@@ -433,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "category), and write the report.")
     common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)", None)
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
-    r.add_argument("--nav-robust", default=None, help="a finished nav-robust run to use instead of training one")
+    r.add_argument("--nav-robust", default=None, help="a finished nav-planner (or nav-robust) run to use instead of training one")
 
     r = rsub.add_parser("robustness", help="navigation and attending trained ideal vs under the realism models, at "
                                            "rising latency, laser noise and slip",

@@ -302,6 +302,13 @@ PRESETS: dict[str, NavTrainConfig] = {
                                  clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
                                  reward="geodesic", k_crash=300.0, batch_size=512, utd=0.125,
                                  eval_map="suite:select", eval_every=250, eval_episodes=100),
+    # nav-robust with a global planner's carrot (docs/navigation.md): the observation also holds
+    # where the planned path round the obstacles (a grid planner on the room's map) leads 1.5 m
+    # on. A user's robot needs the room's map for it; following does not compute it yet.
+    "nav-planner": NavTrainConfig(map="random:mixed", speed="A", to="D", episodes=3_000, vis_episodes=1_500,
+                                  clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
+                                  obs_waypoint=1.5, reward="geodesic", k_crash=300.0, batch_size=512, utd=0.125,
+                                  eval_map="suite:select", eval_every=250, eval_episodes=100),
 }
 
 

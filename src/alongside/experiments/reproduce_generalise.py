@@ -1,8 +1,8 @@
 """``alongside reproduce generalise``: how well skills work in rooms they were not trained in.
 
 Two navigation policies — the thesis protocol (``nav-quick``: one room, one start, three
-goals) and the robust preset (``nav-robust``: a new procedural room every episode, chosen on the
-selection suite) — each evaluated on ``nav-train``, ``nav-val`` and the fixed generated
+goals) and the robust preset (``nav-planner``: a new procedural room every episode, a planner's
+waypoint in the observation, chosen on the selection suite) — each evaluated on ``nav-train``, ``nav-val`` and the fixed generated
 validation suite (``alongside.sim.procgen.generated_suite``: rooms no training episode drew,
 nor the selection suite), as a whole and per category; and two attending policies likewise (the
 thesis protocol in the open ``attend`` world, the robust one in rooms) on the attend world's
@@ -51,7 +51,7 @@ def _presets() -> dict[str, GeneralisePreset]:
     return {
         "quick": GeneralisePreset(
             nav_thesis=dataclasses.replace(NAV_PRESETS["nav-quick"], eval_every=0, **one),
-            nav_robust=dataclasses.replace(NAV_PRESETS["nav-robust"], **one),
+            nav_robust=dataclasses.replace(NAV_PRESETS["nav-planner"], **one),
             attend_thesis=None, attend_robust=None, suite_episodes=SUITE_EPISODES),
         "smoke": GeneralisePreset(
             nav_thesis=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20,
@@ -143,13 +143,21 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
     summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset}", "git": git_revision(),
                "runs_git": runs_git(out),
                "wall_s": wall, "suite_episodes": p.suite_episodes,
-               "configs": {"thesis": dataclasses.asdict(p.nav_thesis), "robust": dataclasses.asdict(p.nav_robust)},
+               "configs": {pol: _config(out / "runs" / f"nav-{pol}", cfg)
+                           for pol, cfg in (("thesis", p.nav_thesis), ("robust", p.nav_robust))},
                "train_wall_s": {pol: _wall(out / "runs" / f"nav-{pol}") for pol in ("thesis", "robust")},
                "rows": rows}
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
+
+
+def _config(folder: Path, preset_cfg: NavTrainConfig) -> dict[str, Any]:
+    """The config a policy was trained with: its run's config.json (a run given with --nav-robust
+    may differ from the preset), else the preset's."""
+    path = folder / "config.json"
+    return json.loads(path.read_text()) if path.exists() else dataclasses.asdict(preset_cfg)
 
 
 def _wall(folder: Path) -> float | None:

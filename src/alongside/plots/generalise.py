@@ -53,6 +53,19 @@ def _table(rows: list[dict[str, Any]]) -> str:
                             for r in rows) + "\n"
 
 
+def _robust_text(summary: dict[str, Any]) -> str:
+    cfg = summary.get("configs", {}).get("robust", {})
+    wp = cfg.get("obs_waypoint")
+    sectors = cfg.get("obs_sectors") or 10
+    clip = cfg.get("obs_clip") or 2.0
+    stat = "nearest range" if cfg.get("obs_stat") == "min" else "mean range"
+    planner = (f", and where a grid planner's path on the room's map leads {fmt_num(wp, 'g')} m on (the waypoint, "
+               "docs/navigation.md)" if wp else "")
+    return (f"`{'nav-planner' if wp else 'nav-robust'}` (a new procedural room every episode, clutter and speed "
+            f"growing over the first half; it sees {sectors} sectors of the {stat} to {fmt_num(clip, 'g')} m{planner}; "
+            f"the {cfg.get('reward', 'progress')} progress reward; its best round on the selection suite kept)")
+
+
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     out = Path(out)
     held = sum(c["held"] for c in summary["claims"])
@@ -66,9 +79,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in walls.items()) + ").",
         "",
         "Policies: `thesis` — the thesis protocol (`nav-quick`: trained in `nav-train`, one start, three goals); "
-        "`robust` — `nav-robust` (a new procedural room every episode, clutter and speed growing over the first "
-        "half, 20 sectors of the nearest range to 3 m, the geodesic progress reward; its best round on the "
-        "selection suite kept). Suites: `nav-train`, `nav-val` (99 episodes, goals cycling, starts jittered "
+        f"`robust` — {_robust_text(summary)}. Suites: `nav-train`, `nav-val` (99 episodes, goals cycling, starts jittered "
         f"±0.2 m / ±10°), `generated`: {summary['suite_episodes']} rooms of the fixed validation suite "
         "(`generated_suite('nav')`, equal shares of open, clutter, doorways, narrow and slalom rooms; no "
         "training episode and no selection round saw them), one episode each from its start to its goal.",

@@ -40,14 +40,14 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
         i, g = _get(rows, "ideal", axis, top), _get(rows, "gazebo", axis, top)
         if i is None or g is None:
             continue
-        out.append({"claim": f"Trained under the realism models, the policy keeps more of its success at the "
+        out.append({"claim": f"Trained under the realism models, the navigation policy keeps more of its success at the "
                              f"highest {axis.replace('_', ' ')} ({top})",
                     "held": bool(g["success"] >= i["success"]),
                     "evidence": f"success {fmt_pct(g['success'])} % (trained gazebo) vs {fmt_pct(i['success'])} % "
                                 f"(trained ideal); collision {fmt_pct(g['collision'])} vs {fmt_pct(i['collision'])} %"})
     i, g = _get(rows, "ideal", "profile", "gazebo"), _get(rows, "gazebo", "profile", "gazebo")
     if i is not None and g is not None:
-        out.append({"claim": "Under the whole gazebo profile the policy trained with it does at least as well as the "
+        out.append({"claim": "Under the whole gazebo profile the navigation policy trained with it does at least as well as the "
                              "one trained ideal", "held": bool(g["success"] >= i["success"]),
                     "evidence": f"success {fmt_pct(g['success'])} vs {fmt_pct(i['success'])} %, collision "
                                 f"{fmt_pct(g['collision'])} vs {fmt_pct(i['collision'])} %"})
@@ -62,7 +62,7 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
         loss = r0["success"] - rg["success"]
         ideal_loss = (f"; trained ideal: {fmt_pct(i0['success'])} → {fmt_pct(i['success'])} %, a loss of "
                       f"{fmt_pct(i0['success'] - i['success'])} points" if i0 is not None and i is not None else "")
-        out.append({"claim": "Trained with the realism models randomised, the policy loses ≤ 10 points of success "
+        out.append({"claim": "Trained with the realism models randomised, the navigation policy loses ≤ 10 points of success "
                              "under the gazebo profile",
                     "held": bool(loss <= 0.10),
                     "evidence": f"{fmt_pct(r0['success'])} % in the ideal simulator → {fmt_pct(rg['success'])} % under "
@@ -146,7 +146,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         "",
         f"Produced by `{summary['command']}` (git `{summary['git']}`; runs trained at "
         f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
-        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; the runs live in `{summary['nav']}`).",
+        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; the runs live in `{summary['nav']}`"
+        + (f" and `{summary['attend']}`" if summary.get("attend") else "") + ").",
         "",
         "## Navigation",
         "",

@@ -120,7 +120,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
     elif args.what == "generalise":
         from alongside.experiments.reproduce_generalise import reproduce_generalise
 
-        summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust)
+        summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust,
+                                       args.seeds)
         report = "generalisation.md"
     elif args.what == "follow":
         from alongside.experiments.reproduce_follow import reproduce_follow
@@ -431,9 +432,11 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Train (unless given) a thesis-protocol and a robust navigation policy, evaluate "
                                     "both on nav-train, nav-val and the fixed generated validation suite (per "
                                     "category), and write the report.")
-    common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)", None)
-    r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use instead of training one")
-    r.add_argument("--nav-robust", default=None, help="a finished nav-planner (or nav-robust) run to use instead of training one")
+    common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)",
+           (1, "seeds per policy (default: 1)"))
+    r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use as seed 0 instead of training one")
+    r.add_argument("--nav-robust", default=None,
+                   help="a finished nav-planner (or nav-robust) run to use as seed 0 instead of training one")
 
     r = rsub.add_parser("robustness", help="navigation and attending trained ideal vs under the realism models, at "
                                            "rising latency, laser noise and slip",

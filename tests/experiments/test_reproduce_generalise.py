@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from alongside.cli import main
 
 
@@ -20,3 +22,14 @@ def test_reproduce_generalise_smoke(tmp_path):
     mtime = (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns
     assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0
     assert (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns == mtime
+    # a second seed trains beside the first (kept), and the rows become means over both
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--seeds", "2"]) == 0
+    assert (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns == mtime
+    assert (out / "runs" / "nav-robust_s1" / "policy.pt").exists() and (out / "runs" / "nav-thesis_s1" / "policy.pt").exists()
+    two = json.loads((out / "summary.json").read_text())
+    assert all(r["seeds"] == [0, 1] and "success_std" in r for r in two["rows"])
+    one = {(r["policy"], r["suite"]): r for r in summary["rows"]}
+    for r in two["rows"]:
+        first = json.loads((out / "runs" / f"nav-{r['policy']}_s1" / "generalise.json").read_text())
+        other = next(x for x in first if x["suite"] == r["suite"])
+        assert r["success"] == pytest.approx((one[r["policy"], r["suite"]]["success"] + other["success"]) / 2)

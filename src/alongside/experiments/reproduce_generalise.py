@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
 from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
@@ -108,44 +110,71 @@ def _evaluate(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
     return rows
 
 
-def collect_rows(out: Path, suite_n: int) -> list[dict[str, Any]]:
+POLICIES = ("thesis", "robust")
+
+
+def run_dir(out: Path, policy: str, seed: int) -> Path:
+    """``runs/nav-<policy>`` for seed 0 (the layout before seeds), ``runs/nav-<policy>_s<seed>`` after."""
+    return Path(out) / "runs" / (f"nav-{policy}" if seed == 0 else f"nav-{policy}_s{seed}")
+
+
+def collect_rows(out: Path, suite_n: int, seeds: int = 1) -> list[dict[str, Any]]:
+    """Per policy and suite: success, collision and time to goal as means over the seeds found
+    (``*_std``: their spread), episodes summed."""
     rows = []
-    for policy in ("thesis", "robust"):
-        folder = Path(out) / "runs" / f"nav-{policy}"
-        if (folder / "policy.pt").exists():
-            rows += _evaluate(folder, policy, suite_n)
+    for policy in POLICIES:
+        per_seed = {s: _evaluate(f, policy, suite_n) for s in range(seeds)
+                    if ((f := run_dir(out, policy, s)) / "policy.pt").exists()}
+        if not per_seed:
+            continue
+        for i, first in enumerate(next(iter(per_seed.values()))):
+            vals = [v[i] for v in per_seed.values()]
+            row = {"policy": policy, "suite": first["suite"], "episodes": int(sum(v["episodes"] for v in vals)),
+                   "seeds": sorted(per_seed), "file": first["file"]}
+            for key in ("success", "collision", "time_to_goal_s"):
+                x = np.array([np.nan if v[key] is None else v[key] for v in vals], float)
+                ok = x[np.isfinite(x)]
+                row[key] = float(ok.mean()) if ok.size else None
+                row[key + "_std"] = float(ok.std()) if ok.size else None
+            rows.append(row)
     return rows
 
 
 def reproduce_generalise(preset: str = "quick", out: str | Path = "results/generalise", jobs: int = 2,
                          docs: str | Path | None = None, nav_thesis: str | None = None,
-                         nav_robust: str | None = None) -> dict[str, Any]:
-    """Train the missing runs (or take the given ones), evaluate, write the report."""
-    p = check_preset(PRESETS, preset, 1, jobs)
+                         nav_robust: str | None = None, seeds: int = 1) -> dict[str, Any]:
+    """Train the missing runs of ``seeds`` seeds per policy (or, for seed 0, take the given
+    ones), evaluate, write the report."""
+    p = check_preset(PRESETS, preset, seeds, jobs)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     (out / "runs").mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     tasks = []
-    for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
-        folder = out / "runs" / f"nav-{policy}"
-        if given:  # a run made elsewhere: linked by its files, not retrained
-            _adopt(Path(given), folder)
-        else:
-            check_run_folder(folder, cfg)
-            tasks.append((cfg, folder))
+    for seed in range(seeds):
+        for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
+            folder = run_dir(out, policy, seed)
+            if given and seed == 0:  # a run made elsewhere: linked by its files, not retrained
+                _adopt(Path(given), folder)
+            else:
+                cfg = dataclasses.replace(cfg, seed=seed)
+                check_run_folder(folder, cfg)
+                tasks.append((cfg, folder))
     run_tasks(_train, tasks, jobs)
-    rows = collect_rows(out, p.suite_episodes)
+    rows = collect_rows(out, p.suite_episodes, seeds)
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.generalise import claims, write_report
 
-    summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset}", "git": git_revision(),
-               "runs_git": runs_git(out),
-               "wall_s": wall, "suite_episodes": p.suite_episodes,
-               "configs": {pol: _config(out / "runs" / f"nav-{pol}", cfg)
+    walls = {pol: [w for s in range(seeds) if (w := _wall(run_dir(out, pol, s))) is not None] for pol in POLICIES}
+    summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset} --seeds {seeds}",
+               "git": git_revision(), "runs_git": runs_git(out),
+               "wall_s": wall, "suite_episodes": p.suite_episodes, "seeds": list(range(seeds)),
+               "configs": {pol: _config(run_dir(out, pol, 0), cfg)
                            for pol, cfg in (("thesis", p.nav_thesis), ("robust", p.nav_robust))},
-               "train_wall_s": {pol: _wall(out / "runs" / f"nav-{pol}") for pol in ("thesis", "robust")},
+               # mean training wall time over the seeds (each seed's in train_wall_s_seeds)
+               "train_wall_s": {pol: float(np.mean(w)) if w else None for pol, w in walls.items()},
+               "train_wall_s_seeds": walls,
                "rows": rows}
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
@@ -179,4 +208,5 @@ def _adopt(src: Path, folder: Path) -> None:
 
 # joins `alongside reproduce all`
 register("generalise", "Skills in rooms never seen (generalisation)", "generalisation.md", order=30,
-         presets={"full": "quick"})(lambda preset, seeds, out, jobs, docs, deps: reproduce_generalise(preset, out, jobs, docs))
+         presets={"full": "quick"})(lambda preset, seeds, out, jobs, docs, deps: reproduce_generalise(preset, out, jobs, docs,
+                                                                                                    seeds=seeds))

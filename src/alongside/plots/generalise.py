@@ -41,15 +41,21 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
             g["success"] > t["success"], f"{fmt_pct(g['success'])} vs {fmt_pct(t['success'])} %")
     limit = summary.get("train_wall_s", {}).get("robust")
     if limit is not None:
+        each = summary.get("train_wall_s_seeds", {}).get("robust") or []
         add("Training the robust navigation policy takes ≤ 20 min on this machine", limit <= 1200.0,
-            f"{limit / 60:.1f} min")
+            f"{limit / 60:.1f} min" + (f" (mean of {', '.join(f'{w / 60:.1f}' for w in each)})" if len(each) > 1 else ""))
     return out
+
+
+def _pm(r: dict[str, Any], key: str, fmt) -> str:
+    std = r.get(key + "_std")
+    return fmt(r.get(key)) + (f" ± {fmt(std)}" if len(r.get("seeds", [0])) > 1 and std is not None else "")
 
 
 def _table(rows: list[dict[str, Any]]) -> str:
     head = "| Policy | Suite | Episodes | Success % | Collision % | Time to goal s | File |\n|---|---|---|---|---|---|---|\n"
-    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {fmt_pct(r['success'])} | "
-                            f"{fmt_pct(r['collision'])} | {fmt_num(r.get('time_to_goal_s'))} | {r.get('file', '')} |"
+    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
+                            f"{_pm(r, 'collision', fmt_pct)} | {_pm(r, 'time_to_goal_s', fmt_num)} | {r.get('file', '')} |"
                             for r in rows) + "\n"
 
 
@@ -82,7 +88,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"`robust` — {_robust_text(summary)}. Suites: `nav-train`, `nav-val` (99 episodes, goals cycling, starts jittered "
         f"±0.2 m / ±10°), `generated`: {summary['suite_episodes']} rooms of the fixed validation suite "
         "(`generated_suite('nav')`, equal shares of open, clutter, doorways, narrow and slalom rooms; no "
-        "training episode and no selection round saw them), one episode each from its start to its goal.",
+        "training episode and no selection round saw them), one episode each from its start to its goal. "
+        f"Seeds {summary.get('seeds', [0])}: mean ± std over them, episodes summed.",
         "",
         _table(summary["rows"]),
         f"## Claims ({held}/{len(summary['claims'])} held)",

@@ -343,6 +343,9 @@ class NavigationEnv(SingleEnv):
     ## Observation Space
     ``Box(14,) float32``: 10 sector means of the 662-beam laser clipped at l_max = 2 m (Eq. 3.2–
     3.3), the goal (p_x, p_y) in the robot frame (m), the previous executed command (v m/s, ω rad/s).
+    ``obs_sectors`` / ``obs_stat`` / ``obs_l_max`` change the laser part; ``obs_waypoint`` = L adds,
+    after the goal, where the planned path to it leads L m on, in the robot frame (``Box(16,)``
+    with the thesis' sectors; docs/navigation.md).
 
     ## Rewards
     +k_goal (100) when d_goal < ε_goal (0.6 m); −k_crash (100) when the laser minimum

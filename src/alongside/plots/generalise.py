@@ -28,7 +28,8 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
     if g is not None:
         add("The robust navigation policy reaches the goal in ≥ 90 % of the generated validation rooms with ≤ 5 % "
             "collisions", g["success"] >= BARS["generated"][0] and g["collision"] <= BARS["generated"][1],
-            f"success {fmt_pct(g['success'])} %, collision {fmt_pct(g['collision'])} % of {g['episodes']} rooms")
+            f"success {fmt_pct(g['success'])} %, collision {fmt_pct(g['collision'])} % of {g['episodes']} episodes "
+            f"({summary['suite_episodes']} rooms" + (f", {len(g['seeds'])} seeds)" if len(g.get("seeds", [0])) > 1 else ")"))
         cats = [r for r in rows if r["policy"] == "robust" and r["suite"].startswith("generated/")]
         add("… and ≥ 80 % in every category of rooms", all(r["success"] >= BARS["category"] for r in cats),
             ", ".join(f"{r['suite'].split('/')[1]} {fmt_pct(r['success'])} %" for r in cats))

@@ -91,14 +91,22 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, reali
                              collision_penalty=preset.collision_penalty, threads=1, seed=seed, realism=realism)
 
 
+def val_params(folder: Path, cfg: AttendTrainConfig, max_steps: int):
+    """The env parameters a run is validated with: its smoothing where training left it, episodes
+    of ``max_steps``."""
+    from alongside.experiments.train import attend_params, trained_episodes
+
+    return dataclasses.replace(attend_params(cfg, final=True, episodes_run=trained_episodes(folder)),
+                               max_steps=max_steps)
+
+
 def validate(folder: Path, max_steps: int) -> dict[str, Any]:
     """Deterministic episodes of the run's policy from ``VAL_STARTS``; writes val/metrics.json
     and val/trajectories.json in the folder."""
-    from alongside.experiments.train import attend_params, evaluate_attend, load_policy, trained_episodes
+    from alongside.experiments.train import evaluate_attend, load_policy
 
     agent, cfg = load_policy(folder, "attend")
-    params = dataclasses.replace(attend_params(cfg, final=True, episodes_run=trained_episodes(folder)),
-                                 max_steps=max_steps)
+    params = val_params(folder, cfg, max_steps)
     result = evaluate_attend(agent, params, VAL_STARTS, seed=VAL_SEED, map_name=cfg.map, trajectories=True)
     trajs = result.pop("trajectories")
     result.update({"side": cfg.side, "smoothing": cfg.smoothing, "seed": cfg.seed, "max_steps": max_steps})

@@ -94,7 +94,7 @@ def _evaluate_attend(args: tuple) -> str:
     """Validate one attending policy from reproduce attend's starts at every level; writes
     robustness.json in its folder. A worker."""
     folder, max_steps = args
-    from alongside.experiments.train import attend_params, evaluate_attend, load_policy, trained_episodes
+    from alongside.experiments.train import evaluate_attend, load_policy
     from alongside.sim.realism import apply_realism
     from alongside.sim.world import SimParams
 
@@ -102,8 +102,7 @@ def _evaluate_attend(args: tuple) -> str:
     if path.exists():
         return f"{Path(folder).name}: evaluated before"
     agent, cfg = load_policy(folder, "attend")
-    params = dataclasses.replace(attend_params(cfg, final=True, episodes_run=trained_episodes(folder)),
-                                 max_steps=max_steps)
+    params = attend.val_params(Path(folder), cfg, max_steps)
     out = []
     for axis, level in _levels():
         sp = apply_realism(SimParams(), level_fields(axis, level))
@@ -114,10 +113,6 @@ def _evaluate_attend(args: tuple) -> str:
     return f"{Path(folder).name}: evaluated"
 
 
-def _nav_folder(nav: Path, trained: str, seed: int) -> Path:
-    return run_dir(nav, ROW, seed, trained)
-
-
 def _attend_folder(out: Path, trained: str, seed: int) -> Path:
     return attend.run_dir(out, attend.policy_name(*ATTEND_POLICY), seed, trained)
 
@@ -126,7 +121,7 @@ def _folders(nav: Path, att: Path | None, seeds: list[int]):
     """(task, trained, seed, folder) of every policy of the report."""
     for trained in TRAINED:
         for seed in seeds:
-            yield "nav", trained, seed, _nav_folder(nav, trained, seed)
+            yield "nav", trained, seed, run_dir(nav, ROW, seed, trained)
     if att is not None:
         for trained in ATTEND_TRAINED:
             for seed in seeds:

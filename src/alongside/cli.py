@@ -59,6 +59,10 @@ def _train(args: argparse.Namespace) -> int:
     if args.preset not in presets:
         raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(presets)}.")
     cfg = config_from_args(args, presets[args.preset])
+    if args.task == "attend" and args.preset == "attend-robust" and cfg.init is None:
+        raise ValueError("--preset attend-robust trains on from an open-world policy: --init is missing. Fix: train "
+                         "one first (`alongside train attend --preset attend-sectors --out runs/open`), then give "
+                         "--init runs/open (docs/attending.md).")
     summary = run(cfg, args.out, progress=not args.no_progress)
     print(dumps_json(summary))
     return 0
@@ -121,7 +125,7 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         from alongside.experiments.reproduce_generalise import reproduce_generalise
 
         summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust,
-                                       args.seeds)
+                                       args.seeds, args.tasks, args.attend_thesis, args.attend_robust)
         report = "generalisation.md"
     elif args.what == "follow":
         from alongside.experiments.reproduce_follow import reproduce_follow
@@ -292,7 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
                                     "a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), attend-robust or "
+    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), attend-robust "
+                                                             "(attend-sectors' policy, given by --init, trained on in procedural rooms) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, AttendTrainConfig, preset=ATTEND_PRESETS["attend-quick"], preset_name="attend-quick")
@@ -431,12 +436,20 @@ def build_parser() -> argparse.ArgumentParser:
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",
                         description="Train (unless given) a thesis-protocol and a robust navigation policy, evaluate "
                                     "both on nav-train, nav-val and the fixed generated validation suite (per "
-                                    "category), and write the report.")
+                                    "category); likewise an open-world and a robust attending policy on the open "
+                                    "world and the attending suite; write the report.")
     common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)",
            (1, "seeds per policy (default: 1)"))
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use as seed 0 instead of training one")
     r.add_argument("--nav-robust", default=None,
                    help="a finished nav-planner (or nav-robust) run to use as seed 0 instead of training one")
+    r.add_argument("--attend-thesis", default=None,
+                   help="a finished attend-sectors run (open world) to use as seed 0 instead of training one")
+    r.add_argument("--attend-robust", default=None,
+                   help="a finished attend-robust run to use as seed 0 instead of training one")
+    r.add_argument("--tasks", default="nav,attend",
+                   help="skills to train and evaluate: nav, attend or both (the rows of a skill left out are kept "
+                        "from the --out folder's earlier summary.json)")
 
     r = rsub.add_parser("robustness", help="navigation and attending trained ideal vs under the realism models, at "
                                            "rising latency, laser noise and slip",

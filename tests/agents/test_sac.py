@@ -306,3 +306,20 @@ def test_one_shared_laser_cnn_learns_from_the_critics_only(variant):
     shipped = make()
     shipped.load_state_dict(agent.state_dict(acting_only=True))
     np.testing.assert_allclose(shipped.act(obs, deterministic=True), agent.act(obs, deterministic=True), atol=1e-6)
+
+
+@pytest.mark.parametrize("variant", ["v1", "v2"])
+def test_actor_delay_holds_the_actor_and_alpha_while_the_critics_learn(variant):
+    import copy
+
+    agent = SAC(OBS, ACT, SACConfig(variant=variant, actor_delay=2, **SMALL), seed=1)
+    actor, critic = copy.deepcopy(agent.actor.state_dict()), copy.deepcopy(agent.critic.state_dict())
+    alpha = agent.alpha
+    for i in range(2):
+        agent.update(_batch(i))
+    assert all(torch.equal(actor[k], v) for k, v in agent.actor.state_dict().items()) and agent.alpha == alpha
+    assert any(not torch.equal(critic[k], v) for k, v in agent.critic.state_dict().items())
+    agent.update(_batch(2))  # the third update steps the actor
+    assert any(not torch.equal(actor[k], v) for k, v in agent.actor.state_dict().items())
+    with pytest.raises(ValueError, match="actor_delay"):
+        SACConfig(actor_delay=-1)

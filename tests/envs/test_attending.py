@@ -194,6 +194,29 @@ def test_a_wall_collision_is_not_hitting_the_person():
     assert term[0] and r[0] == -500.0 and info["crash"][0] and not info["hit_person"][0]
 
 
+def test_obstacle_cost_charges_near_a_body_and_nowhere_else():
+    # at the left spot, a pillar (r 0.2) straight ahead: its surface 0.55 m away, the person 0.75 m
+    def reward(**kw):
+        task = AttendingTask(num_worlds=1, map=person_map((10.0, 11.0, 0.0), cylinders=[(10.75, 11.0, 0.2)]),
+                             step="fixed", side="left", **kw)
+        task.reset(np.arange(1))
+        _, r, term, _, info = task.step(np.zeros((1, 2)))
+        assert not term[0] and info["d_obs"][0] == pytest.approx(0.55, abs=0.01)
+        return r[0]
+
+    base = reward()
+    assert base == pytest.approx(2.0)  # the thesis' reward: the pillar costs nothing
+    assert reward(obstacle_cost=1.0, obstacle_margin=0.7) == pytest.approx(base - (0.7 - 0.55) / 0.3, abs=0.03)
+    assert reward(obstacle_cost=1.0, obstacle_margin=0.5) == pytest.approx(base)  # beyond the margin: free
+    # the person himself, 0.75 m away at the spot, is beyond the default margin
+    task = make(start=(10.0, 11.0, 0.0), step="fixed", side="left", obstacle_cost=1.0)
+    assert task.step(np.zeros((1, 2)))[1][0] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="obstacle_margin"):
+        AttendParams(obstacle_cost=1.0, obstacle_margin=0.3)
+    with pytest.raises(ValueError, match="obstacle_cost"):
+        AttendParams(obstacle_cost=-1.0)
+
+
 def test_truncation_and_episode_metrics_at_the_spot():
     task = make(start=(9.5, 11.0, 0.0), step="fixed", max_steps=40)  # 0.5 m behind the left spot
     infos = []

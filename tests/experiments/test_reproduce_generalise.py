@@ -16,9 +16,17 @@ def test_reproduce_generalise_smoke(tmp_path):
     for policy in ("thesis", "robust"):
         assert {(policy, "nav-train"), (policy, "nav-val"), (policy, "generated")} <= suites
         assert any(p == policy and s.startswith("generated/") for p, s in suites)
+    for policy in ("thesis", "robust"):  # attending: the open world, the attending suite and its categories
+        assert {(policy, "attend/open"), (policy, "attend/generated"), (policy, "attend/generated/near"),
+                (policy, "attend/generated/walking")} <= suites
     for r in summary["rows"]:
         assert {"policy", "suite", "success", "collision", "episodes"} <= set(r)
+        assert r["task"] == ("attend" if r["suite"].startswith("attend/") else "nav")
+    # the robust attending run starts from the open-world run of its seed
+    robust = json.loads((out / "runs" / "attend-robust" / "config.json").read_text())
+    assert robust["init"] == str(out / "runs" / "attend-thesis") and robust["map"] == "random"
     assert summary["claims"] and (docs / "generalisation.md").exists()
+    assert "## Attending" in (docs / "generalisation.md").read_text()
     mtime = (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns
     assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1"]) == 0
     assert (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns == mtime
@@ -30,6 +38,26 @@ def test_reproduce_generalise_smoke(tmp_path):
     assert all(r["seeds"] == [0, 1] and "success_std" in r for r in two["rows"])
     one = {(r["policy"], r["suite"]): r for r in summary["rows"]}
     for r in two["rows"]:
-        first = json.loads((out / "runs" / f"nav-{r['policy']}_s1" / "generalise.json").read_text())
+        first = json.loads((out / "runs" / f"{r['task']}-{r['policy']}_s1" / "generalise.json").read_text())
         other = next(x for x in first if x["suite"] == r["suite"])
         assert r["success"] == pytest.approx((one[r["policy"], r["suite"]]["success"] + other["success"]) / 2)
+
+
+def test_one_task_again_keeps_the_other_tasks_rows(tmp_path):
+    out = tmp_path / "g"
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--tasks", "nav"]) == 0
+    first = json.loads((out / "summary.json").read_text())
+    assert {r["task"] for r in first["rows"]} == {"nav"} and not (out / "runs" / "attend-thesis").exists()
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1",
+                 "--tasks", "attend"]) == 0
+    both = json.loads((out / "summary.json").read_text())
+    nav = [r for r in both["rows"] if r["task"] == "nav"]
+    assert nav == first["rows"] and any(r["task"] == "attend" for r in both["rows"])
+    assert both["by_task"]["nav"]["command"].endswith("--tasks nav") and both["configs"] == first["configs"]
+    assert both["by_task"]["attend"]["command"].endswith("--tasks attend")
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--tasks", "walk"]) == 2
+
+
+def test_attend_robust_preset_asks_for_the_policy_it_starts_from(tmp_path, capsys):
+    assert main(["train", "attend", "--preset", "attend-robust", "--out", str(tmp_path / "r"), "--episodes", "1"]) == 2
+    assert "--init" in capsys.readouterr().err

@@ -159,6 +159,35 @@ def test_tiny_attend_run_with_laser_cnn(tmp_path):
     assert render_run(tmp_path / "att").exists()
 
 
+def test_an_attend_run_starts_from_another_runs_networks_and_rounds_on_the_suite(tmp_path):
+    import torch
+
+    from alongside.experiments.config import AttendTrainConfig
+    from alongside.experiments.train import load_policy, train_attend
+
+    base = AttendTrainConfig(episodes=2, max_steps=15, num_envs=2, hidden=16, batch_size=16, buffer_size=1_000,
+                             learning_starts=20, eval_every=0, net="sectors", threads=1, checkpoint_every=1e9)
+    train_attend(base, tmp_path / "src", progress=False, tensorboard=False)
+    src, _ = load_policy(tmp_path / "src", "attend")
+    # --init: the networks start where the source's ended; no update yet (learning_starts beyond the run)
+    cfg = dataclasses.replace(base, init=str(tmp_path / "src"), map="random", clutter_episodes=2,
+                              learning_starts=10_000, obstacle_cost=1.0, eval_every=2, eval_episodes=3,
+                              eval_map="suite:select")
+    train_attend(cfg, tmp_path / "dst", progress=False, tensorboard=False)
+    dst, loaded = load_policy(tmp_path / "dst", "attend", which="final")
+    assert loaded.init == str(tmp_path / "src") and dst.updates == 0
+    for a, b in zip(src.actor.parameters(), dst.actor.parameters()):
+        assert torch.equal(a, b)
+    ev = rows(tmp_path / "dst" / "eval.csv")
+    assert len(ev) >= 1  # a round on 3 rooms of the selection suite
+    assert (tmp_path / "dst" / "best.pt").exists()  # from the end of the clutter curriculum on
+    with pytest.raises(ValueError, match="--init .*no policy.pt"):
+        train_attend(dataclasses.replace(cfg, init=str(tmp_path / "nothing")), tmp_path / "bad", progress=False,
+                     tensorboard=False)
+    with pytest.raises(ValueError, match="do not fit"):
+        train_attend(dataclasses.replace(cfg, hidden=8), tmp_path / "bad2", progress=False, tensorboard=False)
+
+
 def test_attend_evaluation_uses_the_smoothing_the_run_reached():
     from alongside.experiments.config import AttendTrainConfig
     from alongside.experiments.train import attend_params

@@ -56,6 +56,10 @@ def test_rooms_pass_the_map_file_rules_and_the_path_check(name, task):
                               [pp.x + np.sin(pp.heading), pp.y - np.cos(pp.heading)]])
             free = clearance(spots, *arrays) >= 0.3 + p.clearance - 1e-6
             assert free.all() if task == "attend" else free.any()
+            if task == "attend":  # the robot's laser sees him from its start: no body on the line between
+                d = np.hypot(pp.x - start[0], pp.y - start[1])
+                line = start + np.linspace(0, (d - pp.radius) / d, 60)[:, None] * (np.array([pp.x, pp.y]) - start)
+                assert clearance(line, *arrays).min() > 0.0
 
 
 def test_reachability_sees_a_closed_wall():

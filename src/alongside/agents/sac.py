@@ -83,6 +83,8 @@ class SACConfig:
                                       "reads its features detached (SAC-AE / DrQ); False: each network its own")
     matmul_dtype: str = field("auto", "'auto', 'float32', 'bfloat16': matmuls of updates")
     device: str = field("cpu", "torch device")
+    actor_delay: int = field(0, "updates before the actor (and α) first step: only the critics learn until then "
+                                "(fine-tuning a loaded policy on a new task: the first critic fits do not drive it)")
 
     def __post_init__(self) -> None:
         def real(x: Any) -> bool:
@@ -98,6 +100,8 @@ class SACConfig:
                             "use an int >= batch_size, e.g. 100000"),
             "hidden": (is_pos_int, "use an int >= 1, e.g. 256"),
             "alpha": (is_pos, "use a finite temperature > 0, e.g. 0.2"),
+            "actor_delay": (lambda n: isinstance(n, int) and not isinstance(n, bool) and n >= 0,
+                            "use an int >= 0, e.g. 0"),
             "target_entropy": (lambda h: h is None or real(h), "use None (→ −|A|) or a float"),
             "laser_features": (is_pos_int, "use an int >= 1, e.g. 64"),
             "laser_clip": (is_pos, "use a range in m > 0, e.g. 5.0"),
@@ -391,8 +395,9 @@ class SAC:
         # 3) π against the *updated* Q (thesis order); critics frozen: no weight gradients.
         q_pi_new = self.critic(x_pi, a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi_new, logp, alpha)
-        self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
-        self.actor.mark_updated()
+        if self.updates >= cfg.actor_delay:
+            self.actor_opt.step(torch.autograd.grad(loss_pi, self._actor_params))
+            self.actor.mark_updated()
         # 4) target V (and target CNN): ψ̄ ← τ ψ + (1 − τ) ψ̄.
         soft_update_(*self._targets("value"), cfg.tau)
         self.value_target.mark_updated()
@@ -434,8 +439,9 @@ class SAC:
         q_pi = self.critic(x_pi_all[:n], a_pi, frozen=True, matmul_dtype=dt)[..., 0].min(0).values
         loss_pi = policy_loss(q_pi, logp, alpha)
         loss_alpha = temperature_loss(self.log_alpha, logp.detach(), self.target_entropy)
-        self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
-        self.actor.mark_updated()
+        if self.updates >= cfg.actor_delay:
+            self.actor_opt.step(torch.autograd.grad(loss_pi + loss_alpha, self._actor_params))
+            self.actor.mark_updated()
         # 3) target Qs (and target CNN): θ̄ ← τ θ + (1 − τ) θ̄.
         soft_update_(*self._targets("critic"), cfg.tau)
         self.critic_target.mark_updated()

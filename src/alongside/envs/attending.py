@@ -77,6 +77,14 @@ class AttendParams:
     # m, inside the spot ring k falls linearly from 1 to −1 over this distance: 0.35 puts −1 where
     # the laser would read a collision with the person (ρ = 0.25 + eps_obs = 0.65 m)
     ring_in: float = 0.35
+    # --- keeping clear of bodies (ours, off by default: the thesis' reward has no such term). Each
+    # step costs ``obstacle_cost``·u, u rising linearly from 0 where the nearest laser range is
+    # ``obstacle_margin`` m to 1 where it reaches eps_obs (the collision): a gradient before the
+    # cliff of the collision penalty, so that rooms with walls and pillars near the person do not
+    # teach the robot to keep still (docs/attending.md). A margin below 0.75 m never charges a
+    # robot at a spot (the person's surface 0.75 m away).
+    obstacle_cost: float = 0.0
+    obstacle_margin: float = 0.7
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -106,6 +114,12 @@ class AttendParams:
         if not self.ring_near < self.ring_out:
             raise ValueError(f"AttendParams: need ring_near ({self.ring_near}) < ring_out ({self.ring_out}). "
                              "Fix: use ring_near=0.5, ring_out=4.0.")
+        if not self.obstacle_cost >= 0:
+            raise ValueError(f"AttendParams.obstacle_cost={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 "
+                             "(the thesis' reward) or e.g. 1.")
+        if self.obstacle_cost > 0 and not self.obstacle_margin > self.eps_obs:
+            raise ValueError(f"AttendParams.obstacle_margin={self.obstacle_margin}: must exceed eps_obs "
+                             f"({self.eps_obs} m), where the cost reaches its full value. Fix: use e.g. 0.7.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -345,7 +359,10 @@ class AttendingTask(BatchTask):
         hit_person = crash & (d_person - self.state.humans.radius[:, 0] < p.eps_obs + 1e-3)
         alpha = self.alpha()
         r_pos, r_ori = self.rewards(alpha)
-        reward = np.where(crash, p.collision_penalty, r_pos + r_ori)
+        r = r_pos + r_ori
+        if p.obstacle_cost > 0:
+            r = r - p.obstacle_cost * np.clip((p.obstacle_margin - d_obs) / (p.obstacle_margin - p.eps_obs), 0.0, 1.0)
+        reward = np.where(crash, p.collision_penalty, r)
         d_spots = self.d_spots()
         at = self.at_spots(d_spots, alpha) & ~crash[:, None]
         self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
@@ -400,7 +417,8 @@ class AttendingEnv(SingleEnv):
     straight ahead, linear in between; k = 1 on the 1 m ring, 0 at 0.5 m beyond it, −1 at 4 m
     beyond it and at 0.35 m inside it (where the laser reads a collision), linear in between. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
     A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
-    −500 instead. Formulas and plots: docs/rewards.md.
+    −500 instead. ``obstacle_cost`` > 0 (off by default) subtracts a cost growing linearly from 0
+    at ``obstacle_margin`` m of the nearest laser range to ``obstacle_cost`` at ε_obs. Formulas and plots: docs/rewards.md.
 
     ## Episode End
     Terminated on a collision or hitting the person; truncated after ``max_steps`` (1,000) steps

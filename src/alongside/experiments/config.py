@@ -113,8 +113,19 @@ class AttendTrainConfig(LearnerConfig):
     clutter_episodes: int = field(0, "map random: episodes over which the rooms' clutter grows to full (0: full from the start)")
     collision_penalty: float = field(-500.0, "reward of a collision or of hitting the person (SPEC default -500; "
                                              "attend-quick: -100, docs/attending.md)")
+    obstacle_cost: float = field(0.0, "per-step cost of coming near a body: 0 at --obstacle-margin m of the nearest "
+                                      "range, this at eps_obs (0: the thesis' reward; docs/attending.md)")
+    obstacle_margin: float = field(0.7, "m, nearest range below which --obstacle-cost starts to charge")
+    init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
+                                   "starts from (same --net, --hidden, --algo), collecting with that policy from "
+                                   "the first step; none: random weights")
+    init_critic_updates: int = field(5_000, "with --init: updates during which only the critics learn (the loaded "
+                                            "actor and α wait), so that the critics' first fits to the new task do "
+                                            "not drive the actor")
+    eval_map: str = field("attend", "map of the evaluation rounds: a map (the grid of starts behind the person) or "
+                                    "suite:select (rooms of the selection suite, each from its own start)")
     eval_every: int = field(200, "episodes between evaluation rounds (0: never)")
-    eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person")
+    eval_episodes: int = field(12, "evaluation episodes, from the grid of starts behind the person (or rooms)")
 
     def __post_init__(self) -> None:
         _check_laser_cover(self)
@@ -129,6 +140,11 @@ class AttendTrainConfig(LearnerConfig):
         if not self.collision_penalty <= 0:
             raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -500 or -100.")
+        if not self.obstacle_cost >= 0:
+            raise ValueError(f"config field 'obstacle_cost'={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 or 1.")
+        if self.obstacle_cost > 0 and not self.obstacle_margin > 0.4:
+            raise ValueError(f"config field 'obstacle_margin'={self.obstacle_margin}: must exceed eps_obs (0.4 m). "
+                             "Fix: use e.g. 0.7.")
         _check_common(self)
 
 
@@ -322,11 +338,15 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # plain MLP's), its best round on the 12-start grid kept as best.pt (docs/attending.md)
     "attend-sectors": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0, net="sectors",
                                         laser_sectors=30, eval_every=100, eval_episodes=12),
-    # Rooms it has never seen (docs/attending.md): procedural rooms with bodies near the person and
-    # a walking person, clutter growing over the first half; the nearest range of 30 sectors
-    # instead of the CNN.
-    "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, clutter_episodes=450,
-                                       episodes=900, max_steps=300, collision_penalty=-100.0),
+    # Rooms it has never seen (docs/attending.md): an attend-sectors policy (--init) trained on in
+    # procedural rooms with bodies near the person and, half the time, a walking person, clutter
+    # growing over the first half; its smoothing held at the weights WSAS ended on; each step near
+    # a body costing up to 1; batches of 512 at half the update rate (smaller ones collapsed the
+    # loaded policy); the best round on 60 rooms of the selection suite kept as best.pt.
+    "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, smoothing="fixed",
+                                       clutter_episodes=750, episodes=1_500, max_steps=300, collision_penalty=-100.0,
+                                       obstacle_cost=1.0, batch_size=512, utd=0.125, eval_map="suite:select",
+                                       eval_every=100, eval_episodes=60),
 }
 
 

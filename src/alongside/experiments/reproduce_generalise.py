@@ -46,15 +46,20 @@ class GeneralisePreset:
 
 
 def _presets() -> dict[str, GeneralisePreset]:
+    from alongside.experiments.config import ATTEND_PRESETS
     from alongside.experiments.config import PRESETS as NAV_PRESETS
 
     one = dict(threads=1)
     tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, threads=1)
+    tiny_attend = AttendTrainConfig(episodes=2, max_steps=12, num_envs=2, learning_starts=20, net="sectors",
+                                    eval_every=0, collision_penalty=-100.0, **tiny)
     return {
         "quick": GeneralisePreset(
             nav_thesis=dataclasses.replace(NAV_PRESETS["nav-quick"], eval_every=0, **one),
             nav_robust=dataclasses.replace(NAV_PRESETS["nav-planner"], **one),
-            attend_thesis=None, attend_robust=None, suite_episodes=SUITE_EPISODES),
+            attend_thesis=dataclasses.replace(ATTEND_PRESETS["attend-sectors"], **one),
+            attend_robust=dataclasses.replace(ATTEND_PRESETS["attend-robust"], **one),
+            suite_episodes=SUITE_EPISODES),
         "smoke": GeneralisePreset(
             nav_thesis=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20,
                                       eval_every=0, **tiny),
@@ -62,7 +67,11 @@ def _presets() -> dict[str, GeneralisePreset]:
                                       learning_starts=20, obs_sectors=20, obs_stat="min", obs_clip=3.0,
                                       obs_waypoint=1.5, reward="geodesic", eval_map="suite:select", eval_every=2, eval_episodes=5,
                                       **tiny),
-            attend_thesis=None, attend_robust=None, suite_episodes=10),
+            attend_thesis=tiny_attend,
+            attend_robust=dataclasses.replace(tiny_attend, map="random", clutter_episodes=2, episodes=4,
+                                              obstacle_cost=1.0, eval_map="suite:select", eval_every=2,
+                                              eval_episodes=3),
+            suite_episodes=10),
     }
 
 
@@ -71,12 +80,12 @@ PRESETS = _presets()
 
 def _train(args: tuple) -> str:
     cfg, folder = args
-    from alongside.experiments.train import train_nav
+    from alongside.experiments.train import train_attend, train_nav
 
     if (folder / "policy.pt").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
-    train_nav(cfg, folder, progress=False, tensorboard=False)
+    (train_attend if isinstance(cfg, AttendTrainConfig) else train_nav)(cfg, folder, progress=False, tensorboard=False)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
@@ -110,28 +119,71 @@ def _evaluate(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
     return rows
 
 
+def _evaluate_attend(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
+    """Rows of one attending policy (its best.pt where it kept one): the open ``attend`` world
+    from the 20 validation starts of ``reproduce attend``, the attending suite (each room from
+    its own start) and its categories; ``side_time``: the share of the time within 2 m of the
+    person on the rewarded side. Cached in ``folder/generalise.json``."""
+    from alongside.experiments.reproduce_attend import VAL_STARTS, val_params
+    from alongside.experiments.train import evaluate_attend, load_policy, policy_file
+    from alongside.sim.procgen import generated_suite
+
+    cache = folder / "generalise.json"
+    if cache.exists():
+        return json.loads(cache.read_text())
+    agent, cfg = load_policy(folder, "attend", "auto")
+    params = val_params(folder, cfg, cfg.max_steps)
+
+    def row(suite: str, r: dict[str, Any], episodes: int) -> dict[str, Any]:
+        return {"task": "attend", "policy": policy, "suite": suite, "success": r["success"],
+                "collision": r["collision"], "time_to_goal_s": r.get("time_to_spot_s"), "side_time": r["side_time"],
+                "episodes": episodes}
+
+    r = evaluate_attend(agent, params, VAL_STARTS, seed=VAL_SEED, map_name="attend")
+    rows = [row("attend/open", r, r["starts"])]
+    rooms = generated_suite("attend", suite_n, "generated")
+    r = evaluate_attend(agent, params, None, seed=VAL_SEED, map_name=rooms)
+    rows.append(row("attend/generated", r, r["starts"]))
+    per = r["starts"] // len(r["per_category"])
+    for cat, c in r["per_category"].items():
+        rows.append(row(f"attend/generated/{cat}", {**c, "time_to_spot_s": None}, per))
+    for x in rows:
+        x["file"] = policy_file(folder, "auto").name
+    atomic_write_json(cache, rows)
+    return rows
+
+
 POLICIES = ("thesis", "robust")
+TASKS = ("nav", "attend")
 
 
-def run_dir(out: Path, policy: str, seed: int) -> Path:
-    """``runs/nav-<policy>`` for seed 0 (the layout before seeds), ``runs/nav-<policy>_s<seed>`` after."""
-    return Path(out) / "runs" / (f"nav-{policy}" if seed == 0 else f"nav-{policy}_s{seed}")
+def run_dir(out: Path, policy: str, seed: int, task: str = "nav") -> Path:
+    """``runs/<task>-<policy>`` for seed 0 (the layout before seeds), ``runs/<task>-<policy>_s<seed>`` after."""
+    return Path(out) / "runs" / (f"{task}-{policy}" if seed == 0 else f"{task}-{policy}_s{seed}")
 
 
-def collect_rows(out: Path, suite_n: int, seeds: int = 1) -> list[dict[str, Any]]:
-    """Per policy and suite: success, collision and time to goal as means over the seeds found
-    (``*_std``: their spread), episodes summed."""
+def collect_rows(out: Path, suite_n: int, seeds: int = 1, tasks: tuple[str, ...] = TASKS) -> list[dict[str, Any]]:
+    """Per task, policy and suite: success, collision and time to goal (attending: and the time on
+    its side) as means over the seeds found (``*_std``: their spread), episodes summed."""
+    rows = []
+    for task in tasks:
+        rows += _task_rows(out, task, suite_n, seeds)
+    return rows
+
+
+def _task_rows(out: Path, task: str, suite_n: int, seeds: int) -> list[dict[str, Any]]:
+    evaluate = _evaluate if task == "nav" else _evaluate_attend
     rows = []
     for policy in POLICIES:
-        per_seed = {s: _evaluate(f, policy, suite_n) for s in range(seeds)
-                    if ((f := run_dir(out, policy, s)) / "policy.pt").exists()}
+        per_seed = {s: evaluate(f, policy, suite_n) for s in range(seeds)
+                    if ((f := run_dir(out, policy, s, task)) / "policy.pt").exists()}
         if not per_seed:
             continue
         for i, first in enumerate(next(iter(per_seed.values()))):
             vals = [v[i] for v in per_seed.values()]
-            row = {"policy": policy, "suite": first["suite"], "episodes": int(sum(v["episodes"] for v in vals)),
-                   "seeds": sorted(per_seed), "file": first["file"]}
-            for key in ("success", "collision", "time_to_goal_s"):
+            row = {"task": task, "policy": policy, "suite": first["suite"],
+                   "episodes": int(sum(v["episodes"] for v in vals)), "seeds": sorted(per_seed), "file": first["file"]}
+            for key in ("success", "collision", "time_to_goal_s") + (("side_time",) if task == "attend" else ()):
                 x = np.array([np.nan if v[key] is None else v[key] for v in vals], float)
                 ok = x[np.isfinite(x)]
                 row[key] = float(ok.mean()) if ok.size else None
@@ -142,47 +194,109 @@ def collect_rows(out: Path, suite_n: int, seeds: int = 1) -> list[dict[str, Any]
 
 def reproduce_generalise(preset: str = "quick", out: str | Path = "results/generalise", jobs: int = 2,
                          docs: str | Path | None = None, nav_thesis: str | None = None,
-                         nav_robust: str | None = None, seeds: int = 1) -> dict[str, Any]:
+                         nav_robust: str | None = None, seeds: int = 1,
+                         tasks: tuple[str, ...] | str = TASKS, attend_thesis: str | None = None,
+                         attend_robust: str | None = None) -> dict[str, Any]:
     """Train the missing runs of ``seeds`` seeds per policy (or, for seed 0, take the given
-    ones), evaluate, write the report."""
+    ones) of the ``tasks`` ("nav", "attend"), evaluate, write the report. The rows of a task not
+    asked for are kept from the folder's earlier summary.json, with what that call recorded
+    (its command, revision and seeds: ``by_task``)."""
     p = check_preset(PRESETS, preset, seeds, jobs)
+    tasks = tuple(t for t in (tasks.split(",") if isinstance(tasks, str) else tasks) if t)
+    if not tasks or set(tasks) - set(TASKS):
+        raise ValueError(f"--tasks {','.join(tasks)}: need some of {','.join(TASKS)}. Fix: e.g. --tasks nav,attend.")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     (out / "runs").mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    tasks = []
+    work, then = [], []
     for seed in range(seeds):
         for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
+            if "nav" not in tasks:
+                break
             folder = run_dir(out, policy, seed)
             if given and seed == 0:  # a run made elsewhere: linked by its files, not retrained
                 _adopt(Path(given), folder)
             else:
                 cfg = dataclasses.replace(cfg, seed=seed)
                 check_run_folder(folder, cfg)
-                tasks.append((cfg, folder))
-    run_tasks(_train, tasks, jobs)
-    rows = collect_rows(out, p.suite_episodes, seeds)
+                work.append((cfg, folder))
+        if p.attend_thesis is not None and "attend" in tasks:
+            thesis = run_dir(out, "thesis", seed, "attend")
+            if attend_thesis and seed == 0:
+                _adopt(Path(attend_thesis), thesis, "attend")
+            else:
+                cfg = dataclasses.replace(p.attend_thesis, seed=seed)
+                check_run_folder(thesis, cfg)
+                work.append((cfg, thesis))
+            robust = run_dir(out, "robust", seed, "attend")
+            if attend_robust and seed == 0:
+                _adopt(Path(attend_robust), robust, "attend")
+            elif p.attend_robust is not None:  # trains on from the open-world policy of its seed, in rooms
+                cfg = dataclasses.replace(p.attend_robust, seed=seed, init=str(thesis))
+                check_run_folder(robust, cfg)
+                then.append((cfg, robust))
+    run_tasks(_train, work, jobs)
+    run_tasks(_train, then, jobs)
+    rows = collect_rows(out, p.suite_episodes, seeds, tasks)
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.generalise import claims, write_report
 
+    command = f"alongside reproduce generalise --preset {preset} --seeds {seeds}" + \
+        ("" if tasks == TASKS else f" --tasks {','.join(tasks)}")
     walls = {pol: [w for s in range(seeds) if (w := _wall(run_dir(out, pol, s))) is not None] for pol in POLICIES}
-    summary = {"preset": preset, "command": f"alongside reproduce generalise --preset {preset} --seeds {seeds}",
-               "git": git_revision(), "runs_git": runs_git(out),
+    attend_walls = {pol: [w for s in range(seeds) if (w := _wall(run_dir(out, pol, s, "attend"))) is not None]
+                    for pol in POLICIES}
+    summary = {"preset": preset, "command": command, "git": git_revision(), "runs_git": runs_git(out),
                "wall_s": wall, "suite_episodes": p.suite_episodes, "seeds": list(range(seeds)),
                "configs": {pol: _config(run_dir(out, pol, 0), cfg)
                            for pol, cfg in (("thesis", p.nav_thesis), ("robust", p.nav_robust))},
+               "attend_configs": {pol: _config(run_dir(out, pol, 0, "attend"), cfg)
+                                  for pol, cfg in (("thesis", p.attend_thesis), ("robust", p.attend_robust))
+                                  if cfg is not None},
                # mean training wall time over the seeds (each seed's in train_wall_s_seeds)
                "train_wall_s": {pol: float(np.mean(w)) if w else None for pol, w in walls.items()},
                "train_wall_s_seeds": walls,
+               "attend_train_wall_s": {pol: float(np.mean(w)) if w else None for pol, w in attend_walls.items()},
+               "attend_train_wall_s_seeds": attend_walls,
                "rows": rows}
+    here = {"command": command, "git": summary["git"], "seeds": summary["seeds"]}
+    summary["by_task"] = {t: here for t in tasks}
+    _keep_other_tasks(out / "summary.json", summary, tasks)
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
     return summary
 
 
-def _config(folder: Path, preset_cfg: NavTrainConfig) -> dict[str, Any]:
+# what a summary holds per task (kept from an earlier call when that task is not run again)
+_TASK_KEYS = {"nav": ("configs", "train_wall_s", "train_wall_s_seeds"),
+              "attend": ("attend_configs", "attend_train_wall_s", "attend_train_wall_s_seeds")}
+
+
+def _keep_other_tasks(path: Path, summary: dict[str, Any], tasks: tuple[str, ...]) -> None:
+    """Rows and records of the tasks not run in this call, from the earlier summary at ``path``."""
+    if not path.exists():
+        return
+    before = json.loads(path.read_text())
+    for task in TASKS:
+        if task in tasks:
+            continue
+        kept = [r for r in before.get("rows", []) if r.get("task", "nav") == task]
+        if not kept:
+            continue
+        summary["rows"] += [{**r, "task": task} for r in kept]
+        for key in _TASK_KEYS[task]:
+            if key in before:
+                summary[key] = before[key]
+        summary["by_task"][task] = before.get("by_task", {}).get(task) or {
+            "command": before.get("command"), "git": before.get("git"), "seeds": before.get("seeds")}
+    order = {t: i for i, t in enumerate(TASKS)}
+    summary["rows"].sort(key=lambda r: order[r["task"]])  # stable: nav rows first, each task's order kept
+
+
+def _config(folder: Path, preset_cfg) -> dict[str, Any]:
     """The config a policy was trained with: its run's config.json (a run given with --nav-robust
     may differ from the preset), else the preset's."""
     path = folder / "config.json"
@@ -194,12 +308,12 @@ def _wall(folder: Path) -> float | None:
     return json.loads(path.read_text()).get("wall_s") if path.exists() else None
 
 
-def _adopt(src: Path, folder: Path) -> None:
-    """Copy a finished navigation run's policy files and records into ``folder``."""
+def _adopt(src: Path, folder: Path, task: str = "nav") -> None:
+    """Copy a finished run's policy files and records into ``folder``."""
     import shutil
 
     if not (src / "policy.pt").exists():
-        raise ValueError(f"{src}: no policy.pt there. Fix: give a finished `alongside train nav` run folder.")
+        raise ValueError(f"{src}: no policy.pt there. Fix: give a finished `alongside train {task}` run folder.")
     folder.mkdir(parents=True, exist_ok=True)
     for name in ("policy.pt", "best.pt", "config.json", "meta.json", "summary.json", "eval.csv", "episodes.csv"):
         if (src / name).exists() and not (folder / name).exists():

@@ -130,10 +130,16 @@ def laser_net(cfg) -> dict[str, Any]:
     return out
 
 
+def init_actor_delay(cfg) -> int:
+    """Updates before the actor of a run started from another run's networks (``init``) first
+    steps: ``init_critic_updates``; 0 for a run from random weights."""
+    return int(getattr(cfg, "init_critic_updates", 0)) if getattr(cfg, "init", None) else 0
+
+
 def make_agent(cfg, obs_space, act_space, seed, layout: ObsLayout | None = None) -> SAC:
     sac_cfg = SACConfig(variant=cfg.algo.split("-")[1], lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                         batch_size=cfg.batch_size, buffer_size=cfg.buffer_size, hidden=cfg.hidden, alpha=cfg.alpha,
-                        **laser_net(cfg))
+                        actor_delay=init_actor_delay(cfg), **laser_net(cfg))
     return SAC(obs_space, act_space, sac_cfg, layout=layout, seed=seed)
 
 
@@ -226,7 +232,8 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
         w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
-                        collision_penalty=cfg.collision_penalty)
+                        collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
+                        obstacle_margin=cfg.obstacle_margin)
 
 
 def trained_episodes(run: str | Path) -> int | None:
@@ -364,9 +371,13 @@ def _nav_row(env, ep: dict, b: int) -> dict[str, Any]:
 
 
 def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
-    starts = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
+    rooms = eval_rooms(cfg.eval_map, "attend", cfg.eval_episodes)
+    if isinstance(rooms, list):  # a suite: one episode per room from its own start
+        starts, where = None, rooms
+    else:
+        starts, where = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)], rooms
     ev = evaluate_attend(agent, attend_params(cfg, final=True, episodes_run=env.task.episode_count), starts,
-                         seed=seed, map_name=cfg.map, sim_params=realism_sim_params(cfg.realism))
+                         seed=seed, map_name=where, sim_params=realism_sim_params(cfg.realism))
     return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
 
@@ -402,6 +413,7 @@ ATTEND = TaskSpec(
                                                            sim_params=realism_sim_params(cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
+    best_from=lambda cfg: cfg.clutter_episodes, init_agent=lambda cfg, agent: init_from_run(agent, cfg.init, "attend"),
 )
 # Every task by its kind (the checkpoint kinds "<kind>-train" / "<kind>-policy"); the following
 # task registers itself from alongside.experiments.follow.
@@ -521,7 +533,7 @@ def stack_group(cfg) -> tuple:
     one agent architecture and hyperparameters, and an update schedule that asks for the same
     number of updates at every vector step (the ``steps`` schedule with equal worlds, ratio,
     period and learning start)."""
-    if cfg.schedule != "steps":
+    if cfg.schedule != "steps" or init_actor_delay(cfg):  # the stacked learner has no critic warm-up
         return ("alone", id(cfg))
     agent = {k: getattr(cfg, k) for k in ("algo", "lr", "gamma", "tau", "batch_size", "buffer_size", "hidden",
                                           "alpha", "net", "laser_sectors", "laser_cover", "laser_shared")
@@ -821,8 +833,9 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
             close()
             raise TrainingInterrupted(stop.signal, out, counters["episodes"])
         learning = len(buffer) >= cfg.learning_starts
-        actions = yield ("act", obs if learning else None)
-        if not learning:
+        # a run started from another's networks collects with that policy from the first step
+        actions = yield ("act", obs if learning or getattr(cfg, "init", None) else None)
+        if actions is None:
             actions = _random_actions(env.single_action_space, explore, cfg.num_envs)
         next_obs, reward, term, trunc, info = env.step(actions)
         done = term | trunc
@@ -919,6 +932,33 @@ def _continues(saved, cfg, diff: dict, summary_path: Path, ckpt_path: Path) -> b
                                                                  or cfg.time_limit < saved.time_limit):
         return False
     return True
+
+
+def init_from_run(agent: SAC, run: str | None, kind: str) -> None:
+    """A fresh run's start from another run of ``kind`` (``--init``): its networks, targets and
+    entropy temperature (from its best.pt where it kept one, else policy.pt); the optimizers, the
+    generators and the update count start anew. ``run`` None: nothing (random weights)."""
+    if run is None:
+        return
+    folder = Path(run)
+    src = folder / "best.pt" if (folder / "best.pt").exists() else folder / "policy.pt"
+    if not src.exists():
+        raise ValueError(f"--init {folder}: no policy.pt (or best.pt) there. Fix: name a finished "
+                         f"`alongside train {kind}` run.")
+    ck = load_checkpoint(src)
+    if ck.get("kind") != f"{kind}-policy":
+        raise ValueError(f"--init {src}: a {ck.get('kind')!r} file, not a {kind} policy. Fix: name a finished "
+                         f"`alongside train {kind}` run.")
+    sd = ck["agent"]
+    if sd.get("acting_only"):
+        raise ValueError(f"--init {src}: holds the actor only (a shipped policy), no critics to start from. "
+                         "Fix: name a run folder that training wrote.")
+    try:  # this agent's own optimizers (fresh Adam moments), generators and update count
+        agent.load_state_dict({**agent.state_dict(), "config": sd["config"], "layout": sd["layout"],
+                               "nets": sd["nets"], "log_alpha": sd["log_alpha"]})
+    except (RuntimeError, KeyError, ValueError) as exc:
+        raise ValueError(f"--init {src}: its networks do not fit this run's ({str(exc).splitlines()[0][:200]}). "
+                         "Fix: use the same --net, --laser-sectors, --hidden and --algo as that run.") from None
 
 
 def _load_agent(agent: SAC, ck: dict, path: Path) -> None:

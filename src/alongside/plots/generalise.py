@@ -11,11 +11,30 @@ from alongside.plots._common import claim_lines, copy_to_docs, fmt_num, fmt_pct
 
 __all__ = ["claims", "write_report"]
 
-BARS = {"generated": (0.9, 0.05), "category": 0.8, "nav-val": 0.95}  # the issue's bars for the robust policy
+BARS = {"generated": (0.9, 0.05), "category": 0.8, "nav-val": 0.95,  # the issue's bars for the robust policies
+        "attend/near": 0.9, "attend/walking": 0.02}
 
 
 def _get(rows, policy, suite):
     return next((r for r in rows if r["policy"] == policy and r["suite"] == suite), None)
+
+
+def _attend_claims(summary: dict[str, Any], add) -> None:
+    rows = summary["rows"]
+    near, walk = _get(rows, "robust", "attend/generated/near"), _get(rows, "robust", "attend/generated/walking")
+    if near is not None:
+        add("The robust attending policy reaches its spot from ≥ 90 % of the starts in rooms with bodies 1–2 m from "
+            "the person (walls beside him, pillars near the spots)", near["success"] >= BARS["attend/near"],
+            f"{fmt_pct(near['success'])} % of {near['episodes']} episodes, collision {fmt_pct(near['collision'])} %")
+    if walk is not None:
+        add("Beside a person who walks (0.3–0.8 m/s, with turns) it keeps its side with ≤ 2 % collisions",
+            walk["collision"] <= BARS["attend/walking"],
+            f"collision {fmt_pct(walk['collision'])} % of {walk['episodes']} episodes; within 2 m on its side "
+            f"{fmt_pct(walk['side_time'])} % of the time; at the spot at the end {fmt_pct(walk['success'])} %")
+    g, t = _get(rows, "robust", "attend/generated"), _get(rows, "thesis", "attend/generated")
+    if g is not None and t is not None:
+        add("The robust attending policy does better than the open-world one in rooms neither trained in",
+            g["success"] > t["success"], f"{fmt_pct(g['success'])} vs {fmt_pct(t['success'])} %")
 
 
 def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
@@ -24,6 +43,7 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
     def add(claim: str, held: bool, evidence: str) -> None:
         out.append({"claim": claim, "held": bool(held), "evidence": evidence})
 
+    _attend_claims(summary, add)
     g, v = _get(rows, "robust", "generated"), _get(rows, "robust", "nav-val")
     if g is not None:
         add("The robust navigation policy reaches the goal in ≥ 90 % of the generated validation rooms with ≤ 5 % "
@@ -60,6 +80,31 @@ def _table(rows: list[dict[str, Any]]) -> str:
                             for r in rows) + "\n"
 
 
+def _attend_table(rows: list[dict[str, Any]]) -> str:
+    head = ("| Policy | Suite | Episodes | At the spot % | Collision % | On its side % | Time to spot s | File |\n"
+            "|---|---|---|---|---|---|---|---|\n")
+    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
+                            f"{_pm(r, 'collision', fmt_pct)} | {_pm(r, 'side_time', fmt_pct)} | "
+                            f"{_pm(r, 'time_to_goal_s', fmt_num)} | {r.get('file', '')} |" for r in rows) + "\n"
+
+
+def _attend_text(summary: dict[str, Any]) -> str:
+    cfg = summary.get("attend_configs", {}).get("robust", {})
+    cost = cfg.get("obstacle_cost") or 0.0
+    return ("Attending policies (side left, the nearest range of 30 sectors instead of the CNN): `thesis` — "
+            "`attend-sectors`, trained in the open `attend` world only; `robust` — `attend-robust`, that policy "
+            f"trained on for {cfg.get('episodes', '?')} episodes in procedural rooms (bodies 1–2 m from the person, "
+            f"half the persons walking, clutter growing over the first {cfg.get('clutter_episodes', '?')})"
+            + (f", each step near a body costing up to {fmt_num(cost, 'g')} (0 at {fmt_num(cfg.get('obstacle_margin'), 'g')}"
+               " m of the nearest range)" if cost else "")
+            + "; its best round on the selection suite kept. Suites: `attend/open`: the 20 validation starts of "
+            "`reproduce attend` in the open world; `attend/generated`: the "
+            f"{summary['suite_episodes']} rooms of `generated_suite('attend')` (near: bodies 1–2 m from a standing "
+            "person; walking: a person walking 0.3–0.8 m/s with turns; clutter), each from its own start. "
+            "At the spot: within 0.3 m of it, facing his way within 15°, at the episode's end; on its side: the share "
+            "of the time within 2 m of him on his left.")
+
+
 def _robust_text(summary: dict[str, Any]) -> str:
     cfg = summary.get("configs", {}).get("robust", {})
     wp = cfg.get("obs_waypoint")
@@ -71,6 +116,22 @@ def _robust_text(summary: dict[str, Any]) -> str:
     return (f"`{'nav-planner' if wp else 'nav-robust'}` (a new procedural room every episode, clutter and speed "
             f"growing over the first half; it sees {sectors} sectors of the {stat} to {fmt_num(clip, 'g')} m{planner}; "
             f"the {cfg.get('reward', 'progress')} progress reward; its best round on the selection suite kept)")
+
+
+def _by_task_lines(summary: dict[str, Any]) -> list[str]:
+    """Which call measured each skill's rows (a skill's rows may be kept from an earlier call)."""
+    by = summary.get("by_task") or {}
+    if len({_json_key(v) for v in by.values()}) <= 1:
+        return []
+    names = {"nav": "Navigation", "attend": "Attending"}
+    return [f"{names.get(t, t)} rows: `{v.get('command')}` (git `{v.get('git')}`, seeds {v.get('seeds')})."
+            for t, v in by.items()] + [""]
+
+
+def _json_key(v: Any) -> str:
+    import json
+
+    return json.dumps(v, sort_keys=True)
 
 
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
@@ -85,14 +146,25 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; training "
         + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in walls.items()) + ").",
         "",
+        *_by_task_lines(summary),
         "Policies: `thesis` — the thesis protocol (`nav-quick`: trained in `nav-train`, one start, three goals); "
         f"`robust` — {_robust_text(summary)}. Suites: `nav-train`, `nav-val` (99 episodes, goals cycling, starts jittered "
         f"±0.2 m / ±10°), `generated`: {summary['suite_episodes']} rooms of the fixed validation suite "
         "(`generated_suite('nav')`, equal shares of open, clutter, doorways, narrow and slalom rooms; no "
         "training episode and no selection round saw them), one episode each from its start to its goal. "
-        f"Seeds {summary.get('seeds', [0])}: mean ± std over them, episodes summed.",
+        f"Seeds {(summary.get('by_task') or {}).get('nav', {}).get('seeds') or summary.get('seeds', [0])}: "
+        "mean ± std over them, episodes summed.",
         "",
-        _table(summary["rows"]),
+        _table([r for r in summary["rows"] if r.get("task", "nav") == "nav"]),
+    ]
+    attend = [r for r in summary["rows"] if r.get("task") == "attend"]
+    if attend:
+        aw = summary.get("attend_train_wall_s", {})
+        md += ["## Attending", "", _attend_text(summary) + " Training: "
+               + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in aw.items())
+               + " (mean over seeds; robust: its own episodes, after the open-world run it starts from).", "",
+               _attend_table(attend)]
+    md += [
         f"## Claims ({held}/{len(summary['claims'])} held)",
         "",
     ]

@@ -683,7 +683,10 @@ def _person_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name)
         cand = np.column_stack([person[0] + dist * np.cos(ang), person[1] + dist * np.sin(ang)])
         yaw = rng.uniform(-np.pi, np.pi, n)
     inside = (cand[:, 0] > need) & (cand[:, 0] < w - need) & (cand[:, 1] > need) & (cand[:, 1] < h - need)
-    good = np.nonzero(inside & (clearance(cand, *with_person) >= need))[0]
+    ok = inside & (clearance(cand, *with_person) >= need)
+    if p.task == "attend":  # attending starts where the robot's laser sees him (no body on the line between)
+        ok &= _sees(cand, person[:2], arrays)
+    good = np.nonzero(ok)[0]
     if not len(good):
         return None
     grid = _Grid(with_person, w, h, p.path_clearance, p.grid)
@@ -698,6 +701,17 @@ def _person_room(rng, p, w, h, density, circles, boxes, walls, segs, need, name)
     if p.walk_prob * density >= 1.0 and target.kind != "path":  # a walking person was asked for: draw again
         return None
     return _spec(name, w, h, walls, circles, boxes, humans, (*cand[k], yaw[k]), person=target)
+
+
+def _sees(points: np.ndarray, person: np.ndarray, arrays: tuple, step: float = 0.1, margin: float = 0.05) -> np.ndarray:
+    """(n,) bool: the straight line from each point to the person's surface keeps ``margin`` m from
+    every body and wall in ``arrays`` (the robot's laser sees him from there)."""
+    d = person[None, :] - points
+    dist = np.hypot(d[:, 0], d[:, 1])
+    k = max(2, int(np.ceil(dist.max() / step)) + 1)
+    t = np.linspace(0.0, 1.0, k)[None, :] * np.maximum(dist - HUMAN_RADIUS, 0.0)[:, None] / np.maximum(dist, 1e-9)[:, None]
+    line = points[:, None, :] + t[..., None] * d[:, None, :]  # (n, k, 2), up to his surface
+    return (clearance(line.reshape(-1, 2), *arrays).reshape(len(points), k) >= margin).all(1)
 
 
 def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: tuple, density: float) -> HumanSpec:

@@ -217,6 +217,20 @@ def test_obstacle_cost_charges_near_a_body_and_nowhere_else():
         AttendParams(obstacle_cost=-1.0)
 
 
+def test_progress_reward_is_the_shortest_path_gain_round_the_person():
+    # 2 m straight behind him: the path to his left spot goes round him, longer than the line
+    task = make(start=(8.0, 10.0, 0.0), step="fixed", side="left", k_progress=10.0)
+    plain = make(start=(8.0, 10.0, 0.0), step="fixed", side="left")
+    before = task.phi[0]
+    assert before > float(np.hypot(2.0, 1.0)) + 0.05
+    _, r, *_ = task.step(np.array([[1.0, 0.0]]))
+    _, r0, *_ = plain.step(np.array([[1.0, 0.0]]))
+    gain = before - task.phi[0]
+    assert gain > 0 and r[0] == pytest.approx(r0[0] + 10.0 * gain)
+    with pytest.raises(ValueError, match="k_progress"):
+        AttendParams(k_progress=1.0, side="both")
+
+
 def test_truncation_and_episode_metrics_at_the_spot():
     task = make(start=(9.5, 11.0, 0.0), step="fixed", max_steps=40)  # 0.5 m behind the left spot
     infos = []

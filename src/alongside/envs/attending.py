@@ -11,6 +11,7 @@ front of him, φ = +π/2 at his left, φ = ±π directly behind.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -20,7 +21,8 @@ from alongside import sim
 from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams, smooth, smoothing_weights
 from alongside.sim.build import sample_start
-from alongside.sim.maps import MapSpec
+from alongside.envs.navigation import GoalFields
+from alongside.sim.maps import HumanSpec, MapSpec
 
 __all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "angular_profile",
            "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
@@ -85,6 +87,12 @@ class AttendParams:
     # robot at a spot (the person's surface 0.75 m away).
     obstacle_cost: float = 0.0
     obstacle_margin: float = 0.7
+    # --- progress toward the rewarded spot round the obstacles (ours, off by default): each step
+    # earns k_progress × (Φ_before − Φ_after), Φ the shortest-path distance (m) from the robot to
+    # the spot round every body, the person included (a grid distance field made at the reset; a
+    # walking person's moving spot: the straight-line distance), as the navigation geodesic reward
+    # does; potential-based, so it leaves the best policy as it was (docs/attending.md)
+    k_progress: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -120,6 +128,10 @@ class AttendParams:
         if self.obstacle_cost > 0 and not self.obstacle_margin > self.eps_obs:
             raise ValueError(f"AttendParams.obstacle_margin={self.obstacle_margin}: must exceed eps_obs "
                              f"({self.eps_obs} m), where the cost reaches its full value. Fix: use e.g. 0.7.")
+        if not self.k_progress >= 0:
+            raise ValueError(f"AttendParams.k_progress={self.k_progress}: must be ≥ 0. Fix: use 0 or e.g. 10.")
+        if self.k_progress > 0 and self.side == "both":
+            raise ValueError("AttendParams.k_progress > 0 needs one rewarded spot. Fix: side='left' or 'right'.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -254,6 +266,10 @@ class AttendingTask(BatchTask):
         step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs, min_duration=p.min_duration)
         super().__init__(maps, sim_params, step, p.max_steps, rooms, crowd)
         b = num_worlds
+        # k_progress: the field's goal per world (the rewarded spot at the reset) and Φ of the last step
+        self.goal = np.full((b, 2), np.nan)
+        self.phi = np.zeros(b)
+        self._fields = GoalFields(maps, b, 0.0) if p.k_progress > 0 else None
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
         laser = sim_params.laser
@@ -325,6 +341,30 @@ class AttendingTask(BatchTask):
             # Eq. 4.1: the weights are fixed for an episode, from its index in the run
             self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
         self.first_at[worlds] = np.nan
+        if self._fields is not None:
+            self.goal[worlds] = self.spots()[worlds, 0 if self.params.side == "left" else 1]
+            self.phi[worlds] = self.spot_distance()[worlds]
+
+    def place(self, worlds: np.ndarray, poses: np.ndarray) -> None:
+        super().place(worlds, poses)
+        if self._fields is not None:  # Φ from the placed start
+            self.phi[worlds] = self.spot_distance()[worlds]
+
+    def field_map(self, b: int) -> MapSpec:
+        """World b's map with the target person as a body (the path to his spot goes round him)."""
+        m, pp = self.maps[b], self.person_pose[b]
+        return dataclasses.replace(m, humans=m.humans + (HumanSpec(float(pp[0]), float(pp[1]), float(pp[2])),))
+
+    def spot_distance(self) -> np.ndarray:
+        """(B,) m: Φ of ``k_progress``, the shortest-path distance from each robot to its rewarded
+        spot round the bodies (a walking person's spot: the straight line)."""
+        side = 0 if self.params.side == "left" else 1
+        straight = self.d_spots()[:, side]
+        walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
+        if walking.all():
+            return straight
+        geo = self._fields.refresh(self).at(self.state.robot.pose[:, :2])
+        return np.where(walking, straight, geo)
 
     def render_goal(self, b: int) -> tuple[float, float]:
         """The rewarded spot (side "both": the nearer one)."""
@@ -362,6 +402,10 @@ class AttendingTask(BatchTask):
         r = r_pos + r_ori
         if p.obstacle_cost > 0:
             r = r - p.obstacle_cost * np.clip((p.obstacle_margin - d_obs) / (p.obstacle_margin - p.eps_obs), 0.0, 1.0)
+        if self._fields is not None:
+            phi = self.spot_distance()
+            r = r + p.k_progress * (self.phi - phi)
+            self.phi = phi
         reward = np.where(crash, p.collision_penalty, r)
         d_spots = self.d_spots()
         at = self.at_spots(d_spots, alpha) & ~crash[:, None]

@@ -13,7 +13,7 @@ from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_ma
 from alongside.sim.maps import MapSpec
 from alongside.sim.procgen import distance_field, path_waypoints
 
-__all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "NavigationTask",
+__all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "GoalFields", "NavigationTask",
            "NavigationEnv", "NavigationVectorEnv"]
 
 
@@ -158,10 +158,11 @@ def sector_means(scan: np.ndarray, n_sectors: int, l_max: float) -> np.ndarray:
     return np.add.reduceat(np.minimum(scan, l_max), starts, axis=-1) / counts
 
 
-class _Fields:
+class GoalFields:
     """Every world's distance field to its goal (``alongside.sim.procgen.distance_field`` with
     ``margin``), padded to one array so a per-step lookup is one gather over all worlds; made
-    when a world's goal changes (cached for fixed maps)."""
+    when a world's goal changes (cached for fixed maps). ``refresh(task)`` reads the task's
+    ``goal`` (B, 2), ``maps``, ``rooms`` and ``field_map(b)`` (the map the field is made on)."""
 
     def __init__(self, maps, batch: int, margin: float) -> None:
         w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
@@ -172,12 +173,12 @@ class _Fields:
         self.margin = margin
         self.cache: dict = {}
 
-    def refresh(self, task: "NavigationTask") -> "_Fields":
+    def refresh(self, task) -> "GoalFields":
         for b in np.nonzero(~np.all(self.goal == task.goal, axis=1))[0]:
             key = (task.maps[b], tuple(task.goal[b]))
             f = self.cache.get(key) if task.rooms is None else None
             if f is None:
-                f = distance_field(task.maps[b], tuple(task.goal[b]), cell=_FIELD_CELL, margin=self.margin)
+                f = distance_field(task.field_map(b), tuple(task.goal[b]), cell=_FIELD_CELL, margin=self.margin)
                 if task.rooms is None:
                     self.cache[key] = f
             ny, nx = f.values.shape
@@ -244,8 +245,8 @@ class NavigationTask(BatchTask):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         # reward "geodesic": the distance field to each world's goal; the waypoint: a path cost that
         # keeps away from bodies where the room lets it (WAYPOINT_MARGIN)
-        self._geodesic = _Fields(maps, num_worlds, 0.0) if params.reward == "geodesic" else None
-        self._planner = _Fields(maps, num_worlds, WAYPOINT_MARGIN) if params.obs_waypoint is not None else None
+        self._geodesic = GoalFields(maps, num_worlds, 0.0) if params.reward == "geodesic" else None
+        self._planner = GoalFields(maps, num_worlds, WAYPOINT_MARGIN) if params.obs_waypoint is not None else None
 
     # ---- curriculum ----------------------------------------------------------------------------
     def speed_bounds(self, episode: int) -> np.ndarray:
@@ -269,6 +270,10 @@ class NavigationTask(BatchTask):
     def commands(self, actions: np.ndarray) -> np.ndarray:
         """Eq. 3.5–3.8: [−1, 1] → [min, max] of the episode's bounds, then clipped."""
         return scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), self.bounds)
+
+    def field_map(self, b: int) -> MapSpec:
+        """The map world b's distance fields are made on: its own."""
+        return self.maps[b]
 
     def d_goal(self) -> np.ndarray:
         return np.hypot(*(self.goal - self.state.robot.pose[:, :2]).T)

@@ -116,6 +116,8 @@ class AttendTrainConfig(LearnerConfig):
     obstacle_cost: float = field(0.0, "per-step cost of coming near a body: 0 at --obstacle-margin m of the nearest "
                                       "range, this at eps_obs (0: the thesis' reward; docs/attending.md)")
     obstacle_margin: float = field(0.7, "m, nearest range below which --obstacle-cost starts to charge")
+    k_progress: float = field(0.0, "reward per metre of progress toward the spot along the shortest path round the "
+                                   "bodies (0: the thesis' reward; docs/attending.md)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
@@ -142,6 +144,9 @@ class AttendTrainConfig(LearnerConfig):
                              "Fix: use e.g. -500 or -100.")
         if not self.obstacle_cost >= 0:
             raise ValueError(f"config field 'obstacle_cost'={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 or 1.")
+        if not self.k_progress >= 0 or (self.k_progress > 0 and self.side == "both"):
+            raise ValueError(f"config field 'k_progress'={self.k_progress}: must be ≥ 0, and 0 with side both. "
+                             "Fix: use 0, or e.g. 10 with --side left.")
         if self.obstacle_cost > 0 and not self.obstacle_margin > 0.4:
             raise ValueError(f"config field 'obstacle_margin'={self.obstacle_margin}: must exceed eps_obs (0.4 m). "
                              "Fix: use e.g. 0.7.")

@@ -233,7 +233,7 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
                         collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
-                        obstacle_margin=cfg.obstacle_margin)
+                        obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress)
 
 
 def trained_episodes(run: str | Path) -> int | None:

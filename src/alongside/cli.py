@@ -438,7 +438,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "both on nav-train, nav-val and the fixed generated validation suite (per "
                                     "category); likewise an open-world and a robust attending policy on the open "
                                     "world and the attending suite; write the report.")
-    common(r, "results/generalise", "quick (≈ 20 min on 2 cores) or smoke (seconds, numbers meaningless)",
+    common(r, "results/generalise", "quick (≈ 1 h on 2 cores: two navigation and two attending runs, the robust attending one after the open-world one it starts from) or smoke (seconds, numbers meaningless)",
            (1, "seeds per policy (default: 1)"))
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use as seed 0 instead of training one")
     r.add_argument("--nav-robust", default=None,

@@ -178,6 +178,9 @@ def test_an_attend_run_starts_from_another_runs_networks_and_rounds_on_the_suite
     assert loaded.init == str(tmp_path / "src") and dst.updates == 0
     for a, b in zip(src.actor.parameters(), dst.actor.parameters()):
         assert torch.equal(a, b)
+    assert dst.alpha == pytest.approx(src.alpha)  # the loaded temperature, unless --init-alpha says another
+    train_attend(dataclasses.replace(cfg, init_alpha=0.5), tmp_path / "dst2", progress=False, tensorboard=False)
+    assert load_policy(tmp_path / "dst2", "attend", which="final")[0].alpha == pytest.approx(0.5)
     ev = rows(tmp_path / "dst" / "eval.csv")
     assert len(ev) >= 1  # a round on 3 rooms of the selection suite
     assert (tmp_path / "dst" / "best.pt").exists()  # from the end of the clutter curriculum on

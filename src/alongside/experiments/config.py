@@ -121,6 +121,8 @@ class AttendTrainConfig(LearnerConfig):
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
+    init_alpha: float | None = field(None, "with --init: the entropy temperature α to start from (none: the loaded "
+                                           "run's; a higher one explores round the loaded policy)")
     init_critic_updates: int = field(5_000, "with --init: updates during which only the critics learn (the loaded "
                                             "actor and α wait), so that the critics' first fits to the new task do "
                                             "not drive the actor")
@@ -144,6 +146,8 @@ class AttendTrainConfig(LearnerConfig):
                              "Fix: use e.g. -500 or -100.")
         if not self.obstacle_cost >= 0:
             raise ValueError(f"config field 'obstacle_cost'={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 or 1.")
+        if self.init_alpha is not None and not (isinstance(self.init_alpha, (int, float)) and self.init_alpha > 0):
+            raise ValueError(f"config field 'init_alpha'={self.init_alpha}: must be > 0. Fix: use e.g. 0.2, or none.")
         if not self.k_progress >= 0 or (self.k_progress > 0 and self.side == "both"):
             raise ValueError(f"config field 'k_progress'={self.k_progress}: must be ≥ 0, and 0 with side both. "
                              "Fix: use 0, or e.g. 10 with --side left.")

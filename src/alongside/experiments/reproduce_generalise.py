@@ -261,7 +261,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
                "attend_train_wall_s": {pol: float(np.mean(w)) if w else None for pol, w in attend_walls.items()},
                "attend_train_wall_s_seeds": attend_walls,
                "rows": rows}
-    here = {"command": command, "git": summary["git"], "seeds": summary["seeds"]}
+    here = {"command": command, "git": summary["git"], "seeds": summary["seeds"], "runs_git": summary["runs_git"]}
     summary["by_task"] = {t: here for t in tasks}
     _keep_other_tasks(out / "summary.json", summary, tasks)
     summary["claims"] = claims(summary)
@@ -291,7 +291,9 @@ def _keep_other_tasks(path: Path, summary: dict[str, Any], tasks: tuple[str, ...
             if key in before:
                 summary[key] = before[key]
         summary["by_task"][task] = before.get("by_task", {}).get(task) or {
-            "command": before.get("command"), "git": before.get("git"), "seeds": before.get("seeds")}
+            "command": before.get("command"), "git": before.get("git"), "seeds": before.get("seeds"),
+            "runs_git": before.get("runs_git", [])}
+        summary["runs_git"] = sorted(set(summary["runs_git"]) | set(summary["by_task"][task].get("runs_git", [])))
     order = {t: i for i, t in enumerate(TASKS)}
     summary["rows"].sort(key=lambda r: order[r["task"]])  # stable: nav rows first, each task's order kept
 

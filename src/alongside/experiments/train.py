@@ -413,7 +413,7 @@ ATTEND = TaskSpec(
                                                            sim_params=realism_sim_params(cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
-    best_from=lambda cfg: cfg.clutter_episodes, init_agent=lambda cfg, agent: init_from_run(agent, cfg.init, "attend"),
+    best_from=lambda cfg: cfg.clutter_episodes, init_agent=lambda cfg, agent: init_from_run(agent, cfg.init, "attend", cfg.init_alpha),
 )
 # Every task by its kind (the checkpoint kinds "<kind>-train" / "<kind>-policy"); the following
 # task registers itself from alongside.experiments.follow.
@@ -934,7 +934,7 @@ def _continues(saved, cfg, diff: dict, summary_path: Path, ckpt_path: Path) -> b
     return True
 
 
-def init_from_run(agent: SAC, run: str | None, kind: str) -> None:
+def init_from_run(agent: SAC, run: str | None, kind: str, alpha: float | None = None) -> None:
     """A fresh run's start from another run of ``kind`` (``--init``): its networks, targets and
     entropy temperature (from its best.pt where it kept one, else policy.pt); the optimizers, the
     generators and the update count start anew. ``run`` None: nothing (random weights)."""
@@ -959,6 +959,9 @@ def init_from_run(agent: SAC, run: str | None, kind: str) -> None:
     except (RuntimeError, KeyError, ValueError) as exc:
         raise ValueError(f"--init {src}: its networks do not fit this run's ({str(exc).splitlines()[0][:200]}). "
                          "Fix: use the same --net, --laser-sectors, --hidden and --algo as that run.") from None
+    if alpha is not None:  # start from this temperature instead of the loaded one
+        with torch.no_grad():
+            agent.log_alpha.fill_(math.log(alpha))
 
 
 def _load_agent(agent: SAC, ck: dict, path: Path) -> None:

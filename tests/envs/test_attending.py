@@ -231,6 +231,25 @@ def test_progress_reward_is_the_shortest_path_gain_round_the_person():
         AttendParams(k_progress=1.0, side="both")
 
 
+def test_mask_person_hides_his_returns_from_the_observation_only():
+    # 2 m behind him, a pillar 2 m to the robot's left: masked, his beams read range_max, the pillar's stay
+    task = AttendingTask(num_worlds=1, map=person_map((8.0, 10.0, 0.0), cylinders=[(8.0, 12.0, 0.3)]),
+                         mask_person=True)
+    task.reset(np.arange(1))
+    obs, scan = task.observe()[0, :662], task.scan[0]
+    mid = 331
+    assert scan[mid] == pytest.approx(1.75, abs=1e-3) and obs[mid] == pytest.approx(task.sim_params.laser.range_max)
+    changed = np.nonzero(obs != scan)[0]
+    assert 0 < len(changed) < 60 and abs(changed.mean() - mid) < 2  # a narrow fan straight ahead
+    assert np.isclose(obs.min(), 1.7, atol=0.05)  # the pillar's surface, 2 − 0.3 m away, is kept
+    # driving into him is still a collision (the real scan decides)
+    for _ in range(100):
+        _, r, term, _, info = task.step(np.array([[1.0, 0.0]]))
+        if term[0]:
+            break
+    assert term[0] and info["hit_person"][0]
+
+
 def test_truncation_and_episode_metrics_at_the_spot():
     task = make(start=(9.5, 11.0, 0.0), step="fixed", max_steps=40)  # 0.5 m behind the left spot
     infos = []

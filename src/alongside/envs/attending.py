@@ -93,6 +93,10 @@ class AttendParams:
     # walking person's moving spot: the straight-line distance), as the navigation geodesic reward
     # does; potential-based, so it leaves the best policy as it was (docs/attending.md)
     k_progress: float = 0.0
+    # the observation's laser without the target person: beams that would hit his disc read what a
+    # beam reads when it hits nothing (the robot knows where he is, so his returns need not look like
+    # an obstacle's); the collision test still reads the real scan (ours, off by default)
+    mask_person: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -381,8 +385,22 @@ class AttendingTask(BatchTask):
 
     def observe(self) -> np.ndarray:
         """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad)."""
-        return np.concatenate([self.scan, self.person_in_robot_frame(), self.prev_cmd, self.alpha()[:, None]],
-                              -1).astype(np.float32)
+        person = self.person_in_robot_frame()
+        scan = self.masked_scan(person) if self.params.mask_person else self.scan
+        return np.concatenate([scan, person, self.prev_cmd, self.alpha()[:, None]], -1).astype(np.float32)
+
+    def masked_scan(self, person: np.ndarray) -> np.ndarray:
+        """(B, beams) the scan with the beams that meet the target person's disc (person (B, 2) in
+        the robot frame) set to the laser's range_max."""
+        laser = self.sim_params.laser
+        if not hasattr(self, "_beam_dirs"):
+            a = sim.beam_angles(laser)
+            self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)  # (beams, 2)
+        along = person @ self._beam_dirs.T  # (B, beams): the person's centre along each beam
+        across2 = (person**2).sum(-1, keepdims=True) - along**2
+        r = self.state.humans.radius[:, :1] + 0.02
+        hit = (along > 0) & (across2 < r**2) & (self.scan >= along - r - 0.05)  # his disc is what the beam meets
+        return np.where(hit, laser.range_max, self.scan)
 
     def rewards(self, alpha: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(r_pos (B,), r_ori (B,)) at the robots' current poses; ``alpha``: α if already computed."""

@@ -118,11 +118,15 @@ class AttendTrainConfig(LearnerConfig):
     obstacle_margin: float = field(0.7, "m, nearest range below which --obstacle-cost starts to charge")
     k_progress: float = field(0.0, "reward per metre of progress toward the spot along the shortest path round the "
                                    "bodies (0: the thesis' reward; docs/attending.md)")
+    mask_person: bool = field(False, "the observation's laser without the target person's returns (his pose is in "
+                                     "the observation already); collisions still read the real scan")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
     init_alpha: float | None = field(None, "with --init: the entropy temperature α to start from (none: the loaded "
                                            "run's; a higher one explores round the loaded policy)")
+    init_noise: float = field(0.0, "with --init: σ of Gaussian noise added to the loaded policy's actions ([-1, 1] "
+                                   "units) while only the critics learn (0: none)")
     init_critic_updates: int = field(5_000, "with --init: updates during which only the critics learn (the loaded "
                                             "actor and α wait), so that the critics' first fits to the new task do "
                                             "not drive the actor")
@@ -146,6 +150,8 @@ class AttendTrainConfig(LearnerConfig):
                              "Fix: use e.g. -500 or -100.")
         if not self.obstacle_cost >= 0:
             raise ValueError(f"config field 'obstacle_cost'={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 or 1.")
+        if not self.init_noise >= 0:
+            raise ValueError(f"config field 'init_noise'={self.init_noise}: must be ≥ 0. Fix: use 0 or e.g. 0.3.")
         if self.init_alpha is not None and not (isinstance(self.init_alpha, (int, float)) and self.init_alpha > 0):
             raise ValueError(f"config field 'init_alpha'={self.init_alpha}: must be > 0. Fix: use e.g. 0.2, or none.")
         if not self.k_progress >= 0 or (self.k_progress > 0 and self.side == "both"):

@@ -126,7 +126,7 @@ def _evaluate_attend(folder: Path, policy: str, suite_n: int) -> list[dict[str, 
     person on the rewarded side. Cached in ``folder/generalise.json``."""
     from alongside.experiments.reproduce_attend import VAL_STARTS, val_params
     from alongside.experiments.train import evaluate_attend, load_policy, policy_file
-    from alongside.sim.procgen import generated_suite
+    from alongside.sim.procgen import generated_suite, room_category
 
     cache = folder / "generalise.json"
     if cache.exists():
@@ -144,9 +144,9 @@ def _evaluate_attend(folder: Path, policy: str, suite_n: int) -> list[dict[str, 
     rooms = generated_suite("attend", suite_n, "generated")
     r = evaluate_attend(agent, params, None, seed=VAL_SEED, map_name=rooms)
     rows.append(row("attend/generated", r, r["starts"]))
-    per = r["starts"] // len(r["per_category"])
     for cat, c in r["per_category"].items():
-        rows.append(row(f"attend/generated/{cat}", {**c, "time_to_spot_s": None}, per))
+        rows.append(row(f"attend/generated/{cat}", {**c, "time_to_spot_s": None},
+                        sum(room_category(m) == cat for m in rooms)))
     for x in rows:
         x["file"] = policy_file(folder, "auto").name
     atomic_write_json(cache, rows)

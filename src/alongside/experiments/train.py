@@ -233,7 +233,8 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
                         collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
-                        obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress)
+                        obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress,
+                        mask_person=cfg.mask_person)
 
 
 def trained_episodes(run: str | Path) -> int | None:
@@ -837,6 +838,10 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         actions = yield ("act", obs if learning or getattr(cfg, "init", None) else None)
         if actions is None:
             actions = _random_actions(env.single_action_space, explore, cfg.num_envs)
+        elif getattr(cfg, "init_noise", 0.0) and counters["updates"] < init_actor_delay(cfg):
+            # while only the critics learn: actions round the loaded policy's, so that they learn how
+            # the value changes with the action there (the actor then follows that slope)
+            actions = np.clip(actions + explore.normal(0.0, cfg.init_noise, np.shape(actions)), -1.0, 1.0)
         next_obs, reward, term, trunc, info = env.step(actions)
         done = term | trunc
         real_next = np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs

@@ -143,7 +143,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         "",
         f"Produced by `{summary['command']}` (git `{summary['git']}`; runs trained at "
         f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
-        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; training "
+        f"{summary['wall_s'] / 60:.1f} min, all calls into this folder; navigation training "
         + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in walls.items()) + ").",
         "",
         *_by_task_lines(summary),

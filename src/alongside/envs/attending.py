@@ -274,6 +274,9 @@ class AttendingTask(BatchTask):
         self.goal = np.full((b, 2), np.nan)
         self.phi = np.zeros(b)
         self._fields = GoalFields(maps, b, 0.0) if p.k_progress > 0 else None
+        if p.mask_person:  # (beams, 2) unit vectors of the beams in the robot frame
+            a = sim.beam_angles(sim_params.laser)
+            self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
         laser = sim_params.laser
@@ -359,11 +362,12 @@ class AttendingTask(BatchTask):
         m, pp = self.maps[b], self.person_pose[b]
         return dataclasses.replace(m, humans=m.humans + (HumanSpec(float(pp[0]), float(pp[1]), float(pp[2])),))
 
-    def spot_distance(self) -> np.ndarray:
+    def spot_distance(self, d_spots: np.ndarray | None = None) -> np.ndarray:
         """(B,) m: Φ of ``k_progress``, the shortest-path distance from each robot to its rewarded
-        spot round the bodies (a walking person's spot: the straight line)."""
+        spot round the bodies (a walking person's spot: the straight line); ``d_spots``: those
+        already computed this step."""
         side = 0 if self.params.side == "left" else 1
-        straight = self.d_spots()[:, side]
+        straight = (self.d_spots() if d_spots is None else d_spots)[:, side]
         walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
         if walking.all():
             return straight
@@ -393,9 +397,6 @@ class AttendingTask(BatchTask):
         """(B, beams) the scan with the beams that meet the target person's disc (person (B, 2) in
         the robot frame) set to the laser's range_max."""
         laser = self.sim_params.laser
-        if not hasattr(self, "_beam_dirs"):
-            a = sim.beam_angles(laser)
-            self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)  # (beams, 2)
         along = person @ self._beam_dirs.T  # (B, beams): the person's centre along each beam
         across2 = (person**2).sum(-1, keepdims=True) - along**2
         r = self.state.humans.radius[:, :1] + 0.02
@@ -417,15 +418,15 @@ class AttendingTask(BatchTask):
         hit_person = crash & (d_person - self.state.humans.radius[:, 0] < p.eps_obs + 1e-3)
         alpha = self.alpha()
         r_pos, r_ori = self.rewards(alpha)
+        d_spots = self.d_spots()
         r = r_pos + r_ori
         if p.obstacle_cost > 0:
             r = r - p.obstacle_cost * np.clip((p.obstacle_margin - d_obs) / (p.obstacle_margin - p.eps_obs), 0.0, 1.0)
         if self._fields is not None:
-            phi = self.spot_distance()
+            phi = self.spot_distance(d_spots)
             r = r + p.k_progress * (self.phi - phi)
             self.phi = phi
         reward = np.where(crash, p.collision_penalty, r)
-        d_spots = self.d_spots()
         at = self.at_spots(d_spots, alpha) & ~crash[:, None]
         self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
         flags = {"success": self._target(at), "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],

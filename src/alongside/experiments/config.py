@@ -148,18 +148,17 @@ class AttendTrainConfig(LearnerConfig):
         if not self.collision_penalty <= 0:
             raise ValueError(f"config field 'collision_penalty'={self.collision_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -500 or -100.")
-        if not self.obstacle_cost >= 0:
-            raise ValueError(f"config field 'obstacle_cost'={self.obstacle_cost}: a cost must be ≥ 0. Fix: use 0 or 1.")
+        from alongside.envs.attending import AttendParams
+
+        try:  # the env's own rules for its reward options (obstacle cost and margin, progress with one side)
+            AttendParams(side=self.side, obstacle_cost=self.obstacle_cost, obstacle_margin=self.obstacle_margin,
+                         k_progress=self.k_progress)
+        except ValueError as exc:
+            raise ValueError(f"config: {exc}") from None
         if not self.init_noise >= 0:
             raise ValueError(f"config field 'init_noise'={self.init_noise}: must be ≥ 0. Fix: use 0 or e.g. 0.3.")
         if self.init_alpha is not None and not (isinstance(self.init_alpha, (int, float)) and self.init_alpha > 0):
             raise ValueError(f"config field 'init_alpha'={self.init_alpha}: must be > 0. Fix: use e.g. 0.2, or none.")
-        if not self.k_progress >= 0 or (self.k_progress > 0 and self.side == "both"):
-            raise ValueError(f"config field 'k_progress'={self.k_progress}: must be ≥ 0, and 0 with side both. "
-                             "Fix: use 0, or e.g. 10 with --side left.")
-        if self.obstacle_cost > 0 and not self.obstacle_margin > 0.4:
-            raise ValueError(f"config field 'obstacle_margin'={self.obstacle_margin}: must exceed eps_obs (0.4 m). "
-                             "Fix: use e.g. 0.7.")
         _check_common(self)
 
 

@@ -373,12 +373,10 @@ def _nav_row(env, ep: dict, b: int) -> dict[str, Any]:
 
 def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
     rooms = eval_rooms(cfg.eval_map, "attend", cfg.eval_episodes)
-    if isinstance(rooms, list):  # a suite: one episode per room from its own start
-        starts, where = None, rooms
-    else:
-        starts, where = ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)], rooms
+    # a suite: one episode per room from its own start; a map: the grid of starts behind the person
+    starts = None if isinstance(rooms, list) else ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
     ev = evaluate_attend(agent, attend_params(cfg, final=True, episodes_run=env.task.episode_count), starts,
-                         seed=seed, map_name=where, sim_params=realism_sim_params(cfg.realism))
+                         seed=seed, map_name=rooms, sim_params=realism_sim_params(cfg.realism))
     return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
 

@@ -121,17 +121,11 @@ def _robust_text(summary: dict[str, Any]) -> str:
 def _by_task_lines(summary: dict[str, Any]) -> list[str]:
     """Which call measured each skill's rows (a skill's rows may be kept from an earlier call)."""
     by = summary.get("by_task") or {}
-    if len({_json_key(v) for v in by.values()}) <= 1:
+    if all(v == next(iter(by.values())) for v in by.values()):  # one call measured them all
         return []
     names = {"nav": "Navigation", "attend": "Attending"}
     return [f"{names.get(t, t)} rows: `{v.get('command')}` (git `{v.get('git')}`, seeds {v.get('seeds')})."
             for t, v in by.items()] + [""]
-
-
-def _json_key(v: Any) -> str:
-    import json
-
-    return json.dumps(v, sort_keys=True)
 
 
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:

@@ -18,6 +18,7 @@ from alongside.envs.attending import (
     to_frame,
     wrap_angle,
 )
+from alongside import sim
 from alongside.envs.core import EPISODE_KEYS
 from alongside.sim.maps import Cylinder, HumanSpec, MapSpec, Pose, PoseRegion
 from tests.envs.helpers import assert_vector_equals_singles
@@ -229,6 +230,28 @@ def test_progress_reward_is_the_shortest_path_gain_round_the_person():
     assert gain > 0 and r[0] == pytest.approx(r0[0] + 10.0 * gain)
     with pytest.raises(ValueError, match="k_progress"):
         AttendParams(k_progress=1.0, side="both")
+
+
+def test_waypoint_leads_round_the_person_to_the_spot():
+    # 2 m straight behind him: the planned path to his left spot bends left round him, so the
+    # waypoint 1.5 m on lies left of the straight line through him, at about 1.5 m of path
+    task = make(start=(8.0, 10.0, 0.0), step="fixed", side="left", obs_waypoint=1.5)
+    obs = task.observe()[0]
+    assert obs.shape == (669,) and task.observation_space.shape == (669,)
+    np.testing.assert_allclose(obs[:667], make(start=(8.0, 10.0, 0.0), step="fixed", side="left").observe()[0])
+    wx, wy = obs[667:]
+    assert wy > 0.2 and 1.0 < np.hypot(wx, wy) < 1.6  # robot frame: ahead and to the left
+    # near the spot the waypoint is the spot itself
+    near = make(start=(9.6, 11.0, 0.0), step="fixed", side="left", obs_waypoint=1.5)
+    np.testing.assert_allclose(near.observe()[0, 667:], [0.4, 0.0], atol=1e-5)
+    # a walking person: this far along the straight line to his spot
+    walk = make(start=(8.0, 10.0, 0.0), step="fixed", side="left", obs_waypoint=1.5)
+    walk.state.humans.kind[:, 0] = sim.HUMAN_PATH
+    np.testing.assert_allclose(walk.observe()[0, 667:], 1.5 * np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-5)
+    with pytest.raises(ValueError, match="obs_waypoint"):
+        AttendParams(obs_waypoint=1.5, side="both")
+    with pytest.raises(ValueError, match="obs_waypoint"):
+        AttendParams(obs_waypoint=0.0, side="left")
 
 
 def test_mask_person_hides_his_returns_from_the_observation_only():

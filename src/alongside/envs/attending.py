@@ -21,8 +21,9 @@ from alongside import sim
 from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams, smooth, smoothing_weights
 from alongside.sim.build import sample_start
-from alongside.envs.navigation import GoalFields
+from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
 from alongside.sim.maps import HumanSpec, MapSpec
+from alongside.sim.procgen import path_waypoints
 
 __all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "angular_profile",
            "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
@@ -97,6 +98,11 @@ class AttendParams:
     # beam reads when it hits nothing (the robot knows where he is, so his returns need not look like
     # an obstacle's); the collision test still reads the real scan (ours, off by default)
     mask_person: bool = False
+    # m: the observation also holds where the planned path to the rewarded spot (a grid planner on
+    # the room's map, the person a body, as navigation's ``obs_waypoint``) leads after this much
+    # path, in the robot frame: a global planner's carrot; a walking person's spot: this far along
+    # the straight line to it. None: none (the thesis' 667 values; ours, docs/attending.md)
+    obs_waypoint: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -136,6 +142,11 @@ class AttendParams:
             raise ValueError(f"AttendParams.k_progress={self.k_progress}: must be ≥ 0. Fix: use 0 or e.g. 10.")
         if self.k_progress > 0 and self.side == "both":
             raise ValueError("AttendParams.k_progress > 0 needs one rewarded spot. Fix: side='left' or 'right'.")
+        if self.obs_waypoint is not None:
+            if not (isinstance(self.obs_waypoint, (int, float)) and self.obs_waypoint > 0):
+                raise ValueError(f"AttendParams.obs_waypoint={self.obs_waypoint}: must be > 0 m or None. Fix: use e.g. 1.5.")
+            if self.side == "both":
+                raise ValueError("AttendParams.obs_waypoint needs one rewarded spot to plan to. Fix: side='left' or 'right'.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -274,6 +285,8 @@ class AttendingTask(BatchTask):
         self.goal = np.full((b, 2), np.nan)
         self.phi = np.zeros(b)
         self._fields = GoalFields(maps, b, 0.0) if p.k_progress > 0 else None
+        # obs_waypoint: the planner's field, keeping away from bodies where the room lets it
+        self._planner = GoalFields(maps, b, WAYPOINT_MARGIN) if p.obs_waypoint is not None else None
         if p.mask_person:  # (beams, 2) unit vectors of the beams in the robot frame
             a = sim.beam_angles(sim_params.laser)
             self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)
@@ -283,6 +296,8 @@ class AttendingTask(BatchTask):
         diag = world_diagonal(maps, rooms)
         low = np.r_[np.full(laser.n_beams, laser.range_min), -diag, -diag, p.v_min, p.w_min, -np.pi]
         high = np.r_[np.full(laser.n_beams, laser.range_max), diag, diag, p.v_max, p.w_max, np.pi]
+        if p.obs_waypoint is not None:
+            low, high = np.r_[low, -diag, -diag], np.r_[high, diag, diag]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
 
@@ -348,8 +363,9 @@ class AttendingTask(BatchTask):
             # Eq. 4.1: the weights are fixed for an episode, from its index in the run
             self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
         self.first_at[worlds] = np.nan
-        if self._fields is not None:
+        if self._fields is not None or self._planner is not None:
             self.goal[worlds] = self.spots()[worlds, 0 if self.params.side == "left" else 1]
+        if self._fields is not None:
             self.phi[worlds] = self.spot_distance()[worlds]
 
     def place(self, worlds: np.ndarray, poses: np.ndarray) -> None:
@@ -388,10 +404,33 @@ class AttendingTask(BatchTask):
         return np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), p.bounds[[0, 2]], p.bounds[[1, 3]])
 
     def observe(self) -> np.ndarray:
-        """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad)."""
+        """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad);
+        with ``obs_waypoint`` (B, 669): and the waypoint (x, y) in the robot frame (m)."""
         person = self.person_in_robot_frame()
         scan = self.masked_scan(person) if self.params.mask_person else self.scan
-        return np.concatenate([scan, person, self.prev_cmd, self.alpha()[:, None]], -1).astype(np.float32)
+        parts = [scan, person, self.prev_cmd, self.alpha()[:, None]]
+        if self._planner is not None:
+            parts.append(to_frame(self.waypoint(), self.state.robot.pose))
+        return np.concatenate(parts, -1).astype(np.float32)
+
+    def waypoint(self) -> np.ndarray:
+        """(B, 2) m, world frame: where the planned path from each robot to its rewarded spot leads
+        after ``obs_waypoint`` m (over a distance field made at the reset on the map with the
+        person as a body, costing steps near bodies as navigation's planner does), or the spot
+        itself once the path reaches it; for a walking person (whose spot moves) the point that
+        far along the straight line to his spot, or the spot if nearer."""
+        p, robot = self.params, self.state.robot.pose[:, :2]
+        spot = self.spots()[:, 0 if p.side == "left" else 1]
+        to_spot = spot - robot
+        d = np.linalg.norm(to_spot, axis=-1, keepdims=True)
+        straight = np.where(d > p.obs_waypoint, robot + to_spot * (p.obs_waypoint / np.maximum(d, 1e-9)), spot)
+        walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
+        if walking.all():
+            return straight
+        f = self._planner.refresh(self)
+        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), p.obs_waypoint)
+        planned = np.where(arrived[:, None], self.goal, pts)
+        return np.where(walking[:, None], straight, planned)
 
     def masked_scan(self, person: np.ndarray) -> np.ndarray:
         """(B, beams) the scan with the beams that meet the target person's disc (person (B, 2) in

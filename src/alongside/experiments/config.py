@@ -120,6 +120,9 @@ class AttendTrainConfig(LearnerConfig):
                                    "bodies (0: the thesis' reward; docs/attending.md)")
     mask_person: bool = field(False, "the observation's laser without the target person's returns (his pose is in "
                                      "the observation already); collisions still read the real scan")
+    obs_waypoint: float | None = field(None, "m: the observation also holds where a grid planner's path to the spot "
+                                             "(round the bodies, the person included) leads after this much path (none: "
+                                             "the thesis' 667 values; docs/attending.md)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
@@ -152,7 +155,7 @@ class AttendTrainConfig(LearnerConfig):
 
         try:  # the env's own rules for its reward options (obstacle cost and margin, progress with one side)
             AttendParams(side=self.side, obstacle_cost=self.obstacle_cost, obstacle_margin=self.obstacle_margin,
-                         k_progress=self.k_progress)
+                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint)
         except ValueError as exc:
             raise ValueError(f"config: {exc}") from None
         if not self.init_noise >= 0:

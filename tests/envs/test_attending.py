@@ -254,6 +254,19 @@ def test_waypoint_leads_round_the_person_to_the_spot():
         AttendParams(obs_waypoint=0.0, side="left")
 
 
+def test_person_velocity_is_his_displacement_over_the_step_in_the_robot_frame():
+    task = make(start=(7.0, 10.0, np.pi / 2), step="fixed", obs_person_velocity=True)
+    assert task.observe().shape == (1, 669) and np.all(task.observe()[0, 667:] == 0)  # 0 after a reset
+    task.state.humans.pose[0, 0, :2] += (0.05, 0.0)  # he moves 0.05 m along +x during the step
+    obs, *_ = task.step(np.zeros((1, 2)))
+    dt = task.time[0]
+    assert dt > 0
+    # world (0.05 / dt, 0) seen from a robot facing +y: straight to its right
+    np.testing.assert_allclose(obs[0, 667:], [0.0, -0.05 / dt], atol=1e-4)
+    obs, *_ = task.step(np.zeros((1, 2)))  # standing again
+    np.testing.assert_allclose(obs[0, 667:], [0.0, 0.0], atol=1e-6)
+
+
 def test_mask_person_hides_his_returns_from_the_observation_only():
     # 2 m behind him, a pillar 2 m to the robot's left: masked, his beams read range_max, the pillar's stay
     task = AttendingTask(num_worlds=1, map=person_map((8.0, 10.0, 0.0), cylinders=[(8.0, 12.0, 0.3)]),

@@ -47,13 +47,13 @@ def test_mirrored_waypoint_observation_is_the_other_sides_observation_of_the_ima
         t.reset(np.array([0]))
     obs = _observe_at(left, (-2.5, 0.7, 0.3), (0.3, 0.7))
     image = _observe_at(right, (-2.5, -0.7, -0.3), (0.3, -0.7))
-    got = mirror_observation(obs, extra=7)
+    got = mirror_observation(obs, vectors=1)
     assert obs.shape == (669,) and abs(obs[668]) > 0.05 and obs[667] > 0.5
     assert np.abs(got[:662] - image[:662]).max() < 2e-3
     assert np.allclose(got[662:667], image[662:667], atol=1e-5)
     assert np.allclose(got[667:], image[667:], atol=0.1)  # one planner grid cell
-    with pytest.raises(ValueError, match="extra"):
-        mirror_observation(obs, extra=6)
+    with pytest.raises(ValueError, match="vectors"):
+        mirror_observation(obs, vectors=-1)
 
 
 def test_pose_only_leaves_the_laser_and_previous_turn():

@@ -103,6 +103,10 @@ class AttendParams:
     # path, in the robot frame: a global planner's carrot; a walking person's spot: this far along
     # the straight line to it. None: none (the thesis' 667 values; ours, docs/attending.md)
     obs_waypoint: float | None = None
+    # the observation also holds the person's velocity (m/s) in the robot frame, as a tracker
+    # estimates it: his displacement over the last step ÷ its duration (0 after a reset); a walking
+    # person's spot moves, and his pose alone does not say where to (ours, off by default)
+    obs_person_velocity: bool = False
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -298,6 +302,12 @@ class AttendingTask(BatchTask):
         high = np.r_[np.full(laser.n_beams, laser.range_max), diag, diag, p.v_max, p.w_max, np.pi]
         if p.obs_waypoint is not None:
             low, high = np.r_[low, -diag, -diag], np.r_[high, diag, diag]
+        self.person_vel = np.zeros((b, 2))  # m/s, world frame (obs_person_velocity)
+        self._person_last = np.zeros((b, 2))  # his position and the world's time at the last step
+        self._time_last = np.zeros(b)
+        if p.obs_person_velocity:
+            vmax = 2.0  # m/s: above any walking speed the maps allow
+            low, high = np.r_[low, -vmax, -vmax], np.r_[high, vmax, vmax]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
 
@@ -363,6 +373,9 @@ class AttendingTask(BatchTask):
             # Eq. 4.1: the weights are fixed for an episode, from its index in the run
             self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
         self.first_at[worlds] = np.nan
+        self.person_vel[worlds] = 0.0
+        self._person_last[worlds] = self.person_pose[worlds, :2]
+        self._time_last[worlds] = self.time[worlds]
         if self._fields is not None or self._planner is not None:
             self.goal[worlds] = self.spots()[worlds, 0 if self.params.side == "left" else 1]
         if self._fields is not None:
@@ -411,6 +424,11 @@ class AttendingTask(BatchTask):
         parts = [scan, person, self.prev_cmd, self.alpha()[:, None]]
         if self._planner is not None:
             parts.append(to_frame(self.waypoint(), self.state.robot.pose))
+        if self.params.obs_person_velocity:
+            th = self.state.robot.pose[:, 2]
+            c, s = np.cos(th), np.sin(th)
+            vx, vy = self.person_vel[:, 0], self.person_vel[:, 1]
+            parts.append(np.stack([c * vx + s * vy, -s * vx + c * vy], -1))
         return np.concatenate(parts, -1).astype(np.float32)
 
     def waypoint(self) -> np.ndarray:
@@ -450,6 +468,11 @@ class AttendingTask(BatchTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
+        dt = self.time - self._time_last  # 0 in worlds that did not step
+        moved = dt > 0
+        xy = self.person_pose[:, :2]
+        self.person_vel[moved] = (xy[moved] - self._person_last[moved]) / dt[moved, None]
+        self._person_last[moved], self._time_last[moved] = xy[moved], self.time[moved]
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)

@@ -23,7 +23,6 @@ __all__ = ["MIRROR_VARIANTS", "mirror_observation", "mirror_action", "MirroredPo
 
 MIRROR_VARIANTS = ("full", "pose")
 _EXTRA = 5  # the attending observation after the beams: person x, y, previous v, ω, α
-WAYPOINT_EXTRA = 7  # ... and the planner's waypoint x, y (AttendParams.obs_waypoint)
 
 
 class Policy(Protocol):
@@ -35,24 +34,24 @@ def _check_variant(variant: str) -> None:
         raise ValueError(f"mirror variant {variant!r}: unknown. Fix: use one of {list(MIRROR_VARIANTS)}.")
 
 
-def mirror_observation(obs: np.ndarray, variant: str = "full", extra: int = _EXTRA) -> np.ndarray:
-    """Attending observations (..., n_beams + extra) of a scene → those of its mirror image (a copy);
-    ``extra`` 5, or 7 with the planner's waypoint (whose y is negated too).
+def mirror_observation(obs: np.ndarray, variant: str = "full", vectors: int = 0) -> np.ndarray:
+    """Attending observations (..., n_beams + 5 + 2·vectors) of a scene → those of its mirror image
+    (a copy). ``vectors``: (x, y) values in the robot frame after α (the planner's waypoint, the
+    person's velocity: ``AttendParams.obs_waypoint``, ``obs_person_velocity``), each y negated.
 
     ``full``: beams reversed, person y, previous ω and α negated. ``pose``: y and α only."""
     _check_variant(variant)
-    if extra not in (_EXTRA, WAYPOINT_EXTRA):
-        raise ValueError(f"mirror_observation: extra={extra}: unknown layout. Fix: use {_EXTRA} (the attending "
-                         f"observation) or {WAYPOINT_EXTRA} (with the waypoint).")
+    if not (isinstance(vectors, int) and vectors >= 0):
+        raise ValueError(f"mirror_observation: vectors={vectors!r}: need a count ≥ 0 of (x, y) values after α.")
     o = np.array(obs, dtype=np.float32, copy=True)
+    extra = _EXTRA + 2 * vectors
     n = o.shape[-1] - extra
     if n < 2:
         raise ValueError(f"mirror_observation: observations of width {o.shape[-1]} hold no laser beams; "
                          f"need n_beams + {extra} values (the attending observation, {662 + extra}).")
     o[..., n + 1] *= -1.0  # person y in the robot frame
     o[..., n + 4] *= -1.0  # α
-    if extra == WAYPOINT_EXTRA:
-        o[..., n + 6] *= -1.0  # the waypoint's y
+    o[..., n + 6::2] *= -1.0  # the y of each vector after α
     if variant == "full":
         o[..., :n] = o[..., n - 1::-1]  # beam θ ↔ beam −θ
         o[..., n + 3] *= -1.0  # previous ω
@@ -76,11 +75,11 @@ class MirroredPolicy:
     """A policy acting in the mirror image of its scene: ``act(o) = M_a(policy.act(M_o(o)))``.
     ``variants`` apply innermost first, so ``["full", "full"]`` is the original policy."""
 
-    def __init__(self, policy: Policy, variants: str | list[str] | tuple[str, ...] = "full", extra: int = _EXTRA) -> None:
+    def __init__(self, policy: Policy, variants: str | list[str] | tuple[str, ...] = "full", vectors: int = 0) -> None:
         variants = [variants] if isinstance(variants, str) else list(variants)
         for v in variants:
             _check_variant(v)
-        self.policy, self.variants, self.extra = policy, variants, extra
+        self.policy, self.variants, self.vectors = policy, variants, vectors
 
     def act(self, obs: np.ndarray, deterministic: bool = False) -> np.ndarray:
         return self._act(np.asarray(obs), deterministic, len(self.variants))
@@ -89,4 +88,4 @@ class MirroredPolicy:
         if depth == 0:
             return self.policy.act(obs, deterministic=deterministic)
         v = self.variants[depth - 1]  # outermost
-        return mirror_action(self._act(mirror_observation(obs, v, self.extra), deterministic, depth - 1))
+        return mirror_action(self._act(mirror_observation(obs, v, self.vectors), deterministic, depth - 1))

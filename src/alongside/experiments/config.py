@@ -123,6 +123,8 @@ class AttendTrainConfig(LearnerConfig):
     obs_waypoint: float | None = field(None, "m: the observation also holds where a grid planner's path to the spot "
                                              "(round the bodies, the person included) leads after this much path (none: "
                                              "the thesis' 667 values; docs/attending.md)")
+    obs_person_velocity: bool = field(False, "the observation also holds the person's velocity in the robot frame "
+                                             "(his displacement over the last step; docs/attending.md)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")

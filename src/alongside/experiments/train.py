@@ -37,7 +37,7 @@ from alongside import sim
 from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig
 from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
-from alongside.envs.mirror import WAYPOINT_EXTRA, MirroredPolicy
+from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.smoothing import SmoothingParams, smoothing_weights
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text, load_checkpoint, np_to_torch, save_checkpoint, torch_to_np
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig, config_from_json
@@ -234,7 +234,8 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
                         collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
                         obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress,
-                        mask_person=cfg.mask_person, obs_waypoint=cfg.obs_waypoint)
+                        mask_person=cfg.mask_person, obs_waypoint=cfg.obs_waypoint,
+                        obs_person_velocity=cfg.obs_person_velocity)
 
 
 def trained_episodes(run: str | Path) -> int | None:
@@ -244,8 +245,13 @@ def trained_episodes(run: str | Path) -> int | None:
     return None if n is None else int(n)
 
 
+def attend_vectors(cfg: AttendTrainConfig) -> int:
+    """(x, y) values an attending run's observation holds after α: the waypoint, the person's velocity."""
+    return int(cfg.obs_waypoint is not None) + int(cfg.obs_person_velocity)
+
+
 def attend_layout(cfg: AttendTrainConfig) -> ObsLayout:
-    extra = 5 + (2 if cfg.obs_waypoint is not None else 0)  # person (x, y), previous (v, ω), α [, waypoint (x, y)]
+    extra = 5 + 2 * attend_vectors(cfg)  # person (x, y), previous (v, ω), α [, waypoint (x, y)] [, his velocity]
     return ObsLayout(extra=662 + extra) if cfg.net == "mlp" else ObsLayout(laser=662, extra=extra)
 
 
@@ -1026,8 +1032,7 @@ def load_policy(run: str | Path, kind: str = "nav", which: str = "final") -> tup
     mirror = ck.get("mirror")
     if mirror:  # a run made by `alongside mirror`: the source's agent acting in the mirror image
         try:
-            extra = WAYPOINT_EXTRA if getattr(cfg, "obs_waypoint", None) is not None else 5
-            return MirroredPolicy(agent, list(mirror["variants"]), extra), cfg
+            return MirroredPolicy(agent, list(mirror["variants"]), attend_vectors(cfg)), cfg
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{path}: field 'mirror' is malformed ({exc}). Fix: remake the run with "
                              "`alongside mirror SOURCE --out RUN`.") from exc

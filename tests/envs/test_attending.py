@@ -267,6 +267,18 @@ def test_person_velocity_is_his_displacement_over_the_step_in_the_robot_frame():
     np.testing.assert_allclose(obs[0, 667:], [0.0, 0.0], atol=1e-6)
 
 
+def test_spot_bonus_pays_each_step_at_the_rewarded_spot_only():
+    def reward(start, **kw):
+        task = make(start=start, step="fixed", side="left", **kw)
+        return task.step(np.zeros((1, 2)))[1][0]
+
+    at_left, short = (10.0, 11.0, 0.0), (9.4, 11.0, 0.0)  # at the spot; 0.6 m behind it
+    assert reward(at_left, spot_bonus=2.0) == pytest.approx(reward(at_left) + 2.0)
+    assert reward(short, spot_bonus=2.0) == pytest.approx(reward(short))
+    with pytest.raises(ValueError, match="spot_bonus"):
+        AttendParams(spot_bonus=1.0, side="both")
+
+
 def test_mask_person_hides_his_returns_from_the_observation_only():
     # 2 m behind him, a pillar 2 m to the robot's left: masked, his beams read range_max, the pillar's stay
     task = AttendingTask(num_worlds=1, map=person_map((8.0, 10.0, 0.0), cylinders=[(8.0, 12.0, 0.3)]),

@@ -107,6 +107,10 @@ class AttendParams:
     # estimates it: his displacement over the last step ÷ its duration (0 after a reset); a walking
     # person's spot moves, and his pose alone does not say where to (ours, off by default)
     obs_person_velocity: bool = False
+    # reward of each step at the rewarded spot (the metrics' test: within success_radius, |α| <
+    # success_alpha) on top of r_pos + r_ori: near bodies the U's last 0.3 m are worth too little
+    # against the risk of a collision, and policies settle short of the spot (ours, off by default)
+    spot_bonus: float = 0.0
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -151,6 +155,10 @@ class AttendParams:
                 raise ValueError(f"AttendParams.obs_waypoint={self.obs_waypoint}: must be > 0 m or None. Fix: use e.g. 1.5.")
             if self.side == "both":
                 raise ValueError("AttendParams.obs_waypoint needs one rewarded spot to plan to. Fix: side='left' or 'right'.")
+        if not self.spot_bonus >= 0:
+            raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
+        if self.spot_bonus > 0 and self.side == "both":
+            raise ValueError("AttendParams.spot_bonus > 0 needs one rewarded spot. Fix: side='left' or 'right'.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -488,8 +496,10 @@ class AttendingTask(BatchTask):
             phi = self.spot_distance(d_spots)
             r = r + p.k_progress * (self.phi - phi)
             self.phi = phi
-        reward = np.where(crash, p.collision_penalty, r)
         at = self.at_spots(d_spots, alpha) & ~crash[:, None]
+        if p.spot_bonus > 0:
+            r = r + p.spot_bonus * self._target(at)
+        reward = np.where(crash, p.collision_penalty, r)
         self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
         flags = {"success": self._target(at), "crash": crash, "hit_person": hit_person, "at_left": at[:, 0],
                  "at_right": at[:, 1], "d_spot_left": d_spots[:, 0], "d_spot_right": d_spots[:, 1],

@@ -125,6 +125,8 @@ class AttendTrainConfig(LearnerConfig):
                                              "the thesis' 667 values; docs/attending.md)")
     obs_person_velocity: bool = field(False, "the observation also holds the person's velocity in the robot frame "
                                              "(his displacement over the last step; docs/attending.md)")
+    spot_bonus: float = field(0.0, "reward of each step at the rewarded spot on top of the thesis' reward (0: none; "
+                                   "docs/attending.md)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
@@ -157,7 +159,7 @@ class AttendTrainConfig(LearnerConfig):
 
         try:  # the env's own rules for its reward options (obstacle cost and margin, progress with one side)
             AttendParams(side=self.side, obstacle_cost=self.obstacle_cost, obstacle_margin=self.obstacle_margin,
-                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint)
+                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint, spot_bonus=self.spot_bonus)
         except ValueError as exc:
             raise ValueError(f"config: {exc}") from None
         if not self.init_noise >= 0:

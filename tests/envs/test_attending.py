@@ -279,6 +279,18 @@ def test_spot_bonus_pays_each_step_at_the_rewarded_spot_only():
         AttendParams(spot_bonus=1.0, side="both")
 
 
+def test_reward_radius_pays_the_thesis_reward_near_the_spot_only():
+    def reward(start, **kw):
+        task = make(start=start, step="fixed", side="left", **kw)
+        return task.step(np.zeros((1, 2)))[1][0]
+
+    near, far = (9.4, 11.0, 0.0), (7.0, 10.0, 0.0)  # 0.6 m and 3.2 m from the left spot
+    assert reward(near, reward_radius=1.0) == pytest.approx(reward(near)) and reward(near) != 0
+    assert reward(far, reward_radius=1.0) == 0.0 and reward(far) != 0
+    with pytest.raises(ValueError, match="reward_radius"):
+        AttendParams(reward_radius=1.0, side="both")
+
+
 def test_mask_person_hides_his_returns_from_the_observation_only():
     # 2 m behind him, a pillar 2 m to the robot's left: masked, his beams read range_max, the pillar's stay
     task = AttendingTask(num_worlds=1, map=person_map((8.0, 10.0, 0.0), cylinders=[(8.0, 12.0, 0.3)]),

@@ -111,6 +111,10 @@ class AttendParams:
     # success_alpha) on top of r_pos + r_ori: near bodies the U's last 0.3 m are worth too little
     # against the risk of a collision, and policies settle short of the spot (ours, off by default)
     spot_bonus: float = 0.0
+    # m: r_pos + r_ori are paid only within this distance of the rewarded spot (0 beyond it), so
+    # that keeping back earns nothing and, far from the person, only the progress toward the spot
+    # (k_progress) and the costs count, as in navigation; None: everywhere (the thesis; ours)
+    reward_radius: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -155,6 +159,11 @@ class AttendParams:
                 raise ValueError(f"AttendParams.obs_waypoint={self.obs_waypoint}: must be > 0 m or None. Fix: use e.g. 1.5.")
             if self.side == "both":
                 raise ValueError("AttendParams.obs_waypoint needs one rewarded spot to plan to. Fix: side='left' or 'right'.")
+        if self.reward_radius is not None:
+            if not (isinstance(self.reward_radius, (int, float)) and self.reward_radius > 0):
+                raise ValueError(f"AttendParams.reward_radius={self.reward_radius}: must be > 0 m or None. Fix: use e.g. 1.0.")
+            if self.side == "both":
+                raise ValueError("AttendParams.reward_radius needs one rewarded spot. Fix: side='left' or 'right'.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         if self.spot_bonus > 0 and self.side == "both":
@@ -490,6 +499,8 @@ class AttendingTask(BatchTask):
         r_pos, r_ori = self.rewards(alpha)
         d_spots = self.d_spots()
         r = r_pos + r_ori
+        if p.reward_radius is not None:
+            r = np.where(d_spots[:, 0 if p.side == "left" else 1] < p.reward_radius, r, 0.0)
         if p.obstacle_cost > 0:
             r = r - p.obstacle_cost * np.clip((p.obstacle_margin - d_obs) / (p.obstacle_margin - p.eps_obs), 0.0, 1.0)
         if self._fields is not None:

@@ -127,6 +127,8 @@ class AttendTrainConfig(LearnerConfig):
                                              "(his displacement over the last step; docs/attending.md)")
     spot_bonus: float = field(0.0, "reward of each step at the rewarded spot on top of the thesis' reward (0: none; "
                                    "docs/attending.md)")
+    reward_radius: float | None = field(None, "m: the thesis' per-step reward paid only within this distance of the "
+                                              "spot (none: everywhere; docs/attending.md)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
@@ -159,7 +161,8 @@ class AttendTrainConfig(LearnerConfig):
 
         try:  # the env's own rules for its reward options (obstacle cost and margin, progress with one side)
             AttendParams(side=self.side, obstacle_cost=self.obstacle_cost, obstacle_margin=self.obstacle_margin,
-                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint, spot_bonus=self.spot_bonus)
+                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint, spot_bonus=self.spot_bonus,
+                         reward_radius=self.reward_radius)
         except ValueError as exc:
             raise ValueError(f"config: {exc}") from None
         if not self.init_noise >= 0:

@@ -235,7 +235,8 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
                         collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
                         obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress,
                         mask_person=cfg.mask_person, obs_waypoint=cfg.obs_waypoint,
-                        obs_person_velocity=cfg.obs_person_velocity, spot_bonus=cfg.spot_bonus)
+                        obs_person_velocity=cfg.obs_person_velocity, spot_bonus=cfg.spot_bonus,
+                        reward_radius=cfg.reward_radius)
 
 
 def trained_episodes(run: str | Path) -> int | None:

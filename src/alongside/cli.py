@@ -59,8 +59,8 @@ def _train(args: argparse.Namespace) -> int:
     if args.preset not in presets:
         raise ValueError(f"--preset {args.preset!r} is unknown. Fix: use one of {sorted(presets)}.")
     cfg = config_from_args(args, presets[args.preset])
-    if args.task == "attend" and args.preset == "attend-robust" and cfg.init is None:
-        raise ValueError("--preset attend-robust trains on from an open-world policy: --init is missing. Fix: train "
+    if args.task == "attend" and args.preset == "attend-finetune" and cfg.init is None:
+        raise ValueError("--preset attend-finetune trains on from an open-world policy: --init is missing. Fix: train "
                          "one first (`alongside train attend --preset attend-sectors --out runs/open`), then give "
                          "--init runs/open (docs/attending.md).")
     summary = run(cfg, args.out, progress=not args.no_progress)
@@ -297,7 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
     t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), attend-robust "
-                                                             "(attend-sectors' policy, given by --init, trained on in procedural rooms) or "
+                                                             "(procedural rooms, docs/attending.md), attend-finetune (attend-sectors' policy, "
+                                                             "given by --init, trained on in procedural rooms) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_config_arguments(t, AttendTrainConfig, preset=ATTEND_PRESETS["attend-quick"], preset_name="attend-quick")
@@ -438,7 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     "both on nav-train, nav-val and the fixed generated validation suite (per "
                                     "category); likewise an open-world and a robust attending policy on the open "
                                     "world and the attending suite; write the report.")
-    common(r, "results/generalise", "quick (≈ 1 h on 2 cores: two navigation and two attending runs, the robust attending one after the open-world one it starts from) or smoke (seconds, numbers meaningless)",
+    common(r, "results/generalise", "quick (≈ 1.5 h on 2 cores: two navigation and two attending runs per seed) or smoke (seconds, numbers meaningless)",
            (1, "seeds per policy (default: 1)"))
     r.add_argument("--nav-thesis", default=None, help="a finished nav-quick run to use as seed 0 instead of training one")
     r.add_argument("--nav-robust", default=None,

@@ -22,9 +22,9 @@ def test_reproduce_generalise_smoke(tmp_path):
     for r in summary["rows"]:
         assert {"policy", "suite", "success", "collision", "episodes"} <= set(r)
         assert r["task"] == ("attend" if r["suite"].startswith("attend/") else "nav")
-    # the robust attending run starts from the open-world run of its seed
+    # the robust attending run learns in rooms from scratch, seeing the planner's waypoint
     robust = json.loads((out / "runs" / "attend-robust" / "config.json").read_text())
-    assert robust["init"] == str(out / "runs" / "attend-thesis") and robust["map"] == "random"
+    assert robust["init"] is None and robust["map"] == "random" and robust["obs_waypoint"] == 1.5
     assert summary["claims"] and (docs / "generalisation.md").exists()
     assert "## Attending" in (docs / "generalisation.md").read_text()
     mtime = (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns
@@ -58,6 +58,6 @@ def test_one_task_again_keeps_the_other_tasks_rows(tmp_path):
     assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--tasks", "walk"]) == 2
 
 
-def test_attend_robust_preset_asks_for_the_policy_it_starts_from(tmp_path, capsys):
-    assert main(["train", "attend", "--preset", "attend-robust", "--out", str(tmp_path / "r"), "--episodes", "1"]) == 2
+def test_attend_finetune_preset_asks_for_the_policy_it_starts_from(tmp_path, capsys):
+    assert main(["train", "attend", "--preset", "attend-finetune", "--out", str(tmp_path / "r"), "--episodes", "1"]) == 2
     assert "--init" in capsys.readouterr().err

@@ -129,6 +129,8 @@ class AttendTrainConfig(LearnerConfig):
                                    "docs/attending.md)")
     reward_radius: float | None = field(None, "m: the thesis' per-step reward paid only within this distance of the "
                                               "spot (none: everywhere; docs/attending.md)")
+    v_min: float = field(-0.75, "m/s, the linear velocity of action −1 (the thesis: −0.75; the robot's laser does "
+                                "not see behind it)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
                                    "starts from (same --net, --hidden, --algo), collecting with that policy from "
                                    "the first step; none: random weights")
@@ -362,15 +364,25 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # plain MLP's), its best round on the 12-start grid kept as best.pt (docs/attending.md)
     "attend-sectors": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0, net="sectors",
                                         laser_sectors=30, eval_every=100, eval_episodes=12),
-    # Rooms it has never seen (docs/attending.md): an attend-sectors policy (--init) trained on in
-    # procedural rooms with bodies near the person and, half the time, a walking person, clutter
-    # growing over the first half; its smoothing held at the weights WSAS ended on; each step near
-    # a body costing up to 1; batches of 512 at half the update rate (smaller ones collapsed the
-    # loaded policy); the best round on 60 rooms of the selection suite kept as best.pt.
-    "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, smoothing="fixed",
-                                       clutter_episodes=750, episodes=1_500, max_steps=300, collision_penalty=-100.0,
-                                       obstacle_cost=1.0, batch_size=512, utd=0.125, eval_map="suite:select",
+    # Rooms it has never seen (docs/attending.md), trained from scratch: a new procedural room every
+    # episode (bodies near the person, half the persons walking at full clutter), clutter growing over
+    # the first half; the observation also holds where a grid planner's path to the spot leads 1.5 m
+    # on and the person's velocity; the thesis' per-step reward paid only within 1 m of the spot, 2
+    # more for each step at it, 10 per metre of progress along the path, each step near a body
+    # costing up to 1; batches of 512 at an eighth of the update rate; the best round on 60 rooms of
+    # the selection suite kept as best.pt.
+    "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, clutter_episodes=750,
+                                       episodes=1_500, max_steps=300, collision_penalty=-100.0, obstacle_cost=1.0,
+                                       k_progress=10.0, obs_waypoint=1.5, obs_person_velocity=True, spot_bonus=2.0,
+                                       reward_radius=1.0, batch_size=512, utd=0.125, eval_map="suite:select",
                                        eval_every=100, eval_episodes=60),
+    # What was tried first (docs/attending.md): an attend-sectors policy (--init) trained on in the
+    # same rooms with the thesis' observation and reward (its smoothing held at the weights WSAS
+    # ended on, each step near a body costing up to 1, batches of 512 at an eighth of the update rate).
+    "attend-finetune": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, smoothing="fixed",
+                                         clutter_episodes=750, episodes=1_500, max_steps=300, collision_penalty=-100.0,
+                                         obstacle_cost=1.0, batch_size=512, utd=0.125, eval_map="suite:select",
+                                         eval_every=100, eval_episodes=60),
 }
 
 

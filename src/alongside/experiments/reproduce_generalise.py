@@ -69,8 +69,9 @@ def _presets() -> dict[str, GeneralisePreset]:
                                       **tiny),
             attend_thesis=tiny_attend,
             attend_robust=dataclasses.replace(tiny_attend, map="random", clutter_episodes=2, episodes=4,
-                                              obstacle_cost=1.0, eval_map="suite:select", eval_every=2,
-                                              eval_episodes=3),
+                                              obstacle_cost=1.0, k_progress=10.0, obs_waypoint=1.5,
+                                              obs_person_velocity=True, spot_bonus=2.0, reward_radius=1.0,
+                                              eval_map="suite:select", eval_every=2, eval_episodes=3),
             suite_episodes=10),
     }
 
@@ -210,7 +211,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     (out / "runs").mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    work, then = [], []
+    work = []
     for seed in range(seeds):
         for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
             if "nav" not in tasks:
@@ -233,12 +234,11 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
             robust = run_dir(out, "robust", seed, "attend")
             if attend_robust and seed == 0:
                 _adopt(Path(attend_robust), robust, "attend")
-            elif p.attend_robust is not None:  # trains on from the open-world policy of its seed, in rooms
-                cfg = dataclasses.replace(p.attend_robust, seed=seed, init=str(thesis))
+            elif p.attend_robust is not None:  # learns in rooms from scratch, beside the open-world run
+                cfg = dataclasses.replace(p.attend_robust, seed=seed)
                 check_run_folder(robust, cfg)
-                then.append((cfg, robust))
+                work.append((cfg, robust))
     run_tasks(_train, work, jobs)
-    run_tasks(_train, then, jobs)
     rows = collect_rows(out, p.suite_episodes, seeds, tasks)
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.generalise import claims, write_report

@@ -236,7 +236,7 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
                         obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress,
                         mask_person=cfg.mask_person, obs_waypoint=cfg.obs_waypoint,
                         obs_person_velocity=cfg.obs_person_velocity, spot_bonus=cfg.spot_bonus,
-                        reward_radius=cfg.reward_radius)
+                        reward_radius=cfg.reward_radius, v_min=cfg.v_min)
 
 
 def trained_episodes(run: str | Path) -> int | None:

@@ -91,12 +91,22 @@ def _attend_table(rows: list[dict[str, Any]]) -> str:
 def _attend_text(summary: dict[str, Any]) -> str:
     cfg = summary.get("attend_configs", {}).get("robust", {})
     cost = cfg.get("obstacle_cost") or 0.0
+    sees = [f"where a grid planner's path to the spot leads {fmt_num(cfg['obs_waypoint'], 'g')} m on"
+            if cfg.get("obs_waypoint") else "", "his velocity" if cfg.get("obs_person_velocity") else ""]
+    sees = " and ".join(x for x in sees if x)
+    reward = [f"the thesis' reward paid only within {fmt_num(cfg['reward_radius'], 'g')} m of the spot"
+              if cfg.get("reward_radius") else "",
+              f"{fmt_num(cfg['spot_bonus'], 'g')} more for each step at it" if cfg.get("spot_bonus") else "",
+              f"{fmt_num(cfg['k_progress'], 'g')} per metre of progress along the path" if cfg.get("k_progress") else "",
+              f"each step near a body costing up to {fmt_num(cost, 'g')} (0 at "
+              f"{fmt_num(cfg.get('obstacle_margin'), 'g')} m of the nearest range)" if cost else ""]
+    reward = ", ".join(x for x in reward if x)
+    how = ("that policy trained on" if cfg.get("init") else "trained from scratch")
     return ("Attending policies (side left, the nearest range of 30 sectors instead of the CNN): `thesis` — "
-            "`attend-sectors`, trained in the open `attend` world only; `robust` — `attend-robust`, that policy "
-            f"trained on for {cfg.get('episodes', '?')} episodes in procedural rooms (bodies 1–2 m from the person, "
+            "`attend-sectors`, trained in the open `attend` world only; `robust` — `attend-robust`, "
+            f"{how} for {cfg.get('episodes', '?')} episodes in procedural rooms (bodies 1–2 m from the person, "
             f"half the persons walking, clutter growing over the first {cfg.get('clutter_episodes', '?')})"
-            + (f", each step near a body costing up to {fmt_num(cost, 'g')} (0 at {fmt_num(cfg.get('obstacle_margin'), 'g')}"
-               " m of the nearest range)" if cost else "")
+            + (f"; it also sees {sees}" if sees else "") + (f"; {reward}" if reward else "")
             + "; its best round on the selection suite kept. Suites: `attend/open`: the 20 validation starts of "
             "`reproduce attend` in the open world; `attend/generated`: the "
             f"{summary['suite_episodes']} rooms of `generated_suite('attend')` (near: bodies 1–2 m from a standing "
@@ -156,7 +166,9 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         aw = summary.get("attend_train_wall_s", {})
         md += ["## Attending", "", _attend_text(summary) + " Training: "
                + ", ".join(f"{k} {fmt_num(v / 60 if v else None, '.1f')} min" for k, v in aw.items())
-               + " (mean over seeds; robust: its own episodes, after the open-world run it starts from).", "",
+               + " (mean over seeds" + ("; robust: its own episodes, after the open-world run it starts from"
+                                         if summary.get("attend_configs", {}).get("robust", {}).get("init") else "")
+               + ").", "",
                _attend_table(attend)]
     md += [
         f"## Claims ({held}/{len(summary['claims'])} held)",

@@ -554,7 +554,8 @@ class AttendingEnv(SingleEnv):
     ## Observation Space
     ``Box(667,) float32``: the 662 laser ranges (m, −110°…+110°), the person (x, y) in the robot
     frame (m), the previous executed command (v m/s, ω rad/s; 0 at reset), and α, the person's
-    heading relative to the robot's (rad, (−π, π]).
+    heading relative to the robot's (rad, (−π, π]). ``obs_waypoint`` adds the planner's waypoint
+    (x, y) and then ``obs_person_velocity`` his velocity (x, y), both in the robot frame, after α.
 
     ## Rewards
     Per step r = r_pos + r_ori ∈ [−2, 2]. Position, in the person frame (ρ, φ):
@@ -564,7 +565,8 @@ class AttendingEnv(SingleEnv):
     beyond it and at 0.35 m inside it (where the laser reads a collision), linear in between. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
     A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
     −500 instead. ``obstacle_cost`` > 0 (off by default) subtracts a cost growing linearly from 0
-    at ``obstacle_margin`` m of the nearest laser range to ``obstacle_cost`` at ε_obs. Formulas and plots: docs/rewards.md.
+    at ``obstacle_margin`` m of the nearest laser range to ``obstacle_cost`` at ε_obs; ``k_progress``,
+    ``spot_bonus`` and ``reward_radius`` (off by default) are described on ``AttendParams``. Formulas and plots: docs/rewards.md.
 
     ## Episode End
     Terminated on a collision or hitting the person; truncated after ``max_steps`` (1,000) steps

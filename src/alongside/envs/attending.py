@@ -152,22 +152,20 @@ class AttendParams:
                              f"({self.eps_obs} m), where the cost reaches its full value. Fix: use e.g. 0.7.")
         if not self.k_progress >= 0:
             raise ValueError(f"AttendParams.k_progress={self.k_progress}: must be ≥ 0. Fix: use 0 or e.g. 10.")
-        if self.k_progress > 0 and self.side == "both":
-            raise ValueError("AttendParams.k_progress > 0 needs one rewarded spot. Fix: side='left' or 'right'.")
         if self.obs_waypoint is not None:
             if not (isinstance(self.obs_waypoint, (int, float)) and self.obs_waypoint > 0):
                 raise ValueError(f"AttendParams.obs_waypoint={self.obs_waypoint}: must be > 0 m or None. Fix: use e.g. 1.5.")
-            if self.side == "both":
-                raise ValueError("AttendParams.obs_waypoint needs one rewarded spot to plan to. Fix: side='left' or 'right'.")
         if self.reward_radius is not None:
             if not (isinstance(self.reward_radius, (int, float)) and self.reward_radius > 0):
                 raise ValueError(f"AttendParams.reward_radius={self.reward_radius}: must be > 0 m or None. Fix: use e.g. 1.0.")
-            if self.side == "both":
-                raise ValueError("AttendParams.reward_radius needs one rewarded spot. Fix: side='left' or 'right'.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
-        if self.spot_bonus > 0 and self.side == "both":
-            raise ValueError("AttendParams.spot_bonus > 0 needs one rewarded spot. Fix: side='left' or 'right'.")
+        one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
+                    "reward_radius": self.reward_radius is not None, "spot_bonus": self.spot_bonus > 0}
+        for name, on in one_spot.items():
+            if on and self.side == "both":
+                raise ValueError(f"AttendParams.{name}={getattr(self, name)} needs one rewarded spot. "
+                                 "Fix: side='left' or 'right'.")
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -289,6 +287,7 @@ class AttendingTask(BatchTask):
         if overrides:
             params = AttendParams(**{**params.__dict__, **overrides})
         self.params = p = params
+        self._spot = 0 if p.side == "left" else 1  # index of the rewarded spot (one side)
         maps, rooms = resolve_maps(map, num_worlds, self.room_task)
         if any(m.person is None for m in maps):
             raise ValueError(f"{maps[0].source}: field 'person': the attending task needs a target person. "
@@ -390,11 +389,12 @@ class AttendingTask(BatchTask):
             # Eq. 4.1: the weights are fixed for an episode, from its index in the run
             self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
         self.first_at[worlds] = np.nan
-        self.person_vel[worlds] = 0.0
-        self._person_last[worlds] = self.person_pose[worlds, :2]
-        self._time_last[worlds] = self.time[worlds]
+        if self.params.obs_person_velocity:
+            self.person_vel[worlds] = 0.0
+            self._person_last[worlds] = self.person_pose[worlds, :2]
+            self._time_last[worlds] = self.time[worlds]
         if self._fields is not None or self._planner is not None:
-            self.goal[worlds] = self.spots()[worlds, 0 if self.params.side == "left" else 1]
+            self.goal[worlds] = self.spots()[worlds, self._spot]
         if self._fields is not None:
             self.phi[worlds] = self.spot_distance()[worlds]
 
@@ -412,8 +412,7 @@ class AttendingTask(BatchTask):
         """(B,) m: Φ of ``k_progress``, the shortest-path distance from each robot to its rewarded
         spot round the bodies (a walking person's spot: the straight line); ``d_spots``: those
         already computed this step."""
-        side = 0 if self.params.side == "left" else 1
-        straight = (self.d_spots() if d_spots is None else d_spots)[:, side]
+        straight = (self.d_spots() if d_spots is None else d_spots)[:, self._spot]
         walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
         if walking.all():
             return straight
@@ -435,7 +434,8 @@ class AttendingTask(BatchTask):
 
     def observe(self) -> np.ndarray:
         """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad);
-        with ``obs_waypoint`` (B, 669): and the waypoint (x, y) in the robot frame (m)."""
+        then, with ``obs_waypoint``, the waypoint (x, y) and, with ``obs_person_velocity``, his
+        velocity (x, y), both in the robot frame (m, m/s)."""
         person = self.person_in_robot_frame()
         scan = self.masked_scan(person) if self.params.mask_person else self.scan
         parts = [scan, person, self.prev_cmd, self.alpha()[:, None]]
@@ -455,7 +455,7 @@ class AttendingTask(BatchTask):
         itself once the path reaches it; for a walking person (whose spot moves) the point that
         far along the straight line to his spot, or the spot if nearer."""
         p, robot = self.params, self.state.robot.pose[:, :2]
-        spot = self.spots()[:, 0 if p.side == "left" else 1]
+        spot = self.spots()[:, self._spot]
         to_spot = spot - robot
         d = np.linalg.norm(to_spot, axis=-1, keepdims=True)
         straight = np.where(d > p.obs_waypoint, robot + to_spot * (p.obs_waypoint / np.maximum(d, 1e-9)), spot)
@@ -485,11 +485,12 @@ class AttendingTask(BatchTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
-        dt = self.time - self._time_last  # 0 in worlds that did not step
-        moved = dt > 0
-        xy = self.person_pose[:, :2]
-        self.person_vel[moved] = (xy[moved] - self._person_last[moved]) / dt[moved, None]
-        self._person_last[moved], self._time_last[moved] = xy[moved], self.time[moved]
+        if p.obs_person_velocity:
+            dt = self.time - self._time_last  # 0 in worlds that did not step
+            moved = dt > 0
+            xy = self.person_pose[:, :2]
+            self.person_vel[moved] = (xy[moved] - self._person_last[moved]) / dt[moved, None]
+            self._person_last[moved], self._time_last[moved] = xy[moved], self.time[moved]
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
@@ -500,7 +501,7 @@ class AttendingTask(BatchTask):
         d_spots = self.d_spots()
         r = r_pos + r_ori
         if p.reward_radius is not None:
-            r = np.where(d_spots[:, 0 if p.side == "left" else 1] < p.reward_radius, r, 0.0)
+            r = np.where(d_spots[:, self._spot] < p.reward_radius, r, 0.0)
         if p.obstacle_cost > 0:
             r = r - p.obstacle_cost * np.clip((p.obstacle_margin - d_obs) / (p.obstacle_margin - p.eps_obs), 0.0, 1.0)
         if self._fields is not None:

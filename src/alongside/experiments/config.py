@@ -161,10 +161,8 @@ class AttendTrainConfig(LearnerConfig):
                              "Fix: use e.g. -500 or -100.")
         from alongside.envs.attending import AttendParams
 
-        try:  # the env's own rules for its reward options (obstacle cost and margin, progress with one side)
-            AttendParams(side=self.side, obstacle_cost=self.obstacle_cost, obstacle_margin=self.obstacle_margin,
-                         k_progress=self.k_progress, obs_waypoint=self.obs_waypoint, spot_bonus=self.spot_bonus,
-                         reward_radius=self.reward_radius)
+        try:  # the env's own rules for the options it takes (reward, observation, speeds)
+            AttendParams(side=self.side, **self.env_options())
         except ValueError as exc:
             raise ValueError(f"config: {exc}") from None
         if not self.init_noise >= 0:
@@ -172,6 +170,13 @@ class AttendTrainConfig(LearnerConfig):
         if self.init_alpha is not None and not (isinstance(self.init_alpha, (int, float)) and self.init_alpha > 0):
             raise ValueError(f"config field 'init_alpha'={self.init_alpha}: must be > 0. Fix: use e.g. 0.2, or none.")
         _check_common(self)
+
+    def env_options(self) -> dict[str, Any]:
+        """The AttendParams fields this config sets beyond side, steps, smoothing and penalty:
+        what ``attend_params`` passes on and what ``__post_init__`` checks."""
+        return {name: getattr(self, name) for name in ("obstacle_cost", "obstacle_margin", "k_progress", "mask_person",
+                                                       "obs_waypoint", "obs_person_velocity", "spot_bonus",
+                                                       "reward_radius", "v_min")}
 
 
 # Table 5.2's methods: the meta-agent with the proposed, full or half smoothing, and SAC trained

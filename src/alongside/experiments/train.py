@@ -232,11 +232,7 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
         w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
     return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
-                        collision_penalty=cfg.collision_penalty, obstacle_cost=cfg.obstacle_cost,
-                        obstacle_margin=cfg.obstacle_margin, k_progress=cfg.k_progress,
-                        mask_person=cfg.mask_person, obs_waypoint=cfg.obs_waypoint,
-                        obs_person_velocity=cfg.obs_person_velocity, spot_bonus=cfg.spot_bonus,
-                        reward_radius=cfg.reward_radius, v_min=cfg.v_min)
+                        collision_penalty=cfg.collision_penalty, **cfg.env_options())
 
 
 def trained_episodes(run: str | Path) -> int | None:

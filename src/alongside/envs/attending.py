@@ -19,6 +19,7 @@ import numpy as np
 
 from alongside import sim
 from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
+from alongside.envs.shield import ScanMemory, ShieldParams, scan_points, shield_commands
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams, smooth, smoothing_weights
 from alongside.sim.build import sample_start
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
@@ -115,6 +116,10 @@ class AttendParams:
     # that keeping back earns nothing and, far from the person, only the progress toward the spot
     # (k_progress) and the costs count, as in navigation; None: everywhere (the thesis; ours)
     reward_radius: float | None = None
+    # s: a velocity shield (alongside.envs.shield) slows the commanded linear velocity so that its
+    # arc reaches no laser return (the current scan's and a short memory of past ones, for what
+    # lies behind) nearer than eps_obs + 0.05 m within this time; None: none (the thesis; ours)
+    shield: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -158,6 +163,9 @@ class AttendParams:
         if self.reward_radius is not None:
             if not (isinstance(self.reward_radius, (int, float)) and self.reward_radius > 0):
                 raise ValueError(f"AttendParams.reward_radius={self.reward_radius}: must be > 0 m or None. Fix: use e.g. 1.0.")
+        if self.shield is not None:
+            if not (isinstance(self.shield, (int, float)) and self.shield > 0):
+                raise ValueError(f"AttendParams.shield={self.shield}: must be > 0 s or None. Fix: use e.g. 1.0.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
@@ -307,9 +315,14 @@ class AttendingTask(BatchTask):
         self._fields = GoalFields(maps, b, 0.0) if p.k_progress > 0 else None
         # obs_waypoint: the planner's field, keeping away from bodies where the room lets it
         self._planner = GoalFields(maps, b, WAYPOINT_MARGIN) if p.obs_waypoint is not None else None
-        if p.mask_person:  # (beams, 2) unit vectors of the beams in the robot frame
+        if p.mask_person or p.shield is not None:  # (beams, 2) unit vectors of the beams in the robot frame
             a = sim.beam_angles(sim_params.laser)
             self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)
+        self._shield = None
+        if p.shield is not None:
+            self._shield = ShieldParams(horizon=float(p.shield), radius=p.eps_obs + 0.05,
+                                        person_radius=0.25 + p.eps_obs + 0.05)
+            self._memory = ScanMemory(b, sim_params.laser.n_beams, self._shield)
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
         laser = sim_params.laser
@@ -318,7 +331,8 @@ class AttendingTask(BatchTask):
         high = np.r_[np.full(laser.n_beams, laser.range_max), diag, diag, p.v_max, p.w_max, np.pi]
         if p.obs_waypoint is not None:
             low, high = np.r_[low, -diag, -diag], np.r_[high, diag, diag]
-        self.person_vel = np.zeros((b, 2))  # m/s, world frame (obs_person_velocity)
+        self.person_vel = np.zeros((b, 2))  # m/s, world frame (obs_person_velocity, shield)
+        self._track = p.obs_person_velocity or p.shield is not None
         self._person_last = np.zeros((b, 2))  # his position and the world's time at the last step
         self._time_last = np.zeros(b)
         if p.obs_person_velocity:
@@ -389,7 +403,9 @@ class AttendingTask(BatchTask):
             # Eq. 4.1: the weights are fixed for an episode, from its index in the run
             self.smooth_w[b] = smoothing_weights(self.params.smoothing, self.episode_count + i)
         self.first_at[worlds] = np.nan
-        if self.params.obs_person_velocity:
+        if self._shield is not None:
+            self.look_round(worlds)
+        if self._track:
             self.person_vel[worlds] = 0.0
             self._person_last[worlds] = self.person_pose[worlds, :2]
             self._time_last[worlds] = self.time[worlds]
@@ -400,6 +416,8 @@ class AttendingTask(BatchTask):
 
     def place(self, worlds: np.ndarray, poses: np.ndarray) -> None:
         super().place(worlds, poses)
+        if self._shield is not None:  # the scans remembered were taken elsewhere
+            self.look_round(worlds)
         if self._fields is not None:  # Φ from the placed start
             self.phi[worlds] = self.spot_distance()[worlds]
 
@@ -430,7 +448,52 @@ class AttendingTask(BatchTask):
         previous executed command, clipped to the bounds."""
         p = self.params
         a_pi = scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), p.bounds)
-        return np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), p.bounds[[0, 2]], p.bounds[[1, 3]])
+        cmd = np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), p.bounds[[0, 2]], p.bounds[[1, 3]])
+        if self._shield is None:
+            return cmd
+        laser = self.sim_params.laser
+        sp, rp = self._shield, self.sim_params.robot
+        k = slice(None, None, sp.scan_stride)
+        now = scan_points(self.scan[:, k], self._beam_dirs[k, 0], self._beam_dirs[k, 1], laser.range_max)
+        points = np.concatenate([now, self._memory.in_frame(self.odometry_pose())], 1)
+        th = self.state.robot.pose[:, 2]
+        c, s = np.cos(th), np.sin(th)
+        vx, vy = self.person_vel[:, 0], self.person_vel[:, 1]
+        pvel = np.stack([c * vx + s * vy, -s * vx + c * vy], -1)
+        return shield_commands(cmd, self.state.robot.vel, points, self.person_in_robot_frame(), pvel, p.bounds, sp,
+                               rp.max_accel_v, rp.max_accel_w)
+
+    def odometry_pose(self) -> np.ndarray:
+        """(B, 3) the pose the robot believes it has: the odometry's estimate where the realism
+        models have it read (``odom_pose``, as navigation's goal), the true pose otherwise."""
+        r = self.state.robot
+        return r.est if self.sim_params.realism.odom_pose else r.pose
+
+    def look_round(self, worlds: np.ndarray) -> None:
+        """The shield's memory starts afresh for ``worlds`` from a scan ahead and one behind the
+        robot where it stands (his returns left out), which it keeps all episode."""
+        worlds = np.asarray(worlds, np.int64)
+        r, laser = self.state.robot, self.sim_params.laser
+        active = np.zeros(self.batch, bool)
+        active[worlds] = True
+        pose = r.pose.copy()
+        views = []
+        for turn in (0.0, np.pi):
+            r.pose[worlds, 2] = pose[worlds, 2] + turn
+            scan = sim.scan(self.state, self.sim_params, self.scan.copy(), active=active)
+            masked = self.masked_scan(to_frame(self.person_pose[:, :2], r.pose), scan)
+            views.append(scan_points(masked, self._beam_dirs[:, 0], self._beam_dirs[:, 1], laser.range_max))
+        r.pose[:] = pose
+        self._memory.clear(worlds)
+        self._memory.set_base(worlds, views[0], views[1], self.odometry_pose())
+
+    def remember(self, worlds: np.ndarray) -> None:
+        """The shield's memory takes the current scan of ``worlds``, the target person's returns
+        left out (he moves on; the current scan still holds them)."""
+        laser = self.sim_params.laser
+        scan = self.masked_scan(self.person_in_robot_frame())
+        pts = scan_points(scan, self._beam_dirs[:, 0], self._beam_dirs[:, 1], laser.range_max)
+        self._memory.add(np.asarray(worlds), pts, self.odometry_pose())
 
     def observe(self) -> np.ndarray:
         """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad);
@@ -467,15 +530,17 @@ class AttendingTask(BatchTask):
         planned = np.where(arrived[:, None], self.goal, pts)
         return np.where(walking[:, None], straight, planned)
 
-    def masked_scan(self, person: np.ndarray) -> np.ndarray:
-        """(B, beams) the scan with the beams that meet the target person's disc (person (B, 2) in
-        the robot frame) set to the laser's range_max."""
+    def masked_scan(self, person: np.ndarray, scan: np.ndarray | None = None) -> np.ndarray:
+        """(B, beams) the scan (``scan``: another one, taken from the robot's position) with the
+        beams that meet the target person's disc (person (B, 2) in the scan's frame) set to the
+        laser's range_max."""
         laser = self.sim_params.laser
+        scan = self.scan if scan is None else scan
         along = person @ self._beam_dirs.T  # (B, beams): the person's centre along each beam
         across2 = (person**2).sum(-1, keepdims=True) - along**2
         r = self.state.humans.radius[:, :1] + 0.02
-        hit = (along > 0) & (across2 < r**2) & (self.scan >= along - r - 0.05)  # his disc is what the beam meets
-        return np.where(hit, laser.range_max, self.scan)
+        hit = (along > 0) & (across2 < r**2) & (scan >= along - r - 0.05)  # his disc is what the beam meets
+        return np.where(hit, laser.range_max, scan)
 
     def rewards(self, alpha: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(r_pos (B,), r_ori (B,)) at the robots' current poses; ``alpha``: α if already computed."""
@@ -485,12 +550,14 @@ class AttendingTask(BatchTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         p = self.params
-        if p.obs_person_velocity:
+        if self._track:
             dt = self.time - self._time_last  # 0 in worlds that did not step
             moved = dt > 0
             xy = self.person_pose[:, :2]
             self.person_vel[moved] = (xy[moved] - self._person_last[moved]) / dt[moved, None]
             self._person_last[moved], self._time_last[moved] = xy[moved], self.time[moved]
+        if self._shield is not None:
+            self.remember(np.arange(self.batch))
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)

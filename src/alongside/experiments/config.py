@@ -129,6 +129,9 @@ class AttendTrainConfig(LearnerConfig):
                                    "docs/attending.md)")
     reward_radius: float | None = field(None, "m: the thesis' per-step reward paid only within this distance of the "
                                               "spot (none: everywhere; docs/attending.md)")
+    shield: float | None = field(None, "s: a velocity shield slows the commanded speed so that its arc reaches no "
+                                       "laser return (the scan and a memory of past scans) within this time (none: "
+                                       "none, the thesis; docs/attending.md)")
     v_min: float = field(-0.75, "m/s, the linear velocity of action −1 (the thesis: −0.75; the robot's laser does "
                                 "not see behind it)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
@@ -176,7 +179,7 @@ class AttendTrainConfig(LearnerConfig):
         what ``attend_params`` passes on and what ``__post_init__`` checks."""
         return {name: getattr(self, name) for name in ("obstacle_cost", "obstacle_margin", "k_progress", "mask_person",
                                                        "obs_waypoint", "obs_person_velocity", "spot_bonus",
-                                                       "reward_radius", "v_min")}
+                                                       "reward_radius", "v_min", "shield")}
 
 
 # Table 5.2's methods: the meta-agent with the proposed, full or half smoothing, and SAC trained

@@ -1,0 +1,185 @@
+"""A safety shield round the policy's commands (ours, not the thesis'; docs/attending.md).
+
+Each step the commanded (v, ω) is rolled out over a horizon T from the robot's current
+velocity (acceleration-limited, as the velocity tracker follows it) against the laser's returns
+— the current scan's and those of the last ``memory`` scans, carried in the odometry frame the
+robot estimates, for what the laser no longer sees (it sees nothing behind the robot) — and
+against the target person where his tracked velocity carries him. A command whose roll-out stays
+clear is kept as it is. Otherwise the shield takes, from a grid of commands over the action
+bounds (and the command itself scaled down), the one nearest the policy's among those that stay
+clear for the whole horizon, or, where none does, the one that stays clear longest (a dynamic
+window's search with the policy's command as the objective). "Clear" is: no pose of the roll-out
+nearer than ``radius`` to a return, or than ``person_radius`` to the person, unless it is no
+nearer than the robot is now (moving along a wall it already is close to is allowed). The
+target person's returns are left out of the memory (he moves; the current scan and his tracked
+position still hold him).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+FAR = 1e6  # m, where an empty memory slot's points and beams that hit nothing lie
+
+
+@dataclass(frozen=True)
+class ShieldParams:
+    horizon: float = 1.0  # s, T
+    radius: float = 0.45  # m, robot centre to a return counting as a hit (eps_obs + a margin)
+    person_radius: float = 0.70  # m, robot centre to the person's centre (his 0.25 + eps_obs + a margin)
+    samples: int = 10  # roll-out poses over the horizon
+    grid: int = 7  # candidate commands per axis (grid × grid over the bounds)
+    memory: int = 8  # past scans kept
+    stride: int = 4  # every stride-th beam of a past scan is kept
+    scan_stride: int = 2  # every scan_stride-th beam of the current scan is read
+
+    def __post_init__(self) -> None:
+        if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
+            raise ValueError(f"ShieldParams: need horizon, radius and person_radius > 0, got {self.horizon}, "
+                             f"{self.radius}, {self.person_radius}. Fix: pass positive values.")
+        if self.samples < 1 or self.grid < 2 or self.memory < 0 or self.stride < 1 or self.scan_stride < 1:
+            raise ValueError("ShieldParams: need samples ≥ 1, grid ≥ 2, memory ≥ 0 and strides ≥ 1. "
+                             "Fix: pass such integers.")
+
+
+def scan_points(scan: np.ndarray, cos: np.ndarray, sin: np.ndarray, range_max: float) -> np.ndarray:
+    """(B, beams) ranges → (B, beams, 2) returns in the robot frame; beams that hit nothing
+    (≥ range_max) lie at FAR."""
+    r = np.where(scan >= range_max - 1e-6, FAR, scan.astype(np.float64))
+    return np.stack([r * cos, r * sin], -1)
+
+
+def frame_to_world(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """(B, P, 2) points in the frames of poses (B, 3) → the world (odometry) frame."""
+    c, s = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
+    x, y = points[..., 0], points[..., 1]
+    return np.stack([pose[:, 0:1] + c * x - s * y, pose[:, 1:2] + s * x + c * y], -1)
+
+
+def world_to_frame(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """(B, P, 2) world points → the frames of poses (B, 3)."""
+    c, s = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
+    dx, dy = points[..., 0] - pose[:, 0:1], points[..., 1] - pose[:, 1:2]
+    return np.stack([c * dx + s * dy, c * dy - s * dx], -1)
+
+
+@njit(cache=True)
+def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
+                acc_v, acc_w):
+    """Seconds the roll-out of command (v_c, ω_c) from velocity (v0, ω0) stays clear (horizon: all of it)."""
+    dt = horizon / samples
+    x = y = th = 0.0
+    v, w = v0, w0
+    r2 = radius * radius
+    for k in range(1, samples + 1):
+        v += min(max(v_c - v, -acc_v * dt), acc_v * dt)
+        w += min(max(w_c - w, -acc_w * dt), acc_w * dt)
+        x += v * dt * np.cos(th + 0.5 * w * dt)
+        y += v * dt * np.sin(th + 0.5 * w * dt)
+        th += w * dt
+        t = k * dt
+        px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
+        dp = np.sqrt(px * px + py * py)
+        if dp < p_radius and dp < now_p - 1e-3:
+            return (k - 1) * dt
+        best = FAR * FAR
+        for i in range(n_pts):
+            dx, dy = pts[i, 0] - x, pts[i, 1] - y
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best = d2
+        if best < r2 and np.sqrt(best) < now_s - 1e-3:
+            return (k - 1) * dt
+    return horizon
+
+
+@njit(cache=True)
+def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, out):
+    b_n, n_pts = pts.shape[0], pts.shape[1]
+    span_v, span_w = bounds[1] - bounds[0], bounds[3] - bounds[2]
+    for b in range(b_n):
+        near = np.empty((n_pts, 2))
+        m = 0
+        now_s = FAR
+        reach = max(abs(bounds[0]), abs(bounds[1]), abs(vel[b, 0])) * horizon + radius  # no roll-out's pose hits beyond
+        for i in range(n_pts):
+            d = np.sqrt(pts[b, i, 0] ** 2 + pts[b, i, 1] ** 2)
+            now_s = min(now_s, d)
+            if d < reach:
+                near[m, 0], near[m, 1] = pts[b, i, 0], pts[b, i, 1]
+                m += 1
+        now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2)
+        args = (vel[b, 0], vel[b, 1], near, m, now_s, person[b], pvel[b], now_p, horizon, samples, radius, p_radius,
+                acc_v, acc_w)
+        out[b, 0], out[b, 1] = cmd[b, 0], cmd[b, 1]
+        if _clear_time(cmd[b, 0], cmd[b, 1], *args) >= horizon:
+            continue
+        best_t, best_cost = -1.0, np.inf
+        n_c = grid * grid + 4
+        for c in range(n_c):
+            if c < 4:  # the command scaled down, its turn kept
+                v_c, w_c = cmd[b, 0] * (3 - c) / 4.0, cmd[b, 1]
+            else:
+                i, j = (c - 4) // grid, (c - 4) % grid
+                v_c = bounds[0] + span_v * i / (grid - 1)
+                w_c = bounds[2] + span_w * j / (grid - 1)
+            t = _clear_time(v_c, w_c, *args)
+            cost = abs(v_c - cmd[b, 0]) / span_v + abs(w_c - cmd[b, 1]) / span_w
+            if t > best_t + 1e-9 or (abs(t - best_t) <= 1e-9 and cost < best_cost):
+                best_t, best_cost = t, cost
+                out[b, 0], out[b, 1] = v_c, w_c
+    return out
+
+
+def shield_commands(cmd: np.ndarray, vel: np.ndarray, points: np.ndarray, person: np.ndarray, person_vel: np.ndarray,
+                    bounds: np.ndarray, p: ShieldParams, max_accel_v: float, max_accel_w: float) -> np.ndarray:
+    """The shielded commands (B, 2). cmd, vel (B, 2) (v, ω); points (B, P, 2) returns and person,
+    person_vel (B, 2) his position and velocity, all in the robot frame; bounds (v_min, v_max,
+    ω_min, ω_max)."""
+    out = np.empty_like(cmd, dtype=np.float64)
+    return _shield(np.ascontiguousarray(cmd, np.float64), np.ascontiguousarray(vel, np.float64),
+                   np.ascontiguousarray(points, np.float64), np.ascontiguousarray(person, np.float64),
+                   np.ascontiguousarray(person_vel, np.float64), np.asarray(bounds, np.float64), float(p.horizon),
+                   int(p.samples), float(p.radius), float(p.person_radius), int(p.grid), float(max_accel_v),
+                   float(max_accel_w), out)
+
+
+class ScanMemory:
+    """The last ``memory`` scans of each world, every ``stride``-th beam, as world-frame points,
+    and the room round the episode's start (a scan ahead and one behind, kept all episode: what
+    a robot's map tells it lies where its laser does not look)."""
+
+    def __init__(self, batch: int, beams: int, p: ShieldParams) -> None:
+        self.p = p
+        self.keep = np.arange(0, beams, p.stride)
+        self.points = np.full((batch, p.memory, self.keep.size, 2), FAR)
+        self.base = np.full((batch, 2 * self.keep.size, 2), FAR)
+        self.slot = np.zeros(batch, np.int64)
+
+    def clear(self, worlds: np.ndarray) -> None:
+        self.points[worlds] = FAR
+        self.base[worlds] = FAR
+        self.slot[worlds] = 0
+
+    def set_base(self, worlds: np.ndarray, ahead: np.ndarray, behind: np.ndarray, pose: np.ndarray) -> None:
+        """The start's surroundings: robot-frame points (B, beams, 2) of a scan at ``pose`` (B, 3)
+        and of one with the heading turned by π (in that turned frame)."""
+        turned = pose.copy()
+        turned[:, 2] += np.pi
+        self.base[worlds] = np.concatenate([frame_to_world(ahead[worlds][:, self.keep], pose[worlds]),
+                                            frame_to_world(behind[worlds][:, self.keep], turned[worlds])], 1)
+
+    def add(self, worlds: np.ndarray, robot_points: np.ndarray, pose: np.ndarray) -> None:
+        """Store robot-frame points (B, beams, 2) of ``worlds`` taken at ``pose`` (B, 3)."""
+        if self.p.memory == 0 or len(worlds) == 0:
+            return
+        pts = frame_to_world(robot_points[worlds][:, self.keep], pose[worlds])
+        self.points[worlds, self.slot[worlds]] = pts
+        self.slot[worlds] = (self.slot[worlds] + 1) % self.p.memory
+
+    def in_frame(self, pose: np.ndarray) -> np.ndarray:
+        """(B, (memory + 2)·kept beams, 2): every remembered point in the frames of poses (B, 3)."""
+        b = self.points.shape[0]
+        return world_to_frame(np.concatenate([self.base, self.points.reshape(b, -1, 2)], 1), pose)

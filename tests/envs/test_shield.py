@@ -1,0 +1,70 @@
+"""The attending velocity shield (alongside.envs.shield): it keeps a command whose roll-out is
+clear, and where it is not, it keeps the robot off what its laser sees, what lies behind it,
+and a person who walks into it."""
+import numpy as np
+import pytest
+
+from alongside.envs.attending import AttendingTask, AttendParams
+from alongside.envs.shield import ShieldParams, shield_commands
+from tests.envs.test_attending import person_map
+
+
+def run(start, action, steps, cylinders=(), person_step=None, **kw):
+    """Drive the same action for ``steps`` steps; returns (collided, min distance to the person, task)."""
+    task = AttendingTask(num_worlds=1, map=person_map(start, cylinders=cylinders), step="fixed", side="left", **kw)
+    task.reset(np.arange(1))
+    d_min = np.inf
+    for _ in range(steps):
+        if person_step is not None:
+            task.state.humans.pose[0, 0, :2] += person_step
+        _, _, term, _, info = task.step(np.asarray([action], np.float64))
+        d_min = min(d_min, float(info["d_person"][0]))
+        if term[0]:
+            return True, d_min, task
+    return False, d_min, task
+
+
+def test_a_clear_command_is_kept():
+    pts = np.full((1, 3, 2), 50.0)  # nothing within reach
+    cmd = np.array([[0.6, -0.4]])
+    out = shield_commands(cmd, np.zeros((1, 2)), pts, np.array([[5.0, 5.0]]), np.zeros((1, 2)),
+                          np.array([-0.75, 0.75, -1.2, 1.2]), ShieldParams(), 1.0, 3.0)
+    np.testing.assert_array_equal(out, cmd)
+
+
+def test_full_speed_at_a_pillar_ahead_stops_short_of_it():
+    # a pillar 2 m straight ahead, off the person's side; full speed forward for 10 s
+    pillar = [(7.0, 7.0, 0.3)]
+    hit, *_ = run((5.0, 7.0, 0.0), (1.0, 0.0), 100, cylinders=pillar)
+    assert hit  # without the shield it drives into it
+    hit, _, task = run((5.0, 7.0, 0.0), (1.0, 0.0), 100, cylinders=pillar, shield=1.5)
+    assert not hit
+    assert task.nearest_range(1.0)[0] >= 0.4  # it stays clear of it
+
+
+def test_backing_into_a_pillar_behind_is_stopped_by_what_the_robot_saw_at_the_start():
+    # the laser sees ±110°: a pillar 1.5 m straight behind the robot is never in its scan
+    pillar = [(3.5, 7.0, 0.3)]
+    hit, *_ = run((5.0, 7.0, 0.0), (-1.0, 0.0), 100, cylinders=pillar)
+    assert hit
+    hit, *_ = run((5.0, 7.0, 0.0), (-1.0, 0.0), 100, cylinders=pillar, shield=1.5)
+    assert not hit
+
+
+def test_a_person_walking_into_the_standing_robot_is_avoided():
+    # 1.5 m in front of him, facing him; he walks at it at 0.5 m/s while the policy commands stillness
+    start, still = (11.5, 10.0, np.pi), (0.0, 0.0)
+    stride = np.array([0.5 * 0.1, 0.0])  # 0.5 m/s over the fixed step's 0.1 s
+    hit, d_min, _ = run(start, still, 60, person_step=stride)
+    assert hit and d_min < 0.66  # he walks into it
+    hit, d_min, _ = run(start, still, 60, person_step=stride, shield=1.5)
+    assert not hit and d_min > 0.65
+
+
+def test_shield_options_are_checked():
+    with pytest.raises(ValueError, match="shield"):
+        AttendParams(shield=0.0)
+    with pytest.raises(ValueError, match="horizon"):
+        ShieldParams(horizon=-1.0)
+    with pytest.raises(ValueError, match="grid"):
+        ShieldParams(grid=1)

@@ -125,7 +125,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         from alongside.experiments.reproduce_generalise import reproduce_generalise
 
         summary = reproduce_generalise(args.preset, args.out, args.jobs, args.docs, args.nav_thesis, args.nav_robust,
-                                       args.seeds, args.tasks, args.attend_thesis, args.attend_robust)
+                                       args.seeds, args.tasks, args.attend_thesis, args.attend_robust,
+                                       args.attend_shield)
         report = "generalisation.md"
     elif args.what == "follow":
         from alongside.experiments.reproduce_follow import reproduce_follow
@@ -448,6 +449,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a finished attend-sectors run (open world) to use as seed 0 instead of training one")
     r.add_argument("--attend-robust", default=None,
                    help="a finished attend-robust run to use as seed 0 instead of training one")
+    r.add_argument("--attend-shield", type=float, default=None,
+                   help="s: evaluate the robust attending policy behind the velocity shield of this horizon, "
+                        "whatever it trained with (default: as it trained; docs/attending.md)")
     r.add_argument("--tasks", default="nav,attend",
                    help="skills to train and evaluate: nav, attend or both (the rows of a skill left out are kept "
                         "from the --out folder's earlier summary.json)")

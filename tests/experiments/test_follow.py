@@ -114,3 +114,18 @@ def test_eval_and_render_take_a_following_run(runs, tmp_path):
     m = eval_run(run, "follow", episodes=2)
     assert m["episodes"] == 2 and (run / "eval-follow" / "metrics.json").exists()
     assert render_run(run, "follow").stat().st_size > 0
+
+
+def test_robust_attending_runs_plug_into_following_behind_the_shield(runs, tmp_path):
+    # an attending run that reads the planner's waypoint and his velocity (attend-robust's observation), its mirror
+    robust = dataclasses.replace(ATT, side="left", obs_waypoint=1.5, obs_person_velocity=True, v_min=-0.25)
+    train_attend(robust, tmp_path / "left", progress=False, tensorboard=False)
+    mirror_run(tmp_path / "left", tmp_path / "right")
+    sub = load_subpolicies(runs / "nav", tmp_path / "left", tmp_path / "right")
+    assert sub.att_waypoint == 1.5 and sub.att_person_velocity and sub.att_bounds[0] == -0.25
+    cfg = dataclasses.replace(FOLLOW, nav=str(runs / "nav"), left=str(tmp_path / "left"), right=str(tmp_path / "right"),
+                              shield=1.5)
+    r = evaluate_follow(DistanceSwitch(), follow_params(cfg), episodes=2, seed=0, policies=sub)
+    assert r["episodes"] == 2 and np.isfinite(r["collision"])
+    with pytest.raises(ValueError, match="read different observations"):
+        load_subpolicies(runs / "nav", tmp_path / "left", runs / "right")

@@ -56,6 +56,18 @@ def test_one_task_again_keeps_the_other_tasks_rows(tmp_path):
     assert both["by_task"]["nav"]["command"].endswith("--tasks nav") and both["configs"] == first["configs"]
     assert both["by_task"]["attend"]["command"].endswith("--tasks attend")
     assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--tasks", "walk"]) == 2
+    # the robust attending policy behind the shield: its own rows and cache, the open-world policy's unchanged
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--jobs", "1",
+                 "--tasks", "attend", "--attend-shield", "1.5"]) == 0
+    shielded = json.loads((out / "summary.json").read_text())
+    rows = {(r["policy"], r["suite"]): r for r in shielded["rows"] if r["task"] == "attend"}
+    assert shielded["attend_shield"] == 1.5 and (out / "runs" / "attend-robust" / "generalise-shield1.5.json").exists()
+    assert rows["robust", "attend/generated"]["shield"] == 1.5 and rows["thesis", "attend/generated"]["shield"] is None
+    before = {(r["policy"], r["suite"]): r for r in both["rows"] if r["task"] == "attend"}
+    assert rows["thesis", "attend/generated"]["success"] == before["thesis", "attend/generated"]["success"]
+    assert "robust + shield 1.5 s" in (out / "generalisation.md").read_text()
+    assert main(["reproduce", "generalise", "--preset", "smoke", "--out", str(out), "--tasks", "attend",
+                 "--attend-shield", "0"]) == 2
 
 
 def test_attend_finetune_preset_asks_for_the_policy_it_starts_from(tmp_path, capsys):

@@ -224,3 +224,59 @@ def test_the_follow_crowd_map_walks():
     for _ in range(30):
         t.step(np.array([1]))
     assert (np.hypot(*(t.state.humans.pose[0, 1:7, :2] - before).T) > 1.0).all()
+
+
+# ---- robust attending sub-policies: what they read beyond the union state ------------------------
+class Reader:
+    """A sub-policy that records what it was fed and stands still."""
+
+    def __init__(self):
+        self.seen = []
+
+    def act(self, obs, deterministic=True):
+        self.seen.append(np.array(obs))
+        return np.zeros((len(obs), 2), np.float32)
+
+
+def test_attending_policies_that_read_a_waypoint_and_his_velocity_get_their_own_sides():
+    from alongside.integration import SubPolicies
+    from alongside.envs.navigation import SPEEDS
+
+    left, right = Reader(), Reader()
+    sub = SubPolicies(left=left, nav=Reader(), right=right, nav_bounds=SPEEDS["D"].as_array(),
+                      att_bounds=np.array([-0.25, 0.75, -1.2, 1.2]), att_waypoint=1.5, att_person_velocity=True)
+    task = FollowingTask(num_worlds=1, map=room(person=walker()), policies=sub)
+    task.reset(np.array([0]))
+    assert task.observation_space.shape == (667,)  # the meta-agent's state is the union state still
+    for _ in range(3):
+        task.step(np.array([0]))
+    n = len(left.seen)
+    task.generator.candidates(task.union_state(), task.attend_extras())  # what the next step feeds them
+    assert len(left.seen) == n + 1
+    obs_l, obs_r = left.seen[-1][0], right.seen[-1][0]
+    assert obs_l.shape == obs_r.shape == (671,)
+    np.testing.assert_array_equal(obs_l[:667], obs_r[:667])
+    # he walks: each waypoint lies 1.5 m along the straight line to its own side's spot (as of the last step)
+    for k, obs in ((0, obs_l), (1, obs_r)):
+        want = to_frame(task.waypoint(k, task._side_planners[k], task._side_goal[k], 1.5), task.state.robot.pose)
+        np.testing.assert_allclose(obs[667:669], want[0], atol=1e-5)
+        assert np.linalg.norm(obs[667:669]) == pytest.approx(1.5, abs=1e-4)  # 1.5 m toward a spot further off
+    assert obs_l[668] > obs_r[668]  # the left spot's waypoint lies further to the robot's left
+    np.testing.assert_allclose(obs_l[669:], task.person_velocity()[0], atol=1e-6)
+    assert np.linalg.norm(obs_l[669:]) == pytest.approx(0.3, abs=0.02)  # his velocity: 0.3 m/s
+    with pytest.raises(ValueError, match="extras"):
+        task.generator.candidates(task.union_state())
+
+
+def test_the_shield_keeps_a_following_robot_off_a_wall():
+    # continuous interface, full speed at a box 3 m ahead: without the shield it hits it, with it not
+    def drive(**kw):
+        t = task_at((-8.0, 0.0), map_=room(boxes=[Box(9.0, 10.0, 0.4, 4.0, 0.0)]), **kw)
+        for _ in range(200):
+            _, _, term, _, info = t.step(np.array([[1.0, 0.0]]))
+            if term[0]:
+                return True
+        return False
+
+    assert drive()
+    assert not drive(attend=AttendParams(side="both", shield=1.5))

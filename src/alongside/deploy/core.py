@@ -201,6 +201,15 @@ def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
     return clip_person(union, clip)
 
 
+def refuse_extras(sub, policies) -> None:
+    """Deployment feeds the union state only (the ROS node's inputs, the exported graph's): a set
+    whose attending policies also read a planner's waypoint or the person's velocity is refused."""
+    if sub.att_extras:
+        raise ValueError(f"policy set {policies}: its attending policies read a planner's waypoint or the person's "
+                         "velocity beyond the union state, which deployment does not compute. Fix: deploy a set whose "
+                         "attending policies read the union state (e.g. the shipped one).")
+
+
 class TorchFollower:
     """The policy set in torch through the simulator's own path: the meta-agent's greedy
     choice, then ``ActionGenerator`` (σ_nav/σ_att, sub-policies, Fig. 5.3 smoothing), clipped
@@ -211,6 +220,7 @@ class TorchFollower:
         from alongside.integration.generator import ActionGenerator
 
         self.sub, self.meta, cfg = load_policy_set(policies)
+        refuse_extras(self.sub, policies)
         self.params = follow_params(cfg)
         self.generator = ActionGenerator(self.sub, self.params.generator)
         self.bounds = self.params.bounds

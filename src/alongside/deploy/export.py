@@ -304,6 +304,7 @@ def policy_graph_kind(run: str | Path) -> str:
 
 def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int]], dict[str, Any]]:
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
+    from alongside.deploy.core import refuse_extras
     from alongside.envs.attending import AttendParams
     from alongside.envs.navigation import SPEEDS
     from alongside.experiments.follow import SHIPPED, follow_params, load_policy_set, shipped_policy_set
@@ -314,6 +315,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     n = _laser_meta()["n_beams"]
     if kind == "follower":
         sub, meta, cfg = load_policy_set(run)
+        refuse_extras(sub, run)
         fp = follow_params(cfg)
         outs = _follower(g, "union", sub, meta, fp)
         md = {"kind": kind, "source": str(shipped_policy_set() if str(run) == SHIPPED else Path(run)),

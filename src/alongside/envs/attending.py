@@ -116,9 +116,10 @@ class AttendParams:
     # that keeping back earns nothing and, far from the person, only the progress toward the spot
     # (k_progress) and the costs count, as in navigation; None: everywhere (the thesis; ours)
     reward_radius: float | None = None
-    # s: a velocity shield (alongside.envs.shield) slows the commanded linear velocity so that its
-    # arc reaches no laser return (the current scan's and a short memory of past ones, for what
-    # lies behind) nearer than eps_obs + 0.05 m within this time; None: none (the thesis; ours)
+    # s: a safety shield (alongside.envs.shield) checks each command's roll-out over this horizon
+    # against the scan, a memory of past scans, a look round at the start (what lies behind) and the
+    # person along his tracked velocity, and replaces an unsafe command by the nearest clear one of
+    # a grid; None: none (the thesis; ours, docs/attending.md)
     shield: float | None = None
 
     def __post_init__(self) -> None:
@@ -449,6 +450,11 @@ class AttendingTask(BatchTask):
         p = self.params
         a_pi = scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), p.bounds)
         cmd = np.clip(smooth(a_pi, self.prev_cmd, self.smooth_w), p.bounds[[0, 2]], p.bounds[[1, 3]])
+        return self.shielded(cmd, p.bounds)
+
+    def shielded(self, cmd: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+        """The commands (B, 2) as the safety shield lets them through (``shield``; its grid over
+        ``bounds`` (v_min, v_max, ω_min, ω_max)); unchanged without a shield."""
         if self._shield is None:
             return cmd
         laser = self.sim_params.laser
@@ -456,12 +462,16 @@ class AttendingTask(BatchTask):
         k = slice(None, None, sp.scan_stride)
         now = scan_points(self.scan[:, k], self._beam_dirs[k, 0], self._beam_dirs[k, 1], laser.range_max)
         points = np.concatenate([now, self._memory.in_frame(self.odometry_pose())], 1)
+        return shield_commands(cmd, self.state.robot.vel, points, self.person_in_robot_frame(),
+                               self.person_velocity(), bounds, sp, rp.max_accel_v, rp.max_accel_w)
+
+    def person_velocity(self) -> np.ndarray:
+        """(B, 2) m/s: the person's tracked velocity (his displacement over the last step ÷ its
+        duration; 0 after a reset) in the robot frame."""
         th = self.state.robot.pose[:, 2]
         c, s = np.cos(th), np.sin(th)
         vx, vy = self.person_vel[:, 0], self.person_vel[:, 1]
-        pvel = np.stack([c * vx + s * vy, -s * vx + c * vy], -1)
-        return shield_commands(cmd, self.state.robot.vel, points, self.person_in_robot_frame(), pvel, p.bounds, sp,
-                               rp.max_accel_v, rp.max_accel_w)
+        return np.stack([c * vx + s * vy, -s * vx + c * vy], -1)
 
     def odometry_pose(self) -> np.ndarray:
         """(B, 3) the pose the robot believes it has: the odometry's estimate where the realism
@@ -505,29 +515,32 @@ class AttendingTask(BatchTask):
         if self._planner is not None:
             parts.append(to_frame(self.waypoint(), self.state.robot.pose))
         if self.params.obs_person_velocity:
-            th = self.state.robot.pose[:, 2]
-            c, s = np.cos(th), np.sin(th)
-            vx, vy = self.person_vel[:, 0], self.person_vel[:, 1]
-            parts.append(np.stack([c * vx + s * vy, -s * vx + c * vy], -1))
+            parts.append(self.person_velocity())
         return np.concatenate(parts, -1).astype(np.float32)
 
-    def waypoint(self) -> np.ndarray:
+    def waypoint(self, spot: int | None = None, planner: GoalFields | None = None, goal: np.ndarray | None = None,
+                 ahead: float | None = None) -> np.ndarray:
         """(B, 2) m, world frame: where the planned path from each robot to its rewarded spot leads
         after ``obs_waypoint`` m (over a distance field made at the reset on the map with the
         person as a body, costing steps near bodies as navigation's planner does), or the spot
         itself once the path reaches it; for a walking person (whose spot moves) the point that
-        far along the straight line to his spot, or the spot if nearer."""
-        p, robot = self.params, self.state.robot.pose[:, :2]
-        spot = self.spots()[:, self._spot]
-        to_spot = spot - robot
+        far along the straight line to his spot, or the spot if nearer. ``spot`` (0 left, 1
+        right), ``planner`` with its ``goal`` (B, 2) (the spot at the reset) and ``ahead`` (m): another
+        spot's (the following task's sub-policies)."""
+        robot = self.state.robot.pose[:, :2]
+        spot_i = self._spot if spot is None else spot
+        planner, goal = (self._planner, self.goal) if planner is None else (planner, goal)
+        ahead = self.params.obs_waypoint if ahead is None else ahead
+        target = self.spots()[:, spot_i]
+        to_spot = target - robot
         d = np.linalg.norm(to_spot, axis=-1, keepdims=True)
-        straight = np.where(d > p.obs_waypoint, robot + to_spot * (p.obs_waypoint / np.maximum(d, 1e-9)), spot)
+        straight = np.where(d > ahead, robot + to_spot * (ahead / np.maximum(d, 1e-9)), target)
         walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
         if walking.all():
             return straight
-        f = self._planner.refresh(self)
-        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), p.obs_waypoint)
-        planned = np.where(arrived[:, None], self.goal, pts)
+        f = planner.refresh(self, goal)
+        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), ahead)
+        planned = np.where(arrived[:, None], goal, pts)
         return np.where(walking[:, None], straight, planned)
 
     def masked_scan(self, person: np.ndarray, scan: np.ndarray | None = None) -> np.ndarray:
@@ -548,8 +561,8 @@ class AttendingTask(BatchTask):
         return (position_reward(self.robot_in_person_frame(), self.params),
                 orientation_reward(alpha, self.params.eps_orient))
 
-    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        p = self.params
+    def observe_step(self) -> None:
+        """After each step's scan: the person's tracked velocity and the shield's memory."""
         if self._track:
             dt = self.time - self._time_last  # 0 in worlds that did not step
             moved = dt > 0
@@ -558,6 +571,10 @@ class AttendingTask(BatchTask):
             self._person_last[moved], self._time_last[moved] = xy[moved], self.time[moved]
         if self._shield is not None:
             self.remember(np.arange(self.batch))
+
+    def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        p = self.params
+        self.observe_step()
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
@@ -634,7 +651,7 @@ class AttendingEnv(SingleEnv):
     A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
     −500 instead. ``obstacle_cost`` > 0 (off by default) subtracts a cost growing linearly from 0
     at ``obstacle_margin`` m of the nearest laser range to ``obstacle_cost`` at ε_obs; ``k_progress``,
-    ``spot_bonus`` and ``reward_radius`` (off by default) are described on ``AttendParams``. Formulas and plots: docs/rewards.md.
+    ``spot_bonus``, ``reward_radius`` and the safety ``shield`` (off by default) are described on ``AttendParams``. Formulas and plots: docs/rewards.md.
 
     ## Episode End
     Terminated on a collision or hitting the person; truncated after ``max_steps`` (1,000) steps

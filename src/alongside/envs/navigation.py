@@ -173,12 +173,15 @@ class GoalFields:
         self.margin = margin
         self.cache: dict = {}
 
-    def refresh(self, task) -> "GoalFields":
-        for b in np.nonzero(~np.all(self.goal == task.goal, axis=1))[0]:
-            key = (task.maps[b], tuple(task.goal[b]))
+    def refresh(self, task, goal: np.ndarray | None = None) -> "GoalFields":
+        """The fields for the task's ``goal`` (B, 2) (``goal``: these goals instead), remade
+        where a world's goal changed."""
+        goal = task.goal if goal is None else goal
+        for b in np.nonzero(~np.all(self.goal == goal, axis=1))[0]:
+            key = (task.maps[b], tuple(goal[b]))
             f = self.cache.get(key) if task.rooms is None else None
             if f is None:
-                f = distance_field(task.field_map(b), tuple(task.goal[b]), cell=_FIELD_CELL, margin=self.margin)
+                f = distance_field(task.field_map(b), tuple(goal[b]), cell=_FIELD_CELL, margin=self.margin)
                 if task.rooms is None:
                     self.cache[key] = f
             ny, nx = f.values.shape
@@ -190,7 +193,7 @@ class GoalFields:
             self.values[b, :ny, :nx] = f.values
             self.cell[b] = (f.cx, f.cy)
             self.shape[b] = (ny, nx)
-            self.goal[b] = task.goal[b]
+            self.goal[b] = goal[b]
         return self
 
     def at(self, xy: np.ndarray) -> np.ndarray:

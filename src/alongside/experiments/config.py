@@ -129,9 +129,10 @@ class AttendTrainConfig(LearnerConfig):
                                    "docs/attending.md)")
     reward_radius: float | None = field(None, "m: the thesis' per-step reward paid only within this distance of the "
                                               "spot (none: everywhere; docs/attending.md)")
-    shield: float | None = field(None, "s: a velocity shield slows the commanded speed so that its arc reaches no "
-                                       "laser return (the scan and a memory of past scans) within this time (none: "
-                                       "none, the thesis; docs/attending.md)")
+    shield: float | None = field(None, "s: the safety shield checks each command's roll-out over this horizon "
+                                       "(the scan, a memory of past scans, what lay behind at the start, the person "
+                                       "on his way) and replaces an unsafe one (none: none, the thesis; "
+                                       "docs/attending.md)")
     v_min: float = field(-0.75, "m/s, the linear velocity of action −1 (the thesis: −0.75; the robot's laser does "
                                 "not see behind it)")
     init: str | None = field(None, "attending run folder whose networks (its best.pt where it kept one) a fresh run "
@@ -218,6 +219,8 @@ class FollowTrainConfig(LearnerConfig):
     own_side_within: float | None = field(None, "m, meta-agent only: this near the person only the attending policy "
                                           "of the side the robot is on is admissible (none: either side, the thesis)")
     pedestrians: int = field(0, "APF pedestrians added to every world at each episode's start (thesis ch. 6.2)")
+    shield: float | None = field(None, "s: the safety shield checks every executed command's roll-out over this "
+                                       "horizon and replaces an unsafe one (none: none, the thesis; docs/attending.md)")
     intrusion_penalty: float = field(0.0, "reward per step inside a non-target person's personal space (≤ 0; "
                                           "0: none, the thesis)")
     init_meta: str | None = field(None, "meta-agent only: start from this run's meta-agent (its best.pt, else "
@@ -253,6 +256,8 @@ class FollowTrainConfig(LearnerConfig):
         if not self.intrusion_penalty <= 0:
             raise ValueError(f"config field 'intrusion_penalty'={self.intrusion_penalty}: a penalty must be ≤ 0. "
                              "Fix: use e.g. -5, or 0 (none).")
+        if self.shield is not None and not (isinstance(self.shield, (int, float)) and self.shield > 0):
+            raise ValueError(f"config field 'shield'={self.shield}: must be > 0 s (or none). Fix: use e.g. 1.5.")
         if self.init_meta is not None and not self.meta:
             raise ValueError(f"config field 'init_meta' with method {self.method!r}: only a meta-agent starts from one. "
                              "Fix: drop --init-meta.")

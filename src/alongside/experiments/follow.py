@@ -74,7 +74,7 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
     nav_agent, nav_cfg = load_policy(paths["nav"], "nav", "auto")
     _check_no_waypoint(nav_cfg, paths["nav"])
     view = nav_params(nav_cfg).view
-    agents = {}
+    agents, cfgs = {}, {}
     for side in ("left", "right"):
         flag = f"--{side}"
         _check_run(paths[side], "attend", flag)
@@ -86,11 +86,19 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
             raise ValueError(f"{flag} {paths[side]}: an 'mlp' attending policy reads the whole observation as one "
                              "vector; the action generator feeds the laser layout (662 beams + 5). Fix: train it with "
                              "--net cnn or --net sectors.")
-        agents[side] = agent
-    att = AttendParams()
+        agents[side], cfgs[side] = agent, cfg
+    # what each attending policy reads beyond the union state, and its velocity range: both sides alike
+    reads = {side: (c.obs_waypoint, c.obs_person_velocity, c.v_min) for side, c in cfgs.items()}
+    if reads["left"] != reads["right"]:
+        raise ValueError(f"--left {paths['left']} and --right {paths['right']}: the attending policies read different "
+                         "observations or speeds (obs_waypoint, obs_person_velocity, v_min: "
+                         f"{reads['left']} vs {reads['right']}). Fix: pass two runs of one preset, or a run and its mirror.")
+    left_cfg = cfgs["left"]
+    att = AttendParams(v_min=left_cfg.v_min)
     return SubPolicies(left=agents["left"], nav=nav_agent, right=agents["right"],
                        nav_bounds=SPEEDS[nav_cfg.to or nav_cfg.speed].as_array(), att_bounds=att.bounds,
-                       nav_view=view, sources={k: str(policy_file(v, "auto")) for k, v in paths.items()})
+                       nav_view=view, sources={k: str(policy_file(v, "auto")) for k, v in paths.items()},
+                       att_waypoint=left_cfg.obs_waypoint, att_person_velocity=left_cfg.obs_person_velocity)
 
 
 def load_policy_set(folder: str | Path = SHIPPED) -> tuple[SubPolicies, DoubleDQN, FollowTrainConfig]:
@@ -116,7 +124,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
     velocity range from (so the transferred actor keeps its meaning)."""
     base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty, k_crash=cfg.k_crash,
                 person_clip=cfg.person_clip, nav=NavParams(k_attr=cfg.k_attr), pedestrians=cfg.pedestrians,
-                intrusion_penalty=cfg.intrusion_penalty)
+                intrusion_penalty=cfg.intrusion_penalty, attend=AttendParams(side="both", shield=cfg.shield))
     if cfg.meta:
         return FollowParams(interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                             nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

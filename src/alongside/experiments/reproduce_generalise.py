@@ -120,25 +120,29 @@ def _evaluate(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
     return rows
 
 
-def _evaluate_attend(folder: Path, policy: str, suite_n: int) -> list[dict[str, Any]]:
+def _evaluate_attend(folder: Path, policy: str, suite_n: int, shield: float | None = None) -> list[dict[str, Any]]:
     """Rows of one attending policy (its best.pt where it kept one): the open ``attend`` world
     from the 20 validation starts of ``reproduce attend``, the attending suite (each room from
     its own start) and its categories; ``side_time``: the share of the time within 2 m of the
-    person on the rewarded side. Cached in ``folder/generalise.json``."""
+    person on the rewarded side. ``shield``: evaluated behind the velocity shield of that horizon
+    (s) whatever the run trained with (None: as it trained). Cached in ``folder/generalise.json``
+    (``generalise-shield<T>.json``)."""
     from alongside.experiments.reproduce_attend import VAL_STARTS, val_params
     from alongside.experiments.train import evaluate_attend, load_policy, policy_file
     from alongside.sim.procgen import generated_suite, room_category
 
-    cache = folder / "generalise.json"
+    cache = folder / ("generalise.json" if shield is None else f"generalise-shield{shield:g}.json")
     if cache.exists():
         return json.loads(cache.read_text())
     agent, cfg = load_policy(folder, "attend", "auto")
     params = val_params(folder, cfg, cfg.max_steps)
+    if shield is not None:
+        params = dataclasses.replace(params, shield=shield)
 
     def row(suite: str, r: dict[str, Any], episodes: int) -> dict[str, Any]:
         return {"task": "attend", "policy": policy, "suite": suite, "success": r["success"],
                 "collision": r["collision"], "time_to_goal_s": r.get("time_to_spot_s"), "side_time": r["side_time"],
-                "episodes": episodes}
+                "episodes": episodes, "shield": params.shield}
 
     r = evaluate_attend(agent, params, VAL_STARTS, seed=VAL_SEED, map_name="attend")
     rows = [row("attend/open", r, r["starts"])]
@@ -163,20 +167,27 @@ def run_dir(out: Path, policy: str, seed: int, task: str = "nav") -> Path:
     return Path(out) / "runs" / (f"{task}-{policy}" if seed == 0 else f"{task}-{policy}_s{seed}")
 
 
-def collect_rows(out: Path, suite_n: int, seeds: int = 1, tasks: tuple[str, ...] = TASKS) -> list[dict[str, Any]]:
+def collect_rows(out: Path, suite_n: int, seeds: int = 1, tasks: tuple[str, ...] = TASKS,
+                 attend_shield: float | None = None) -> list[dict[str, Any]]:
     """Per task, policy and suite: success, collision and time to goal (attending: and the time on
-    its side) as means over the seeds found (``*_std``: their spread), episodes summed."""
+    its side) as means over the seeds found (``*_std``: their spread), episodes summed;
+    ``attend_shield``: the robust attending policy evaluated behind that velocity shield."""
     rows = []
     for task in tasks:
-        rows += _task_rows(out, task, suite_n, seeds)
+        rows += _task_rows(out, task, suite_n, seeds, attend_shield)
     return rows
 
 
-def _task_rows(out: Path, task: str, suite_n: int, seeds: int) -> list[dict[str, Any]]:
-    evaluate = _evaluate if task == "nav" else _evaluate_attend
+def _task_rows(out: Path, task: str, suite_n: int, seeds: int, attend_shield: float | None = None
+               ) -> list[dict[str, Any]]:
+    def evaluate(folder: Path, policy: str) -> list[dict[str, Any]]:
+        if task == "nav":
+            return _evaluate(folder, policy, suite_n)
+        return _evaluate_attend(folder, policy, suite_n, attend_shield if policy == "robust" else None)
+
     rows = []
     for policy in POLICIES:
-        per_seed = {s: evaluate(f, policy, suite_n) for s in range(seeds)
+        per_seed = {s: evaluate(f, policy) for s in range(seeds)
                     if ((f := run_dir(out, policy, s, task)) / "policy.pt").exists()}
         if not per_seed:
             continue
@@ -184,6 +195,8 @@ def _task_rows(out: Path, task: str, suite_n: int, seeds: int) -> list[dict[str,
             vals = [v[i] for v in per_seed.values()]
             row = {"task": task, "policy": policy, "suite": first["suite"],
                    "episodes": int(sum(v["episodes"] for v in vals)), "seeds": sorted(per_seed), "file": first["file"]}
+            if task == "attend":
+                row["shield"] = first.get("shield")
             for key in ("success", "collision", "time_to_goal_s") + (("side_time",) if task == "attend" else ()):
                 x = np.array([np.nan if v[key] is None else v[key] for v in vals], float)
                 ok = x[np.isfinite(x)]
@@ -197,15 +210,19 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
                          docs: str | Path | None = None, nav_thesis: str | None = None,
                          nav_robust: str | None = None, seeds: int = 1,
                          tasks: tuple[str, ...] | str = TASKS, attend_thesis: str | None = None,
-                         attend_robust: str | None = None) -> dict[str, Any]:
+                         attend_robust: str | None = None, attend_shield: float | None = None) -> dict[str, Any]:
     """Train the missing runs of ``seeds`` seeds per policy (or, for seed 0, take the given
-    ones) of the ``tasks`` ("nav", "attend"), evaluate, write the report. The rows of a task not
+    ones) of the ``tasks`` ("nav", "attend"), evaluate, write the report. ``attend_shield``: the
+    robust attending policy is evaluated behind the velocity shield of that horizon (s), whatever
+    it trained with. The rows of a task not
     asked for are kept from the folder's earlier summary.json, with what that call recorded
     (its command, revision and seeds: ``by_task``)."""
     p = check_preset(PRESETS, preset, seeds, jobs)
     tasks = tuple(t for t in (tasks.split(",") if isinstance(tasks, str) else tasks) if t)
     if not tasks or set(tasks) - set(TASKS):
         raise ValueError(f"--tasks {','.join(tasks)}: need some of {','.join(TASKS)}. Fix: e.g. --tasks nav,attend.")
+    if attend_shield is not None and not attend_shield > 0:
+        raise ValueError(f"--attend-shield {attend_shield}: must be > 0 s. Fix: use e.g. 1.5, or leave it out.")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
@@ -239,12 +256,13 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
                 check_run_folder(robust, cfg)
                 work.append((cfg, robust))
     run_tasks(_train, work, jobs)
-    rows = collect_rows(out, p.suite_episodes, seeds, tasks)
+    rows = collect_rows(out, p.suite_episodes, seeds, tasks, attend_shield)
     wall = add_wall_time(out / f"wall-{preset}.json", start)
     from alongside.plots.generalise import claims, write_report
 
     command = f"alongside reproduce generalise --preset {preset} --seeds {seeds}" + \
-        ("" if tasks == TASKS else f" --tasks {','.join(tasks)}")
+        ("" if tasks == TASKS else f" --tasks {','.join(tasks)}") + \
+        ("" if attend_shield is None else f" --attend-shield {attend_shield:g}")
     walls = {pol: [w for s in range(seeds) if (w := _wall(run_dir(out, pol, s))) is not None] for pol in POLICIES}
     attend_walls = {pol: [w for s in range(seeds) if (w := _wall(run_dir(out, pol, s, "attend"))) is not None]
                     for pol in POLICIES}
@@ -260,6 +278,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
                "train_wall_s_seeds": walls,
                "attend_train_wall_s": {pol: float(np.mean(w)) if w else None for pol, w in attend_walls.items()},
                "attend_train_wall_s_seeds": attend_walls,
+               "attend_shield": attend_shield,
                "rows": rows}
     here = {"command": command, "git": summary["git"], "seeds": summary["seeds"], "runs_git": summary["runs_git"]}
     summary["by_task"] = {t: here for t in tasks}
@@ -272,7 +291,7 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
 
 # what a summary holds per task (kept from an earlier call when that task is not run again)
 _TASK_KEYS = {"nav": ("configs", "train_wall_s", "train_wall_s_seeds"),
-              "attend": ("attend_configs", "attend_train_wall_s", "attend_train_wall_s_seeds")}
+              "attend": ("attend_configs", "attend_train_wall_s", "attend_train_wall_s_seeds", "attend_shield")}
 
 
 def _keep_other_tasks(path: Path, summary: dict[str, Any], tasks: tuple[str, ...]) -> None:

@@ -28,9 +28,9 @@ import gymnasium as gym
 import numpy as np
 
 from alongside import sim
-from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams
+from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams, to_frame
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
-from alongside.envs.navigation import NavParams, apf_potential, sector_means
+from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
 from alongside.sim.maps import MapSpec
@@ -162,6 +162,14 @@ class FollowingTask(AttendingTask):
         att = dataclasses.replace(fp.attend, max_steps=fp.max_steps, collision_penalty=fp.collision_penalty,
                                   smoothing="none")
         super().__init__(num_worlds, map, att, sim_params, crowd=CrowdParams(n=fp.pedestrians))
+        b = self.batch
+        # what robust attending sub-policies read beyond the union state: the waypoint toward each
+        # side's spot (one planner per side, goals set at the reset) and the person's velocity
+        self._att_waypoint = policies.att_waypoint if policies is not None else None
+        self._track = self._track or (policies is not None and policies.att_person_velocity)
+        self._side_goal = np.full((2, b, 2), np.nan)
+        self._side_planners = [GoalFields(self.maps, b, WAYPOINT_MARGIN) for _ in range(2)] \
+            if self._att_waypoint is not None else []
         if fp.interface == "discrete":
             if policies is None:
                 raise ValueError("FollowingTask: the discrete interface needs the sub-policies. Fix: pass "
@@ -180,7 +188,6 @@ class FollowingTask(AttendingTask):
             low = np.r_[np.zeros(view.n), -diag, -diag, fp.v_min, fp.w_min].astype(np.float32)
             high = np.r_[np.full(view.n, view.l_max), diag, diag, fp.v_max, fp.w_max].astype(np.float32)
             self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
-        b = self.batch
         self.potential = np.zeros(b)  # Φ of r_nav (Eq. 3.10–3.11), the person as the goal
         self.choice = np.full(b, NAV, np.int64)  # the meta-agent's last choice
         self.candidates = np.zeros((b, 3, 2))  # the sub-policies' last (v, ω)
@@ -239,6 +246,26 @@ class FollowingTask(AttendingTask):
         self._v_prev[worlds] = 0.0
         self._a_prev[worlds] = np.nan
         self.choice[worlds] = NAV
+        self._side_goal[:, worlds] = self.spots()[worlds].transpose(1, 0, 2)
+
+    def attend_extras(self) -> dict[str, np.ndarray] | None:
+        """What robust attending sub-policies read after the union state, per side: the planner's
+        waypoint toward that side's spot (robot frame) and then the person's velocity (robot
+        frame), as ``AttendingTask.observe`` lays them out; None where they read none."""
+        gen = self.generator
+        if gen is None or not gen.policies.att_extras:
+            return None
+        pose = self.state.robot.pose
+        out = {}
+        for k, side in enumerate(("left", "right")):
+            parts = []
+            if self._att_waypoint is not None:
+                wp = self.waypoint(k, self._side_planners[k], self._side_goal[k], self._att_waypoint)
+                parts.append(to_frame(wp, pose))
+            if gen.policies.att_person_velocity:
+                parts.append(self.person_velocity())
+            out[side] = np.concatenate(parts, -1).astype(np.float32)
+        return out
 
     def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros((self.batch, 2)), np.full(self.batch, -1.0)  # no goal ends an action
@@ -246,13 +273,15 @@ class FollowingTask(AttendingTask):
     def commands(self, actions: np.ndarray) -> np.ndarray:
         fp = self.follow
         if self.generator is None:
-            return scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), fp.bounds)
+            return self.shielded(scale_action(np.asarray(actions, np.float64).reshape(self.batch, 2), fp.bounds),
+                                 fp.bounds)
         idx = np.asarray(actions).reshape(self.batch).astype(np.int64)
         if np.any((idx < 0) | (idx > 2)):
             raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
                              "0 (left attending), 1 (navigation) or 2 (right attending).")
-        cmd, self.candidates, self.choice = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person())
-        return np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]])
+        cmd, self.candidates, self.choice = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person(),
+                                                           self.attend_extras())
+        return self.shielded(np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]]), fp.bounds)
 
     def observe(self) -> np.ndarray:
         union = self.union_state()
@@ -271,6 +300,7 @@ class FollowingTask(AttendingTask):
 
     def evaluate(self, stalled: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         fp, p, acc = self.follow, self.params, self._acc
+        self.observe_step()
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_tgt = self.d_person()

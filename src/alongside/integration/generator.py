@@ -62,6 +62,16 @@ class SubPolicies:
     # on goals a few metres off, and a person 20 m down a corridor is outside what they saw
     nav_goal_clip: float | None = 8.0
     sources: dict[str, str] = field(default_factory=dict)  # where each policy came from (reports)
+    # what the attending policies read after the union state's 667 values, as they were trained
+    # (AttendParams.obs_waypoint, obs_person_velocity): the planner's waypoint toward their own
+    # spot this far (m) on, then the person's velocity; the task hands these in (``extras``)
+    att_waypoint: float | None = None
+    att_person_velocity: bool = False
+
+    @property
+    def att_extras(self) -> bool:
+        """Whether the attending policies read more than the union state."""
+        return self.att_waypoint is not None or self.att_person_velocity
 
     def __post_init__(self) -> None:
         for name in ("nav_bounds", "att_bounds"):
@@ -260,23 +270,30 @@ class ActionGenerator:
         self.policies = policies
         self.params = params or GeneratorParams()
 
-    def candidates(self, union: np.ndarray) -> np.ndarray:
+    def candidates(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> np.ndarray:
         """union (B, n + 5) → (B, 3, 2) float64: the (v, ω) each sub-policy would command now
-        (left, nav, right; m/s, rad/s), each from its own state and in its own range."""
+        (left, nav, right; m/s, rad/s), each from its own state and in its own range.
+        ``extras``: {"left": (B, k), "right": (B, k)}, what each attending policy reads after the
+        union state (``SubPolicies.att_extras``)."""
         p = self.policies
         att = sigma_att(union)
+        if p.att_extras and extras is None:
+            raise ValueError("ActionGenerator: the attending policies read a waypoint or the person's velocity after "
+                             "the union state; extras= is missing. Fix: pass the task's attend_extras().")
+        left, right = (att, att) if not p.att_extras else \
+            (np.concatenate([att, extras["left"]], -1), np.concatenate([att, extras["right"]], -1))
         nav = sigma_nav(union, p.nav_view, p.nav_goal_clip)
         out = np.empty((union.shape[0], 3, 2))
-        out[:, LEFT] = scale_action(p.left.act(att, deterministic=True), p.att_bounds)
+        out[:, LEFT] = scale_action(p.left.act(left, deterministic=True), p.att_bounds)
         out[:, NAV] = scale_action(p.nav.act(nav, deterministic=True), p.nav_bounds)
-        out[:, RIGHT] = scale_action(p.right.act(att, deterministic=True), p.att_bounds)
+        out[:, RIGHT] = scale_action(p.right.act(right, deterministic=True), p.att_bounds)
         return out
 
-    def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray,
+                 extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(a_t (B, 2), candidates (B, 3, 2), the policy that acted (B,)) for the meta-agent's
         choices ``idx`` (B,): a choice outside its domain runs the policy of
-        :func:`executed_choice`."""
+        :func:`executed_choice`; ``extras``: as for :meth:`candidates`."""
         acted = executed_choice(idx, d_tgt, self.params, union)
-        cands = self.candidates(union)
+        cands = self.candidates(union, extras)
         return adjust_action(cands, acted, prev, d_tgt, self.params), cands, acted

@@ -75,7 +75,7 @@ def _pm(r: dict[str, Any], key: str, fmt) -> str:
 
 def _table(rows: list[dict[str, Any]]) -> str:
     head = "| Policy | Suite | Episodes | Success % | Collision % | Time to goal s | File |\n|---|---|---|---|---|---|---|\n"
-    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
+    return head + "\n".join(f"| {r['policy']}{_shield_tag(r)} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
                             f"{_pm(r, 'collision', fmt_pct)} | {_pm(r, 'time_to_goal_s', fmt_num)} | {r.get('file', '')} |"
                             for r in rows) + "\n"
 
@@ -83,9 +83,13 @@ def _table(rows: list[dict[str, Any]]) -> str:
 def _attend_table(rows: list[dict[str, Any]]) -> str:
     head = ("| Policy | Suite | Episodes | At the spot % | Collision % | On its side % | Time to spot s | File |\n"
             "|---|---|---|---|---|---|---|---|\n")
-    return head + "\n".join(f"| {r['policy']} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
+    return head + "\n".join(f"| {r['policy']}{_shield_tag(r)} | {r['suite']} | {r['episodes']} | {_pm(r, 'success', fmt_pct)} | "
                             f"{_pm(r, 'collision', fmt_pct)} | {_pm(r, 'side_time', fmt_pct)} | "
                             f"{_pm(r, 'time_to_goal_s', fmt_num)} | {r.get('file', '')} |" for r in rows) + "\n"
+
+
+def _shield_tag(row: dict[str, Any]) -> str:
+    return f" + shield {fmt_num(row['shield'], 'g')} s" if row.get("shield") else ""
 
 
 def _attend_text(summary: dict[str, Any]) -> str:
@@ -112,7 +116,11 @@ def _attend_text(summary: dict[str, Any]) -> str:
             f"{summary['suite_episodes']} rooms of `generated_suite('attend')` (near: bodies 1–2 m from a standing "
             "person; walking: a person walking 0.3–0.8 m/s with turns; clutter), each from its own start. "
             "At the spot: within 0.3 m of it, facing his way within 15°, at the episode's end; on its side: the share "
-            "of the time within 2 m of him on his left.")
+            "of the time within 2 m of him on his left."
+            + (f" `robust + shield {fmt_num(summary['attend_shield'], 'g')} s`: the robust policy evaluated behind the "
+               "velocity shield of that horizon (`--attend-shield`; an unsafe command replaced by the nearest clear one, "
+               "docs/attending.md)" + ("" if cfg.get("shield") else ", which it did not train with") + "."
+               if summary.get("attend_shield") else ""))
 
 
 def _robust_text(summary: dict[str, Any]) -> str:

@@ -121,11 +121,19 @@ def test_robust_attending_runs_plug_into_following_behind_the_shield(runs, tmp_p
     robust = dataclasses.replace(ATT, side="left", obs_waypoint=1.5, obs_person_velocity=True, v_min=-0.25)
     train_attend(robust, tmp_path / "left", progress=False, tensorboard=False)
     mirror_run(tmp_path / "left", tmp_path / "right")
-    sub = load_subpolicies(runs / "nav", tmp_path / "left", tmp_path / "right")
+    # and a navigation run that reads a planner's waypoint (nav-planner's observation)
+    train_nav(dataclasses.replace(NAV, obs_waypoint=1.5), tmp_path / "nav", progress=False, tensorboard=False)
+    sub = load_subpolicies(tmp_path / "nav", tmp_path / "left", tmp_path / "right")
     assert sub.att_waypoint == 1.5 and sub.att_person_velocity and sub.att_bounds[0] == -0.25
-    cfg = dataclasses.replace(FOLLOW, nav=str(runs / "nav"), left=str(tmp_path / "left"), right=str(tmp_path / "right"),
-                              shield=1.5)
+    assert sub.nav_waypoint == 1.5
+    cfg = dataclasses.replace(FOLLOW, nav=str(tmp_path / "nav"), left=str(tmp_path / "left"),
+                              right=str(tmp_path / "right"), shield=1.5)
     r = evaluate_follow(DistanceSwitch(), follow_params(cfg), episodes=2, seed=0, policies=sub)
     assert r["episodes"] == 2 and np.isfinite(r["collision"])
     with pytest.raises(ValueError, match="read different observations"):
         load_subpolicies(runs / "nav", tmp_path / "left", runs / "right")
+    from alongside.deploy.core import refuse_extras
+
+    with pytest.raises(ValueError, match="deployment does not compute"):  # the ROS node / ONNX feed the union only
+        refuse_extras(sub, tmp_path)
+    refuse_extras(load_subpolicies(runs / "nav", runs / "left", runs / "right"), runs)

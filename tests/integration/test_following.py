@@ -251,7 +251,7 @@ def test_attending_policies_that_read_a_waypoint_and_his_velocity_get_their_own_
     for _ in range(3):
         task.step(np.array([0]))
     n = len(left.seen)
-    task.generator.candidates(task.union_state(), task.attend_extras())  # what the next step feeds them
+    task.generator.candidates(task.union_state(), task.subpolicy_extras())  # what the next step feeds them
     assert len(left.seen) == n + 1
     obs_l, obs_r = left.seen[-1][0], right.seen[-1][0]
     assert obs_l.shape == obs_r.shape == (671,)
@@ -266,6 +266,26 @@ def test_attending_policies_that_read_a_waypoint_and_his_velocity_get_their_own_
     assert np.linalg.norm(obs_l[669:]) == pytest.approx(0.3, abs=0.02)  # his velocity: 0.3 m/s
     with pytest.raises(ValueError, match="extras"):
         task.generator.candidates(task.union_state())
+
+
+def test_a_navigation_policy_that_reads_a_waypoint_gets_the_planned_path_to_the_person():
+    from alongside.integration import SubPolicies
+    from alongside.envs.navigation import SPEEDS, SectorView
+
+    nav = Reader()
+    sub = SubPolicies(left=Reader(), nav=nav, right=Reader(), nav_bounds=SPEEDS["D"].as_array(),
+                      att_bounds=np.array([-0.75, 0.75, -1.2, 1.2]), nav_waypoint=1.5)
+    # a wall between the robot (6–9 m behind him) and the standing person, open at its ends
+    task = FollowingTask(num_worlds=1, map=room(boxes=[Box(10.0, 10.0, 0.2, 3.0, 0.0)]), policies=sub)
+    task.reset(np.array([0]))
+    task.state.robot.pose[0] = (7.0, 10.0, 0.0)
+    sim.scan(task.state, task.sim_params, task.scan)
+    task.generator.candidates(task.union_state(), task.subpolicy_extras())
+    obs = nav.seen[-1][0]
+    assert obs.shape == (SectorView().n + 6,)
+    wp = obs[SectorView().n + 2:SectorView().n + 4]
+    assert np.linalg.norm(wp) == pytest.approx(1.5, abs=0.15) and abs(wp[1]) > 0.3  # round the wall, not through it
+    np.testing.assert_array_equal(obs[-2:], task.prev_cmd[0].astype(np.float32))
 
 
 def test_the_shield_keeps_a_following_robot_off_a_wall():

@@ -203,9 +203,9 @@ def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
 
 def refuse_extras(sub, policies) -> None:
     """Deployment feeds the union state only (the ROS node's inputs, the exported graph's): a set
-    whose attending policies also read a planner's waypoint or the person's velocity is refused."""
-    if sub.att_extras:
-        raise ValueError(f"policy set {policies}: its attending policies read a planner's waypoint or the person's "
+    whose sub-policies also read a planner's waypoint or the person's velocity is refused."""
+    if sub.extras:
+        raise ValueError(f"policy set {policies}: its sub-policies read a planner's waypoint or the person's "
                          "velocity beyond the union state, which deployment does not compute. Fix: deploy a set whose "
                          "attending policies read the union state (e.g. the shipped one).")
 

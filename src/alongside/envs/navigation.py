@@ -173,15 +173,17 @@ class GoalFields:
         self.margin = margin
         self.cache: dict = {}
 
-    def refresh(self, task, goal: np.ndarray | None = None) -> "GoalFields":
+    def refresh(self, task, goal: np.ndarray | None = None, field_map=None) -> "GoalFields":
         """The fields for the task's ``goal`` (B, 2) (``goal``: these goals instead), remade
-        where a world's goal changed."""
+        where a world's goal changed, on ``task.field_map(b)`` (``field_map``: this function of b
+        instead)."""
         goal = task.goal if goal is None else goal
+        field_map = task.field_map if field_map is None else field_map
         for b in np.nonzero(~np.all(self.goal == goal, axis=1))[0]:
             key = (task.maps[b], tuple(goal[b]))
             f = self.cache.get(key) if task.rooms is None else None
             if f is None:
-                f = distance_field(task.field_map(b), tuple(goal[b]), cell=_FIELD_CELL, margin=self.margin)
+                f = distance_field(field_map(b), tuple(goal[b]), cell=_FIELD_CELL, margin=self.margin)
                 if task.rooms is None:
                     self.cache[key] = f
             ny, nx = f.values.shape

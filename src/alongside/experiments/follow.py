@@ -72,7 +72,6 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
     paths = {"nav": _resolve(nav, "nav"), "left": _resolve(left, "left"), "right": _resolve(right, "right")}
     _check_run(paths["nav"], "nav", "--nav")
     nav_agent, nav_cfg = load_policy(paths["nav"], "nav", "auto")
-    _check_no_waypoint(nav_cfg, paths["nav"])
     view = nav_params(nav_cfg).view
     agents, cfgs = {}, {}
     for side in ("left", "right"):
@@ -98,7 +97,8 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
     return SubPolicies(left=agents["left"], nav=nav_agent, right=agents["right"],
                        nav_bounds=SPEEDS[nav_cfg.to or nav_cfg.speed].as_array(), att_bounds=att.bounds,
                        nav_view=view, sources={k: str(policy_file(v, "auto")) for k, v in paths.items()},
-                       att_waypoint=left_cfg.obs_waypoint, att_person_velocity=left_cfg.obs_person_velocity)
+                       att_waypoint=left_cfg.obs_waypoint, att_person_velocity=left_cfg.obs_person_velocity,
+                       nav_waypoint=nav_cfg.obs_waypoint)
 
 
 def load_policy_set(folder: str | Path = SHIPPED) -> tuple[SubPolicies, DoubleDQN, FollowTrainConfig]:

@@ -34,7 +34,7 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, ap
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
 from alongside.sim.maps import MapSpec
-from alongside.sim.procgen import CrowdParams
+from alongside.sim.procgen import CrowdParams, path_waypoints
 
 __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
            "FollowingVectorEnv"]
@@ -170,6 +170,10 @@ class FollowingTask(AttendingTask):
         self._side_goal = np.full((2, b, 2), np.nan)
         self._side_planners = [GoalFields(self.maps, b, WAYPOINT_MARGIN) for _ in range(2)] \
             if self._att_waypoint is not None else []
+        # a navigation policy that reads a planner's waypoint: toward the person where he stood at the reset
+        self._nav_waypoint = policies.nav_waypoint if policies is not None else None
+        self._nav_goal = np.full((b, 2), np.nan)
+        self._nav_planner = GoalFields(self.maps, b, WAYPOINT_MARGIN) if self._nav_waypoint is not None else None
         if fp.interface == "discrete":
             if policies is None:
                 raise ValueError("FollowingTask: the discrete interface needs the sub-policies. Fix: pass "
@@ -247,16 +251,24 @@ class FollowingTask(AttendingTask):
         self._a_prev[worlds] = np.nan
         self.choice[worlds] = NAV
         self._side_goal[:, worlds] = self.spots()[worlds].transpose(1, 0, 2)
+        self._nav_goal[worlds] = self.person_pose[worlds, :2]
 
-    def attend_extras(self) -> dict[str, np.ndarray] | None:
-        """What robust attending sub-policies read after the union state, per side: the planner's
+    def subpolicy_extras(self) -> dict[str, np.ndarray] | None:
+        """What robust sub-policies read beyond the union state: per attending side the planner's
         waypoint toward that side's spot (robot frame) and then the person's velocity (robot
-        frame), as ``AttendingTask.observe`` lays them out; None where they read none."""
+        frame), as ``AttendingTask.observe`` lays them out; for navigation ("nav") where a
+        planner's path to the person leads ``nav_waypoint`` m on (on the map without him, toward
+        where he stood at the reset; a walking person: that far along the straight line to him).
+        None where they read none."""
         gen = self.generator
-        if gen is None or not gen.policies.att_extras:
+        if gen is None or not gen.policies.extras:
             return None
         pose = self.state.robot.pose
         out = {}
+        if self._nav_waypoint is not None:
+            out["nav"] = to_frame(self.nav_waypoint(), pose).astype(np.float32)
+        if not gen.policies.att_extras:
+            return out
         for k, side in enumerate(("left", "right")):
             parts = []
             if self._att_waypoint is not None:
@@ -266,6 +278,19 @@ class FollowingTask(AttendingTask):
                 parts.append(self.person_velocity())
             out[side] = np.concatenate(parts, -1).astype(np.float32)
         return out
+
+    def nav_waypoint(self) -> np.ndarray:
+        """(B, 2) m, world frame: the navigation sub-policy's waypoint (``subpolicy_extras``)."""
+        ahead, robot = self._nav_waypoint, self.state.robot.pose[:, :2]
+        to_him = self.person_pose[:, :2] - robot
+        d = np.linalg.norm(to_him, axis=-1, keepdims=True)
+        straight = np.where(d > ahead, robot + to_him * (ahead / np.maximum(d, 1e-9)), self.person_pose[:, :2])
+        walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
+        if walking.all():
+            return straight
+        f = self._nav_planner.refresh(self, self._nav_goal, lambda b: self.maps[b])
+        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), ahead)
+        return np.where(walking[:, None], straight, np.where(arrived[:, None], self._nav_goal, pts))
 
     def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros((self.batch, 2)), np.full(self.batch, -1.0)  # no goal ends an action
@@ -280,7 +305,7 @@ class FollowingTask(AttendingTask):
             raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
                              "0 (left attending), 1 (navigation) or 2 (right attending).")
         cmd, self.candidates, self.choice = self.generator(self.union_state(), idx, self.prev_cmd, self.d_person(),
-                                                           self.attend_extras())
+                                                           self.subpolicy_extras())
         return self.shielded(np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]]), fp.bounds)
 
     def observe(self) -> np.ndarray:

@@ -67,11 +67,19 @@ class SubPolicies:
     # spot this far (m) on, then the person's velocity; the task hands these in (``extras``)
     att_waypoint: float | None = None
     att_person_velocity: bool = False
+    # m: the navigation policy also reads where a planner's path to the person leads this far on
+    # (NavParams.obs_waypoint; None: not), handed in by the task as ``extras["nav"]``
+    nav_waypoint: float | None = None
 
     @property
     def att_extras(self) -> bool:
         """Whether the attending policies read more than the union state."""
         return self.att_waypoint is not None or self.att_person_velocity
+
+    @property
+    def extras(self) -> bool:
+        """Whether any sub-policy reads more than the union state (the task hands it in)."""
+        return self.att_extras or self.nav_waypoint is not None
 
     def __post_init__(self) -> None:
         for name in ("nav_bounds", "att_bounds"):
@@ -158,14 +166,17 @@ def _clip_xy(xy: np.ndarray, clip: float | None) -> np.ndarray:
     return xy * np.minimum(1.0, clip / np.maximum(d, 1e-9))[:, None]
 
 
-def sigma_nav(union: np.ndarray, view: SectorView = SectorView(), goal_clip: float | None = None) -> np.ndarray:
+def sigma_nav(union: np.ndarray, view: SectorView = SectorView(), goal_clip: float | None = None,
+              waypoint: np.ndarray | None = None) -> np.ndarray:
     """σ_nav: union states (B, n + 5) → navigation observations (B, view.n + 4) float32: the
     laser sectors the navigation policy reads (default: the means of Eq. 3.2–3.3), the person
     (x, y) as the goal — scaled to at most ``goal_clip`` m away, in the same direction — and the
-    previous (v, ω)."""
+    previous (v, ω); with ``waypoint`` (B, 2) (robot frame, m), that after the goal, as
+    ``NavigationTask.observe`` lays out a planner's waypoint (B, view.n + 6)."""
     n = _check_union(union)
     goal = _clip_xy(np.asarray(union[:, n:n + 2], np.float64), goal_clip)
-    return np.concatenate([view(union[:, :n]), goal, union[:, n + 2:n + 4]], -1).astype(np.float32)
+    parts = [view(union[:, :n]), goal] + ([] if waypoint is None else [np.asarray(waypoint, np.float64)])
+    return np.concatenate([*parts, union[:, n + 2:n + 4]], -1).astype(np.float32)
 
 
 def sigma_att(union: np.ndarray) -> np.ndarray:
@@ -273,16 +284,16 @@ class ActionGenerator:
     def candidates(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> np.ndarray:
         """union (B, n + 5) → (B, 3, 2) float64: the (v, ω) each sub-policy would command now
         (left, nav, right; m/s, rad/s), each from its own state and in its own range.
-        ``extras``: {"left": (B, k), "right": (B, k)}, what each attending policy reads after the
-        union state (``SubPolicies.att_extras``)."""
+        ``extras``: {"left": (B, k), "right": (B, k), "nav": (B, 2)}, what each sub-policy reads
+        beyond the union state (``SubPolicies.extras``)."""
         p = self.policies
         att = sigma_att(union)
-        if p.att_extras and extras is None:
-            raise ValueError("ActionGenerator: the attending policies read a waypoint or the person's velocity after "
-                             "the union state; extras= is missing. Fix: pass the task's attend_extras().")
+        if p.extras and extras is None:
+            raise ValueError("ActionGenerator: the sub-policies read a waypoint or the person's velocity beyond the "
+                             "union state; extras= is missing. Fix: pass the task's subpolicy_extras().")
         left, right = (att, att) if not p.att_extras else \
             (np.concatenate([att, extras["left"]], -1), np.concatenate([att, extras["right"]], -1))
-        nav = sigma_nav(union, p.nav_view, p.nav_goal_clip)
+        nav = sigma_nav(union, p.nav_view, p.nav_goal_clip, extras["nav"] if p.nav_waypoint is not None else None)
         out = np.empty((union.shape[0], 3, 2))
         out[:, LEFT] = scale_action(p.left.act(left, deterministic=True), p.att_bounds)
         out[:, NAV] = scale_action(p.nav.act(nav, deterministic=True), p.nav_bounds)

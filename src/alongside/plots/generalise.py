@@ -106,11 +106,13 @@ def _attend_text(summary: dict[str, Any]) -> str:
               f"{fmt_num(cfg.get('obstacle_margin'), 'g')} m of the nearest range)" if cost else ""]
     reward = ", ".join(x for x in reward if x)
     how = ("that policy trained on" if cfg.get("init") else "trained from scratch")
+    shield = (f"; behind the safety shield ({fmt_num(cfg['shield'], 'g')} s; docs/attending.md) in training and "
+              "evaluation" if cfg.get("shield") else "")
     return ("Attending policies (side left, the nearest range of 30 sectors instead of the CNN): `thesis` — "
             "`attend-sectors`, trained in the open `attend` world only; `robust` — `attend-robust`, "
             f"{how} for {cfg.get('episodes', '?')} episodes in procedural rooms (bodies 1–2 m from the person, "
             f"half the persons walking, clutter growing over the first {cfg.get('clutter_episodes', '?')})"
-            + (f"; it also sees {sees}" if sees else "") + (f"; {reward}" if reward else "")
+            + (f"; it also sees {sees}" if sees else "") + (f"; {reward}" if reward else "") + shield
             + "; its best round on the selection suite kept. Suites: `attend/open`: the 20 validation starts of "
             "`reproduce attend` in the open world; `attend/generated`: the "
             f"{summary['suite_episodes']} rooms of `generated_suite('attend')` (near: bodies 1–2 m from a standing "

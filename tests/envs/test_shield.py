@@ -68,3 +68,12 @@ def test_shield_options_are_checked():
         ShieldParams(horizon=-1.0)
     with pytest.raises(ValueError, match="grid"):
         ShieldParams(grid=1)
+
+
+def test_an_env_behind_the_shield_is_a_conforming_deterministic_env():
+    from gymnasium.utils.env_checker import check_env
+
+    from alongside.envs.attending import AttendingEnv
+
+    check_env(AttendingEnv(map="random", side="left", shield=1.5, obs_waypoint=1.5, obs_person_velocity=True),
+              skip_render_check=True)

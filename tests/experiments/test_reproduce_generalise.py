@@ -25,6 +25,7 @@ def test_reproduce_generalise_smoke(tmp_path):
     # the robust attending run learns in rooms from scratch, seeing the planner's waypoint
     robust = json.loads((out / "runs" / "attend-robust" / "config.json").read_text())
     assert robust["init"] is None and robust["map"] == "random" and robust["obs_waypoint"] == 1.5
+    assert robust["shield"] == 1.5  # behind the safety shield
     assert summary["claims"] and (docs / "generalisation.md").exists()
     assert "## Attending" in (docs / "generalisation.md").read_text()
     mtime = (out / "runs" / "nav-robust" / "policy.pt").stat().st_mtime_ns

@@ -383,13 +383,13 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # on and the person's velocity; the thesis' per-step reward paid only within 1 m of the spot, 2
     # more for each step at it, 10 per metre of progress along the path, each step near a body
     # costing up to 1; backing up at most 0.25 m/s (the laser does not see behind the robot);
-    # batches of 512 at an eighth of the update rate; the best round on 60 rooms of the selection
-    # suite kept as best.pt.
+    # every command behind the safety shield (1.5 s horizon); batches of 512 at an eighth of the
+    # update rate; the best round on 60 rooms of the selection suite kept as best.pt.
     "attend-robust": AttendTrainConfig(map="random", net="sectors", laser_sectors=30, clutter_episodes=750,
                                        episodes=1_500, max_steps=300, collision_penalty=-100.0, obstacle_cost=1.0,
                                        k_progress=10.0, obs_waypoint=1.5, obs_person_velocity=True, spot_bonus=2.0,
-                                       reward_radius=1.0, v_min=-0.25, batch_size=512, utd=0.125, eval_map="suite:select",
-                                       eval_every=100, eval_episodes=60),
+                                       reward_radius=1.0, v_min=-0.25, shield=1.5, batch_size=512, utd=0.125,
+                                       eval_map="suite:select", eval_every=100, eval_episodes=60),
     # What was tried first (docs/attending.md): an attend-sectors policy (--init) trained on in the
     # same rooms with the thesis' observation and reward (its smoothing held at the weights WSAS
     # ended on, each step near a body costing up to 1, batches of 512 at an eighth of the update rate).

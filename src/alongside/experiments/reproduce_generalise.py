@@ -71,7 +71,7 @@ def _presets() -> dict[str, GeneralisePreset]:
             attend_robust=dataclasses.replace(tiny_attend, map="random", clutter_episodes=2, episodes=4,
                                               obstacle_cost=1.0, k_progress=10.0, obs_waypoint=1.5,
                                               obs_person_velocity=True, spot_bonus=2.0, reward_radius=1.0,
-                                              eval_map="suite:select", eval_every=2, eval_episodes=3),
+                                              shield=1.5, eval_map="suite:select", eval_every=2, eval_episodes=3),
             suite_episodes=10),
     }
 

@@ -527,21 +527,27 @@ class AttendingTask(BatchTask):
         far along the straight line to his spot, or the spot if nearer. ``spot`` (0 left, 1
         right), ``planner`` with its ``goal`` (B, 2) (the spot at the reset) and ``ahead`` (m): another
         spot's (the following task's sub-policies)."""
-        robot = self.state.robot.pose[:, :2]
         spot_i = self._spot if spot is None else spot
         planner, goal = (self._planner, self.goal) if planner is None else (planner, goal)
         ahead = self.params.obs_waypoint if ahead is None else ahead
-        target = self.spots()[:, spot_i]
-        to_spot = target - robot
-        d = np.linalg.norm(to_spot, axis=-1, keepdims=True)
-        straight = np.where(d > ahead, robot + to_spot * (ahead / np.maximum(d, 1e-9)), target)
+        return self.carrot(self.spots()[:, spot_i], planner, goal, ahead)
+
+    def carrot(self, target: np.ndarray, planner: GoalFields, goal: np.ndarray, ahead: float,
+               field_map=None) -> np.ndarray:
+        """(B, 2) m, world frame: where ``planner``'s path to ``goal`` (B, 2) leads after ``ahead``
+        m (``goal`` once the path reaches it; fields made on ``field_map(b)``, default the task's
+        ``field_map``); where the person walks (his ``target`` (B, 2) moves), that far along the
+        straight line to ``target``, or ``target`` if nearer."""
+        robot = self.state.robot.pose[:, :2]
+        to_target = target - robot
+        d = np.linalg.norm(to_target, axis=-1, keepdims=True)
+        straight = np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
         walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
         if walking.all():
             return straight
-        f = planner.refresh(self, goal)
+        f = planner.refresh(self, goal, field_map)
         pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), ahead)
-        planned = np.where(arrived[:, None], goal, pts)
-        return np.where(walking[:, None], straight, planned)
+        return np.where(walking[:, None], straight, np.where(arrived[:, None], goal, pts))
 
     def masked_scan(self, person: np.ndarray, scan: np.ndarray | None = None) -> np.ndarray:
         """(B, beams) the scan (``scan``: another one, taken from the robot's position) with the

@@ -34,7 +34,7 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, ap
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
 from alongside.sim.maps import MapSpec
-from alongside.sim.procgen import CrowdParams, path_waypoints
+from alongside.sim.procgen import CrowdParams
 
 __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "FollowingTask", "FollowingEnv",
            "FollowingVectorEnv"]
@@ -281,16 +281,8 @@ class FollowingTask(AttendingTask):
 
     def nav_waypoint(self) -> np.ndarray:
         """(B, 2) m, world frame: the navigation sub-policy's waypoint (``subpolicy_extras``)."""
-        ahead, robot = self._nav_waypoint, self.state.robot.pose[:, :2]
-        to_him = self.person_pose[:, :2] - robot
-        d = np.linalg.norm(to_him, axis=-1, keepdims=True)
-        straight = np.where(d > ahead, robot + to_him * (ahead / np.maximum(d, 1e-9)), self.person_pose[:, :2])
-        walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
-        if walking.all():
-            return straight
-        f = self._nav_planner.refresh(self, self._nav_goal, lambda b: self.maps[b])
-        pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(robot), ahead)
-        return np.where(walking[:, None], straight, np.where(arrived[:, None], self._nav_goal, pts))
+        return self.carrot(self.person_pose[:, :2], self._nav_planner, self._nav_goal, self._nav_waypoint,
+                           lambda b: self.maps[b])
 
     def goal_test(self) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros((self.batch, 2)), np.full(self.batch, -1.0)  # no goal ends an action

@@ -412,8 +412,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "with the proposed, full and half smoothing and the SAC baselines; validate each "
                                     "on follow, run the best proposed seed on the corridor, and write the report and "
                                     "a policy set.")
-    common(r, "results/follow", "quick (≈ 100 min on 2 cores), smoke (seconds, numbers meaningless) or full "
-                                "(1,000 × 1,500 steps per method)",
+    common(r, "results/follow", "quick (≈ 100 min on 2 cores), robust (the shipped follower: sub-policies "
+                                "that work in unseen rooms, behind the safety shield), smoke (seconds, numbers "
+                                "meaningless) or full (1,000 × 1,500 steps per method)",
            (3, "seeds per method (default: 3, as the thesis' trials)"))
     r.add_argument("--nav", default=None, help="navigation run folder to use instead of training one")
     r.add_argument("--left", default=None, help="left attending run folder to use instead of training one")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from alongside.cli import main
+from alongside.deploy.core import DeployExtras
 from alongside.deploy.export import OnnxPolicy, export_onnx, read_metadata
 from alongside.envs.mirror import MirroredPolicy
 from alongside.experiments.follow import shipped_policy_set
@@ -39,10 +40,12 @@ def test_kinds_and_metadata(exported):
 
 def test_sub_policies_match_torch(exported, shipped, recorded):
     sub, meta, _ = shipped
-    union = recorded["union"]
+    union, extras = recorded["union"], recorded["extras"]
+    cut = {k: extras[:, a:b] for k, (a, b) in (DeployExtras.of(sub).slices if sub.extras else {}).items()}
+    left, right = (np.concatenate([union, cut[k]], 1) if k in cut else union for k in ("left", "right"))
     assert isinstance(sub.right, MirroredPolicy)
-    for part, policy, obs in (("left", sub.left, union), ("right", sub.right, union),
-                              ("nav", sub.nav, sigma_nav(union, sub.nav_view, sub.nav_goal_clip))):
+    for part, policy, obs in (("left", sub.left, left), ("right", sub.right, right),
+                              ("nav", sub.nav, sigma_nav(union, sub.nav_view, sub.nav_goal_clip, cut.get("nav")))):
         got = OnnxPolicy(exported[part])(obs=obs)["action"]
         np.testing.assert_allclose(got, policy.act(obs, deterministic=True), atol=TOL, err_msg=part)
     got = OnnxPolicy(exported["meta"])(obs=recorded["obs"])
@@ -51,7 +54,8 @@ def test_sub_policies_match_torch(exported, shipped, recorded):
 
 
 def test_follower_reproduces_the_simulator(exported, recorded):
-    out = OnnxPolicy(exported["follower"])(union=recorded["union"])
+    extras = {"extras": recorded["extras"]} if recorded["extras"].shape[1] else {}
+    out = OnnxPolicy(exported["follower"])(union=recorded["union"], **extras)
     np.testing.assert_array_equal(out["choice"], recorded["choice"])
     np.testing.assert_allclose(out["cmd"], recorded["cmd"], atol=TOL)
     assert {0, 1} <= set(recorded["choice"].tolist()), "the rollout should use navigation and attending"

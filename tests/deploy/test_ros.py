@@ -63,10 +63,12 @@ def test_follow_through_ros_in_lockstep(ros, tmp_path, shipped):
     stays there."""
     import dataclasses
 
+    from alongside.deploy.core import deployed_params
     from alongside.experiments.follow import evaluate_follow, follow_params
 
     sub, meta, cfg = shipped
-    sim = evaluate_follow(meta, dataclasses.replace(follow_params(cfg), max_steps=300), 1, SEED, "follow", sub)
+    params = dataclasses.replace(deployed_params(follow_params(cfg)), max_steps=300)  # as the node runs it
+    sim = evaluate_follow(meta, params, 1, SEED, "follow", sub)
     m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", str(LOCKSTEP_S)],
                                ["--trigger", "sync"], 240.0)
     # every tick's inputs answered: in lockstep the bridge ticks only on a reply, so reaching the

@@ -132,8 +132,3 @@ def test_robust_attending_runs_plug_into_following_behind_the_shield(runs, tmp_p
     assert r["episodes"] == 2 and np.isfinite(r["collision"])
     with pytest.raises(ValueError, match="read different observations"):
         load_subpolicies(runs / "nav", tmp_path / "left", runs / "right")
-    from alongside.deploy.core import refuse_extras
-
-    with pytest.raises(ValueError, match="deployment does not compute"):  # the ROS node / ONNX feed the union only
-        refuse_extras(sub, tmp_path)
-    refuse_extras(load_subpolicies(runs / "nav", runs / "left", runs / "right"), runs)

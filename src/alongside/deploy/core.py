@@ -27,12 +27,12 @@ from typing import Protocol
 
 import numpy as np
 
-from alongside.envs.attending import to_frame, wrap_angle
+from alongside.envs.attending import AttendParams, straight_carrot, to_frame, wrap_angle
 from alongside.integration.generator import UNION_EXTRA, clip_person
 from alongside.sim.world import LaserParams, beam_angles
 
-__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "TorchFollower", "OnnxFollower",
-           "FollowerCore", "load_backend", "meta_view"]
+__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "TorchFollower",
+           "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view"]
 
 
 
@@ -187,8 +187,9 @@ class LaserResampler:
 
 
 class Backend(Protocol):
-    """A policy set's decision: ``decide(union (1, n_beams + 5) float32)`` → (cmd (2,) float64
-    (v m/s, ω rad/s), choice int); ``bounds`` (v_min, v_max, ω_min, ω_max)."""
+    """A policy set's decision: ``decide(union (1, n_beams + 5) float32[, extras])`` → (cmd (2,)
+    float64 (v m/s, ω rad/s), choice int); ``bounds`` (v_min, v_max, ω_min, ω_max); ``extras``
+    (optional): the :class:`DeployExtras` its sub-policies read, handed in as ``extras``."""
 
     bounds: np.ndarray
 
@@ -201,13 +202,84 @@ def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
     return clip_person(union, clip)
 
 
-def refuse_extras(sub, policies) -> None:
-    """Deployment feeds the union state only (the ROS node's inputs, the exported graph's): a set
-    whose sub-policies also read a planner's waypoint or the person's velocity is refused."""
-    if sub.extras:
-        raise ValueError(f"policy set {policies}: its sub-policies read a planner's waypoint or the person's "
-                         "velocity beyond the union state, which deployment does not compute. Fix: deploy a set whose "
-                         "attending policies read the union state (e.g. the shipped one).")
+@dataclass(frozen=True)
+class DeployExtras:
+    """What a set's robust sub-policies read beyond the union state (``SubPolicies.extras``),
+    as a deployed robot computes them without a map: each attending side's waypoint
+    ``att_waypoint`` m along the straight line to that side's spot (the spot where nearer) and
+    then the person's velocity; navigation's waypoint ``nav_waypoint`` m along the straight line
+    to the person — the simulator's ``FollowParams(carrot="straight")``. All in the robot frame.
+    ``layout``: the order the exported graph's ``extras`` input holds them."""
+
+    nav_waypoint: float | None = None  # m (None: navigation reads none)
+    att_waypoint: float | None = None  # m (None: attending reads none)
+    att_person_velocity: bool = False
+    spot_offset: float = AttendParams().spot_offset  # m beside the person
+
+    @classmethod
+    def of(cls, sub) -> "DeployExtras | None":
+        """The extras a ``SubPolicies`` reads (None: the union state only)."""
+        if not sub.extras:
+            return None
+        return cls(sub.nav_waypoint, sub.att_waypoint, bool(sub.att_person_velocity))
+
+    @classmethod
+    def from_meta(cls, md: dict | None) -> "DeployExtras | None":
+        return None if not md else cls(md["nav_waypoint_m"], md["att_waypoint_m"], md["att_person_velocity"],
+                                       md["spot_offset_m"])
+
+    def meta(self) -> dict:
+        return {"nav_waypoint_m": self.nav_waypoint, "att_waypoint_m": self.att_waypoint,
+                "att_person_velocity": self.att_person_velocity, "spot_offset_m": self.spot_offset,
+                "layout": [{"name": k, "start": a, "size": b - a} for k, (a, b) in self.slices.items()]}
+
+    @property
+    def slices(self) -> dict[str, tuple[int, int]]:
+        """Each reader's columns of the packed extras: "nav" (waypoint x, y), "left", "right"
+        (waypoint x, y, then the person's velocity vx, vy, where read)."""
+        out, at = {}, 0
+        if self.nav_waypoint is not None:
+            out["nav"], at = (0, 2), 2
+        k = 2 * (self.att_waypoint is not None) + 2 * self.att_person_velocity
+        if k:
+            out["left"], out["right"] = (at, at + k), (at + k, at + 2 * k)
+        return out
+
+    @property
+    def width(self) -> int:
+        return max((b for _, b in self.slices.values()), default=0)
+
+    def compute(self, union: np.ndarray, person_velocity: np.ndarray) -> dict[str, np.ndarray]:
+        """{"nav", "left", "right": (B, k) float32} from union states (B, n + 5) and the person's
+        velocity (B, 2) m/s in the robot frame (``ActionGenerator``'s ``extras``)."""
+        n = union.shape[1] - UNION_EXTRA
+        person = np.asarray(union[:, n:n + 2], np.float64)
+        alpha = np.asarray(union[:, n + 4], np.float64)
+        origin = np.zeros_like(person)
+        out = {}
+        if self.nav_waypoint is not None:
+            out["nav"] = straight_carrot(origin, person, self.nav_waypoint).astype(np.float32)
+        if "left" in self.slices:
+            lat = self.spot_offset * np.stack([-np.sin(alpha), np.cos(alpha)], -1)  # to his left
+            for side, spot in (("left", person + lat), ("right", person - lat)):
+                parts = [straight_carrot(origin, spot, self.att_waypoint)] if self.att_waypoint is not None else []
+                if self.att_person_velocity:
+                    parts.append(np.asarray(person_velocity, np.float64).reshape(-1, 2))
+                out[side] = np.concatenate(parts, -1).astype(np.float32)
+        return out
+
+    def pack(self, extras: dict[str, np.ndarray]) -> np.ndarray:
+        """(B, width) float32: ``extras`` laid out as the exported graph's ``extras`` input."""
+        return np.concatenate([extras[k] for k in self.slices], -1).astype(np.float32)
+
+
+def deployed_params(fp):
+    """The following task as deployment runs a policy set: waypoints along straight lines (a
+    deployed robot has no map to plan on) and no safety shield (its memory and look round are
+    the simulator's; docs/deploy.md)."""
+    import dataclasses
+
+    return dataclasses.replace(fp, carrot="straight", attend=dataclasses.replace(fp.attend, shield=None))
 
 
 class TorchFollower:
@@ -220,17 +292,17 @@ class TorchFollower:
         from alongside.integration.generator import ActionGenerator
 
         self.sub, self.meta, cfg = load_policy_set(policies)
-        refuse_extras(self.sub, policies)
+        self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)
         self.generator = ActionGenerator(self.sub, self.params.generator)
         self.bounds = self.params.bounds
 
-    def decide(self, union: np.ndarray) -> tuple[np.ndarray, int]:
+    def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
         n = union.shape[1] - UNION_EXTRA
         idx = self.meta.act(meta_view(union, self.params.person_clip), deterministic=True)
         prev = np.asarray(union[:, n + 2:n + 4], np.float64)
         d = np.hypot(union[:, n].astype(np.float64), union[:, n + 1].astype(np.float64))
-        cmd, _, acted = self.generator(union, idx, prev, d)
+        cmd, _, acted = self.generator(union, idx, prev, d, extras)
         b = self.bounds
         return np.clip(cmd, b[[0, 2]], b[[1, 3]])[0], int(acted[0])
 
@@ -248,15 +320,26 @@ class OnnxFollower:
                              "set (a folder with nav/, left/, right/, meta/, or 'shipped').")
         b = md["bounds"]
         self.bounds = np.array([b["v_min_mps"], b["v_max_mps"], b["w_min_radps"], b["w_max_radps"]])
+        self.extras = DeployExtras.from_meta(md.get("extras"))
 
-    def decide(self, union: np.ndarray) -> tuple[np.ndarray, int]:
-        out = self.policy(union=union)
+    def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
+        feed = {"union": union}
+        if self.extras is not None:
+            if extras is None:
+                raise ValueError("OnnxFollower.decide: this follower's sub-policies read waypoints or the person's "
+                                 "velocity; extras= is missing. Fix: pass DeployExtras.compute(union, velocity).")
+            feed["extras"] = self.extras.pack(extras)
+        out = self.policy(**feed)
         return np.asarray(out["cmd"][0], np.float64), int(out["choice"][0])
 
 
 def load_backend(policy: str | Path = "shipped", onnx: str | Path | None = None) -> Backend:
     """An ONNX file's backend where ``onnx`` is given, else the torch policy set ``policy``."""
     return OnnxFollower(onnx) if onnx is not None else TorchFollower(policy)
+
+
+TRACK_DT = 0.1  # s: the person's velocity is his displacement over at least this long
+TRACK_KEEP = 1.0  # s of target poses kept for it
 
 
 @dataclass
@@ -280,6 +363,7 @@ class FollowerCore:
         self.last: Command = Command(0.0, 0.0, False, "no command yet")
         self._vel = np.full(2, np.nan)  # measured (v, ω) of the last odometry
         self._decided_at: float | None = None  # when the held command was decided (stc)
+        self._track: list[tuple[float, np.ndarray]] = []  # the target's recent (t, fixed-frame x, y)
 
     # ---- inputs ---------------------------------------------------------------------------
     def on_scan(self, ranges: np.ndarray, angle_min: float, angle_increment: float, range_min: float,
@@ -315,6 +399,7 @@ class FollowerCore:
         pose = np.array([x, y, yaw], np.float64)
         if not np.all(np.isfinite(pose)):
             self._target = _Stamped(None, t, "target pose is not finite (NaN/inf)")
+            self._track = []
             return
         if robot_frame:
             r = self._odom.value
@@ -324,6 +409,23 @@ class FollowerCore:
             c, s = math.cos(r[2]), math.sin(r[2])
             pose = np.array([r[0] + c * x - s * y, r[1] + s * x + c * y, r[2] + yaw])
         self._target = _Stamped(pose, t)
+        if self._track and t <= self._track[-1][0]:  # not newer (a repeat, or the clock went back): start afresh
+            self._track = []
+        self._track = [e for e in self._track if t - e[0] <= TRACK_KEEP] + [(t, pose[:2].copy())]
+
+    def person_velocity(self) -> np.ndarray:
+        """(2,) m/s: the target's velocity in the robot frame, from his displacement since the
+        newest pose at least ``TRACK_DT`` s older than the latest (the simulator's step; the
+        oldest kept where none is), 0 with a single pose — as the simulator tracks it."""
+        if len(self._track) < 2 or self._odom.value is None:
+            return np.zeros(2)
+        t1, p1 = self._track[-1]
+        older = [e for e in self._track[:-1] if t1 - e[0] >= TRACK_DT - 1e-6]
+        t0, p0 = older[-1] if older else self._track[0]
+        vx, vy = (p1 - p0) / (t1 - t0)
+        yaw = self._odom.value[2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        return np.array([c * vx + s * vy, -s * vx + c * vy])
 
     def refuse(self, which: str, reason: str, t: float) -> None:
         """Mark an input ("scan", "odom" or "target") as refused at time t: the robot stops with
@@ -364,7 +466,12 @@ class FollowerCore:
         if not reason and self._holding(t):
             return self.last
         if not reason:
-            cmd, choice = self.backend.decide(self.union())
+            union = self.union()
+            spec = getattr(self.backend, "extras", None)
+            if spec is None:
+                cmd, choice = self.backend.decide(union)
+            else:  # robust sub-policies: their waypoints and the person's velocity
+                cmd, choice = self.backend.decide(union, spec.compute(union, self.person_velocity()[None, :]))
             if not np.all(np.isfinite(cmd)):
                 reason = f"policy gave a non-finite command {cmd.tolist()}"
         if reason:

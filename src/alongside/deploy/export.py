@@ -11,7 +11,7 @@ attend     ``obs`` (B, 662 + 5)           ``action`` (B, 2)
 mirrored   ``obs`` (B, 662 + 5)           ``action`` (B, 2): M_a(π(M_o(o))) (thesis ch. 6.1)
 meta       ``obs`` (B, 662 + 5)           ``q`` (B, 3), ``choice`` (B,) int64 argmax
 follower   ``union`` (B, 662 + 5)         ``cmd`` (B, 2) m/s, rad/s; ``choice`` (B,);
-                                          ``q`` (B, 3); ``candidates`` (B, 3, 2)
+           [``extras`` (B, k)]            ``q`` (B, 3); ``candidates`` (B, 3, 2)
 ========== ============================== ==================================================
 
 The follower graph is the whole deployed decision of thesis ch. 5: the meta-agent's view (the
@@ -20,6 +20,9 @@ state conversions), the three sub-policies each scaled to its own velocity range
 of Fig. 5.3 (Eq. 5.10–5.11) with the previous command read from the union state, and the clip to
 the following range. Its input is the *unclipped* union state of Eq. 5.6:
 ``[662 ranges (m), person x, y in the robot frame (m), previous v (m/s), ω (rad/s), α (rad)]``.
+A set whose sub-policies read more (``attend-robust``'s waypoint and the person's velocity,
+``nav-planner``'s waypoint) takes them as a second input, ``extras``, laid out as
+:class:`alongside.deploy.core.DeployExtras` computes them (metadata ``alongside.extras``).
 
 Each file carries its observation layout, units and ranges as metadata (``metadata_props``:
 ``alongside.kind``, ``alongside.layout`` JSON, ``alongside.laser`` JSON, ...); :func:`read_metadata`
@@ -128,14 +131,15 @@ def _actor(g: _Graph, sac: Any, obs: str) -> str:
     return g.op("Tanh", g.cols(out, 0, sac.act_dim))
 
 
-def _mirror_obs(g: _Graph, obs: str, n: int, variant: str) -> str:
-    """M_o of :func:`alongside.envs.mirror.mirror_observation`."""
+def _mirror_obs(g: _Graph, obs: str, n: int, variant: str, vectors: int = 0) -> str:
+    """M_o of :func:`alongside.envs.mirror.mirror_observation` (``vectors`` (x, y) values after α,
+    each y negated)."""
     laser = g.cols(obs, 0, n)
-    sign = [1.0, -1.0, 1.0, 1.0, -1.0]  # person y and α
+    sign = [1.0, -1.0, 1.0, 1.0, -1.0] + [1.0, -1.0] * vectors  # person y, α, each vector's y
     if variant == "full":
         laser = g.op("Gather", laser, g.const(np.arange(n - 1, -1, -1), np.int64), axis=1)  # beam θ ↔ −θ
         sign[3] = -1.0  # previous ω
-    extra = g.op("Mul", g.cols(obs, n, n + UNION_EXTRA), g.const(sign))
+    extra = g.op("Mul", g.cols(obs, n, n + len(sign)), g.const(sign))
     return g.op("Concat", laser, extra, axis=1)
 
 
@@ -146,7 +150,7 @@ def _policy(g: _Graph, policy: Any, obs: str, n: int) -> str:
     if not isinstance(policy, MirroredPolicy):
         return _actor(g, policy, obs)
     for v in reversed(policy.variants):  # outermost first, as MirroredPolicy._act
-        obs = _mirror_obs(g, obs, n, v)
+        obs = _mirror_obs(g, obs, n, v, policy.vectors)
     a = _actor(g, policy.policy, obs)
     if len(policy.variants) % 2:
         a = g.op("Mul", a, g.const([1.0, -1.0]))  # M_a: ω negated
@@ -205,7 +209,10 @@ def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int
     return g.op("ArgMax", q, axis=1, keepdims=0)
 
 
-def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, str]:
+def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any = None) -> dict[str, str]:
+    """The follower's decision; ``extras``: the :class:`~alongside.deploy.core.DeployExtras` its
+    sub-policies read, from the graph's ``extras`` input (None: the union state only)."""
+    cut = {} if extras is None else {k: g.cols("extras", a, b) for k, (a, b) in extras.slices.items()}
     n = meta.layout.laser or (meta.layout.obs_dim - UNION_EXTRA)
     laser = g.cols(union, 0, n)
     person = g.cols(union, n, n + 2)
@@ -217,11 +224,13 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any) -> dict[str, 
     gp = fp.generator
     choice = _choice(g, q, d, gp, union, n)
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
-    nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip), prev,
-                   axis=1)
-    cands = [_scale(g, _policy(g, sub.left, union, n), sub.att_bounds),
+    # (with a planner's waypoint after the goal, as NavigationTask.observe lays it out)
+    nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip),
+                   *([cut["nav"]] if "nav" in cut else []), prev, axis=1)
+    left, right = [g.op("Concat", union, cut[k], axis=1) if k in cut else union for k in ("left", "right")]
+    cands = [_scale(g, _policy(g, sub.left, left, n), sub.att_bounds),
              _scale(g, _policy(g, sub.nav, nav_obs, n), sub.nav_bounds),
-             _scale(g, _policy(g, sub.right, union, n), sub.att_bounds)]
+             _scale(g, _policy(g, sub.right, right, n), sub.att_bounds)]
     one = g.const([1], np.int64)
     candidates = g.op("Concat", *[g.op("Unsqueeze", c, one) for c in cands], axis=1)  # (B, 3, 2)
     # the chosen candidate through a one-hot mask (no dynamic shapes)
@@ -304,7 +313,7 @@ def policy_graph_kind(run: str | Path) -> str:
 
 def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int]], dict[str, Any]]:
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
-    from alongside.deploy.core import refuse_extras
+    from alongside.deploy.core import DeployExtras
     from alongside.envs.attending import AttendParams
     from alongside.envs.navigation import SPEEDS
     from alongside.experiments.follow import SHIPPED, follow_params, load_policy_set, shipped_policy_set
@@ -315,11 +324,14 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     n = _laser_meta()["n_beams"]
     if kind == "follower":
         sub, meta, cfg = load_policy_set(run)
-        refuse_extras(sub, run)
+        extras = DeployExtras.of(sub)
         fp = follow_params(cfg)
-        outs = _follower(g, "union", sub, meta, fp)
+        outs = _follower(g, "union", sub, meta, fp, extras)
+        inputs = {"union": _union_layout(n)}
+        if extras is not None:
+            inputs["extras"] = extras.meta()["layout"]
         md = {"kind": kind, "source": str(shipped_policy_set() if str(run) == SHIPPED else Path(run)),
-              "inputs": {"union": _union_layout(n)},
+              "inputs": inputs,
               "outputs": {"cmd": "(B, 2) v m/s, w rad/s: the command to send", "choice": "(B,) 0 left, 1 nav, 2 right",
                           "q": "(B, 3) meta-agent Q values", "candidates": "(B, 3, 2) each sub-policy's (v, w)"},
               "bounds": _bounds(fp.v_min, fp.v_max, fp.w_min, fp.w_max),
@@ -332,7 +344,11 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "sources": sub.sources,
               "control": {"step": "stc: hold each command >= 0.1 s, until odometry (v, w) is within 0.3 of it",
                           "stop": "zero Twist on stale or invalid inputs (alongside.deploy.core)"}}
-        return g, md, [("union", n + UNION_EXTRA)], {"sub": sub, "meta": meta, "params": fp}
+        if extras is not None:  # what the robust sub-policies read beyond the union state
+            md["extras"] = {**extras.meta(), "note": "robot frame: each waypoint that far along the straight line to "
+                            "the person (nav) or his left/right spot, then his velocity m/s (DeployExtras)"}
+        widths = [("union", n + UNION_EXTRA)] + ([("extras", extras.width)] if extras is not None else [])
+        return g, md, widths, {"sub": sub, "meta": meta, "params": fp}
     path = Path(run)
     src = str(policy_file(path, "auto"))
     if kind == "nav":

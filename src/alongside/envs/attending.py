@@ -26,7 +26,7 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
 from alongside.sim.maps import HumanSpec, MapSpec
 from alongside.sim.procgen import path_waypoints
 
-__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "angular_profile",
+__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "straight_carrot", "angular_profile",
            "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
            "AttendingVectorEnv"]
 
@@ -206,6 +206,15 @@ def to_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
     d = np.asarray(xy, np.float64) - pose[..., :2]
     c, s = np.cos(pose[..., 2]), np.sin(pose[..., 2])
     return np.stack([c * d[..., 0] + s * d[..., 1], c * d[..., 1] - s * d[..., 0]], -1)
+
+
+def straight_carrot(robot: np.ndarray, target: np.ndarray, ahead: float) -> np.ndarray:
+    """(..., 2) m: the point ``ahead`` m along the straight line from ``robot`` (..., 2) to
+    ``target`` (..., 2), or ``target`` where it is nearer (a planner's waypoint where no map is
+    known: a walking person, a deployed robot)."""
+    to_target = target - robot
+    d = np.linalg.norm(to_target, axis=-1, keepdims=True)
+    return np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
 
 
 def angular_profile(phi: np.ndarray, side: str = "both", behind: float = -0.5, other: float = -0.75,
@@ -539,9 +548,7 @@ class AttendingTask(BatchTask):
         ``field_map``); where the person walks (his ``target`` (B, 2) moves), that far along the
         straight line to ``target``, or ``target`` if nearer."""
         robot = self.state.robot.pose[:, :2]
-        to_target = target - robot
-        d = np.linalg.norm(to_target, axis=-1, keepdims=True)
-        straight = np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
+        straight = straight_carrot(robot, target, ahead)
         walking = self.state.humans.kind[:, 0] == sim.HUMAN_PATH
         if walking.all():
             return straight

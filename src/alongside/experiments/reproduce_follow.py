@@ -79,6 +79,15 @@ def _presets() -> dict[str, FollowPreset]:
             attend=dataclasses.replace(ATTEND_PRESETS["attend-quick"], side="left", eval_every=0, **one),
             follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], **one),
             sac_time_limit=300.0, val_episodes=100, val_steps=1500, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
+        # The shipped follower: the sub-policies that work in rooms they never saw (nav-planner:
+        # a planner's waypoint; attend-robust: trained behind the safety shield in procedural
+        # rooms, its waypoint and the person's velocity), the meta-agent trained on `follow` as
+        # in quick, every executed command behind the same 1.5 s shield (docs/following.md)
+        "robust": FollowPreset(
+            nav=dataclasses.replace(NAV_PRESETS["nav-planner"], **one),
+            attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", **one),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], shield=1.5, **one),
+            sac_time_limit=300.0, val_episodes=100, val_steps=1500, select_episodes=50, corridor_episodes=4, corridor_steps=1500),
         # Seconds: checks that the pipeline runs (tests); its numbers mean nothing.
         "smoke": FollowPreset(
             nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),

@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 from alongside import sim
-from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams, to_frame
+from alongside.envs.attending import ATTEND_EPISODE_KEYS, AttendingTask, AttendParams, straight_carrot, to_frame
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
@@ -41,6 +41,7 @@ __all__ = ["INTERFACES", "OBS_MODES", "FOLLOW_EPISODE_KEYS", "FollowParams", "Fo
 
 INTERFACES = ("discrete", "continuous")
 OBS_MODES = ("attending", "navigation", "sectors")
+CARROTS = ("planner", "straight")
 
 # info["episode"] of the following task: the attending keys and these (docs/following.md).
 FOLLOW_EPISODE_KEYS = ATTEND_EPISODE_KEYS + (
@@ -90,6 +91,10 @@ class FollowParams:
     # the attending reward (side "both": either spot), spots, collision range, starts and step
     attend: AttendParams = field(default_factory=lambda: AttendParams(side="both"))
     nav: NavParams = field(default_factory=NavParams)  # r_nav's APF constants (Table 3.1)
+    # where robust sub-policies' waypoints come from (SubPolicies.extras): "planner", a grid
+    # planner on the map (as they trained); "straight", the straight line to the spot or the
+    # person, as a deployed robot without a map computes them (alongside.deploy.core.DeployExtras)
+    carrot: str = "planner"
     k1: tuple[float, float] = (0.3, 0.1)  # the generator's K1 (Eq. 5.11)
     k2: tuple[float, float] = (0.7, 0.9)  # and K2
 
@@ -104,6 +109,8 @@ class FollowParams:
         if self.smoothing not in SMOOTHING_VARIANTS:
             raise ValueError(f"FollowParams.smoothing={self.smoothing!r}: unknown. Fix: use one of "
                              f"{list(SMOOTHING_VARIANTS)}.")
+        if self.carrot not in CARROTS:
+            raise ValueError(f"FollowParams.carrot={self.carrot!r}: unknown. Fix: use one of {list(CARROTS)}.")
         _ = self.generator  # validates k1, k2, xi
         if self.person_clip is not None and not (np.isfinite(self.person_clip) and self.person_clip > 0):
             raise ValueError(f"FollowParams.person_clip={self.person_clip}: must be a distance > 0 m or None. "
@@ -278,6 +285,11 @@ class FollowingTask(AttendingTask):
                 parts.append(self.person_velocity())
             out[side] = np.concatenate(parts, -1).astype(np.float32)
         return out
+
+    def carrot(self, target: np.ndarray, planner, goal: np.ndarray, ahead: float, field_map=None) -> np.ndarray:
+        if self.follow.carrot == "straight":  # no map: the straight line, as for a walking person
+            return straight_carrot(self.state.robot.pose[:, :2], target, ahead)
+        return super().carrot(target, planner, goal, ahead, field_map)
 
     def nav_waypoint(self) -> np.ndarray:
         """(B, 2) m, world frame: the navigation sub-policy's waypoint (``subpolicy_extras``)."""

@@ -188,7 +188,7 @@ def _ros(args: argparse.Namespace) -> int:
         from alongside.deploy.ros_node import run_node
 
         return run_node(policy=args.policy, onnx=args.onnx, rate=args.rate, scan_timeout=args.scan_timeout,
-                        trigger=args.trigger, step=args.step, ros_args=args.ros_args)
+                        trigger=args.trigger, step=args.step, shield=not args.no_shield, ros_args=args.ros_args)
     from alongside.deploy.ros_bridge import run_bridge
 
     return run_bridge(map_name=args.map, seed=args.seed, speed=args.speed, duration=args.duration,
@@ -518,6 +518,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--step", choices=["stc", "fixed"], default="stc",
                    help="how long a decision lasts: stc (default: at least 0.1 s, until the base's velocity is within "
                         "0.3 of the command, as in training) or fixed (a decision every control tick)")
+    r.add_argument("--no-shield", action="store_true",
+                   help="do not run the safety shield of a set that trained behind one (default: run it)")
     r.add_argument("ros_args", nargs="*", type=_ros_arg, metavar="NAME:=VALUE",
                    help="ROS remappings and private parameters, e.g. scan:=/base_scan _laser_x:=0.235")
     r.set_defaults(func=_ros)

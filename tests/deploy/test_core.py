@@ -47,7 +47,7 @@ def test_core_commands_what_the_simulator_executed(backend, recorded, tmp_path):
         be = OnnxFollower(tmp_path / "f.onnx")
     else:
         be = TorchFollower("shipped")
-    core = FollowerCore(be, CoreParams(step="fixed"))  # a decision per call, as the recorded steps
+    core = FollowerCore(be, CoreParams(step="fixed", shield=False))  # a decision per call, as the recorded steps
     for i in range(len(recorded["cmd"])):
         feed(core, recorded, i, t=0.1 * i)
         np.testing.assert_allclose(core.union()[0], recorded["union"][i], atol=1e-5)

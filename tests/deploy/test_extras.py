@@ -96,7 +96,8 @@ def test_deployed_robust_set_commands_what_the_simulator_executed(robust_set, ba
     else:
         be = TorchFollower(robust_set)
     assert be.extras is not None
-    core = FollowerCore(be, CoreParams(step="fixed"))
+    assert be.shield == 1.5  # it trained behind the shield: the core runs one, off here to compare a decision
+    core = FollowerCore(be, CoreParams(step="fixed", shield=False))
     inc = float(THETA[1] - THETA[0])
     for i in range(len(rec["cmd"])):
         t = 0.1 * i
@@ -125,3 +126,29 @@ def test_person_velocity_is_tracked_in_the_robot_frame():
     core.on_target(math.nan, 0.0, 0.0, 0.3)  # a bad pose forgets the track
     core.on_target(3.0, 1.0, 0.0, 0.35)
     assert core.person_velocity().tolist() == [0.0, 0.0]
+
+
+class Ahead:
+    """Full speed ahead, from a set that trained behind a 1.5 s shield."""
+
+    bounds = np.array([-0.75, 0.75, -1.2, 1.2])
+    shield = 1.5
+
+    def decide(self, union):
+        return np.array([0.75, 0.0]), 1
+
+
+@pytest.mark.parametrize("shield", [True, False])
+def test_deployed_shield_stops_short_of_a_wall(shield):
+    core = FollowerCore(Ahead(), CoreParams(step="fixed", shield=shield))
+    ranges = np.minimum(0.8 / np.maximum(np.cos(THETA), 1e-9), LASER.range_max)  # a wall 0.8 m ahead
+    ranges[np.cos(THETA) <= 0] = LASER.range_max
+    core.on_scan(ranges, float(THETA[0]), float(THETA[1] - THETA[0]), LASER.range_min, LASER.range_max, 0.0)
+    core.on_odom(0.0, 0.0, 0.0, 0.0, v=0.5, w=0.0)
+    core.on_target(3.0, 3.0, 0.0, 0.0)
+    c = core.step(0.0)
+    assert c.ok
+    if shield:  # 0.5 m/s now, 0.8 m to the wall: full speed for 1.5 s would hit it
+        assert c.v < 0.5 and core.shield is not None
+    else:
+        assert c.v == 0.75 and core.shield is None

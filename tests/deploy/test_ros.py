@@ -70,7 +70,7 @@ def test_follow_through_ros_in_lockstep(ros, tmp_path, shipped):
     params = dataclasses.replace(deployed_params(follow_params(cfg)), max_steps=300)  # as the node runs it
     sim = evaluate_follow(meta, params, 1, SEED, "follow", sub)
     m, truth, bag = run_follow(ros, tmp_path, ["--lockstep", "--subscribers", "2", "--duration", str(LOCKSTEP_S)],
-                               ["--trigger", "sync"], 240.0)
+                               ["--trigger", "sync", "--no-shield"], 240.0)
     # every tick's inputs answered: in lockstep the bridge ticks only on a reply, so reaching the
     # end (35 s) means all 1,750 were. The bag's counts are the recorder's: its connections to the
     # publishers can complete a few messages after the subscriptions the bridge waits for (seen

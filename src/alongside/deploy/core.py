@@ -27,11 +27,12 @@ from typing import Protocol
 
 import numpy as np
 
-from alongside.envs.attending import AttendParams, straight_carrot, to_frame, wrap_angle
+from alongside.envs.attending import AttendParams, mask_person, shield_params, straight_carrot, to_frame, wrap_angle
+from alongside.envs.shield import ScanMemory, scan_points, shield_commands
 from alongside.integration.generator import UNION_EXTRA, clip_person
-from alongside.sim.world import LaserParams, beam_angles
+from alongside.sim.world import LaserParams, RobotParams, beam_angles
 
-__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "TorchFollower",
+__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "DeployShield", "TorchFollower",
            "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view"]
 
 
@@ -51,6 +52,8 @@ class CoreParams:
     xi: float = 0.3  # m/s and rad/s, the velocity tolerance of stc (Table 3.1)
     min_duration: float = 0.1  # s, the shortest stc action
     max_duration: float = 1.0  # s: decide again after this even if the base never matched (blocked, slow)
+    # run the safety shield a policy set trained behind (its config's shield horizon; DeployShield)
+    shield: bool = True
 
     def __post_init__(self) -> None:
         if self.step not in ("stc", "fixed"):
@@ -273,10 +276,42 @@ class DeployExtras:
         return np.concatenate([extras[k] for k in self.slices], -1).astype(np.float32)
 
 
+class DeployShield:
+    """The safety shield a policy set trained behind (``alongside.envs.shield``), on a deployed
+    robot: each decided command rolled out over the set's horizon from the measured velocity
+    against the current scan, the scans of the last ``memory`` decisions carried in the odometry
+    frame (the person's returns left out) and the person where his tracked velocity carries him.
+    Unlike the simulator's it has no look round at the start: what lies behind the ±110° laser
+    is known only once the robot has seen it."""
+
+    def __init__(self, horizon: float, laser: LaserParams = LaserParams(), robot: RobotParams = RobotParams()) -> None:
+        self.params = shield_params(AttendParams(shield=horizon))
+        self.laser, self.robot = laser, robot
+        a = beam_angles(laser)
+        self.dirs = np.stack([np.cos(a), np.sin(a)], -1)
+        self.memory = ScanMemory(1, laser.n_beams, self.params)
+
+    def __call__(self, cmd: np.ndarray, vel: np.ndarray, beams: np.ndarray, pose: np.ndarray, person: np.ndarray,
+                 person_vel: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+        """The shielded (v, ω) of ``cmd``: ``vel`` the measured (v, ω), ``beams`` the policy's
+        scan, ``pose`` the odometry pose, ``person`` and ``person_vel`` in the robot frame."""
+        sp, rmax = self.params, self.laser.range_max
+        k = slice(None, None, sp.scan_stride)
+        now = scan_points(beams[None, k], self.dirs[k, 0], self.dirs[k, 1], rmax)
+        points = np.concatenate([now, self.memory.in_frame(pose[None])], 1)
+        out = shield_commands(np.asarray(cmd, np.float64)[None], np.asarray(vel, np.float64)[None], points,
+                              np.asarray(person, np.float64)[None], np.asarray(person_vel, np.float64)[None], bounds,
+                              sp, self.robot.max_accel_v, self.robot.max_accel_w)[0]
+        masked = mask_person(beams[None].astype(np.float64), np.asarray(person, np.float64)[None], self.dirs, 0.25, rmax)
+        self.memory.add(np.zeros(1, np.int64), scan_points(masked, self.dirs[:, 0], self.dirs[:, 1], rmax), pose[None])
+        return out
+
+
 def deployed_params(fp):
-    """The following task as deployment runs a policy set: waypoints along straight lines (a
-    deployed robot has no map to plan on) and no safety shield (its memory and look round are
-    the simulator's; docs/deploy.md)."""
+    """The following task as deployment decides in it: waypoints along straight lines (a
+    deployed robot has no map to plan on) and no safety shield (the deployed one,
+    :class:`DeployShield`, has no look round and remembers per decision; ``CoreParams(shield=False)``
+    turns it off to compare a decision with the simulator's)."""
     import dataclasses
 
     return dataclasses.replace(fp, carrot="straight", attend=dataclasses.replace(fp.attend, shield=None))
@@ -294,6 +329,7 @@ class TorchFollower:
         self.sub, self.meta, cfg = load_policy_set(policies)
         self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)
+        self.shield = self.params.attend.shield  # s: the horizon of the shield it trained behind (None: none)
         self.generator = ActionGenerator(self.sub, self.params.generator)
         self.bounds = self.params.bounds
 
@@ -321,6 +357,7 @@ class OnnxFollower:
         b = md["bounds"]
         self.bounds = np.array([b["v_min_mps"], b["v_max_mps"], b["w_min_radps"], b["w_max_radps"]])
         self.extras = DeployExtras.from_meta(md.get("extras"))
+        self.shield = md.get("shield_s")
 
     def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
         feed = {"union": union}
@@ -364,6 +401,8 @@ class FollowerCore:
         self._vel = np.full(2, np.nan)  # measured (v, ω) of the last odometry
         self._decided_at: float | None = None  # when the held command was decided (stc)
         self._track: list[tuple[float, np.ndarray]] = []  # the target's recent (t, fixed-frame x, y)
+        horizon = getattr(backend, "shield", None)
+        self.shield = DeployShield(horizon, laser) if params.shield and horizon else None
 
     # ---- inputs ---------------------------------------------------------------------------
     def on_scan(self, ranges: np.ndarray, angle_min: float, angle_increment: float, range_min: float,
@@ -481,6 +520,11 @@ class FollowerCore:
             return self.last
         b = self.bounds
         cmd = np.clip(cmd, b[[0, 2]], b[[1, 3]])
+        if self.shield is not None:
+            robot, person = self._odom.value, self._target.value
+            vel = np.where(np.isfinite(self._vel), self._vel, self.prev_cmd)  # unknown: as last commanded
+            cmd = np.clip(self.shield(cmd, vel, self._scan.value, robot, to_frame(person[:2], robot),
+                                      self.person_velocity(), b), b[[0, 2]], b[[1, 3]])
         self.prev_cmd = cmd.copy()
         self._decided_at = t
         self.last = Command(float(cmd[0]), float(cmd[1]), True, "", choice)

@@ -344,6 +344,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "sources": sub.sources,
               "control": {"step": "stc: hold each command >= 0.1 s, until odometry (v, w) is within 0.3 of it",
                           "stop": "zero Twist on stale or invalid inputs (alongside.deploy.core)"}}
+        md["shield_s"] = fp.attend.shield  # the safety shield it trained behind (FollowerCore runs it)
         if extras is not None:  # what the robust sub-policies read beyond the union state
             md["extras"] = {**extras.meta(), "note": "robot frame: each waypoint that far along the straight line to "
                             "the person (nav) or his left/right spot, then his velocity m/s (DeployExtras)"}

@@ -68,7 +68,7 @@ TRIGGERS = ("timer", "sync")
 
 
 def run_node(policy: str | Path = "shipped", onnx: str | Path | None = None, rate: float = 20.0,
-             scan_timeout: float = 0.5, trigger: str = "timer", step: str = "stc",
+             scan_timeout: float = 0.5, trigger: str = "timer", step: str = "stc", shield: bool = True,
              ros_args: list[str] | tuple[str, ...] = ()) -> int:
     """Run the node until ROS shuts down; the robot gets a zero Twist on the way out.
 
@@ -77,7 +77,9 @@ def run_node(policy: str | Path = "shipped", onnx: str | Path | None = None, rat
     set of scan, odometry and target pose carrying the same stamp, timed by that stamp, so
     the run does what the simulator's own step loop does. ``step``: how long a decision lasts
     (:class:`~alongside.deploy.core.CoreParams`): "stc" as in training (a held command is
-    looked at every 1/``rate`` s), or "fixed" (a decision per tick). ``ros_args``: remappings
+    looked at every 1/``rate`` s), or "fixed" (a decision per tick). ``shield``: run the safety
+    shield the set trained behind, where it has one (:class:`~alongside.deploy.core.DeployShield`).
+    ``ros_args``: remappings
     and private parameters (``scan:=/base_scan``, ``_rate:=15``)."""
     import threading
 
@@ -92,7 +94,7 @@ def run_node(policy: str | Path = "shipped", onnx: str | Path | None = None, rat
     params = CoreParams(scan_timeout=float(rospy.get_param("~scan_timeout", scan_timeout)),
                         odom_timeout=float(rospy.get_param("~odom_timeout", CoreParams.odom_timeout)),
                         target_timeout=float(rospy.get_param("~target_timeout", CoreParams.target_timeout)),
-                        step=str(rospy.get_param("~step", step)))
+                        step=str(rospy.get_param("~step", step)), shield=bool(rospy.get_param("~shield", shield)))
     fixed, base = rospy.get_param("~fixed_frame", "odom"), rospy.get_param("~base_frame", "base_link")
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"~rate={rate}: must be > 0 Hz. Fix: e.g. _rate:=20.")

@@ -26,7 +26,7 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
 from alongside.sim.maps import HumanSpec, MapSpec
 from alongside.sim.procgen import path_waypoints
 
-__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "straight_carrot", "angular_profile",
+__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "straight_carrot", "mask_person", "angular_profile",
            "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
            "AttendingVectorEnv"]
 
@@ -217,6 +217,23 @@ def straight_carrot(robot: np.ndarray, target: np.ndarray, ahead: float) -> np.n
     return np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
 
 
+def shield_params(p: "AttendParams") -> ShieldParams:
+    """The safety shield of an attending task with ``p.shield`` set: its horizon, a return within
+    ε_obs + 0.05 m a hit, the person's centre within his 0.25 m + ε_obs + 0.05 m."""
+    return ShieldParams(horizon=float(p.shield), radius=p.eps_obs + 0.05, person_radius=0.25 + p.eps_obs + 0.05)
+
+
+def mask_person(scan: np.ndarray, person: np.ndarray, beam_dirs: np.ndarray, radius: np.ndarray | float,
+                range_max: float) -> np.ndarray:
+    """(B, beams) ``scan`` with the beams that meet the person's disc (centre ``person`` (B, 2) in
+    the scan's frame, ``radius`` m; ``beam_dirs`` (beams, 2) unit vectors) set to ``range_max``."""
+    along = person @ beam_dirs.T  # (B, beams): the person's centre along each beam
+    across2 = (person**2).sum(-1, keepdims=True) - along**2
+    r = np.asarray(radius) + 0.02
+    hit = (along > 0) & (across2 < r**2) & (scan >= along - r - 0.05)  # his disc is what the beam meets
+    return np.where(hit, range_max, scan)
+
+
 def angular_profile(phi: np.ndarray, side: str = "both", behind: float = -0.5, other: float = -0.75,
                     front_band: float = np.pi / 4) -> np.ndarray:
     """h(φ) ∈ [−1, 1]: piecewise linear in the robot's bearing φ (rad) around the person.
@@ -330,8 +347,7 @@ class AttendingTask(BatchTask):
             self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)
         self._shield = None
         if p.shield is not None:
-            self._shield = ShieldParams(horizon=float(p.shield), radius=p.eps_obs + 0.05,
-                                        person_radius=0.25 + p.eps_obs + 0.05)
+            self._shield = shield_params(p)
             self._memory = ScanMemory(b, sim_params.laser.n_beams, self._shield)
         self.smooth_w = np.zeros((b, 2))  # (Δ_v, Δ_ω) of each world's episode (Eq. 4.1)
         self.first_at = np.full((b, 2), np.nan)  # s, first time at the left / right spot this episode
@@ -560,13 +576,8 @@ class AttendingTask(BatchTask):
         """(B, beams) the scan (``scan``: another one, taken from the robot's position) with the
         beams that meet the target person's disc (person (B, 2) in the scan's frame) set to the
         laser's range_max."""
-        laser = self.sim_params.laser
         scan = self.scan if scan is None else scan
-        along = person @ self._beam_dirs.T  # (B, beams): the person's centre along each beam
-        across2 = (person**2).sum(-1, keepdims=True) - along**2
-        r = self.state.humans.radius[:, :1] + 0.02
-        hit = (along > 0) & (across2 < r**2) & (scan >= along - r - 0.05)  # his disc is what the beam meets
-        return np.where(hit, laser.range_max, scan)
+        return mask_person(scan, person, self._beam_dirs, self.state.humans.radius[:, :1], self.sim_params.laser.range_max)
 
     def rewards(self, alpha: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(r_pos (B,), r_ori (B,)) at the robots' current poses; ``alpha``: α if already computed."""

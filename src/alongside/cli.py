@@ -325,7 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run a person-following policy set (the shipped one, or a folder with nav/, "
                                    "left/, right/ and meta/) on any map with a target person; writes metrics.json, "
                                    "trajectories.json and a GIF of the first episode.")
-    p.add_argument("--map", default="follow", help="map name or YAML path with a person (default: follow)")
+    p.add_argument("--map", default="follow", help="map name or YAML path with a person, or suite:generated (a room "
+                                                   "of the following suite per episode: open, clutter, doorways, "
+                                                   "walking; metrics per category too) (default: follow)")
     p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
     p.add_argument("--out", type=_path, default="runs/follow", help="output folder (default: runs/follow)")
     p.add_argument("--episodes", type=_count, default=20, help="episodes from the map's starts (default: 20)")

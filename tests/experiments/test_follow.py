@@ -61,6 +61,13 @@ def test_meta_agent_trains_on_the_subpolicies(runs, tmp_path):
                  "--max-steps", "30"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["episodes"] == 2 and (out / "follow.gif").stat().st_size > 0
+    # the following suite: a generated room per episode, the rates per category beside the whole
+    assert main(["follow", "--map", "suite:generated", "--policies", str(ps), "--out", str(out), "--episodes", "4",
+                 "--max-steps", "20", "--no-gif"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["map"] == "suite:generated" and list(metrics["by_group"]) == ["open", "clutter", "doorways", "walking"]
+    assert all(g["episodes"] == 1 for g in metrics["by_group"].values())
+    assert main(["follow", "--map", "suite:nope", "--policies", str(ps), "--out", str(out)]) == 2
 
 
 @pytest.mark.parametrize("method", ["sac-attending", "sac-navigation", "sac-transfer", "half"])

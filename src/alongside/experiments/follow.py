@@ -296,11 +296,13 @@ SUMMARY_KEYS = ("collision", "collision_obstacle", "hit_person", "time", "return
 
 def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int = VAL_SEED, map_name: str = "follow",
                     policies: SubPolicies | None = None, trajectories: bool = False,
-                    sim_params: sim.SimParams | None = None) -> dict[str, Any]:
+                    sim_params: sim.SimParams | None = None, groups: list[str] | None = None) -> dict[str, Any]:
     """Deterministic episodes, one per world (starts from the map's start region, world b seeded
     ``seed + b``): collision rates, duration, reward, reached / reached-and-held, time to a spot,
     time at a spot, distances, policy choices, smoothness and the Follow-Bench metrics.
-    ``reached_and_held`` is over the episodes without a collision; the rest over all."""
+    ``reached_and_held`` is over the episodes without a collision; the rest over all.
+    ``groups``: a label per episode (e.g. a suite room's category): ``by_group`` then holds the
+    main rates per label."""
     if episodes < 1:
         raise ValueError(f"episodes={episodes}: must be ≥ 1.")
     task = FollowingTask(num_worlds=episodes, map=map_name, params=params, policies=policies, sim_params=sim_params)
@@ -355,6 +357,18 @@ def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int 
                          "other_close": float(res["fb_other_close"].mean()),
                          "max_lost_s": float(res["fb_max_lost_s"].max()), "mean_jerk": float(res["mean_jerk"].mean())},
     }
+    if groups is not None:
+        labels = np.asarray(groups)
+        out["by_group"] = {}
+        for g in dict.fromkeys(groups):
+            m = labels == g
+            okm, rm = ok & m, reached & m
+            out["by_group"][str(g)] = {
+                "episodes": int(m.sum()), "collision": float(res["collision"][m].mean()),
+                "hit_person": float(res["hit_person"][m].mean()), "reached": float(res["reached"][m].mean()),
+                "reached_and_held": float(res["reached_and_held"][okm].mean()) if okm.any() else 0.0,
+                "time_to_spot_s": float(res["time_to_spot"][rm].mean()) if rm.any() else None,
+                "time_at_spot": float(res["time_at_spot"][m].mean())}
     if trajectories:
         out["trajectories"] = [{"columns": ["t", "x", "y", "yaw", "px", "py", "pheading", "d_person", "choice"],
                                 "collision": bool(res["collision"][b]), "reached_and_held": bool(res["reached_and_held"][b]),
@@ -395,7 +409,8 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--max-steps={max_steps}: must be ≥ 1.")
     use_threads(threads)
     sub, meta, cfg = load_policy_set(policies)
-    spec = load_map(map_name)
+    rooms, groups = _follow_rooms(map_name, episodes)
+    spec = rooms[0] if rooms else load_map(map_name)
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: add person: {{x: ..., y: ..., "
                          "heading_deg: ...}} (docs/maps.md).")
@@ -405,9 +420,11 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    result = evaluate_follow(meta, params, episodes, seed, spec, sub, trajectories=True)
+    result = evaluate_follow(meta, params, episodes, seed, rooms or spec, sub, trajectories=True, groups=groups)
     trajs = result.pop("trajectories")
     result.update({"policies": str(policies), "wall_s": time.perf_counter() - start})
+    if rooms:
+        result["map"] = map_name
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     if gif:
@@ -415,6 +432,21 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         save_gif(frames, out / "follow.gif", fps=15)
         result["gif"] = str(out / "follow.gif")
     return result
+
+
+def _follow_rooms(map_name: str, episodes: int) -> tuple[list | None, list[str] | None]:
+    """``suite:generated`` / ``suite:select``: ``episodes`` rooms of the following suite (one per
+    episode; open, clutter, doorways, walking) and their categories; a map name: (None, None)."""
+    if not (isinstance(map_name, str) and map_name.startswith("suite:")):
+        return None, None
+    from alongside.experiments.train import eval_rooms
+    from alongside.sim.procgen import room_category
+
+    try:
+        rooms = eval_rooms(map_name, "follow", episodes)
+    except ValueError as exc:
+        raise ValueError(f"--map {map_name}: {exc}") from None
+    return rooms, [room_category(r) for r in rooms]
 
 
 def render_episode(meta, sub: SubPolicies, params: FollowParams, spec, seed: int, every: int = 3,

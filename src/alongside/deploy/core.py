@@ -32,8 +32,8 @@ from alongside.envs.shield import ScanMemory, scan_points, shield_commands
 from alongside.integration.generator import UNION_EXTRA, clip_person
 from alongside.sim.world import LaserParams, RobotParams, beam_angles
 
-__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "DeployShield", "TorchFollower",
-           "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view"]
+__all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "DeployShield",
+           "TorchFollower", "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view"]
 
 
 

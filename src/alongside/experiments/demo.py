@@ -42,7 +42,8 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
     """The demo: the shipped follower on follow and corridor (``follow/``, ``corridor/``), then,
     unless ``train_seconds`` is 0, a meta-agent trained for that long (``train/``) and validated
     beside random choices. Writes ``summary.json``."""
-    from alongside.experiments.follow import evaluate_follow, follow_params, follow_run, load_subpolicies, train_follow
+    from alongside.experiments.follow import (evaluate_follow, follow_params, follow_run, load_policy_set, load_subpolicies,
+                                              train_follow)
     from alongside.experiments.config import FOLLOW_PRESETS
     from alongside.experiments.train import load_policy, use_threads
 
@@ -61,7 +62,9 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
                                            "time_at_spot", "duration_s", "choice")}
         print(_line(map_name, m) + f"; wrote {m['gif']}", flush=True)
     if train_seconds > 0:
+        trained_with = load_policy_set(policies)[2]  # behind the shield the set trained behind, if any
         cfg = dataclasses.replace(FOLLOW_PRESETS["follow-quick"], time_limit=train_seconds, seed=seed, threads=1,
+                                  shield=trained_with.shield,
                                   nav=None if str(policies) == "shipped" else str(Path(policies) / "nav"),
                                   left=None if str(policies) == "shipped" else str(Path(policies) / "left"),
                                   right=None if str(policies) == "shipped" else str(Path(policies) / "right"))
@@ -76,9 +79,10 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
         print(f"after {train['episodes_run']} episodes ({train['wall_s']:.0f} s): " + _line("trained", trained), flush=True)
         print(_line("untrained (random choices)", untrained), flush=True)
         if train["episodes_run"] < cfg.episodes:
-            print(f"(a start: {train['episodes_run']} of the {cfg.episodes} episodes of follow-quick; the whole preset, "
-                  "10-16 min on one core, is what reaches the shipped follower's numbers: `alongside train follow "
-                  "--preset follow-quick --out runs/meta`, docs/results/following.md)", flush=True)
+            print(f"(a start: {train['episodes_run']} of the {cfg.episodes} episodes of follow-quick; the whole preset "
+                  "is what reaches the shipped follower's numbers: `alongside train follow --preset follow-quick"
+                  + (f" --shield {cfg.shield:g}" if cfg.shield else "") + " --out runs/meta`, docs/following.md)",
+                  flush=True)
         summary["train"] = {k: train[k] for k in ("episodes_run", "env_steps", "updates", "wall_s")}
         summary["validation"] = {name: {k: m[k] for k in ("episodes", "collision", "reached", "reached_and_held",
                                                           "time_at_spot", "choice")}

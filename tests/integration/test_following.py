@@ -69,6 +69,8 @@ def test_params_are_checked():
         FollowParams(interface="discrete", obs_mode="sectors")
     with pytest.raises(ValueError, match="smoothing"):
         FollowParams(smoothing="quarter")
+    with pytest.raises(ValueError, match="carrot='map'.*planner"):
+        FollowParams(carrot="map")
     with pytest.raises(ValueError, match="xi"):
         FollowParams(xi=float("nan"))
 

@@ -49,7 +49,7 @@ def test_sub_policies_match_torch(exported, shipped, recorded):
         got = OnnxPolicy(exported[part])(obs=obs)["action"]
         np.testing.assert_allclose(got, policy.act(obs, deterministic=True), atol=TOL, err_msg=part)
     got = OnnxPolicy(exported["meta"])(obs=recorded["obs"])
-    np.testing.assert_allclose(got["q"], meta.q_values(recorded["obs"]), atol=TOL)
+    np.testing.assert_allclose(got["q"], meta.q_values(recorded["obs"]), atol=TOL, rtol=1e-6)  # Q ~ 100: float32 ulps
     np.testing.assert_array_equal(got["choice"], recorded["choice"])
 
 

@@ -272,14 +272,30 @@ def _union_layout(n: int) -> list[dict[str, Any]]:
             entry("alpha", n + 4, 1, "rad", "target heading minus robot heading, (-pi, pi]")]
 
 
-def _nav_layout(view: Any) -> list[dict[str, Any]]:
+def _attend_layout(n: int, cfg: Any) -> list[dict[str, Any]]:
+    """An attending run's observation: the union state, then its waypoint and the person's velocity where read."""
+    out, at = _union_layout(n), n + UNION_EXTRA
+    for name, unit, note, read in (("waypoint", "m", "where the path to the spot leads obs_waypoint m on, robot frame",
+                                    cfg.obs_waypoint is not None),
+                                   ("person_velocity", "m/s", "the target's velocity, robot frame", cfg.obs_person_velocity)):
+        if read:
+            out.append({"name": name, "start": at, "size": 2, "unit": unit, "note": note})
+            at += 2
+    return out
+
+
+def _nav_layout(view: Any, waypoint: float | None = None) -> list[dict[str, Any]]:
     s = view.n
-    return [{"name": "sectors", "start": 0, "size": s, "unit": "m",
-             "note": f"{view.stat} of the 662 ranges clipped at {view.l_max} m over {s} consecutive sectors"},
-            {"name": "goal_x", "start": s, "size": 1, "unit": "m", "note": "goal in the robot frame"},
-            {"name": "goal_y", "start": s + 1, "size": 1, "unit": "m", "note": "goal in the robot frame"},
-            {"name": "prev_v", "start": s + 2, "size": 1, "unit": "m/s", "note": "previous command"},
-            {"name": "prev_w", "start": s + 3, "size": 1, "unit": "rad/s", "note": "previous command"}]
+    out = [{"name": "sectors", "start": 0, "size": s, "unit": "m",
+            "note": f"{view.stat} of the 662 ranges clipped at {view.l_max} m over {s} consecutive sectors"},
+           {"name": "goal_x", "start": s, "size": 1, "unit": "m", "note": "goal in the robot frame"},
+           {"name": "goal_y", "start": s + 1, "size": 1, "unit": "m", "note": "goal in the robot frame"}]
+    if waypoint is not None:
+        out.append({"name": "waypoint", "start": s + 2, "size": 2, "unit": "m",
+                    "note": f"where the path to the goal leads {waypoint} m on, robot frame"})
+        s += 2
+    return out + [{"name": "prev_v", "start": s + 2, "size": 1, "unit": "m/s", "note": "previous command"},
+                  {"name": "prev_w", "start": s + 3, "size": 1, "unit": "rad/s", "note": "previous command"}]
 
 
 def _bounds(v_min: float, v_max: float, w_min: float, w_max: float) -> dict[str, float]:
@@ -357,20 +373,21 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         view = nav_params(cfg).view
         g.op("Identity", _actor(g, agent, "obs"), out="action")
         b = SPEEDS[cfg.to or cfg.speed]
-        md = {"kind": kind, "source": src, "inputs": {"obs": _nav_layout(view)},
+        md = {"kind": kind, "source": src, "inputs": {"obs": _nav_layout(view, cfg.obs_waypoint)},
               "outputs": {"action": "(B, 2) in [-1, 1], linear onto bounds"},
               "bounds": _bounds(b.v_min, b.v_max, b.w_min, b.w_max)}
-        return g, md, [("obs", view.n + 4)], {"policy": agent}
+        return g, md, [("obs", view.n + 4 + 2 * (cfg.obs_waypoint is not None))], {"policy": agent}
     if kind in ("attend", "mirrored"):
         agent, cfg = load_policy(path, "attend", "auto")
         g.op("Identity", _policy(g, agent, "obs", n), out="action")
-        a = AttendParams()
-        md = {"kind": kind, "source": src, "side": cfg.side, "inputs": {"obs": _union_layout(n)},
+        a = AttendParams(v_min=cfg.v_min)
+        layout = _attend_layout(n, cfg)
+        md = {"kind": kind, "source": src, "side": cfg.side, "inputs": {"obs": layout},
               "outputs": {"action": "(B, 2) in [-1, 1], linear onto bounds"},
               "bounds": _bounds(a.v_min, a.v_max, a.w_min, a.w_max)}
         if kind == "mirrored":
             md["mirror_variants"] = list(agent.variants)
-        return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
+        return g, md, [("obs", layout[-1]["start"] + layout[-1]["size"])], {"policy": agent}
     agent, cfg = load_policy(path, "follow")  # the meta-agent alone
     if not cfg.meta:
         raise ValueError(f"export {path}: a '{cfg.method}' SAC baseline, not a meta-agent. Fix: export its policy set.")

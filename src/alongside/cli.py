@@ -23,7 +23,8 @@ def _bench(args: argparse.Namespace) -> int:
         from alongside.experiments.bench_train import run as run_train
 
         tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
-        result = run_train(quick=args.quick, seeds=args.seeds, tasks=tasks, jobs=args.jobs)
+        result = run_train(quick=args.quick, seeds=args.seeds, tasks=tasks, jobs=args.jobs,
+                           attend_shield=args.attend_shield)
         print(dumps_json(result, indent=None if args.json else 2))
         return 0
     else:
@@ -278,6 +279,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tasks", default="nav,attend", help="train: nav, attend or both (default: nav,attend)")
     p.add_argument("--jobs", type=_count, default=2, help="train: cases at once, one thread each; ours and SB3 of a "
                                                           "seed side by side (default: 2)")
+    p.add_argument("--attend-shield", type=float, default=None,
+                   help="train: the attending cases (ours and SB3's) train behind the safety shield of this horizon "
+                        "in s (default: none, as the thesis)")
     p.set_defaults(func=_bench)
 
     from alongside.experiments.config import (ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS, AttendTrainConfig,

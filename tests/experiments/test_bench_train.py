@@ -28,3 +28,13 @@ def test_bench_train_refuses_an_unknown_task():
 
     with pytest.raises(ValueError, match="unknown"):
         run(quick=True, tasks=("swim",))
+
+
+def test_bench_train_attending_behind_the_shield(tmp_path):
+    from alongside.experiments.bench_train import BUDGETS, _case, run
+
+    row = _case(("alongside", "attend", 0, BUDGETS["quick"], tmp_path, 1.5))
+    assert row["impl"] == "alongside" and row["env_steps"] > 0
+    assert json.loads((tmp_path / "attend_s0" / "config.json").read_text())["shield"] == 1.5  # it trained behind it
+    with pytest.raises(ValueError, match="--attend-shield -1.0: must be > 0"):
+        run(quick=True, tasks=("attend",), attend_shield=-1.0)

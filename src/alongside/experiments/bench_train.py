@@ -15,7 +15,8 @@ training wall time so far; null when the budget ran out first).
 - ``attend``: the attending task of ``attend-quick`` (300-step episodes, collision −100, WSAS);
   bar: ≥ 90 % of the 20 validation starts (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend``
   with the laser CNN; SB3: ``SAC("MlpPolicy")`` with the same 1D CNN (``LaserEncoder``) as its
-  features extractor.
+  features extractor. ``attend_shield`` (``--attend-shield T``): both train, and are checked,
+  behind the safety shield of that horizon (docs/attending.md).
 
 Ours resumes each slice from its checkpoint (the episodes in flight restart: a small handicap,
 not an advantage). Rows: ``impl`` (``alongside`` | ``sb3``), ``task``, ``seed``,
@@ -141,7 +142,7 @@ def _laser_extractor():
     return LaserCNN
 
 
-def _sb3(task: str, seed: int, budget: Budget) -> dict[str, Any]:
+def _sb3(task: str, seed: int, budget: Budget, **changes) -> dict[str, Any]:
     import torch
     from stable_baselines3 import SAC as SB3SAC
     from stable_baselines3.common.callbacks import BaseCallback
@@ -156,7 +157,7 @@ def _sb3(task: str, seed: int, budget: Budget) -> dict[str, Any]:
         env = NavigationEnv(map="nav-train", params=nav_params(cfg))
         kwargs: dict[str, Any] = {"net_arch": [256, 256]}
     else:
-        cfg = _attend_config(seed)
+        cfg = _attend_config(seed, **changes)
         env = AttendingEnv(map=cfg.map, params=attend_params(cfg))
         kwargs = {"net_arch": [256, 256], "features_extractor_class": _laser_extractor(),
                   "features_extractor_kwargs": {"seed": seed}}
@@ -195,26 +196,32 @@ def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, eval
 
 
 def _case(args: tuple) -> dict[str, Any]:
-    impl, task, seed, budget, root = args
+    impl, task, seed, budget, root, attend_shield = args
     from alongside.experiments.train import use_threads
 
     use_threads(1)
+    changes = {"shield": attend_shield} if task == "attend" and attend_shield is not None else {}
     if impl == "sb3":
-        return _sb3(task, seed, budget)
-    return _ours(task, seed, budget, Path(root) / f"{task}_s{seed}")
+        return _sb3(task, seed, budget, **changes)
+    return _ours(task, seed, budget, Path(root) / f"{task}_s{seed}", **changes)
 
 
-def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, jobs: int = 2) -> dict[str, Any]:
+def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, jobs: int = 2,
+        attend_shield: float | None = None) -> dict[str, Any]:
     """Every (impl, task, seed), ``jobs`` at once (each pair of ours and SB3 side by side, so a
-    neighbour's load hits both alike); returns the JSON-able result."""
+    neighbour's load hits both alike); returns the JSON-able result. ``attend_shield``: the
+    attending cases train and are checked behind the safety shield of that horizon (s)."""
     unknown = sorted(set(tasks) - set(TASKS))
     if unknown:
         raise ValueError(f"bench train --tasks {','.join(tasks)}: unknown {unknown}. Fix: use nav, attend or both.")
     if seeds < 1 or jobs < 1:
         raise ValueError("bench train: --seeds and --jobs must be ≥ 1.")
+    if attend_shield is not None and not (math.isfinite(attend_shield) and attend_shield > 0):
+        raise ValueError(f"bench train --attend-shield {attend_shield}: must be > 0 s. Fix: use e.g. 1.5, or leave it out.")
     budget = BUDGETS["quick" if quick else "full"]
     with tempfile.TemporaryDirectory(prefix="bench-train-") as root:
-        cases = [(impl, task, seed, budget, root) for task in tasks for seed in range(seeds) for impl in IMPLS]
+        cases = [(impl, task, seed, budget, root, attend_shield) for task in tasks for seed in range(seeds)
+                 for impl in IMPLS]
         start = time.perf_counter()
         if jobs == 1:
             rows = [_case(c) for c in cases]
@@ -230,7 +237,8 @@ def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, job
         ours, sb3 = median("alongside"), median("sb3")
         lower[task] = math.isinf(sb3)  # SB3 missed it: its budget stands for its time
         ratio[task] = None if math.isinf(ours) else round(min(sb3, budget.budget_s[task]) / ours, 2)
-    return {"benchmark": "train", "bar": BAR, "quick": quick, "budget": dataclasses.asdict(budget),
+    return {"benchmark": "train", "bar": BAR, "quick": quick, "attend_shield": attend_shield,
+            "budget": dataclasses.asdict(budget),
             "wall_s": round(time.perf_counter() - start, 1), "rows": rows, "ratio_vs_sb3": ratio,
             "ratio_is_lower_bound": lower}
 

@@ -12,7 +12,7 @@ from tests.deploy.ros_procs import Roscore, roscore_available, stop
 pytestmark = pytest.mark.skipif(not roscore_available(),
                                 reason="roscore is not installed (scripts/install-ros.sh installs ROS 1 from Debian)")
 
-SEED = 4  # a start 6.2 m from the person; the shipped follower reaches a spot 20.8 s after it
+SEED = 4  # a start 6.2 m from the person; the shipped follower reaches a spot 19.6 s after it
 LOCKSTEP_S = 35  # simulated seconds of the lockstep run: to the spot, then more than 8 s there
 SCAN = "scan:=/base_scan"  # remapped as on a Fetch
 TOPICS = ["/odom", "/target_pose", "/cmd_vel", "/base_scan", "/tf", "/alongside_follower/choice"]

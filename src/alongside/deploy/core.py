@@ -20,6 +20,7 @@ following range.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +28,8 @@ from typing import Protocol
 
 import numpy as np
 
-from alongside.envs.attending import AttendParams, mask_person, shield_params, straight_carrot, to_frame, wrap_angle
+from alongside.envs.attending import (AttendParams, mask_person, shield_params, spot_positions, straight_carrot, to_frame,
+                                     wrap_angle)
 from alongside.envs.shield import ScanMemory, scan_points, shield_commands
 from alongside.integration.generator import UNION_EXTRA, clip_person
 from alongside.sim.world import LaserParams, RobotParams, beam_angles
@@ -263,8 +265,8 @@ class DeployExtras:
         if self.nav_waypoint is not None:
             out["nav"] = straight_carrot(origin, person, self.nav_waypoint).astype(np.float32)
         if "left" in self.slices:
-            lat = self.spot_offset * np.stack([-np.sin(alpha), np.cos(alpha)], -1)  # to his left
-            for side, spot in (("left", person + lat), ("right", person - lat)):
+            spots = spot_positions(person, alpha, self.spot_offset)  # robot frame: his heading there is α
+            for side, spot in (("left", spots[:, 0]), ("right", spots[:, 1])):
                 parts = [straight_carrot(origin, spot, self.att_waypoint)] if self.att_waypoint is not None else []
                 if self.att_person_velocity:
                     parts.append(np.asarray(person_velocity, np.float64).reshape(-1, 2))
@@ -312,8 +314,6 @@ def deployed_params(fp):
     deployed robot has no map to plan on) and no safety shield (the deployed one,
     :class:`DeployShield`, has no look round and remembers per decision; ``CoreParams(shield=False)``
     turns it off to compare a decision with the simulator's)."""
-    import dataclasses
-
     return dataclasses.replace(fp, carrot="straight", attend=dataclasses.replace(fp.attend, shield=None))
 
 
@@ -507,10 +507,11 @@ class FollowerCore:
         if not reason:
             union = self.union()
             spec = getattr(self.backend, "extras", None)
+            person_vel = self.person_velocity() if spec is not None or self.shield is not None else None
             if spec is None:
                 cmd, choice = self.backend.decide(union)
             else:  # robust sub-policies: their waypoints and the person's velocity
-                cmd, choice = self.backend.decide(union, spec.compute(union, self.person_velocity()[None, :]))
+                cmd, choice = self.backend.decide(union, spec.compute(union, person_vel[None, :]))
             if not np.all(np.isfinite(cmd)):
                 reason = f"policy gave a non-finite command {cmd.tolist()}"
         if reason:
@@ -523,8 +524,8 @@ class FollowerCore:
         if self.shield is not None:
             robot, person = self._odom.value, self._target.value
             vel = np.where(np.isfinite(self._vel), self._vel, self.prev_cmd)  # unknown: as last commanded
-            cmd = np.clip(self.shield(cmd, vel, self._scan.value, robot, to_frame(person[:2], robot),
-                                      self.person_velocity(), b), b[[0, 2]], b[[1, 3]])
+            cmd = np.clip(self.shield(cmd, vel, self._scan.value, robot, to_frame(person[:2], robot), person_vel, b),
+                          b[[0, 2]], b[[1, 3]])
         self.prev_cmd = cmd.copy()
         self._decided_at = t
         self.last = Command(float(cmd[0]), float(cmd[1]), True, "", choice)

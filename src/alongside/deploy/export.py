@@ -298,6 +298,11 @@ def _nav_layout(view: Any, waypoint: float | None = None) -> list[dict[str, Any]
                   {"name": "prev_w", "start": s + 3, "size": 1, "unit": "rad/s", "note": "previous command"}]
 
 
+def _width(layout: list[dict[str, Any]]) -> int:
+    """The input width a layout describes."""
+    return layout[-1]["start"] + layout[-1]["size"]
+
+
 def _bounds(v_min: float, v_max: float, w_min: float, w_max: float) -> dict[str, float]:
     return {"v_min_mps": v_min, "v_max_mps": v_max, "w_min_radps": w_min, "w_max_radps": w_max}
 
@@ -373,10 +378,11 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         view = nav_params(cfg).view
         g.op("Identity", _actor(g, agent, "obs"), out="action")
         b = SPEEDS[cfg.to or cfg.speed]
-        md = {"kind": kind, "source": src, "inputs": {"obs": _nav_layout(view, cfg.obs_waypoint)},
+        layout = _nav_layout(view, cfg.obs_waypoint)
+        md = {"kind": kind, "source": src, "inputs": {"obs": layout},
               "outputs": {"action": "(B, 2) in [-1, 1], linear onto bounds"},
               "bounds": _bounds(b.v_min, b.v_max, b.w_min, b.w_max)}
-        return g, md, [("obs", view.n + 4 + 2 * (cfg.obs_waypoint is not None))], {"policy": agent}
+        return g, md, [("obs", _width(layout))], {"policy": agent}
     if kind in ("attend", "mirrored"):
         agent, cfg = load_policy(path, "attend", "auto")
         g.op("Identity", _policy(g, agent, "obs", n), out="action")
@@ -387,7 +393,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "bounds": _bounds(a.v_min, a.v_max, a.w_min, a.w_max)}
         if kind == "mirrored":
             md["mirror_variants"] = list(agent.variants)
-        return g, md, [("obs", layout[-1]["start"] + layout[-1]["size"])], {"policy": agent}
+        return g, md, [("obs", _width(layout))], {"policy": agent}
     agent, cfg = load_policy(path, "follow")  # the meta-agent alone
     if not cfg.meta:
         raise ValueError(f"export {path}: a '{cfg.method}' SAC baseline, not a meta-agent. Fix: export its policy set.")

@@ -26,7 +26,8 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
 from alongside.sim.maps import HumanSpec, MapSpec
 from alongside.sim.procgen import path_waypoints
 
-__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "straight_carrot", "mask_person", "angular_profile",
+__all__ = ["SIDES", "ATTEND_EPISODE_KEYS", "AttendParams", "wrap_angle", "to_frame", "straight_carrot", "spot_positions",
+           "mask_person", "angular_profile",
            "radial_profile", "position_reward", "orientation_reward", "AttendingTask", "AttendingEnv",
            "AttendingVectorEnv"]
 
@@ -217,6 +218,13 @@ def straight_carrot(robot: np.ndarray, target: np.ndarray, ahead: float) -> np.n
     return np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
 
 
+def spot_positions(person: np.ndarray, heading: np.ndarray, offset: float) -> np.ndarray:
+    """(B, 2, 2) the left [:, 0] and the right [:, 1] attending spot of persons at ``person``
+    (B, 2) facing ``heading`` (B,), ``offset`` m to each side, in the frame those are given in."""
+    lat = offset * np.stack([-np.sin(heading), np.cos(heading)], -1)  # to his left
+    return np.stack([person + lat, person - lat], 1)
+
+
 def shield_params(p: "AttendParams") -> ShieldParams:
     """The safety shield of an attending task with ``p.shield`` set: its horizon, a return within
     ε_obs + 0.05 m a hit, the person's centre within his 0.25 m + ε_obs + 0.05 m."""
@@ -375,9 +383,7 @@ class AttendingTask(BatchTask):
 
     def spots(self) -> np.ndarray:
         """(B, 2, 2) world positions (m) of the left [:, 0] and the right [:, 1] attending spot."""
-        pp = self.person_pose
-        lat = self.params.spot_offset * np.stack([-np.sin(pp[:, 2]), np.cos(pp[:, 2])], -1)  # to his left
-        return np.stack([pp[:, :2] + lat, pp[:, :2] - lat], 1)
+        return spot_positions(self.person_pose[:, :2], self.person_pose[:, 2], self.params.spot_offset)
 
     def robot_in_person_frame(self) -> np.ndarray:
         return to_frame(self.state.robot.pose[:, :2], self.person_pose)

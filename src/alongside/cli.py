@@ -24,7 +24,7 @@ def _bench(args: argparse.Namespace) -> int:
 
         tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
         result = run_train(quick=args.quick, seeds=args.seeds, tasks=tasks, jobs=args.jobs,
-                           attend_shield=args.attend_shield)
+                           attend_shield=args.attend_shield, sb3_ours_hp=args.sb3_ours_hp)
         print(dumps_json(result, indent=None if args.json else 2))
         return 0
     else:
@@ -282,6 +282,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--attend-shield", type=float, default=None,
                    help="train: the attending cases (ours and SB3's) train behind the safety shield of this horizon "
                         "in s (default: none, as the thesis)")
+    p.add_argument("--sb3-ours-hp", action="store_true",
+                   help="train: also run SB3 with ours' net width and learning rate (rows sb3-ours-hp, "
+                        "ratio_vs_sb3_ours_hp): what of the ratio is the settings")
     p.set_defaults(func=_bench)
 
     from alongside.experiments.config import (ATTEND_PRESETS, FOLLOW_PRESETS, PRESETS, AttendTrainConfig,

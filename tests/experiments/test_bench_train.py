@@ -38,3 +38,15 @@ def test_bench_train_attending_behind_the_shield(tmp_path):
     assert json.loads((tmp_path / "attend_s0" / "config.json").read_text())["shield"] == 1.5  # it trained behind it
     with pytest.raises(ValueError, match="--attend-shield -1.0: must be > 0"):
         run(quick=True, tasks=("attend",), attend_shield=-1.0)
+
+
+def test_bench_train_runs_sb3_with_ours_settings_beside(tmp_path):
+    from alongside.experiments.bench_train import BUDGETS, OURS, _case
+
+    ours = _case(("alongside", "nav", 0, BUDGETS["quick"], tmp_path, None))
+    base = _case(("sb3", "nav", 0, BUDGETS["quick"], tmp_path, None))
+    same = _case(("sb3-ours-hp", "nav", 0, BUDGETS["quick"], tmp_path, None))
+    assert (base["impl"], base["hidden"], base["lr"]) == ("sb3", 256, 3e-4)  # Table 3.1
+    assert (same["impl"], same["hidden"], same["lr"]) == ("sb3-ours-hp", OURS["nav"]["hidden"], OURS["nav"]["lr"])
+    assert (ours["hidden"], ours["lr"]) == (same["hidden"], same["lr"])
+    assert json.loads((tmp_path / "nav_s0" / "config.json").read_text())["utd"] == OURS["nav"]["utd"]

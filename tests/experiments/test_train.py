@@ -220,3 +220,28 @@ def test_a_finished_run_continues_when_asked_for_more_episodes(tmp_path, capsys)
         train_nav(dataclasses.replace(TINY, eval_every=0, episodes=4), run, progress=False)
     with pytest.raises(ValueError, match="other settings"):
         train_nav(dataclasses.replace(TINY, eval_every=0, episodes=16, lr=1e-3), run, progress=False)
+
+
+def test_a_probe_checks_the_policy_with_the_clock_stopped_and_can_end_the_run(tmp_path):
+    from alongside.experiments.train import Probe
+
+    seen = []
+
+    def check(agent, counters):  # a slow check: its 0.3 s must not count as training time
+        seen.append(dict(counters))
+        assert hasattr(agent, "act")
+        time.sleep(0.3)
+        return len(seen) == 3
+
+    cfg = dataclasses.replace(TINY, episodes=10_000, eval_every=0)
+    start = time.perf_counter()
+    summary = train_nav(cfg, tmp_path / "run", progress=False, tensorboard=False, probe=Probe(0.2, check))
+    elapsed = time.perf_counter() - start
+    assert len(seen) == 3  # it ended at the check that said so, long before its 10,000 episodes
+    assert summary["episodes_run"] < 10_000 and (tmp_path / "run" / "policy.pt").exists()
+    charged = [c["charged_s"] for c in seen]
+    assert all(c >= 0.2 * (k + 1) for k, c in enumerate(charged))  # one check per 0.2 s of training
+    assert charged[-1] - charged[0] < 0.2 * 2 + 0.25  # the checks' own 0.9 s went on no clock
+    assert summary["wall_s"] < elapsed - 0.8
+    # the episodes went on across the checks: one run, not resumed slices
+    assert [int(r[0]) for r in rows(tmp_path / "run" / "episodes.csv")] == list(range(1, summary["episodes_run"] + 1))

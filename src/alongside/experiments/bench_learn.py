@@ -8,7 +8,8 @@ alike. Warm-up updates are excluded. On a shared 2-core machine pass ``threads=1
 threads stall whenever a neighbour holds the other core (docs/agents.md).
 
 Rows: ``sac-v1`` and ``sac-v2`` (default :class:`~alongside.agents.SACConfig`) on
-``nav-mlp`` (obs 14), ``attend-mlp`` (obs 667) and ``attend-cnn`` (662 beams through the
+``nav-mlp`` (obs 14), ``nav-mlp-64`` (the same with two hidden layers of 64, ``bench train``'s
+navigation learner), ``attend-mlp`` (obs 667) and ``attend-cnn`` (662 beams through the
 1D CNN + 5 extras); ``sb3-sac`` (Stable-Baselines3 ``SAC("MlpPolicy")``, net_arch [256, 256])
 on ``attend-mlp`` and ``nav-mlp``. ``ratio_vs_sb3_attend_mlp`` = sac-v2 ÷ sb3-sac on
 attend-mlp: the median over rounds of the ratio of the two, run back to back in each round.
@@ -40,10 +41,12 @@ __all__ = ["run"]
 BATCH = 128
 ACT_DIM = 2
 BUFFER = 2_000
-NETS: dict[str, tuple[int, ObsLayout | None]] = {
-    "nav-mlp": (14, None),
-    "attend-mlp": (667, None),
-    "attend-cnn": (667, ObsLayout(laser=662, extra=5)),
+# net → (obs dim, layout, hidden width)
+NETS: dict[str, tuple[int, ObsLayout | None, int]] = {
+    "nav-mlp": (14, None, 256),
+    "nav-mlp-64": (14, None, 64),  # the navigation learner of `bench train` (two hidden layers of 64)
+    "attend-mlp": (667, None, 256),
+    "attend-cnn": (667, ObsLayout(laser=662, extra=5), 256),
 }
 
 
@@ -65,10 +68,10 @@ def _filled_buffer(obs_space, act_space, seed: int) -> ReplayBuffer:
 
 
 def _ours(variant: str, net: str) -> Callable[[int], None]:
-    obs_dim, layout = NETS[net]
+    obs_dim, layout, hidden = NETS[net]
     obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
-    agent = SAC(obs_space, act_space, SACConfig(variant=variant), layout=layout, seed=0)
+    agent = SAC(obs_space, act_space, SACConfig(variant=variant, hidden=hidden), layout=layout, seed=0)
     buf = _filled_buffer(obs_space, act_space, 0)
 
     def updates(n: int) -> None:
@@ -82,10 +85,10 @@ STACK_RUNS = 8
 
 
 def _stacked(variant: str, net: str, runs: int) -> Callable[[int], None]:
-    obs_dim, layout = NETS[net]
+    obs_dim, layout, hidden = NETS[net]
     obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
-    stack = SACStack([SAC(obs_space, act_space, SACConfig(variant=variant), layout=layout, seed=s)
+    stack = SACStack([SAC(obs_space, act_space, SACConfig(variant=variant, hidden=hidden), layout=layout, seed=s)
                       for s in range(runs)])
     bufs = [_filled_buffer(obs_space, act_space, s) for s in range(runs)]
 
@@ -144,7 +147,7 @@ def run(quick: bool = False, threads: int | None = None) -> dict[str, Any]:
         for net in NETS:
             for variant in ("v1", "v2"):
                 cases[(f"sac-{variant}", net)] = _ours(variant, net)
-        for net in ("nav-mlp", "attend-cnn"):
+        for net in ("nav-mlp", "nav-mlp-64", "attend-cnn"):
             cases[(f"sac-v1-stack{STACK_RUNS}", net)] = _stacked("v1", net, STACK_RUNS)
         try:
             for net in ("attend-mlp", "nav-mlp"):
@@ -173,7 +176,7 @@ def run(quick: bool = False, threads: int | None = None) -> dict[str, Any]:
         torch.set_num_threads(previous)
 
     rows = [
-        {"impl": impl.split("-stack")[0], "net": net, "batch": BATCH, "threads": t,
+        {"impl": impl.split("-stack")[0], "net": net, "hidden": NETS[net][2], "batch": BATCH, "threads": t,
          "runs": STACK_RUNS if "-stack" in impl else 1, "updates_per_s": round(statistics.median(r), 1)}
         for (impl, net), r in rates.items()
     ]  # fmt: skip

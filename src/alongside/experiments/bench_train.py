@@ -10,19 +10,26 @@ training wall time so far; null when the budget ran out first).
 - ``nav``: `Navigation-v0` on nav-train at speed A, stc steps (the env SB3 reached 100 % on in
   docs/navigation.md); bar: ≥ 90 % success over ``nav_episodes`` nav-val episodes (goals cycling,
   starts jittered ±0.2 m / ±10°). Ours: the training loop (``train_nav``) with 8 worlds, SAC v2,
-  0.5 updates per transition; SB3: ``SAC("MlpPolicy")`` on one env with the same Table 3.1
-  hyperparameters (batch 128, lr 3e-4, γ 0.99, τ 0.01, 256 × 256, 2,000 random steps).
+  with the learner settings of ``OURS["nav"]`` (two hidden layers of 64, lr 1e-3, one update per
+  transition: docs/benchmarks.md measures why); SB3: ``SAC("MlpPolicy")`` on one env with the
+  Table 3.1 hyperparameters (batch 128, lr 3e-4, γ 0.99, τ 0.01, 256 × 256, 2,000 random steps).
 - ``attend``: the attending task of ``attend-quick`` (300-step episodes, collision −100, WSAS);
   bar: ≥ 90 % of the 20 validation starts (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend``
-  with the laser CNN; SB3: ``SAC("MlpPolicy")`` with the same 1D CNN (``LaserEncoder``) as its
-  features extractor. ``attend_shield`` (``--attend-shield T``): both train, and are checked,
+  with the laser CNN and ``OURS["attend"]`` (lr 1e-3); SB3: ``SAC("MlpPolicy")`` with the same 1D
+  CNN (``LaserEncoder``) as its features extractor. ``attend_shield`` (``--attend-shield T``): both train, and are checked,
   behind the safety shield of that horizon (docs/attending.md).
 
-Ours resumes each slice from its checkpoint (the episodes in flight restart: a small handicap,
-not an advantage). Rows: ``impl`` (``alongside`` | ``sb3``), ``task``, ``seed``,
-``wall_s_to_bar``, ``env_steps``, ``updates``, ``evaluations`` (success after each slice);
+Ours trains as one run whose policy is checked every ``slice_s`` of training time with its
+clock stopped (``train.Probe``), its episodes going on across checks, as SB3's ``learn`` calls
+continue theirs. ``sb3_ours_hp`` (``--sb3-ours-hp``) adds SB3 trained with ours' learner
+settings (net width, lr; its update ratio is one already), rows ``impl`` = ``sb3-ours-hp``: what
+of the ratio is the settings and what the implementation.
+Rows: ``impl`` (``alongside`` | ``sb3`` | ``sb3-ours-hp``), ``task``, ``seed``,
+``wall_s_to_bar``, ``env_steps``, ``updates``, ``evaluations`` (success after each slice),
+``hidden`` and ``lr`` (the learner's);
 ``ratio_vs_sb3`` = {task: SB3's median time ÷ ours}, a missed bar counting as the budget (then
-``ratio_is_lower_bound`` says so for that task; null when ours missed it too).
+``ratio_is_lower_bound`` says so for that task; null when ours missed it too); with
+``sb3_ours_hp`` also ``ratio_vs_sb3_ours_hp``, the same for that row.
 """
 
 from __future__ import annotations
@@ -46,6 +53,10 @@ __all__ = ["Budget", "BUDGETS", "run", "BAR"]
 
 BAR = 0.9
 IMPLS = ("alongside", "sb3")
+# Ours' learner settings per task, on top of the Table 3.1 config both start from: a learning rate
+# of 1e-3 (both tasks), and for navigation's small task a narrow, fast network and one update
+# per transition (docs/benchmarks.md, "bench train", measures each); SB3 keeps Table 3.1.
+OURS: dict[str, dict[str, Any]] = {"nav": {"hidden": 64, "lr": 1e-3, "utd": 1.0}, "attend": {"lr": 1e-3}}
 TASKS = ("nav", "attend")
 
 
@@ -60,7 +71,7 @@ class Budget:
 
 
 BUDGETS = {
-    "full": Budget(slice_s={"nav": 15.0, "attend": 90.0}, budget_s={"nav": 900.0, "attend": 2_400.0},
+    "full": Budget(slice_s={"nav": 5.0, "attend": 60.0}, budget_s={"nav": 900.0, "attend": 2_400.0},
                    nav_episodes=30, attend_starts=20),
     # seconds: checks that the whole benchmark runs (tests); its numbers mean nothing
     "quick": Budget(slice_s={"nav": 3.0, "attend": 3.0}, budget_s={"nav": 6.0, "attend": 3.0},
@@ -95,21 +106,30 @@ def _check(task: str, agent, cfg, budget: Budget, episodes_run: int) -> float:
 
 
 def _ours(task: str, seed: int, budget: Budget, folder: Path, **changes) -> dict[str, Any]:
-    """Our training loop in slices until the bar (``changes``: config fields to set)."""
-    from alongside.experiments.train import load_policy, train_attend, train_nav
+    """Our training loop until the bar (``changes``: config fields to set): one run, its policy
+    checked every ``slice_s`` of training time with the clock stopped (a :class:`Probe`), so
+    its episodes go on across checks as SB3's do."""
+    from alongside.experiments.train import Probe, train_attend, train_nav
 
     cfg = dataclasses.replace(_nav_config(seed), **changes) if task == "nav" else _attend_config(seed, **changes)
-    train_fn = train_nav if task == "nav" else train_attend
-    limit, evaluations, summary = 0.0, [], {}
-    while limit < budget.budget_s[task]:
-        limit = min(limit + budget.slice_s[task], budget.budget_s[task])
-        cfg = dataclasses.replace(cfg, time_limit=limit)
-        summary = train_fn(cfg, folder, progress=False, tensorboard=False)
-        agent, _ = load_policy(folder, task)
-        evaluations.append(_check(task, agent, cfg, budget, summary["episodes_run"]))
+    cfg = dataclasses.replace(cfg, time_limit=budget.budget_s[task], **OURS[task])
+    evaluations: list[float] = []
+    at_bar: list[float] = []
+
+    def check(agent, counters: dict) -> bool:
+        evaluations.append(_check(task, agent, cfg, budget, counters["episodes"]))
         if evaluations[-1] >= BAR:
-            return _row("alongside", task, seed, summary["wall_s"], summary, evaluations)
-    return _row("alongside", task, seed, None, summary, evaluations)
+            at_bar.append(counters["wall_s"])
+        return bool(at_bar)
+
+    train_fn = train_nav if task == "nav" else train_attend
+    summary = train_fn(cfg, folder, progress=False, tensorboard=False, probe=Probe(budget.slice_s[task], check))
+    if not at_bar and (not evaluations or summary["wall_s"] > budget.budget_s[task] - 1.0):
+        from alongside.experiments.train import load_policy
+
+        agent, _ = load_policy(folder, task)  # the budget's last policy, checked like the others
+        check(agent, {"episodes": summary["episodes_run"], "wall_s": summary["wall_s"]})
+    return _row("alongside", task, seed, at_bar[0] if at_bar else None, summary, evaluations, cfg)
 
 
 class _SB3Policy:
@@ -142,7 +162,8 @@ def _laser_extractor():
     return LaserCNN
 
 
-def _sb3(task: str, seed: int, budget: Budget, **changes) -> dict[str, Any]:
+def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes) -> dict[str, Any]:
+    """SB3's SAC in slices until the bar; ``ours_hp``: with ours' net width and learning rate."""
     import torch
     from stable_baselines3 import SAC as SB3SAC
     from stable_baselines3.common.callbacks import BaseCallback
@@ -152,15 +173,15 @@ def _sb3(task: str, seed: int, budget: Budget, **changes) -> dict[str, Any]:
     from alongside.experiments.train import attend_params, nav_params
 
     torch.set_num_threads(1)
+    cfg = _nav_config(seed) if task == "nav" else _attend_config(seed, **changes)
+    if ours_hp:
+        cfg = dataclasses.replace(cfg, **{k: v for k, v in OURS[task].items() if k in ("hidden", "lr")})
+    kwargs: dict[str, Any] = {"net_arch": [cfg.hidden, cfg.hidden]}  # Table 3.1: 256 × 256
     if task == "nav":
-        cfg = _nav_config(seed)
         env = NavigationEnv(map="nav-train", params=nav_params(cfg))
-        kwargs: dict[str, Any] = {"net_arch": [256, 256]}
     else:
-        cfg = _attend_config(seed, **changes)
         env = AttendingEnv(map=cfg.map, params=attend_params(cfg))
-        kwargs = {"net_arch": [256, 256], "features_extractor_class": _laser_extractor(),
-                  "features_extractor_kwargs": {"seed": seed}}
+        kwargs.update({"features_extractor_class": _laser_extractor(), "features_extractor_kwargs": {"seed": seed}})
     model = SB3SAC("MlpPolicy", env, batch_size=cfg.batch_size, learning_rate=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                    buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts, policy_kwargs=kwargs,
                    seed=seed, device="cpu", verbose=0)
@@ -186,13 +207,14 @@ def _sb3(task: str, seed: int, budget: Budget, **changes) -> dict[str, Any]:
         if evaluations[-1] >= BAR:
             break
     counts = {"env_steps": int(model.num_timesteps), "updates": int(model._n_updates)}
-    return _row("sb3", task, seed, trained if evaluations and evaluations[-1] >= BAR else None, counts, evaluations)
+    passed = bool(evaluations) and evaluations[-1] >= BAR
+    return _row("sb3-ours-hp" if ours_hp else "sb3", task, seed, trained if passed else None, counts, evaluations, cfg)
 
 
-def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, evaluations: list) -> dict[str, Any]:
+def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, evaluations: list, cfg) -> dict[str, Any]:
     return {"impl": impl, "task": task, "seed": seed, "wall_s_to_bar": None if wall is None else round(float(wall), 1),
             "env_steps": int(counts.get("env_steps", 0)), "updates": int(counts.get("updates", 0)),
-            "evaluations": [round(float(e), 3) for e in evaluations]}
+            "evaluations": [round(float(e), 3) for e in evaluations], "hidden": cfg.hidden, "lr": cfg.lr}
 
 
 def _case(args: tuple) -> dict[str, Any]:
@@ -201,16 +223,17 @@ def _case(args: tuple) -> dict[str, Any]:
 
     use_threads(1)
     changes = {"shield": attend_shield} if task == "attend" and attend_shield is not None else {}
-    if impl == "sb3":
-        return _sb3(task, seed, budget, **changes)
+    if impl in ("sb3", "sb3-ours-hp"):
+        return _sb3(task, seed, budget, ours_hp=impl == "sb3-ours-hp", **changes)
     return _ours(task, seed, budget, Path(root) / f"{task}_s{seed}", **changes)
 
 
 def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, jobs: int = 2,
-        attend_shield: float | None = None) -> dict[str, Any]:
+        attend_shield: float | None = None, sb3_ours_hp: bool = False) -> dict[str, Any]:
     """Every (impl, task, seed), ``jobs`` at once (each pair of ours and SB3 side by side, so a
     neighbour's load hits both alike); returns the JSON-able result. ``attend_shield``: the
-    attending cases train and are checked behind the safety shield of that horizon (s)."""
+    attending cases train and are checked behind the safety shield of that horizon (s);
+    ``sb3_ours_hp``: SB3 also trains with ours' learner settings (rows ``sb3-ours-hp``)."""
     unknown = sorted(set(tasks) - set(TASKS))
     if unknown:
         raise ValueError(f"bench train --tasks {','.join(tasks)}: unknown {unknown}. Fix: use nav, attend or both.")
@@ -220,27 +243,36 @@ def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, job
         raise ValueError(f"bench train --attend-shield {attend_shield}: must be > 0 s. Fix: use e.g. 1.5, or leave it out.")
     budget = BUDGETS["quick" if quick else "full"]
     with tempfile.TemporaryDirectory(prefix="bench-train-") as root:
+        impls = IMPLS + (("sb3-ours-hp",) if sb3_ours_hp else ())
         cases = [(impl, task, seed, budget, root, attend_shield) for task in tasks for seed in range(seeds)
-                 for impl in IMPLS]
+                 for impl in impls]
         start = time.perf_counter()
         if jobs == 1:
             rows = [_case(c) for c in cases]
         else:
             with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
                 rows = list(pool.map(_case, cases))
-    ratio, lower = {}, {}
-    for task in tasks:
-        def median(impl: str) -> float:  # a missed bar counts as never (inf)
-            return statistics.median([math.inf if r["wall_s_to_bar"] is None else r["wall_s_to_bar"]
-                                      for r in rows if r["impl"] == impl and r["task"] == task])
 
-        ours, sb3 = median("alongside"), median("sb3")
-        lower[task] = math.isinf(sb3)  # SB3 missed it: its budget stands for its time
-        ratio[task] = None if math.isinf(ours) else round(min(sb3, budget.budget_s[task]) / ours, 2)
+    def ratios(baseline: str) -> tuple[dict, dict]:
+        ratio, lower = {}, {}
+        for task in tasks:
+            def median(impl: str) -> float:  # a missed bar counts as never (inf)
+                return statistics.median([math.inf if r["wall_s_to_bar"] is None else r["wall_s_to_bar"]
+                                          for r in rows if r["impl"] == impl and r["task"] == task])
+
+            ours, sb3 = median("alongside"), median(baseline)
+            lower[task] = math.isinf(sb3)  # SB3 missed it: its budget stands for its time
+            ratio[task] = None if math.isinf(ours) else round(min(sb3, budget.budget_s[task]) / ours, 2)
+        return ratio, lower
+
+    ratio, lower = ratios("sb3")
+    extra = {}
+    if sb3_ours_hp:
+        extra["ratio_vs_sb3_ours_hp"], extra["ratio_vs_sb3_ours_hp_is_lower_bound"] = ratios("sb3-ours-hp")
     return {"benchmark": "train", "bar": BAR, "quick": quick, "attend_shield": attend_shield,
             "budget": dataclasses.asdict(budget),
             "wall_s": round(time.perf_counter() - start, 1), "rows": rows, "ratio_vs_sb3": ratio,
-            "ratio_is_lower_bound": lower}
+            "ratio_is_lower_bound": lower, **extra}
 
 
 if __name__ == "__main__":

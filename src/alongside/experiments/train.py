@@ -45,7 +45,7 @@ from alongside.sim.realism import realism_sim_params
 
 __all__ = ["train", "train_nav", "train_attend", "make_agent", "evaluate_nav", "evaluate_attend", "nav_params",
            "attend_params", "load_policy", "checkpoint_config", "policy_kind", "trained_episodes", "TaskSpec", "NAV", "ATTEND",
-           "TASKS", "task_spec", "use_threads", "train_many", "stack_group", "TrainingInterrupted", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
+           "TASKS", "task_spec", "use_threads", "train_many", "Probe", "stack_group", "TrainingInterrupted", "policy_file", "eval_rooms", "room_map", "EPISODE_COLUMNS",
            "git_revision"]
 
 EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", "time", "success", "crash",
@@ -521,14 +521,27 @@ def train_attend(cfg: AttendTrainConfig, out: str | Path, **kw) -> dict[str, Any
 
 
 def train(spec: TaskSpec, cfg, out: str | Path, *, progress: bool = True, tensorboard: bool = True,
-          stop_after_episodes: int | None = None) -> dict[str, Any]:
+          stop_after_episodes: int | None = None, probe: "Probe | None" = None) -> dict[str, Any]:
     """Train (or resume) a run of ``spec``'s task in ``out``; returns the summary.
 
     ``stop_after_episodes`` ends this call early (a checkpoint is written), as a kill would; the
-    run resumes on the next call.
+    run resumes on the next call. ``probe`` looks at the policy every so often with the clock
+    stopped and may end the run (:class:`Probe`).
     """
     return train_many(spec, [cfg], [out], progress=progress, tensorboard=tensorboard,
-                      stop_after_episodes=stop_after_episodes)[0]
+                      stop_after_episodes=stop_after_episodes, probes=[probe])[0]
+
+
+@dataclass(frozen=True)
+class Probe:
+    """Every ``every_s`` seconds of a run's training time (its ``charged_s``), ``check(agent,
+    counters)`` is called with the run's clock stopped, so neither its wall time nor its time limit
+    counts the check; a true result ends the run there, as its last episode would (policy.pt and
+    summary.json are written). The episodes in flight go on across checks, unlike a run resumed in
+    slices. ``bench train`` checks a policy against its bar this way."""
+
+    every_s: float
+    check: Callable[[Any, dict], bool]
 
 
 def stack_group(cfg) -> tuple:
@@ -545,7 +558,8 @@ def stack_group(cfg) -> tuple:
 
 
 def train_many(spec: TaskSpec, cfgs: list, outs: list, *, progress: bool = True, tensorboard: bool = True,
-               stop_after_episodes: int | None = None, stack: bool = True) -> list[dict[str, Any]]:
+               stop_after_episodes: int | None = None, stack: bool = True,
+               probes: list["Probe | None"] | None = None) -> list[dict[str, Any]]:
     """Train (or resume) several runs of ``spec``'s task in one process; returns their summaries.
 
     Every run keeps its own folder, envs, replay buffer, generators, logs and checkpoints, exactly
@@ -553,13 +567,16 @@ def train_many(spec: TaskSpec, cfgs: list, outs: list, *, progress: bool = True,
     rows of a table) step in lockstep and their SAC agents update as one stacked model
     (:class:`~alongside.agents.stack.SACStack`): one batched pass of every network for all of
     them. ``stack=False`` steps the runs in lockstep but updates each agent on its own (for
-    comparison).
+    comparison). ``probes``: one :class:`Probe` (or None) per run.
 
     A run's time limit counts its share of the process: the wall time divided by the number of
     runs training in it at the moment (``charged_s`` in its counters), so a run in a stack gets
     at least the compute it would get alone within its limit; ``wall_s`` stays the wall time."""
     if len(cfgs) != len(outs) or not cfgs:
         raise ValueError("train_many: give one out folder per config (and at least one run)")
+    probes = probes or [None] * len(cfgs)
+    if len(probes) != len(cfgs):
+        raise ValueError("train_many: give one probe (or None) per config")
     if len({str(Path(o).resolve()) for o in outs}) != len(outs):
         raise ValueError(f"train_many: two runs share a folder ({[str(o) for o in outs]}). Fix: one --out per run.")
     threads = {c.threads for c in cfgs}
@@ -569,7 +586,7 @@ def train_many(spec: TaskSpec, cfgs: list, outs: list, *, progress: bool = True,
     stop = _StopRequest().install()
     try:
         return _drive(spec, cfgs, [Path(o) for o in outs], stop, progress=progress, tensorboard=tensorboard,
-                      stop_after_episodes=stop_after_episodes, stack=stack)
+                      stop_after_episodes=stop_after_episodes, stack=stack, probes=probes)
     finally:
         stop.uninstall()
 
@@ -635,7 +652,8 @@ class _Learner:
 
 
 def _drive(spec: TaskSpec, cfgs: list, outs: list[Path], stop: "_StopRequest", *, progress: bool,
-           tensorboard: bool, stop_after_episodes: int | None, stack: bool) -> list[dict[str, Any]]:
+           tensorboard: bool, stop_after_episodes: int | None, stack: bool,
+           probes: list) -> list[dict[str, Any]]:
     """Step every run's loop (``_run_loop``, a generator) in lockstep: each vector step a run asks
     for actions, then for updates; the runs of one group are served together."""
     use_threads(cfgs[0].threads)
@@ -649,7 +667,8 @@ def _drive(spec: TaskSpec, cfgs: list, outs: list[Path], stop: "_StopRequest", *
     for i, (cfg, out) in enumerate(zip(cfgs, outs)):
         loop = _run_loop(spec, cfg, out, stop, progress=progress, tensorboard=tensorboard,
                          stop_after_episodes=stop_after_episodes, position=position,
-                         sync=lambda i=i: learners[i].sync(), share=lambda: max(1, len(loops)))
+                         sync=lambda i=i: learners[i].sync(), share=lambda: max(1, len(loops)),
+                         probe=probes[i])
         first = next(loop)
         if first[0] == "done":  # finished before: nothing to train
             results[i] = first[1]
@@ -714,14 +733,15 @@ def _drive(spec: TaskSpec, cfgs: list, outs: list[Path], stop: "_StopRequest", *
 
 def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress: bool, tensorboard: bool,
               stop_after_episodes: int | None, position: int, sync: Callable[[], None],
-              share: Callable[[], int] = lambda: 1):
+              share: Callable[[], int] = lambda: 1, probe: "Probe | None" = None):
     """One run's training loop as a generator (driven by ``_drive``). Yields ("agent", agent)
     once, then per vector step ("act", obs or None) — sent back the actions (None: the run drew
     random ones itself) — and ("update", k, updates so far, buffer, batch size, stop check) —
     sent back (updates done, last losses, checkpoint due). Returns the summary; yields
     ("done", summary) first when the run had finished before. ``sync`` brings the agent's
     weights up to date (a stacked learner trains them elsewhere) before it is read; ``share``
-    says how many runs share the process now (the time limit counts wall time / share)."""
+    says how many runs share the process now (the time limit counts wall time / share);
+    ``probe``: see :class:`Probe`."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder for the run.")
     cfg_path, ckpt_path = out / "config.json", out / "checkpoint.pt"
@@ -819,6 +839,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
     yield ("agent", agent)
 
     clock = [time.perf_counter()]
+    next_probe = None if probe is None else counters["charged_s"] + probe.every_s
 
     def out_of_time() -> bool:
         now = time.perf_counter()
@@ -909,6 +930,16 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         counters["wall_s"] = time.perf_counter() - start_wall
         if out_of_time():
             break
+        if next_probe is not None and counters["charged_s"] >= next_probe:
+            sync()
+            paused = time.perf_counter()
+            passed = probe.check(agent, dict(counters))
+            paused = time.perf_counter() - paused
+            start_wall += paused  # the check is not training time
+            clock[0] += paused
+            next_probe += probe.every_s
+            if passed:
+                break
         if ckpt_due:
             checkpoint()
         if stop_at is not None and counters["episodes"] >= stop_at:

@@ -1,4 +1,5 @@
-"""How long our attending learner takes to a working policy (≥ 90 % of the 20 validation starts),
+"""How long our attending learner (bench train's settings, ``bench_train.OURS``) takes to a working
+policy (≥ 90 % of the 20 validation starts),
 with one laser CNN per network or one shared CNN (``laser_shared``), side by side on the two
 cores. Prints one JSON object (docs/agents.md quotes it):
 

@@ -111,8 +111,8 @@ def _ours(task: str, seed: int, budget: Budget, folder: Path, **changes) -> dict
     its episodes go on across checks as SB3's do."""
     from alongside.experiments.train import Probe, train_attend, train_nav
 
+    changes = {**OURS[task], **changes, "time_limit": budget.budget_s[task]}  # a field given wins over OURS
     cfg = dataclasses.replace(_nav_config(seed), **changes) if task == "nav" else _attend_config(seed, **changes)
-    cfg = dataclasses.replace(cfg, time_limit=budget.budget_s[task], **OURS[task])
     evaluations: list[float] = []
     at_bar: list[float] = []
 

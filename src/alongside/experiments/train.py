@@ -538,7 +538,8 @@ class Probe:
     counters)`` is called with the run's clock stopped, so neither its wall time nor its time limit
     counts the check; a true result ends the run there, as its last episode would (policy.pt and
     summary.json are written). The episodes in flight go on across checks, unlike a run resumed in
-    slices. ``bench train`` checks a policy against its bar this way."""
+    slices. In ``train_many`` a check stops only its own run's clock. ``bench train`` checks a
+    policy against its bar this way."""
 
     every_s: float
     check: Callable[[Any, dict], bool]

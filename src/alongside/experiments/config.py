@@ -364,15 +364,12 @@ PRESETS: dict[str, NavTrainConfig] = {
                                   clutter_episodes=1_500, obs_sectors=20, obs_stat="min", obs_clip=3.0,
                                   obs_waypoint=1.5, reward="geodesic", k_crash=300.0, batch_size=512, utd=0.125,
                                   eval_map="suite:select", eval_every=250, eval_episodes=100),
-    # nav-planner in ≤ 20 min on a 2-core CPU without bf16 (docs/navigation.md): learning rate 1e-3,
-    # 2,000 episodes with VIS and the clutter curriculum over the first 1,000, and both cores for
-    # the learner (train it alone on the machine)
-    "nav-planner-fast": NavTrainConfig(map="random:mixed", speed="A", to="D", episodes=2_000, vis_episodes=1_000,
-                                       clutter_episodes=1_000, obs_sectors=20, obs_stat="min", obs_clip=3.0,
-                                       obs_waypoint=1.5, reward="geodesic", k_crash=300.0, batch_size=512,
-                                       utd=0.125, lr=1e-3, threads=2, eval_map="suite:select", eval_every=250,
-                                       eval_episodes=100),
 }
+# nav-planner in ≤ 20 min on a 2-core CPU without bf16 (docs/navigation.md): learning rate 1e-3,
+# 2,000 episodes with VIS and the clutter curriculum over the first 1,000, and both cores for the
+# learner (train it alone on the machine)
+PRESETS["nav-planner-fast"] = dataclasses.replace(PRESETS["nav-planner"], episodes=2_000, vis_episodes=1_000,
+                                                  clutter_episodes=1_000, lr=1e-3, threads=2)
 
 
 ATTEND_PRESETS: dict[str, AttendTrainConfig] = {

@@ -27,11 +27,17 @@ def test_reproduce_all_smoke_writes_one_report(tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert [p["name"] for p in report["parts"]] == ["follow", "dynamic"]  # what dynamic needs comes along
     assert {"git", "wall_s", "machine", "command"} <= set(report)
+    first = json.loads((out / "wall-smoke.json").read_text())["wall_s"]
+    assert report["wall_s_all_calls"] == first > 0
     md = (out / "report.md").read_text()
     assert "## Person following by policy integration" in md and "## Person following among pedestrians" in md
     assert "](follow/following_fig5_6.png)" in md  # figures from each part's folder
     html = (out / "report.html").read_text()
     assert html.startswith("<!doctype html>") and "<table>" in html and '<img alt=' in html and "<script" not in html
+    # a second call reuses the finished runs and adds its own time to the total
+    assert main(["reproduce", "all", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--only", "dynamic"]) == 0
+    again = json.loads((out / "report.json").read_text())
+    assert again["wall_s_all_calls"] > first and again["wall_s_all_calls"] >= again["wall_s"]
 
 
 def test_markdown_to_html_escapes_and_renders():

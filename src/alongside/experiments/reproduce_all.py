@@ -93,18 +93,21 @@ def reproduce_all(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     parts = []
+    total = 0.0
     for r in chain:
         sub = out / r.name
         failed_before = len(pool.FAILED)
         t0 = time.perf_counter()
-        print(f"== {r.name}: {r.title}", flush=True)
+        print(f"== {r.name}: {r.title} ({time.strftime('%Y-%m-%d %H:%M:%S')})", flush=True)
         summary = r.run(r.presets.get(preset, preset), seeds, sub, jobs, None, {a: out / a for a in r.after})
+        # kept after every part, so a grid stopped and resumed counts each finished part's time once
+        total = pool.add_wall_time(out / f"wall-{preset}.json", t0)
         parts.append({"name": r.name, "title": r.title, "report": f"{r.name}/{r.report}",
                       "preset": r.presets.get(preset, preset), "wall_s": time.perf_counter() - t0,
                       "claims_held": sum(c["held"] for c in summary.get("claims", [])),
                       "claims": len(summary.get("claims", [])), "failed": pool.FAILED[failed_before:]})
     result = {"command": f"alongside reproduce all --preset {preset} --seeds {seeds}", "preset": preset,
-              "seeds": seeds, "git": git_revision(), "wall_s": time.perf_counter() - start,
+              "seeds": seeds, "git": git_revision(), "wall_s": time.perf_counter() - start, "wall_s_all_calls": total,
               "machine": {"platform": platform.platform(), "python": platform.python_version(),
                           "cpus": __import__("os").cpu_count()},
               "executor": dict(pool._EXECUTOR), "parts": parts}
@@ -123,7 +126,7 @@ def _report(out: Path, result: dict[str, Any]) -> str:
     m = result["machine"]
     md = ["# The thesis, reproduced", "",
           f"Produced by `{result['command']}` (git `{result['git']}`, executor `{result['executor']['kind']}`) in "
-          f"{result['wall_s'] / 60:.1f} min on {m['cpus']} CPUs ({m['platform']}, Python {m['python']}).", "",
+          f"{result['wall_s'] / 60:.1f} min ({result['wall_s_all_calls'] / 60:.1f} min over all calls into this folder) on {m['cpus']} CPUs ({m['platform']}, Python {m['python']}).", "",
           "| reproduction | preset | claims held | wall (min) | failed runs |", "|---|---|---|---|---|"]
     for p in result["parts"]:
         md.append(f"| [{p['title']}](#{p['name']}) | {p['preset']} | {p['claims_held']}/{p['claims']} | "

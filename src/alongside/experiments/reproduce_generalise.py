@@ -1,8 +1,8 @@
 """``alongside reproduce generalise``: how well skills work in rooms they were not trained in.
 
 Two navigation policies — the thesis protocol (``nav-quick``: one room, one start, three
-goals) and the robust preset (``nav-planner``: a new procedural room every episode, a planner's
-waypoint in the observation, chosen on the selection suite) — each evaluated on ``nav-train``, ``nav-val`` and the fixed generated
+goals) and the robust preset (``nav-planner-fast``, one learner thread: a new procedural room
+every episode, a planner's waypoint in the observation, chosen on the selection suite) — each evaluated on ``nav-train``, ``nav-val`` and the fixed generated
 validation suite (``alongside.sim.procgen.generated_suite``: rooms no training episode drew,
 nor the selection suite), as a whole and per category; and two attending policies likewise (the
 thesis protocol in the open ``attend`` world, the robust one in rooms) on the attend world's
@@ -56,7 +56,8 @@ def _presets() -> dict[str, GeneralisePreset]:
     return {
         "quick": GeneralisePreset(
             nav_thesis=dataclasses.replace(NAV_PRESETS["nav-quick"], eval_every=0, **one),
-            nav_robust=dataclasses.replace(NAV_PRESETS["nav-planner"], **one),
+            # nav-planner at lr 1e-3 over 2,000 episodes: the same bar in a third of the updates
+            nav_robust=dataclasses.replace(NAV_PRESETS["nav-planner-fast"], **one),
             attend_thesis=dataclasses.replace(ATTEND_PRESETS["attend-sectors"], **one),
             attend_robust=dataclasses.replace(ATTEND_PRESETS["attend-robust"], **one),
             suite_episodes=SUITE_EPISODES),

@@ -396,11 +396,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--realism", default="ideal",
                    help="comma-separated realism profiles, a table each: ideal (default), gazebo, or YAML files "
                         "(docs/simulator.md); e.g. ideal,gazebo")
-    from alongside.experiments.pool import STACK
+    from alongside.experiments.reproduce_nav import PRESETS as NAV_REPRO
 
-    r.add_argument("--stack", type=_count, default=STACK,
+    r.add_argument("--stack", type=_count, default=None,
                    help="runs of one architecture trained as one stacked learner per worker, a row's seeds first "
-                        f"(default: {STACK}; 1: every run alone; docs/agents.md)")
+                        "(default: the preset's, " + ", ".join(f"{k} {p.stack}" for k, p in NAV_REPRO.items())
+                        + "; 1: every run alone; docs/agents.md)")
     for what, title, desc in (
         ("attend", "Fig. 4.5 (attending) and Fig. 6.2–6.3 (mirroring)",
          "Train the laser-CNN SAC on the attending task with WSAS (left, right, symmetric reward over several "

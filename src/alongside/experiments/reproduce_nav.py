@@ -41,12 +41,18 @@ class NavPreset:
     num_envs: int  # worlds per run
     utd: float  # gradient updates per transition
     time_limit: float | None  # s of wall-clock per run (None: none)
+    hidden: int = 256  # width of the two hidden layers (Table 3.1)
+    lr: float = 3e-4  # Adam learning rate (Table 3.1)
+    stack: int = STACK  # runs of one architecture per stacked learner (--stack overrides)
 
 
 PRESETS = {
-    # ≤ 30 min for the whole table on 2 cores (two runs at a time, one thread each); the slowest
-    # rows (speed A, fixed steps: many short steps per episode) hit the 300 s budget first.
-    "quick": NavPreset(episodes=400, vis_fraction=0.75, val_episodes=99, num_envs=8, utd=0.5, time_limit=300.0),
+    # Minutes for the whole table on 2 cores: Table 3.1's networks narrowed to 64 units at a
+    # learning rate of 1e-3 (2-3x cheaper updates, half the updates to a working policy:
+    # docs/agents.md), eight runs per stacked learner; the slowest rows (speed A, fixed steps:
+    # many short steps per episode) hit the per-run budget first.
+    "quick": NavPreset(episodes=400, vis_fraction=0.75, val_episodes=99, num_envs=8, utd=0.5, time_limit=60.0,
+                       hidden=64, lr=1e-3, stack=8),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": NavPreset(episodes=2, vis_fraction=1.0, val_episodes=3, num_envs=2, utd=0.25, time_limit=None),
     "full": NavPreset(episodes=10_000, vis_fraction=1.0, val_episodes=999, num_envs=8, utd=0.25, time_limit=None),
@@ -111,7 +117,7 @@ def row_config(row: tuple, preset: NavPreset, seed: int, realism: str = "ideal")
         speed=speed, to=to, step="stc" if framework.startswith("stc") else framework, reward=reward,
         episodes=preset.episodes, vis_episodes=max(1, int(preset.episodes * preset.vis_fraction)) if to else None,
         num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-        threads=1, seed=seed, algo=algo, realism=realism,
+        threads=1, seed=seed, algo=algo, realism=realism, hidden=preset.hidden, lr=preset.lr,
     )
 
 
@@ -120,9 +126,10 @@ def validated(out: Path, row: tuple, seed: int, realism: str = "ideal") -> bool:
     return (run_dir(out, row, seed, realism) / "eval-nav-val" / "metrics.json").exists()
 
 
-def train_runs(runs: list[tuple], preset: NavPreset, out: Path, jobs: int, stack: int = STACK) -> None:
-    """Train and validate the (row, seed, realism) runs not done yet, up to ``stack`` runs of one
-    stack group per worker task (``_run_stack``)."""
+def train_runs(runs: list[tuple], preset: NavPreset, out: Path, jobs: int, stack: int | None = None) -> None:
+    """Train and validate the (row, seed, realism) runs not done yet, up to ``stack`` runs (the
+    preset's by default) of one stack group per worker task (``_run_stack``)."""
+    stack = preset.stack if stack is None else stack
     todo = [m for m in runs if not validated(out, *m)]
     groups = stack_runs(todo, lambda m: stack_group(row_config(m[0], preset, m[1], m[2])), stack)
     run_tasks(_run_stack, [(g, preset, out) for g in groups], jobs)
@@ -210,11 +217,11 @@ def collect_rows(out: Path, seeds: list[int], target: int, realism: str = "ideal
 
 def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "results/nav", jobs: int = 2,
                   docs: str | Path | None = None, realism: tuple[str, ...] | list[str] = ("ideal",),
-                  stack: int = STACK) -> dict[str, Any]:
+                  stack: int | None = None) -> dict[str, Any]:
     """Train every missing run, then write summary.json, navigation.md and the figures.
     ``realism``: the profiles to train and validate under, each a table of its own. ``stack``:
     at most this many runs of one architecture (the seeds of a row first) train as one stacked
-    learner in each worker (1: every run alone)."""
+    learner in each worker (1: every run alone; None: the preset's)."""
     from alongside.sim.realism import realism_fields
 
     p = check_preset(PRESETS, preset, seeds, jobs)

@@ -44,14 +44,16 @@ class AttendPreset:
     both_seeds: int  # seeds of the side="both" run (which side does each settle on?)
     time_limit: float | None  # s of wall-clock per run (None: none)
     collision_penalty: float  # reward of a collision (SPEC default −500)
+    lr: float = 3e-4  # Adam learning rate (Table 3.1)
 
 
 PRESETS = {
-    # About 70–80 min for the whole set on 2 cores (three rounds of two runs, one thread each);
-    # the time limit is a safety net: a run normally ends at its episode count, WSAS complete.
-    # Collision penalty −100: with −500 runs of this length learn to keep back (docs/attending.md).
-    "quick": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.25, both_seeds=2, time_limit=2700.0,
-                          collision_penalty=-100.0),
+    # Three rounds of two runs on 2 cores, one thread each; the time limit is a safety net: a run
+    # normally ends at its episode count, WSAS complete. Collision penalty −100: with −500 runs of
+    # this length learn to keep back (docs/attending.md). Half Table 3.1's update rate at a
+    # learning rate of 1e-3: half the laser-CNN updates, which are the runs' cost (docs/agents.md).
+    "quick": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.125, both_seeds=2, time_limit=2700.0,
+                          collision_penalty=-100.0, lr=1e-3),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None,
                           collision_penalty=-100.0),
@@ -88,7 +90,8 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, reali
     # interrupted under one --jobs resumes under another
     return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
                              num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
-                             collision_penalty=preset.collision_penalty, threads=1, seed=seed, realism=realism)
+                             collision_penalty=preset.collision_penalty, threads=1, seed=seed, realism=realism,
+                             lr=preset.lr)
 
 
 def val_params(folder: Path, cfg: AttendTrainConfig, max_steps: int):

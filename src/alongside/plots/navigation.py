@@ -270,7 +270,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
 Produced by `alongside reproduce nav --preset {summary['preset']} --seeds {len(seeds)}{realism_flag}` at git revision
 `{summary['git']}`; wall time {summary['wall_s'] / 60:.1f} min on this machine (2 cores).
 Preset `{summary['preset']}`: {p['episodes']} training episodes per run (VIS over the first
-{p['vis_fraction']:.0%}), {p['num_envs']} worlds, {p['utd']} updates per transition, wall-clock
+{p['vis_fraction']:.0%}), {p['num_envs']} worlds, two hidden layers of {p.get('hidden', 256)} at lr
+{p.get('lr', 3e-4):g}, {p['utd']} updates per transition, wall-clock
 limit {p['time_limit']} s per run, {p['val_episodes']} validation episodes on `nav-val` (goals
 (2,8), (5,8), (8,8) in turn, deterministic policy, final speed). Seeds: {seeds}. Thesis numbers
 (Gazebo, 10,000 episodes, SAC v1) in parentheses; rows are the thesis' SAC v1 (a V network,

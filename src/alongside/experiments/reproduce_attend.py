@@ -44,7 +44,7 @@ class AttendPreset:
     both_seeds: int  # seeds of the side="both" run (which side does each settle on?)
     time_limit: float | None  # s of wall-clock per run (None: none)
     collision_penalty: float  # reward of a collision (SPEC default −500)
-    lr: float = 3e-4  # Adam learning rate (Table 3.1)
+    lr: float = AttendTrainConfig.lr  # Adam learning rate (the config's: Table 3.1)
 
 
 PRESETS = {

@@ -41,8 +41,8 @@ class NavPreset:
     num_envs: int  # worlds per run
     utd: float  # gradient updates per transition
     time_limit: float | None  # s of wall-clock per run (None: none)
-    hidden: int = 256  # width of the two hidden layers (Table 3.1)
-    lr: float = 3e-4  # Adam learning rate (Table 3.1)
+    hidden: int = NavTrainConfig.hidden  # width of the two hidden layers (the config's: Table 3.1)
+    lr: float = NavTrainConfig.lr  # Adam learning rate (the config's: Table 3.1)
     stack: int = STACK  # runs of one architecture per stacked learner (--stack overrides)
 
 

@@ -25,7 +25,7 @@ def test_reproduce_all_smoke_writes_one_report(tmp_path):
     out = tmp_path / "all"
     assert main(["reproduce", "all", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--only", "dynamic"]) == 0
     report = json.loads((out / "report.json").read_text())
-    assert [p["name"] for p in report["parts"]] == ["follow", "dynamic"]  # what dynamic needs comes along
+    assert [p["name"] for p in report["parts"]] == ["attend", "follow", "dynamic"]  # what dynamic needs comes along
     assert {"git", "wall_s", "machine", "command"} <= set(report)
     first = json.loads((out / "wall-smoke.json").read_text())["wall_s"]
     assert report["wall_s_all_calls"] == first > 0
@@ -44,3 +44,13 @@ def test_markdown_to_html_escapes_and_renders():
     page = ra.markdown_to_html("# T\n\n| a | b |\n|---|---|\n| <x> | **y** |\n\n- `c`\n", "t")
     assert "<h1>T</h1>" in page and "<td>&lt;x&gt;</td>" in page and "<strong>y</strong>" in page
     assert "<li><code>c</code></li>" in page
+
+
+def test_follow_in_all_integrates_the_attend_parts_policies(tmp_path):
+    out = tmp_path / "all"
+    assert main(["reproduce", "all", "--preset", "smoke", "--out", str(out), "--jobs", "1", "--only", "follow"]) == 0
+    summary = json.loads((out / "follow" / "summary.json").read_text())
+    assert summary["subpolicies"]["left"] == str(out / "attend" / "runs" / "wsas-left_s0")
+    assert summary["subpolicies"]["right"] == str(out / "attend" / "runs" / "mirrored-right_s0")
+    assert summary["subpolicies"]["nav"] == str(out / "follow" / "runs" / "nav_s0")  # trained by follow itself
+    assert not (out / "follow" / "runs" / "left_s0").exists()

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,7 +117,7 @@ def _train_sub(args: tuple) -> str:
     kind, cfg, folder = args
     from alongside.experiments.train import train_attend, train_nav
 
-    check_run_folder(folder, cfg)
+    check_run_folder(folder, cfg, ignore=("threads",))  # resumable under another --jobs
     if (folder / "policy.pt").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()
@@ -323,6 +324,9 @@ def subpolicies(out: Path, p: FollowPreset, jobs: int, nav: str | None = None, l
 
     folders = {"nav": Path(nav) if nav else run_dir(out, "nav", 0), "left": Path(left) if left else run_dir(out, "left", 0)}
     tasks = [(k, cfg, folders[k]) for k, cfg, given in (("nav", p.nav, nav), ("left", p.attend, left)) if not given]
+    if len(tasks) == 1 and jobs > 1:  # one run alone: its learner takes two threads (1.7× the updates/s, docs/agents.md)
+        kind, cfg, folder = tasks[0]
+        tasks = [(kind, dataclasses.replace(cfg, threads=max(cfg.threads or 1, min(2, os.cpu_count() or 1))), folder)]
     run_tasks(_train_sub, tasks, jobs)
     if right:
         folders["right"] = Path(right)
@@ -393,5 +397,15 @@ def _report(out: Path, preset: str, p: FollowPreset, seeds: int, wall: float, do
     return summary
 
 
+def _in_all(preset: str, seeds: int, out: Path, jobs: int, docs, deps: dict[str, Path]) -> dict[str, Any]:
+    """In ``reproduce all`` the attending sub-policies are those of ch. 4 and 6.1, as in the
+    thesis: ``reproduce attend``'s WSAS left run and its mirror (the navigation one is trained
+    here: the ch. 3 policies know one room)."""
+    from alongside.experiments.reproduce_attend import run_dir as attend_dir
+
+    return reproduce_follow(preset, max(seeds, 1), out, jobs, docs, left=str(attend_dir(deps["attend"], "wsas-left", 0)),
+                            right=str(attend_dir(deps["attend"], "mirrored-right", 0)))
+
+
 # joins `alongside reproduce all`
-register("follow", "Person following (Table 5.2, Fig. 5.5–5.7)", "following.md", order=40)(lambda preset, seeds, out, jobs, docs, deps: reproduce_follow(preset, max(seeds, 1), out, jobs, docs))
+register("follow", "Person following (Table 5.2, Fig. 5.5–5.7)", "following.md", after=("attend",), order=40)(_in_all)

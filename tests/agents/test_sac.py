@@ -323,3 +323,18 @@ def test_actor_delay_holds_the_actor_and_alpha_while_the_critics_learn(variant):
     assert any(not torch.equal(actor[k], v) for k, v in agent.actor.state_dict().items())
     with pytest.raises(ValueError, match="actor_delay"):
         SACConfig(actor_delay=-1)
+
+
+def test_auto_matmul_dtype_takes_bf16_only_for_wide_layers_on_a_bf16_cpu(monkeypatch):
+    from alongside.agents import _common
+
+    cpu = torch.device("cpu")
+    monkeypatch.setattr(_common, "_cpu_has_fast_bf16", lambda: True)
+    assert _common.resolve_matmul_dtype("auto", cpu, 256) is torch.bfloat16
+    assert _common.resolve_matmul_dtype("auto", cpu, 64) is None  # casts cost more than bf16 saves
+    assert _common.resolve_matmul_dtype("bfloat16", cpu, 64) is torch.bfloat16  # asked for: given
+    small = SAC(OBS, ACT, SACConfig(hidden=64), seed=0)
+    wide = SAC(OBS, ACT, SACConfig(hidden=256), seed=0)
+    assert small._mm_dtype is None and wide._mm_dtype is torch.bfloat16
+    monkeypatch.setattr(_common, "_cpu_has_fast_bf16", lambda: False)
+    assert _common.resolve_matmul_dtype("auto", cpu, 256) is None

@@ -68,14 +68,21 @@ def _cpu_has_fast_bf16() -> bool:
     return "amx_bf16" in flags or "avx512_bf16" in flags
 
 
-def resolve_matmul_dtype(name: str, device: torch.device) -> torch.dtype | None:
-    """Config string → dtype of the first- and hidden-layer matmuls (None: plain float32)."""
+# "auto" keeps float32 below this hidden width: the casts around a 64- or 128-wide layer's
+# matmuls cost more than bf16 saves (docs/agents.md: 1.5× slower at 64 on an AVX512-BF16 CPU)
+BF16_MIN_WIDTH = 256
+
+
+def resolve_matmul_dtype(name: str, device: torch.device, width: int | None = None) -> torch.dtype | None:
+    """Config string → dtype of the first- and hidden-layer matmuls (None: plain float32).
+    ``width``: the networks' hidden width, which "auto" weighs."""
     if name == "float32":
         return None
     if name == "bfloat16":
         return torch.bfloat16
-    # "auto": bfloat16 only where it is measured faster (CPU with native bf16, docs/agents.md).
-    return torch.bfloat16 if device.type == "cpu" and _cpu_has_fast_bf16() else None
+    # "auto": bfloat16 only where it is measured faster (CPU with native bf16, wide layers; docs/agents.md).
+    wide = width is None or width >= BF16_MIN_WIDTH
+    return torch.bfloat16 if device.type == "cpu" and wide and _cpu_has_fast_bf16() else None
 
 
 class Adam:

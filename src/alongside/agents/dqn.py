@@ -155,7 +155,7 @@ class DoubleDQN:
         self.config = cfg = config
         self.obs_dim, self.n_actions = self.layout.obs_dim, int(act_space.n)
         self.device = torch.device(cfg.device)
-        self._mm_dtype = resolve_matmul_dtype(cfg.matmul_dtype, self.device)
+        self._mm_dtype = resolve_matmul_dtype(cfg.matmul_dtype, self.device, cfg.hidden)
         ss_init, ss_explore = split_seed(seed, 2)
         self.q_net = MLP(
             self.layout, self.n_actions, hidden=cfg.hidden, laser_features=cfg.laser_features,

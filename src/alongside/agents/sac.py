@@ -249,7 +249,7 @@ class SAC:
         self.config = cfg = config
         self.obs_dim, self.act_dim = self.layout.obs_dim, act_space.shape[0]
         self.device = torch.device(cfg.device)
-        self._mm_dtype = resolve_matmul_dtype(cfg.matmul_dtype, self.device)
+        self._mm_dtype = resolve_matmul_dtype(cfg.matmul_dtype, self.device, cfg.hidden)
         self.target_entropy = (
             float(-self.act_dim) if cfg.target_entropy is None else float(cfg.target_entropy)
         )

@@ -73,7 +73,7 @@ def _cpu_has_fast_bf16() -> bool:
 BF16_MIN_WIDTH = 256
 
 
-def resolve_matmul_dtype(name: str, device: torch.device, width: int | None = None) -> torch.dtype | None:
+def resolve_matmul_dtype(name: str, device: torch.device, width: int) -> torch.dtype | None:
     """Config string → dtype of the first- and hidden-layer matmuls (None: plain float32).
     ``width``: the networks' hidden width, which "auto" weighs."""
     if name == "float32":
@@ -81,8 +81,7 @@ def resolve_matmul_dtype(name: str, device: torch.device, width: int | None = No
     if name == "bfloat16":
         return torch.bfloat16
     # "auto": bfloat16 only where it is measured faster (CPU with native bf16, wide layers; docs/agents.md).
-    wide = width is None or width >= BF16_MIN_WIDTH
-    return torch.bfloat16 if device.type == "cpu" and wide and _cpu_has_fast_bf16() else None
+    return torch.bfloat16 if device.type == "cpu" and width >= BF16_MIN_WIDTH and _cpu_has_fast_bf16() else None
 
 
 class Adam:

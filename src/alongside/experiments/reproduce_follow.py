@@ -324,9 +324,9 @@ def subpolicies(out: Path, p: FollowPreset, jobs: int, nav: str | None = None, l
 
     folders = {"nav": Path(nav) if nav else run_dir(out, "nav", 0), "left": Path(left) if left else run_dir(out, "left", 0)}
     tasks = [(k, cfg, folders[k]) for k, cfg, given in (("nav", p.nav, nav), ("left", p.attend, left)) if not given]
-    if len(tasks) == 1 and jobs > 1:  # one run alone: its learner takes two threads (1.7× the updates/s, docs/agents.md)
-        kind, cfg, folder = tasks[0]
-        tasks = [(kind, dataclasses.replace(cfg, threads=max(cfg.threads or 1, min(2, os.cpu_count() or 1))), folder)]
+    if len(tasks) == 1 and jobs > 1 and tasks[0][1].threads == 1:  # one run alone: its learner takes two threads
+        kind, cfg, folder = tasks[0]  # (1.7× the updates/s, docs/agents.md)
+        tasks = [(kind, dataclasses.replace(cfg, threads=min(2, os.cpu_count() or 1)), folder)]
     run_tasks(_train_sub, tasks, jobs)
     if right:
         folders["right"] = Path(right)

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from alongside.experiments.checkpoint import atomic_write_json, atomic_write_text
+from alongside.experiments.config import NavTrainConfig
 from alongside.plots._common import fmt_num, fmt_pct, rolling_mean, save_png
 
 __all__ = ["claims", "write_report", "curves_figure", "trajectories_figure"]
@@ -270,8 +271,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
 Produced by `alongside reproduce nav --preset {summary['preset']} --seeds {len(seeds)}{realism_flag}` at git revision
 `{summary['git']}`; wall time {summary['wall_s'] / 60:.1f} min on this machine (2 cores).
 Preset `{summary['preset']}`: {p['episodes']} training episodes per run (VIS over the first
-{p['vis_fraction']:.0%}), {p['num_envs']} worlds, two hidden layers of {p.get('hidden', 256)} at lr
-{p.get('lr', 3e-4):g}, {p['utd']} updates per transition, wall-clock
+{p['vis_fraction']:.0%}), {p['num_envs']} worlds, two hidden layers of {p.get('hidden', NavTrainConfig.hidden)} at lr
+{p.get('lr', NavTrainConfig.lr):g}, {p['utd']} updates per transition, wall-clock
 limit {p['time_limit']} s per run, {p['val_episodes']} validation episodes on `nav-val` (goals
 (2,8), (5,8), (8,8) in turn, deterministic policy, final speed). Seeds: {seeds}. Thesis numbers
 (Gazebo, 10,000 episodes, SAC v1) in parentheses; rows are the thesis' SAC v1 (a V network,

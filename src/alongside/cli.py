@@ -24,7 +24,8 @@ def _bench(args: argparse.Namespace) -> int:
 
         tasks = tuple(t.strip() for t in args.tasks.split(",") if t.strip())
         result = run_train(quick=args.quick, seeds=args.seeds, tasks=tasks, jobs=args.jobs,
-                           attend_shield=args.attend_shield, sb3_ours_hp=args.sb3_ours_hp)
+                           attend_shield=args.attend_shield, sb3_ours_hp=args.sb3_ours_hp,
+                           attend_budget=args.attend_budget)
         print(dumps_json(result, indent=None if args.json else 2))
         return 0
     else:
@@ -282,6 +283,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--attend-shield", type=float, default=None,
                    help="train: the attending cases (ours and SB3's) train behind the safety shield of this horizon "
                         "in s (default: none, as the thesis)")
+    p.add_argument("--attend-budget", type=float, default=None,
+                   help="train: training seconds per attending case before it counts as missed (default: 2400; "
+                        "a missed SB3 case counts as this budget, so the ratio is then a lower bound)")
     p.add_argument("--sb3-ours-hp", action="store_true",
                    help="train: also run SB3 with ours' net width and learning rate (rows sb3-ours-hp, "
                         "ratio_vs_sb3_ours_hp): what of the ratio is the settings")
@@ -304,7 +308,9 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Train SAC with the 1D laser CNN on the attending task. Every option overrides "
                                     "a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
-    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), attend-robust "
+    t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), "
+                                                             "attend-fast (attend-quick with a bonus at the spot and lr 1e-3: the quickest to a working "
+                                                             "policy), attend-robust "
                                                              "(procedural rooms, docs/attending.md), attend-finetune (attend-sectors' policy, "
                                                              "given by --init, trained on in procedural rooms) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")

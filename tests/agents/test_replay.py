@@ -98,3 +98,85 @@ def test_bad_inputs_raise_with_the_fix():
         ReplayBuffer(OBS, ACT, 0, rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="numpy.random.Generator"):
         ReplayBuffer(OBS, ACT, 4, rng=np.random)  # the global RNG is refused
+
+
+def _steps(writer, t_end, gamma_rew=(1.0, 2.0)):
+    """Two worlds, obs = [t, world, 0]: world 0 terminates at t = 4, world 1 is cut at t = 3."""
+    for t in range(t_end):
+        obs = np.array([[t, 0, 0], [10 + t, 1, 0]], np.float32)
+        writer.add(obs, np.zeros((2, 2), np.float32), np.array(gamma_rew), obs + 1,
+                   np.array([t == 4, False]), np.array([False, t == 3]))
+
+
+def test_nstep_writer_known_returns_bootstraps_and_episode_ends():
+    from alongside.agents import NStepWriter
+
+    buf = ReplayBuffer(OBS, ACT, 50, rng=np.random.default_rng(0))
+    w = NStepWriter(buf, 3, 0.5, num_envs=2)
+    _steps(w, 5)
+    got = {(buf.obs[i, 1], buf.obs[i, 0]): (buf.rew[i], buf.next_obs[i, 0], buf.terminated[i], buf.truncated[i],
+                                            buf.steps[i]) for i in range(len(buf))}
+    assert got == {
+        # full 3-step transitions: r + γ r + γ² r, bootstrapping from s_{t+3} with γ³
+        (0, 0): (1.75, 3, 0, 0, 3), (0, 1): (1.75, 4, 0, 0, 3),
+        (1, 10): (3.5, 13, 0, 0, 3),
+        # world 1 cut at t = 3: its waiting steps bootstrap from its final obs, the last one truncated
+        (1, 11): (3.5, 14, 0, 0, 3), (1, 12): (3.0, 14, 0, 0, 2), (1, 13): (2.0, 14, 0, 1, 1),
+        # world 0 terminated at t = 4: no bootstrap for any of them
+        (0, 2): (1.75, 5, 1, 0, 3), (0, 3): (1.5, 5, 1, 0, 2), (0, 4): (1.0, 5, 1, 0, 1),
+    }
+    assert buf.sample(4).steps.dtype == torch.float32
+
+
+def test_nstep_writer_of_one_is_the_buffer_itself():
+    from alongside.agents import NStepWriter
+
+    a = ReplayBuffer(OBS, ACT, 50, rng=np.random.default_rng(0))
+    b = ReplayBuffer(OBS, ACT, 50, rng=np.random.default_rng(0))
+    _steps(NStepWriter(a, 1, 0.5, num_envs=2), 5)
+    _steps(b, 5)
+    for k in ReplayBuffer._ARRAYS:
+        np.testing.assert_array_equal(getattr(a, k)[: len(a)], getattr(b, k)[: len(b)])
+    assert (a.steps[: len(a)] == 1).all()
+
+
+def test_nstep_writer_state_round_trip_and_flush():
+    from alongside.agents import NStepWriter
+
+    buf = ReplayBuffer(OBS, ACT, 50, rng=np.random.default_rng(0))
+    w = NStepWriter(buf, 3, 0.5, num_envs=2)
+    _steps(w, 2)  # two steps in each world, none stored yet
+    assert len(buf) == 0
+    sd = torch.load(_save(w.state_dict()), weights_only=True)
+    other_buf = ReplayBuffer(OBS, ACT, 50, rng=np.random.default_rng(0))
+    other = NStepWriter(other_buf, 3, 0.5, num_envs=2)
+    other.load_state_dict({"n": sd["n"], "worlds": [{k: np.asarray(v) for k, v in d.items()} for d in sd["worlds"]]})
+    other.flush()  # cut where they stopped: bootstrap from each world's last state, the last step truncated
+    rows = sorted((other_buf.obs[i, 0], other_buf.rew[i], other_buf.next_obs[i, 0], other_buf.truncated[i],
+                   other_buf.steps[i]) for i in range(len(other_buf)))
+    assert rows == [(0, 1.5, 2, 0, 2), (1, 1.0, 2, 1, 1), (10, 3.0, 12, 0, 2), (11, 2.0, 12, 1, 1)]
+    with pytest.raises(ValueError, match="resume with the saved settings"):
+        NStepWriter(other_buf, 2, 0.5, num_envs=2).load_state_dict(w.state_dict())
+    with pytest.raises(ValueError, match="n must be an int >= 1"):
+        NStepWriter(other_buf, 0, 0.5, num_envs=2)
+
+
+def _save(tree):
+    import io
+
+    from alongside.experiments.checkpoint import np_to_torch
+
+    f = io.BytesIO()
+    torch.save(np_to_torch(tree), f)
+    f.seek(0)
+    return f
+
+
+def test_buffer_saved_before_steps_loads_as_one_step():
+    buf = ReplayBuffer(OBS, ACT, 20, rng=np.random.default_rng(3))
+    _fill(buf, 5)
+    sd = {k: v for k, v in buf.state_dict().items() if k != "steps"}
+    other = ReplayBuffer(OBS, ACT, 20, rng=np.random.default_rng(3))
+    other.steps[:] = 7.0
+    other.load_state_dict(sd)
+    assert (other.steps[:5] == 1.0).all()

@@ -107,6 +107,26 @@ def test_update_reads_terminated_and_ignores_truncated(variant):
     assert losses(_batch(terminated=ones, truncated=zeros)) != base
 
 
+@pytest.mark.parametrize("variant", ["v1", "v2"])
+def test_k_step_transitions_bootstrap_with_gamma_to_the_k(variant):
+    """A batch of 2-step transitions (Batch.steps = 2) under γ updates exactly as the same batch
+    of one-step ones under γ²; one-step steps (all 1) as no steps at all."""
+
+    def update(batch, gamma):
+        agent = SAC(OBS, ACT, SACConfig(variant=variant, gamma=gamma, **SMALL), seed=3)
+        return [agent.update(batch) for _ in range(3)]
+
+    def close(x, y):  # float32 0.9² and 0.81 differ in the last bit
+        return all(u == pytest.approx(v, rel=1e-5, abs=1e-7) for du, dv in zip(x, y) for u, v in
+                   zip(du.values(), dv.values()))
+
+    b = _batch()
+    two = b._replace(steps=torch.full((16,), 2.0))
+    assert close(update(two, 0.9), update(b, 0.81))
+    assert update(b._replace(steps=torch.ones(16)), 0.9) == update(b, 0.9)
+    assert not close(update(two, 0.9), update(b, 0.9))
+
+
 def test_fused_adam_matches_torch_optim_adam():
     torch.manual_seed(0)
     p1 = [torch.randn(5, 3), torch.randn(4)]

@@ -41,13 +41,30 @@ def test_bench_train_refuses_an_unknown_task():
 
 
 def test_bench_train_attending_behind_the_shield(tmp_path):
-    from alongside.experiments.bench_train import BUDGETS, OURS, _case, run
+    from alongside.experiments.bench_train import ATTEND_PRESET, BUDGETS, OURS, _case, run
+    from alongside.experiments.config import ATTEND_PRESETS
 
     row = _case(("alongside", "attend", 0, BUDGETS["quick"], tmp_path, 1.5))
     assert row["impl"] == "alongside" and row["env_steps"] > 0
     cfg = json.loads((tmp_path / "attend_s0" / "config.json").read_text())
     assert cfg["shield"] == 1.5  # it trained behind it
     assert cfg["lr"] == OURS["attend"]["lr"]  # with ours' settings
+    assert cfg["spot_bonus"] == ATTEND_PRESETS[ATTEND_PRESET].spot_bonus > 0  # on attend-fast's task
     with pytest.raises(ValueError, match="--attend-shield -1.0: must be > 0"):
         run(quick=True, tasks=("attend",), attend_shield=-1.0)
+    with pytest.raises(ValueError, match="--attend-budget 0.0: must be > 0"):
+        run(quick=True, tasks=("attend",), attend_budget=0.0)
+
+
+def test_bench_train_attending_task_is_attend_fast_with_table_3_1_for_sb3():
+    from alongside.experiments.bench_train import ATTEND_PRESET, OURS, _attend_config
+    from alongside.experiments.config import ATTEND_PRESETS, AttendTrainConfig
+
+    fast = ATTEND_PRESETS[ATTEND_PRESET]
+    sb3 = _attend_config(3)  # what SB3 trains with: the preset's env, Table 3.1's learner
+    assert (sb3.lr, sb3.hidden, sb3.seed) == (AttendTrainConfig.lr, AttendTrainConfig.hidden, 3)
+    assert (sb3.spot_bonus, sb3.max_steps, sb3.collision_penalty) == (fast.spot_bonus, fast.max_steps,
+                                                                      fast.collision_penalty)
+    assert sb3.n_step == 1 < fast.n_step
+    assert (OURS["attend"]["lr"], OURS["attend"]["n_step"]) == (fast.lr, fast.n_step)  # ours: --preset attend-fast
 

@@ -63,6 +63,28 @@ def test_resume_continues_counters_and_curriculum(tmp_path):
     assert v_max[episodes_at_ckpt] >= v_max[episodes_at_ckpt - 1] - 1e-9  # VIS went on, not back to A
 
 
+def test_n_step_returns_through_a_resume(tmp_path):
+    """n_step = 3: the buffer holds 1- to 3-step transitions; the steps waiting at a checkpoint are
+    kept and, as the resumed run's episodes restart, stored as cut there."""
+    import numpy as np
+
+    cfg = dataclasses.replace(TINY, n_step=3)
+    run = tmp_path / "run"
+    train_nav(cfg, run, progress=False, tensorboard=False, stop_after_episodes=4)
+    ck = load_checkpoint(run / "checkpoint.pt", kind="nav-train")
+    steps = np.asarray(ck["buffer"]["steps"])
+    assert set(np.unique(steps)) <= {1.0, 2.0, 3.0} and (steps == 3).mean() > 0.8  # mostly full length
+    waiting = [len(w["rew"]) for w in ck["nstep"]["worlds"] if w]
+    assert all(1 <= k <= 2 for k in waiting)  # at most n − 1 per world
+    size = len(steps)
+    summary = train_nav(cfg, run, progress=False, tensorboard=False)
+    assert summary["updates"] > ck["counters"]["updates"]
+    after = load_checkpoint(run / "checkpoint.pt", kind="nav-train")
+    assert len(after["buffer"]["steps"]) > size + sum(waiting)  # the waiting ones went in, then the new
+    with pytest.raises(ValueError, match="n_step"):
+        dataclasses.replace(TINY, n_step=0)
+
+
 def test_sigkill_mid_training_then_resume(tmp_path):
     run = tmp_path / "run"
     cfg = dataclasses.replace(TINY, episodes=400, checkpoint_every=0.5, eval_every=0)

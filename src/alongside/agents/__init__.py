@@ -6,7 +6,7 @@ See docs/agents.md for the algorithms, the config fields and the speed measureme
 
 from .dqn import DoubleDQN, DQNConfig, double_dqn_target
 from .networks import MLP, LaserEncoder, ObsLayout
-from .replay import Batch, ReplayBuffer
+from .replay import Batch, NStepWriter, ReplayBuffer
 from .sac import SAC, SACConfig, squashed_gaussian
 from .schedule import UpdateSchedule
 from .stack import SACStack
@@ -17,6 +17,7 @@ __all__ = [
     "SACStack",
     "DoubleDQN",
     "DQNConfig",
+    "NStepWriter",
     "ReplayBuffer",
     "Batch",
     "UpdateSchedule",

@@ -146,6 +146,12 @@ class Adam:
                 dst.copy_(src)
 
 
+def discount(gamma: float, steps: torch.Tensor | None) -> float | torch.Tensor:
+    """The bootstrap discount of each transition: γ, or γ^steps (B,) for n-step transitions
+    (``Batch.steps``)."""
+    return gamma if steps is None else torch.pow(gamma, steps)
+
+
 def soft_update_(target: list[torch.Tensor], online: list[torch.Tensor], tau: float) -> None:
     """Polyak averaging θ̄ ← τ θ + (1 − τ) θ̄ on every tensor in one foreach call."""
     with torch.no_grad():

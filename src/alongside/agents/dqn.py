@@ -30,6 +30,7 @@ from ._common import (
     as_obs_tensor,
     check_config_fields,
     check_obs_space,
+    discount,
     field,
     is_pos,
     is_pos_int,
@@ -107,12 +108,13 @@ def double_dqn_target(
     terminated: torch.Tensor,
     q_next_online: torch.Tensor,
     q_next_target: torch.Tensor,
-    gamma: float,
+    gamma: float | torch.Tensor,
 ) -> torch.Tensor:
     """y = r + γ (1 − terminated) Q̂(s', argmax_a Q(s', a; θ); θ⁻)   (Alg. 5.1 lines 25–27).
 
     rew, terminated (B,); q_next_online, q_next_target (B, |A|) → y (B,). The online values
-    only choose a'; the target values price it. Truncation still bootstraps.
+    only choose a'; the target values price it. ``gamma``: a float or (B,) γ^k of k-step
+    transitions. Truncation still bootstraps.
     """
     a_next = q_next_online.argmax(dim=1, keepdim=True)
     return rew + gamma * (1.0 - terminated) * q_next_target.gather(1, a_next).squeeze(1)
@@ -225,7 +227,7 @@ class DoubleDQN:
             q_choose = q_next_online[0]
             if self.admissible is not None:  # a' among the actions admissible in s'
                 q_choose = q_choose.float().masked_fill(~self.admissible(b.next_obs), float("-inf"))
-            y = double_dqn_target(b.rew, b.terminated, q_choose, q_next_target, cfg.gamma)
+            y = double_dqn_target(b.rew, b.terminated, q_choose, q_next_target, discount(cfg.gamma, b.steps))
         q_taken = q_all[0].gather(1, b.act.long().unsqueeze(1)).squeeze(1)
         loss = td_loss(q_taken, y, cfg.loss)
         self.opt.step(torch.autograd.grad(loss, self._params))

@@ -33,6 +33,7 @@ from ._common import (
     as_obs_tensor,
     check_config_fields,
     check_obs_space,
+    discount,
     field,
     is_pos,
     is_pos_int,
@@ -161,11 +162,12 @@ class _SquashedGaussianFn(torch.autograd.Function):
 
 
 def soft_q_target_v1(
-    rew: torch.Tensor, terminated: torch.Tensor, v_next: torch.Tensor, gamma: float
+    rew: torch.Tensor, terminated: torch.Tensor, v_next: torch.Tensor, gamma: float | torch.Tensor
 ) -> torch.Tensor:
     """Q̂(s, a) = r + γ (1 − terminated) V_ψ̄(s')   (Haarnoja 2018, Eq. 8).
 
-    All (B,). Truncation is not an argument: a time-limit cut still bootstraps from V_ψ̄(s').
+    All (B,); ``gamma`` a float or (B,) γ^k of k-step transitions. Truncation is not an
+    argument: a time-limit cut still bootstraps from V_ψ̄(s').
     """
     return rew + gamma * (1.0 - terminated) * v_next
 
@@ -176,13 +178,13 @@ def soft_q_target_v2(
     q_next_min: torch.Tensor,
     logp_next: torch.Tensor,
     alpha: torch.Tensor | float,
-    gamma: float,
+    gamma: float | torch.Tensor,
 ) -> torch.Tensor:
     """y = r + γ (1 − terminated) (min_i Q̄_i(s', a') − α log π(a'|s')),  a' ~ π(·|s')
     (Haarnoja 2019: the target of J_Q, Eq. 5, with the soft value V of Eq. 3 written out and
     the minimum over the two target Q functions of the paper's practical algorithm).
 
-    All (B,). Truncation still bootstraps.
+    All (B,); ``gamma`` a float or (B,) γ^k of k-step transitions. Truncation still bootstraps.
     """
     return rew + gamma * (1.0 - terminated) * (q_next_min - alpha * logp_next)
 
@@ -371,7 +373,7 @@ class SAC:
                 x_next = self._cast(self._features(b.next_obs, target=True))
         with torch.no_grad():
             v_next = self.value_target(x_next, matmul_dtype=dt)[0, :, 0]
-            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)
+            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, discount(cfg.gamma, b.steps))
         # ã ~ π(·|s), reparameterised; reused by the V target (detached) and the policy loss.
         mean, log_std = self._policy(x_pi, dt)
         a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean, self._gen_update))
@@ -429,7 +431,7 @@ class SAC:
         with torch.no_grad():
             a2, logp2 = a_all[n:], logp_all[n:]
             q_next = self.critic_target(x_next, a2, matmul_dtype=dt)[..., 0].min(0).values
-            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp2, alpha, cfg.gamma)
+            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp2, alpha, discount(cfg.gamma, b.steps))
         q = self.critic(x, b.act, matmul_dtype=dt)[..., 0]  # (2, B)
         loss_q = critic_loss(q, y)
         self.critic_opt.step(torch.autograd.grad(loss_q, self._critic_params))

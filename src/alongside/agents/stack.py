@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ._common import Adam, soft_update_
+from ._common import Adam, discount, soft_update_
 from .networks import MLP
 from .replay import Batch
 from .sac import (LOG_STD_MAX, LOG_STD_MIN, SAC, soft_q_target_v1, soft_q_target_v2, soft_value_target,
@@ -219,7 +219,7 @@ class SACStack:
         """One gradient step of every run on its own minibatch; returns each run's diagnostics."""
         if len(batches) != self.runs:
             raise ValueError(f"SACStack.update: give one batch per run ({self.runs}), got {len(batches)}")
-        b = Batch(*(torch.stack(f) for f in zip(*batches)))
+        b = Batch(*(None if any(t is None for t in f) else torch.stack(f) for f in zip(*batches)))
         out = self._update_fn(b)
         self.updates += 1
         keys = list(out)
@@ -241,7 +241,7 @@ class SACStack:
         obs, next_obs = self._obs_for_mlp(b.obs), self._obs_for_mlp(b.next_obs)
         with torch.no_grad():
             v_next = self.value_target(next_obs, matmul_dtype=dt)[..., 0]
-            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, cfg.gamma)  # (R, B)
+            q_hat = soft_q_target_v1(b.rew, b.terminated, v_next, discount(cfg.gamma, b.steps))  # (R, B)
         mean, log_std = self._policy(obs, dt)
         a_pi, logp = squashed_gaussian(mean, log_std, self._noise(mean.shape[1:]))
         q, q_pi = self._q(self.critic, torch.cat([obs, obs], 1), torch.cat([b.act, a_pi.detach()], 1), grad_rows=n)
@@ -274,7 +274,7 @@ class SACStack:
         a_pi, logp = a_all[:, :n], logp_all[:, :n]
         with torch.no_grad():
             q_next = self._q(self.critic_target, next_obs, a_all[:, n:])[..., 0].view(r, 2, n).min(1).values
-            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp_all[:, n:], alpha, cfg.gamma)
+            y = soft_q_target_v2(b.rew, b.terminated, q_next, logp_all[:, n:], alpha, discount(cfg.gamma, b.steps))
         q = self._q(self.critic, obs, b.act)[..., 0].view(r, 2, n)
         loss_q = 0.5 * (q - y[:, None]).square().mean(-1).sum(-1)
         self.critic_opt.step(torch.autograd.grad(loss_q.sum(), self._critic_params))

@@ -13,20 +13,25 @@ training wall time so far; null when the budget ran out first).
   with the learner settings of ``OURS["nav"]`` (two hidden layers of 64, lr 1e-3, one update per
   transition: docs/benchmarks.md measures why); SB3: ``SAC("MlpPolicy")`` on one env with the
   Table 3.1 hyperparameters (batch 128, lr 3e-4, γ 0.99, τ 0.01, 256 × 256, 2,000 random steps).
-- ``attend``: the attending task of ``attend-quick`` (300-step episodes, collision −100, WSAS);
-  bar: ≥ 90 % of the 20 validation starts (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend``
-  with the laser CNN and ``OURS["attend"]`` (lr 1e-3); SB3: ``SAC("MlpPolicy")`` with the same 1D
-  CNN (``LaserEncoder``) as its features extractor. ``attend_shield`` (``--attend-shield T``): both train, and are checked,
+- ``attend``: the attending task of ``attend-fast`` (300-step episodes, collision −100, WSAS, each
+  step at the spot earning 2 more); bar: ≥ 90 % of the 20 validation starts
+  (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend`` with the laser CNN and ``OURS["attend"]``
+  (attend-fast's lr 1e-3 and 3-step returns: ours is ``alongside train attend --preset
+  attend-fast``); SB3:
+  ``SAC("MlpPolicy")`` with the Table 3.1 hyperparameters and the same 1D CNN (``LaserEncoder``)
+  as its features extractor. ``attend_budget`` (``--attend-budget S``): training seconds per
+  attending case (default 2,400). ``attend_shield`` (``--attend-shield T``): both train, and are checked,
   behind the safety shield of that horizon (docs/attending.md).
 
 Ours trains as one run whose policy is checked every ``slice_s`` of training time with its
 clock stopped (``train.Probe``), its episodes going on across checks, as SB3's ``learn`` calls
 continue theirs. ``sb3_ours_hp`` (``--sb3-ours-hp``) adds SB3 trained with ours' learner
-settings (net width, lr; its update ratio is one already), rows ``impl`` = ``sb3-ours-hp``: what
+settings (net width, lr, n-step returns through SB3's ``NStepReplayBuffer``; its update ratio is
+one already), rows ``impl`` = ``sb3-ours-hp``: what
 of the ratio is the settings and what the implementation.
 Rows: ``impl`` (``alongside`` | ``sb3`` | ``sb3-ours-hp``), ``task``, ``seed``,
 ``wall_s_to_bar``, ``env_steps``, ``updates``, ``evaluations`` (success after each slice),
-``hidden`` and ``lr`` (the learner's);
+``hidden``, ``lr`` and ``n_step`` (the learner's);
 ``ratio_vs_sb3`` = {task: SB3's median time ÷ ours}, a missed bar counting as the budget (then
 ``ratio_is_lower_bound`` says so for that task; null when ours missed it too); with
 ``sb3_ours_hp`` also ``ratio_vs_sb3_ours_hp``, the same for that row.
@@ -56,7 +61,8 @@ IMPLS = ("alongside", "sb3")
 # Ours' learner settings per task, on top of the Table 3.1 config both start from: a learning rate
 # of 1e-3 (both tasks), and for navigation's small task a narrow, fast network and one update
 # per transition (docs/benchmarks.md, "bench train", measures each); SB3 keeps Table 3.1.
-OURS: dict[str, dict[str, Any]] = {"nav": {"hidden": 64, "lr": 1e-3, "utd": 1.0}, "attend": {"lr": 1e-3}}
+OURS: dict[str, dict[str, Any]] = {"nav": {"hidden": 64, "lr": 1e-3, "utd": 1.0}, "attend": {"lr": 1e-3, "n_step": 3}}
+ATTEND_PRESET = "attend-fast"  # the attending task: its env; its learner settings are OURS["attend"]
 TASKS = ("nav", "attend")
 
 
@@ -87,9 +93,12 @@ def _nav_config(seed: int):
 
 
 def _attend_config(seed: int, **changes):
-    from alongside.experiments.config import ATTEND_PRESETS
+    from alongside.experiments.config import ATTEND_PRESETS, AttendTrainConfig
 
-    return dataclasses.replace(ATTEND_PRESETS["attend-quick"], eval_every=0, threads=1, seed=seed, **changes)
+    # the preset's env with Table 3.1's learner (SB3's); ours sets OURS["attend"] on top
+    return dataclasses.replace(ATTEND_PRESETS[ATTEND_PRESET], eval_every=0, threads=1, seed=seed,
+                               **{"lr": AttendTrainConfig.lr, "hidden": AttendTrainConfig.hidden,
+                                  "n_step": AttendTrainConfig.n_step, **changes})
 
 
 def _check(task: str, agent, cfg, budget: Budget, episodes_run: int) -> float:
@@ -175,8 +184,14 @@ def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes)
     torch.set_num_threads(1)
     cfg = _nav_config(seed) if task == "nav" else _attend_config(seed, **changes)
     if ours_hp:
-        cfg = dataclasses.replace(cfg, **{k: v for k, v in OURS[task].items() if k in ("hidden", "lr")})
+        cfg = dataclasses.replace(cfg, **{k: v for k, v in OURS[task].items() if k in ("hidden", "lr", "n_step")})
     kwargs: dict[str, Any] = {"net_arch": [cfg.hidden, cfg.hidden]}  # Table 3.1: 256 × 256
+    extra: dict[str, Any] = {}
+    if cfg.n_step > 1:  # ours' n-step returns, through SB3's own n-step buffer
+        from stable_baselines3.common.buffers import NStepReplayBuffer
+
+        extra = {"replay_buffer_class": NStepReplayBuffer,
+                 "replay_buffer_kwargs": {"n_steps": cfg.n_step, "gamma": cfg.gamma}}
     if task == "nav":
         env = NavigationEnv(map="nav-train", params=nav_params(cfg))
     else:
@@ -184,7 +199,7 @@ def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes)
         kwargs.update({"features_extractor_class": _laser_extractor(), "features_extractor_kwargs": {"seed": seed}})
     model = SB3SAC("MlpPolicy", env, batch_size=cfg.batch_size, learning_rate=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                    buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts, policy_kwargs=kwargs,
-                   seed=seed, device="cpu", verbose=0)
+                   seed=seed, device="cpu", verbose=0, **extra)
 
     class WallStop(BaseCallback):
         def __init__(self, seconds: float) -> None:
@@ -214,7 +229,8 @@ def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes)
 def _row(impl: str, task: str, seed: int, wall: float | None, counts: dict, evaluations: list, cfg) -> dict[str, Any]:
     return {"impl": impl, "task": task, "seed": seed, "wall_s_to_bar": None if wall is None else round(float(wall), 1),
             "env_steps": int(counts.get("env_steps", 0)), "updates": int(counts.get("updates", 0)),
-            "evaluations": [round(float(e), 3) for e in evaluations], "hidden": cfg.hidden, "lr": cfg.lr}
+            "evaluations": [round(float(e), 3) for e in evaluations], "hidden": cfg.hidden, "lr": cfg.lr,
+            "n_step": cfg.n_step}
 
 
 def _case(args: tuple) -> dict[str, Any]:
@@ -229,11 +245,13 @@ def _case(args: tuple) -> dict[str, Any]:
 
 
 def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, jobs: int = 2,
-        attend_shield: float | None = None, sb3_ours_hp: bool = False) -> dict[str, Any]:
+        attend_shield: float | None = None, sb3_ours_hp: bool = False,
+        attend_budget: float | None = None) -> dict[str, Any]:
     """Every (impl, task, seed), ``jobs`` at once (each pair of ours and SB3 side by side, so a
     neighbour's load hits both alike); returns the JSON-able result. ``attend_shield``: the
     attending cases train and are checked behind the safety shield of that horizon (s);
-    ``sb3_ours_hp``: SB3 also trains with ours' learner settings (rows ``sb3-ours-hp``)."""
+    ``sb3_ours_hp``: SB3 also trains with ours' learner settings (rows ``sb3-ours-hp``);
+    ``attend_budget``: training seconds per attending case (None: the budget's)."""
     unknown = sorted(set(tasks) - set(TASKS))
     if unknown:
         raise ValueError(f"bench train --tasks {','.join(tasks)}: unknown {unknown}. Fix: use nav, attend or both.")
@@ -241,7 +259,11 @@ def run(quick: bool = False, seeds: int = 3, tasks: tuple[str, ...] = TASKS, job
         raise ValueError("bench train: --seeds and --jobs must be ≥ 1.")
     if attend_shield is not None and not (math.isfinite(attend_shield) and attend_shield > 0):
         raise ValueError(f"bench train --attend-shield {attend_shield}: must be > 0 s. Fix: use e.g. 1.5, or leave it out.")
+    if attend_budget is not None and not (math.isfinite(attend_budget) and attend_budget > 0):
+        raise ValueError(f"bench train --attend-budget {attend_budget}: must be > 0 s. Fix: use e.g. 1200, or leave it out.")
     budget = BUDGETS["quick" if quick else "full"]
+    if attend_budget is not None:
+        budget = dataclasses.replace(budget, budget_s={**budget.budget_s, "attend": float(attend_budget)})
     with tempfile.TemporaryDirectory(prefix="bench-train-") as root:
         impls = IMPLS + (("sb3-ours-hp",) if sb3_ours_hp else ())
         cases = [(impl, task, seed, budget, root, attend_shield) for task in tasks for seed in range(seeds)

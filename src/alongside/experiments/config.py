@@ -32,6 +32,8 @@ class LearnerConfig:
     hidden: int = field(256, "width of the two hidden layers of every network")
     lr: float = field(3e-4, "Adam learning rate (Table 3.1)")
     gamma: float = field(0.99, "discount (Table 3.1)")
+    n_step: int = field(1, "n-step returns: each stored transition sums the discounted rewards of up to this many "
+                           "steps and bootstraps with γ^n (1: the thesis' one-step targets; docs/agents.md)")
     tau: float = field(0.01, "soft target update (Table 3.1)")
     batch_size: int = field(128, "minibatch size (Table 3.1)")
     buffer_size: int = field(100_000, "replay capacity (Table 3.1)")
@@ -331,7 +333,10 @@ def _check_common(cfg) -> None:
         raise ValueError(f"config field 'algo'={cfg.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
     if cfg.schedule not in ("episode", "steps"):
         raise ValueError(f"config field 'schedule'={cfg.schedule!r}: unknown. Fix: use episode or steps.")
-    for name in ("episodes", "num_envs", "max_steps", "hidden", "batch_size", "buffer_size", "update_every", "eval_episodes"):
+    if not isinstance(cfg.n_step, int) or isinstance(cfg.n_step, bool):
+        raise ValueError(f"config field 'n_step'={cfg.n_step!r}: must be a whole number. Fix: use 1 (one-step) or e.g. 3.")
+    for name in ("episodes", "num_envs", "max_steps", "hidden", "batch_size", "buffer_size", "update_every", "eval_episodes",
+                 "n_step"):
         if not getattr(cfg, name) >= 1:
             raise ValueError(f"config field '{name}'={getattr(cfg, name)}: must be ≥ 1.")
     for name in ("lr", "utd", "alpha", "checkpoint_every"):
@@ -378,6 +383,11 @@ ATTEND_PRESETS: dict[str, AttendTrainConfig] = {
     # Shorter episodes and run for a laptop: 900 episodes of 300 steps (≈ 20–25 min on 2 cores),
     # collision penalty −100: with −500 the short runs learn to keep back (docs/attending.md).
     "attend-quick": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0),
+    # The quickest to a working open-world policy (docs/attending.md, "Time to a working policy"):
+    # attend-quick where each step at the rewarded spot earns 2 more (the success condition paid
+    # outright, not only through the reward's peak), at a learning rate of 1e-3, with 3-step returns.
+    "attend-fast": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0, spot_bonus=2.0, lr=1e-3,
+                                     n_step=3),
     # attend-quick with the nearest range of 30 sectors instead of the CNN (updates as cheap as a
     # plain MLP's), its best round on the 12-start grid kept as best.pt (docs/attending.md)
     "attend-sectors": AttendTrainConfig(episodes=900, max_steps=300, collision_penalty=-100.0, net="sectors",

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 from alongside import sim
-from alongside.agents import SAC, ObsLayout, ReplayBuffer, SACConfig
+from alongside.agents import SAC, NStepWriter, ObsLayout, ReplayBuffer, SACConfig
 from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.navigation import NavigationTask, NavigationVectorEnv, NavParams
 from alongside.envs.mirror import MirroredPolicy
@@ -774,6 +774,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
                             int(seeds[0].generate_state(1)[0]))
     buffer = ReplayBuffer(env.single_observation_space, env.single_action_space, cfg.buffer_size,
                           rng=np.random.Generator(np.random.PCG64(seeds[1])))
+    nstep = NStepWriter(buffer, cfg.n_step, cfg.gamma, cfg.num_envs)  # n = 1: straight into the buffer
     explore = np.random.Generator(np.random.PCG64(seeds[2]))
     counters = {"episodes": 0, "env_steps": 0, "updates": 0, "wall_s": 0.0, "charged_s": 0.0, "evals": 0,
                 "stalled": False, "best_score": -math.inf}
@@ -785,6 +786,9 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         ck = load_checkpoint(ckpt_path, kind=f"{spec.kind}-train")
         _load_agent(agent, ck, ckpt_path)
         buffer.load_state_dict(torch_to_np(ck["buffer"]))
+        if "nstep" in ck:  # the transitions waiting for their n steps, stored as cut: their episodes restart
+            nstep.load_state_dict(torch_to_np(ck["nstep"]))
+            nstep.flush()
         explore.bit_generator.state = ck["explore_rng"]
         counters.update({"charged_s": ck["counters"]["wall_s"], **ck["counters"]})  # older files: wall time
         recent.extend(ck["recent"])
@@ -812,6 +816,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         save_checkpoint(ckpt_path, {
             "kind": f"{spec.kind}-train", "config": json.dumps(dataclasses.asdict(cfg)),
             "agent": agent.state_dict(), "buffer": np_to_torch(buffer.state_dict()),
+            "nstep": np_to_torch(nstep.state_dict()),
             "explore_rng": explore.bit_generator.state, "counters": dict(counters), "recent": list(recent),
             "curriculum": env.task.curriculum_state(),
             "world_rngs": [g.bit_generator.state for g in env.task.gens],
@@ -869,7 +874,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "_StopRequest", *, progress:
         next_obs, reward, term, trunc, info = env.step(actions)
         done = term | trunc
         real_next = np.where(done[:, None], info["final_obs"], next_obs) if done.any() else next_obs
-        buffer.add(obs, actions, reward, real_next, term, trunc)
+        nstep.add(obs, actions, reward, real_next, term, trunc)
         obs = next_obs
         counters["env_steps"] += cfg.num_envs
         ended_steps = 0

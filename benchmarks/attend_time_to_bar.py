@@ -1,9 +1,12 @@
-"""How long our attending learner (bench train's settings, ``bench_train.OURS``) takes to a working
-policy (≥ 90 % of the 20 validation starts),
-with one laser CNN per network or one shared CNN (``laser_shared``), side by side on the two
-cores. Prints one JSON object (docs/agents.md quotes it):
+"""How long our attending learner (``bench train``'s: ``bench_train._ours``) takes to a working
+policy (≥ 90 % of the 20 validation starts) under config variants, two cases side by side on
+the two cores. Each ``--variant`` is a JSON object of config fields set on bench train's
+(attend-fast's env and learner); prints one JSON object (docs/agents.md quotes it):
 
-    .venv/bin/python benchmarks/attend_time_to_bar.py --seed 0 --budget 1200
+    .venv/bin/python benchmarks/attend_time_to_bar.py --seeds 0,1,2 --budget 600 \\
+        --variant '{"n_step": 1}' --variant '{}'
+
+With no ``--variant``: one laser CNN per network against one shared CNN (``laser_shared``).
 """
 
 import argparse
@@ -17,25 +20,30 @@ from alongside.experiments.bench_train import Budget, _ours
 
 
 def case(args):
-    shared, seed, budget, root = args
+    changes, seed, budget, root, i = args
     from alongside.experiments.train import use_threads
 
     use_threads(1)
-    row = _ours("attend", seed, budget, Path(root) / f"shared{int(shared)}", laser_shared=shared)
-    return {"laser_shared": shared, **row}
+    row = _ours("attend", seed, budget, Path(root) / f"v{i}_s{seed}", **changes)
+    return {"variant": changes, **row}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seeds", "--seed", default="0", help="comma-separated seeds")
     parser.add_argument("--budget", type=float, default=1200.0, help="training seconds per case")
     parser.add_argument("--slice", type=float, default=60.0, help="training seconds between checks")
+    parser.add_argument("--variant", action="append", type=json.loads, default=None,
+                        help="JSON object of config fields (repeatable)")
     args = parser.parse_args()
+    variants = args.variant or [{"laser_shared": False}, {"laser_shared": True}]
     budget = Budget(slice_s={"attend": args.slice}, budget_s={"attend": args.budget}, nav_episodes=30,
                     attend_starts=20)
+    seeds = [int(s) for s in args.seeds.split(",")]
     with tempfile.TemporaryDirectory(prefix="attend-bar-") as root:
+        cases = [(v, s, budget, root, i) for s in seeds for i, v in enumerate(variants)]
         with ProcessPoolExecutor(max_workers=2, mp_context=mp.get_context("spawn")) as pool:
-            rows = list(pool.map(case, [(False, args.seed, budget, root), (True, args.seed, budget, root)]))
+            rows = list(pool.map(case, cases))
     print(json.dumps({"benchmark": "attend-time-to-bar", "bar": 0.9, "rows": rows}))
 
 

@@ -45,6 +45,8 @@ class AttendPreset:
     time_limit: float | None  # s of wall-clock per run (None: none)
     collision_penalty: float  # reward of a collision (SPEC default −500)
     lr: float = AttendTrainConfig.lr  # Adam learning rate (the config's: Table 3.1)
+    spot_bonus: float = AttendTrainConfig.spot_bonus  # reward of each step at the spot on top (0: the thesis')
+    n_step: int = AttendTrainConfig.n_step  # n-step returns (1: the thesis' one-step targets)
 
 
 PRESETS = {
@@ -54,6 +56,10 @@ PRESETS = {
     # learning rate of 1e-3: half the laser-CNN updates, which are the runs' cost (docs/agents.md).
     "quick": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.125, both_seeds=2, time_limit=2700.0,
                           collision_penalty=-100.0, lr=1e-3),
+    # attend-fast's reward and learner (a bonus of 2 per step at the spot, 3-step returns, lr 1e-3)
+    # over 250 episodes at a tenth of an update per transition: about a quarter of quick's updates.
+    "fast": AttendPreset(episodes=250, max_steps=300, num_envs=8, utd=0.1, both_seeds=2, time_limit=2700.0,
+                         collision_penalty=-100.0, lr=1e-3, spot_bonus=2.0, n_step=3),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None,
                           collision_penalty=-100.0),
@@ -91,7 +97,7 @@ def row_config(smoothing: str, side: str, preset: AttendPreset, seed: int, reali
     return AttendTrainConfig(side=side, smoothing=smoothing, episodes=preset.episodes, max_steps=preset.max_steps,
                              num_envs=preset.num_envs, utd=preset.utd, time_limit=preset.time_limit, eval_every=0,
                              collision_penalty=preset.collision_penalty, threads=1, seed=seed, realism=realism,
-                             lr=preset.lr)
+                             lr=preset.lr, spot_bonus=preset.spot_bonus, n_step=preset.n_step)
 
 
 def val_params(folder: Path, cfg: AttendTrainConfig, max_steps: int):

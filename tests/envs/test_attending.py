@@ -268,15 +268,16 @@ def test_person_velocity_is_his_displacement_over_the_step_in_the_robot_frame():
 
 
 def test_spot_bonus_pays_each_step_at_the_rewarded_spot_only():
-    def reward(start, **kw):
-        task = make(start=start, step="fixed", side="left", **kw)
+    def reward(start, side="left", **kw):
+        task = make(start=start, step="fixed", side=side, **kw)
         return task.step(np.zeros((1, 2)))[1][0]
 
-    at_left, short = (10.0, 11.0, 0.0), (9.4, 11.0, 0.0)  # at the spot; 0.6 m behind it
+    at_left, short, at_right = (10.0, 11.0, 0.0), (9.4, 11.0, 0.0), (10.0, 9.0, 0.0)  # 0.6 m behind: short
     assert reward(at_left, spot_bonus=2.0) == pytest.approx(reward(at_left) + 2.0)
     assert reward(short, spot_bonus=2.0) == pytest.approx(reward(short))
-    with pytest.raises(ValueError, match="spot_bonus"):
-        AttendParams(spot_bonus=1.0, side="both")
+    assert reward(at_right, spot_bonus=2.0) == pytest.approx(reward(at_right))  # not the rewarded side
+    for start in (at_left, at_right):  # the symmetric reward rewards both spots, and so does the bonus
+        assert reward(start, "both", spot_bonus=2.0) == pytest.approx(reward(start, "both") + 2.0)
 
 
 def test_reward_radius_pays_the_thesis_reward_near_the_spot_only():

@@ -109,9 +109,10 @@ class AttendParams:
     # estimates it: his displacement over the last step ÷ its duration (0 after a reset); a walking
     # person's spot moves, and his pose alone does not say where to (ours, off by default)
     obs_person_velocity: bool = False
-    # reward of each step at the rewarded spot (the metrics' test: within success_radius, |α| <
-    # success_alpha) on top of r_pos + r_ori: near bodies the U's last 0.3 m are worth too little
-    # against the risk of a collision, and policies settle short of the spot (ours, off by default)
+    # reward of each step at the rewarded spot (side both: at either; the metrics' test: within
+    # success_radius, |α| < success_alpha) on top of r_pos + r_ori: the reward's peak is a kink the
+    # critic resolves late, and near bodies the U's last 0.3 m are worth too little against the risk
+    # of a collision, so policies settle short of the spot (ours, off by default; attend-fast: 2)
     spot_bonus: float = 0.0
     # m: r_pos + r_ori are paid only within this distance of the rewarded spot (0 beyond it), so
     # that keeping back earns nothing and, far from the person, only the progress toward the spot
@@ -171,7 +172,7 @@ class AttendParams:
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
-                    "reward_radius": self.reward_radius is not None, "spot_bonus": self.spot_bonus > 0}
+                    "reward_radius": self.reward_radius is not None}
         for name, on in one_spot.items():
             if on and self.side == "both":
                 raise ValueError(f"AttendParams.{name}={getattr(self, name)} needs one rewarded spot. "

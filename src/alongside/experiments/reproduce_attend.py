@@ -50,16 +50,18 @@ class AttendPreset:
 
 
 PRESETS = {
-    # Three rounds of two runs on 2 cores, one thread each; the time limit is a safety net: a run
-    # normally ends at its episode count, WSAS complete. Collision penalty −100: with −500 runs of
-    # this length learn to keep back (docs/attending.md). Half Table 3.1's update rate at a
-    # learning rate of 1e-3: half the laser-CNN updates, which are the runs' cost (docs/agents.md).
-    "quick": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.125, both_seeds=2, time_limit=2700.0,
-                          collision_penalty=-100.0, lr=1e-3),
-    # attend-fast's reward and learner (a bonus of 2 per step at the spot, 3-step returns, lr 1e-3)
-    # over 250 episodes at a tenth of an update per transition: about a quarter of quick's updates.
-    "fast": AttendPreset(episodes=250, max_steps=300, num_envs=8, utd=0.1, both_seeds=2, time_limit=2700.0,
-                         collision_penalty=-100.0, lr=1e-3, spot_bonus=2.0, n_step=3),
+    # attend-fast's reward and learner (each step at the spot earns 2 more, 3-step returns, lr 1e-3;
+    # docs/attending.md) over 250 episodes of 300 steps at a tenth of an update per transition:
+    # about 7,500 laser-CNN updates, 3–4 min a run, so three seeds' 15 runs take about 30 min on
+    # 2 cores, one thread each. Collision penalty −100: with −500 runs of this length learn to
+    # keep back. The time limit is a safety net: a run normally ends at its episode count, WSAS
+    # complete.
+    "quick": AttendPreset(episodes=250, max_steps=300, num_envs=8, utd=0.1, both_seeds=2, time_limit=2700.0,
+                          collision_penalty=-100.0, lr=1e-3, spot_bonus=2.0, n_step=3),
+    # quick until 2026-12-21: the thesis' reward over 900 episodes at utd 0.125 (about 60 min a seed
+    # on 2 cores); its runs in an older --out resume or redraw under this name.
+    "quick-900": AttendPreset(episodes=900, max_steps=300, num_envs=8, utd=0.125, both_seeds=2, time_limit=2700.0,
+                              collision_penalty=-100.0, lr=1e-3),
     # Seconds: checks that the whole pipeline runs (tests); its numbers mean nothing.
     "smoke": AttendPreset(episodes=2, max_steps=12, num_envs=2, utd=0.25, both_seeds=2, time_limit=None,
                           collision_penalty=-100.0),

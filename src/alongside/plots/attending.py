@@ -239,8 +239,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         f"{', '.join(f'`{g}`' for g in summary.get('runs_git', [])) or 'n/a'}; wall time "
         f"{summary['wall_s'] / 60:.1f} min on this machine, all calls into this folder). Preset `{summary['preset']}`: {cfg['episodes']} episodes × "
         f"{cfg['max_steps']} steps per run, {cfg['num_envs']} worlds, utd {cfg['utd']}, per-run time limit {limit}; "
-        f"collision penalty {cfg.get('collision_penalty', -500.0):g}; side \"both\" over {len(both_seeds)} seeds. "
-        "Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
+        f"collision penalty {cfg.get('collision_penalty', -500.0):g}; {_learner(cfg)}side \"both\" over "
+        f"{len(both_seeds)} seeds. Laser-CNN SAC v2 (Fig. 4.3), stc step, map `attend`.",
         "",
         f"Validation: deterministic episodes of {cfg['max_steps']} steps from {len(summary['val_starts'])} starts "
         "behind the person (4 distances 1.5–3.9 m × 5 lateral offsets ±1.6 m, facing his way), with the "
@@ -273,3 +273,14 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
     atomic_write_json(out / "attending.json", summary)
     copy_to_docs(out, docs, ["attending.md", "attending.json", *drawn])
     return out / "attending.md"
+
+
+def _learner(cfg: dict) -> str:
+    """What a preset changes beyond the thesis' reward and Table 3.1's learner (older summaries
+    lack the fields: the defaults)."""
+    parts = [f"lr {cfg['lr']:g}"] if "lr" in cfg else []
+    if cfg.get("spot_bonus", 0.0):
+        parts.append(f"a bonus of {cfg['spot_bonus']:g} for each step at the spot on top of the thesis' reward")
+    if cfg.get("n_step", 1) > 1:
+        parts.append(f"{cfg['n_step']}-step returns")
+    return "".join(f"{p}; " for p in parts)

@@ -17,9 +17,8 @@ training wall time so far; null when the budget ran out first).
   step at the spot earning 2 more); bar: ≥ 90 % of the 20 validation starts
   (``reproduce_attend.VAL_STARTS``). Ours: ``train_attend`` with the laser CNN and ``OURS["attend"]``
   (attend-fast's lr 1e-3 and 3-step returns: ours is ``alongside train attend --preset
-  attend-fast``); SB3:
-  ``SAC("MlpPolicy")`` with the Table 3.1 hyperparameters and the same 1D CNN (``LaserEncoder``)
-  as its features extractor. ``attend_budget`` (``--attend-budget S``): training seconds per
+  attend-fast``); SB3: ``SAC("MlpPolicy")`` with the Table 3.1 hyperparameters and the same 1D
+  CNN (``LaserEncoder``) as its features extractor. ``attend_budget`` (``--attend-budget S``): training seconds per
   attending case (default 2,400). ``attend_shield`` (``--attend-shield T``): both train, and are checked,
   behind the safety shield of that horizon (docs/attending.md).
 
@@ -59,8 +58,9 @@ __all__ = ["Budget", "BUDGETS", "run", "BAR"]
 BAR = 0.9
 IMPLS = ("alongside", "sb3")
 # Ours' learner settings per task, on top of the Table 3.1 config both start from: a learning rate
-# of 1e-3 (both tasks), and for navigation's small task a narrow, fast network and one update
-# per transition (docs/benchmarks.md, "bench train", measures each); SB3 keeps Table 3.1.
+# of 1e-3 (both tasks), for navigation's small task a narrow, fast network and one update per
+# transition, for attending 3-step returns (docs/benchmarks.md, "bench train", and docs/agents.md
+# measure each); SB3 keeps Table 3.1.
 OURS: dict[str, dict[str, Any]] = {"nav": {"hidden": 64, "lr": 1e-3, "utd": 1.0}, "attend": {"lr": 1e-3, "n_step": 3}}
 ATTEND_PRESET = "attend-fast"  # the attending task: its env; its learner settings are OURS["attend"]
 TASKS = ("nav", "attend")

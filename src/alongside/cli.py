@@ -309,8 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "a field of the preset.")
     t.add_argument("--out", type=_path, required=True, help="run folder (resumed if it holds a checkpoint)")
     t.add_argument("--preset", default="attend-quick", help="starting config: attend-quick (900 × 300 steps), attend-sectors (the same with the sector encoder), "
-                                                             "attend-fast (attend-quick with a bonus at the spot and lr 1e-3: the quickest to a working "
-                                                             "policy), attend-robust "
+                                                             "attend-fast (attend-quick with a bonus at the spot, lr 1e-3 and 3-step returns: the "
+                                                             "quickest to a working policy), attend-robust "
                                                              "(procedural rooms, docs/attending.md), attend-finetune (attend-sectors' policy, "
                                                              "given by --init, trained on in procedural rooms) or "
                                                              "attend-thesis (5,000 × 1,000 steps)")

@@ -124,8 +124,9 @@ class ReplayBuffer:
             "next_obs": (np.asarray(next_obs), (n, *self.obs.shape[1:])),
             "terminated": (np.asarray(terminated), (n,)),
             "truncated": (np.asarray(truncated), (n,)),
-            "steps": (np.ones(max(n, 0)) if steps is None else np.asarray(steps), (n,)),
         }
+        if steps is not None:
+            expected["steps"] = (np.asarray(steps), (n,))
         for name, (arr, shape) in expected.items():
             if n < 0 or arr.shape != shape:
                 raise ValueError(
@@ -144,7 +145,7 @@ class ReplayBuffer:
         self.next_obs[idx] = expected["next_obs"][0]
         self.terminated[idx] = expected["terminated"][0]
         self.truncated[idx] = expected["truncated"][0]
-        self.steps[idx] = expected["steps"][0]
+        self.steps[idx] = 1.0 if steps is None else expected["steps"][0]
         self.pos = (self.pos + n) % self.capacity
         self.size = min(self.size + n, self.capacity)
 
@@ -217,8 +218,11 @@ class NStepWriter:
     (``Batch.steps``); the transitions are off-policy for k > 1 (no correction), the usual
     trade of a little bias for values that propagate n times faster.
 
-    :meth:`state_dict` holds the transitions waiting for their n steps; a resumed run restores
-    them and, since its episodes restart, :meth:`flush` stores them as cut where they stopped.
+    The last n steps of every world sit in (n, num_envs, ...) windows, newest last, so a step is
+    a few array operations over all worlds, not a loop over them; transitions are stored world by
+    world, oldest first. :meth:`state_dict` holds the transitions waiting for their n steps; a
+    resumed run restores them and, since its episodes restart, :meth:`flush` stores them as cut
+    where they stopped.
     """
 
     def __init__(self, buffer: ReplayBuffer, n: int, gamma: float, num_envs: int) -> None:
@@ -227,73 +231,71 @@ class NStepWriter:
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"NStepWriter gamma must lie in [0, 1], got {gamma!r}")
         self.buffer, self.n, self.gamma, self.num_envs = buffer, int(n), float(gamma), int(num_envs)
-        # per world: the obs, act and reward of each step still waiting, oldest first
-        self.pending: list[list[tuple[np.ndarray, np.ndarray, float]]] = [[] for _ in range(self.num_envs)]
-        self.last_next: list[np.ndarray | None] = [None] * self.num_envs  # s_{t+1} of each world's last step
-
-    def __len__(self) -> int:
-        return len(self.buffer)
+        e = self.num_envs
+        self.obs = np.zeros((self.n, e, *buffer.obs.shape[1:]), np.float32)  # window slot n − 1: the newest step
+        self.act = np.zeros((self.n, e, *buffer.act.shape[1:]), buffer.act.dtype)
+        self.rew = np.zeros((self.n, e), np.float64)
+        self.next_obs = np.zeros((e, *buffer.obs.shape[1:]), np.float32)  # s_{t+1} of each world's last step
+        self.count = np.zeros(e, np.int64)  # steps waiting per world (the newest `count` slots)
+        self.powers = [self.gamma ** i for i in range(self.n)]
 
     def add(self, obs, act, rew, next_obs, terminated, truncated) -> None:
         """One step of every world (leading axis ``num_envs``); arguments as :meth:`ReplayBuffer.add`."""
         if self.n == 1:
             self.buffer.add(obs, act, rew, next_obs, terminated, truncated)
             return
-        obs, act, next_obs = np.asarray(obs, np.float32), np.asarray(act), np.asarray(next_obs, np.float32)
-        rew, terminated, truncated = np.asarray(rew), np.asarray(terminated, bool), np.asarray(truncated, bool)
+        obs = np.asarray(obs, np.float32)
         if obs.shape[0] != self.num_envs:
             raise ValueError(f"NStepWriter.add: got {obs.shape[0]} worlds, built for {self.num_envs}")
-        out: list[tuple] = []
-        for e in range(self.num_envs):
-            p = self.pending[e]
-            p.append((obs[e], act[e], float(rew[e])))
-            self.last_next[e] = next_obs[e]
-            if terminated[e] or truncated[e]:
-                out += self._emit(e, range(len(p)), bool(terminated[e]), bool(truncated[e]))
-                p.clear()
-            elif len(p) == self.n:
-                out += self._emit(e, [0], False, False)
-                p.pop(0)
-        self._store(out)
+        for window, new in ((self.obs, obs), (self.act, np.asarray(act)), (self.rew, np.asarray(rew, np.float64))):
+            window[:-1] = window[1:]
+            window[-1] = new
+        self.next_obs[:] = next_obs
+        self.count += 1
+        terminated, truncated = np.asarray(terminated, bool), np.asarray(truncated, bool)
+        ended = terminated | truncated
+        # a full window stores its oldest step; an ended episode stores every step waiting
+        emit = ended[:, None] & (np.arange(self.n) >= self.n - self.count[:, None])
+        emit[:, 0] |= ~ended & (self.count == self.n)
+        self._store(emit, terminated, truncated)
+        self.count = np.where(ended, 0, np.minimum(self.count, self.n - 1))  # what still waits
 
     def flush(self) -> None:
         """Store every waiting transition as if its episode were cut now (truncated: the target
         bootstraps from the world's last state)."""
-        out: list[tuple] = []
-        for e, p in enumerate(self.pending):
-            if p:
-                out += self._emit(e, range(len(p)), False, True)
-                p.clear()
-        self._store(out)
+        if self.n > 1:
+            emit = np.arange(self.n) >= self.n - self.count[:, None]
+            self._store(emit, np.zeros(self.num_envs, bool), np.ones(self.num_envs, bool))
+            self.count[:] = 0
 
-    def _emit(self, e: int, starts, terminated: bool, truncated: bool) -> list[tuple]:
-        p, rows = self.pending[e], []
-        for j in starts:
-            k = len(p) - j
-            ret = sum(self.gamma ** i * p[j + i][2] for i in range(k))
-            rows.append((p[j][0], p[j][1], ret, self.last_next[e], float(terminated),
-                         float(truncated and j == len(p) - 1), float(k)))
-        return rows
-
-    def _store(self, rows: list[tuple]) -> None:
-        if rows:
-            o, a, r, o2, term, trunc, k = zip(*rows)
-            self.buffer.add(np.stack(o), np.stack(a), np.asarray(r, np.float32), np.stack(o2),
-                            np.asarray(term, np.float32), np.asarray(trunc, np.float32), np.asarray(k, np.float32))
+    def _store(self, emit: np.ndarray, terminated: np.ndarray, truncated: np.ndarray) -> None:
+        """Store the transitions starting at the window slots ``emit`` (num_envs, n) marks."""
+        worlds, slots = np.nonzero(emit)  # world by world, oldest first
+        if worlds.size == 0:
+            return
+        ret = np.zeros((self.n, self.num_envs))  # ret[s]: Σ_i γ^i r over the slots from s to the newest
+        for i, g in enumerate(self.powers):
+            ret[: self.n - i] += g * self.rew[i:]
+        self.buffer.add(self.obs[slots, worlds], self.act[slots, worlds], ret[slots, worlds].astype(np.float32),
+                        self.next_obs[worlds], terminated[worlds].astype(np.float32),
+                        (truncated[worlds] & (slots == self.n - 1)).astype(np.float32),
+                        (self.n - slots).astype(np.float32))
 
     def state_dict(self) -> dict[str, Any]:
         """The waiting transitions: per world, stacked obs / act / rew and the last next_obs."""
-        sd: dict[str, Any] = {"n": self.n, "worlds": []}
-        for p, nxt in zip(self.pending, self.last_next):
-            sd["worlds"].append({} if not p else {"obs": np.stack([q[0] for q in p]), "act": np.stack([q[1] for q in p]),
-                                                  "rew": np.asarray([q[2] for q in p], np.float64), "next": nxt})
-        return sd
+        worlds = []
+        for e, c in enumerate(self.count):
+            worlds.append({} if c == 0 else {"obs": self.obs[self.n - c:, e].copy(), "act": self.act[self.n - c:, e].copy(),
+                                             "rew": self.rew[self.n - c:, e].copy(), "next": self.next_obs[e].copy()})
+        return {"n": self.n, "worlds": worlds}
 
     def load_state_dict(self, sd: dict[str, Any]) -> None:
         if int(sd["n"]) != self.n or len(sd["worlds"]) != self.num_envs:
             raise ValueError(f"NStepWriter.load_state_dict: saved n={int(sd['n'])} over {len(sd['worlds'])} worlds, "
                              f"this writer n={self.n} over {self.num_envs}; resume with the saved settings")
         for e, w in enumerate(sd["worlds"]):
-            self.pending[e] = [] if not w else [(np.asarray(o), np.asarray(a), float(r))
-                                                for o, a, r in zip(w["obs"], w["act"], w["rew"])]
-            self.last_next[e] = None if not w else np.asarray(w["next"])
+            c = 0 if not w else len(w["rew"])
+            self.count[e] = c
+            if c:
+                self.obs[self.n - c:, e], self.act[self.n - c:, e] = np.asarray(w["obs"]), np.asarray(w["act"])
+                self.rew[self.n - c:, e], self.next_obs[e] = np.asarray(w["rew"]), np.asarray(w["next"])

@@ -19,7 +19,7 @@ def _gen(seed: int = 0) -> torch.Generator:
 def test_agents_import_only_torch_numpy_gymnasium_spaces():
     """STYLE: agents knows torch and gymnasium.spaces, never alongside.sim / alongside.envs."""
     allowed_roots = {"torch", "numpy", "gymnasium", "__future__", "math", "dataclasses",
-                     "typing", "copy", "functools", "collections", "ctypes", "os", "platform"}  # fmt: skip
+                     "typing", "copy", "functools", "collections"}  # fmt: skip
     for path in AGENTS_DIR.glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):

@@ -88,23 +88,3 @@ def test_only_runs_of_one_architecture_stack():
     stack = SACStack([agent("v2", None, 14, 0), agent("v2", None, 14, 1)])
     with pytest.raises(ValueError, match="one batch per run"):
         stack.update(batches(14, 0, n=1))
-
-
-def test_a_stacked_update_finds_its_memory_mapped():
-    """Without keep_heap, glibc handed the heap's top back to the kernel after every update and
-    the next one faulted it in again (~450 page faults per update at 8 runs, docs/agents.md)."""
-    import resource
-
-    from alongside.agents._common import keep_heap
-
-    stack = SACStack([agent("v1", None, 14, s) for s in range(8)])
-    if not keep_heap():
-        pytest.skip("glibc's malloc settings only (not glibc, or MALLOC_*_THRESHOLD_ set)")
-    data = [batches(14, s, n=1, size=128)[0] for s in range(8)]
-    for _ in range(3):
-        stack.update(data)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    for _ in range(10):
-        stack.update(data)
-    faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 10
-    assert faults < 40, f"{faults:.0f} page faults per stacked update"

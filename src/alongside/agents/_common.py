@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import ctypes
 import dataclasses
 import functools
 import math
-import os
-import platform
 from typing import Any
 
 import numpy as np
@@ -58,39 +55,6 @@ def check_obs_space(obs_space: Any, layout: ObsLayout | None, who: str) -> ObsLa
             f"{obs_dim}; fix ObsLayout(laser=..., extra=...) so that laser + extra = {obs_dim}"
         )
     return layout
-
-
-# glibc's mallopt parameters (malloc.h) and the values keep_heap sets.
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-HEAP_KEEP_BYTES = 256 << 20  # free memory at the heap's top that stays with the process
-HEAP_MMAP_FROM = 32 << 20  # blocks this large and over still come from (and go back to) mmap
-
-
-@functools.cache
-def keep_heap() -> bool:
-    """Keep freed memory in the process instead of handing it back to the kernel (glibc only).
-
-    glibc serves blocks from 128 KiB up (a threshold that rises as such blocks are freed) with
-    fresh ``mmap`` pages, and gives the top of its heap back to the kernel once more than twice
-    that threshold lies free there. A stacked update (:class:`~.stack.SACStack`) allocates and
-    frees dozens of ~1 MiB activations, so every update met its memory again as new zeroed
-    pages: ~450 page faults per update at 8 runs, a third of its time on a VM (docs/agents.md).
-    Here blocks under ``HEAP_MMAP_FROM`` come from the heap and up to ``HEAP_KEEP_BYTES`` free
-    at its top stay mapped. Process-wide, set once; skipped where the C library is not glibc or
-    where ``MALLOC_TRIM_THRESHOLD_`` / ``MALLOC_MMAP_THRESHOLD_`` are set (the user's choice
-    stands). Returns whether the settings are in force.
-    """
-    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
-        return False
-    if "MALLOC_TRIM_THRESHOLD_" in os.environ or "MALLOC_MMAP_THRESHOLD_" in os.environ:
-        return False
-    try:
-        mallopt = ctypes.CDLL(None).mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    # mallopt returns 1 on success
-    return mallopt(_M_MMAP_THRESHOLD, HEAP_MMAP_FROM) == 1 and mallopt(_M_TRIM_THRESHOLD, HEAP_KEEP_BYTES) == 1
 
 
 @functools.cache

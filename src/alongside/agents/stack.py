@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from ._common import Adam, discount, keep_heap, soft_update_
+from ._common import Adam, discount, soft_update_
 from .networks import MLP
 from .replay import Batch
 from .sac import (LOG_STD_MAX, LOG_STD_MIN, SAC, soft_q_target_v1, soft_q_target_v2, soft_value_target,
@@ -87,7 +87,6 @@ class SACStack:
         refusal = stack_refusal(agents)
         if refusal is not None:
             raise ValueError(f"SACStack: {refusal}")
-        keep_heap()  # the stacked activations' memory stays mapped between updates
         self.agents = list(agents)
         a0 = agents[0]
         self.updates = a0.updates

@@ -4,18 +4,20 @@ their wall time over calls."""
 
 from __future__ import annotations
 
+import contextlib
 import json
-import os
 import multiprocessing as mp
+import os
 import time
-from collections.abc import Callable
+import types
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from pathlib import Path
 
 from alongside.experiments.checkpoint import atomic_write_json
 
-__all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "check_preset", "check_run_folder",
+__all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "wall_clock", "check_preset", "check_run_folder",
            "runs_git"]
 
 
@@ -195,6 +197,23 @@ def add_wall_time(path: Path, start: float) -> float:
     wall = previous + time.perf_counter() - start
     atomic_write_json(path, {"wall_s": wall}, indent=None)
     return wall
+
+
+@contextmanager
+def wall_clock(path: Path) -> Iterator[types.SimpleNamespace]:
+    """Time the block and add its seconds to the total kept in ``path`` (:func:`add_wall_time`)
+    on the way out, whether the block finished or stopped with an error (or Ctrl-C): a call
+    that fails after an hour of training still counts its hour, and the call that resumes it
+    counts only its own time. After the block, ``clock.total`` is the new total."""
+    clock = types.SimpleNamespace(total=None)
+    start = time.perf_counter()
+    try:
+        yield clock
+    except BaseException:
+        with contextlib.suppress(OSError):  # the error that stopped the call is the one to show
+            clock.total = add_wall_time(path, start)
+        raise
+    clock.total = add_wall_time(path, start)
 
 
 def check_preset(presets: dict, name: str, seeds: int = 1, jobs: int = 1):

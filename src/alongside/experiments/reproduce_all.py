@@ -99,9 +99,11 @@ def reproduce_all(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
         failed_before = len(pool.FAILED)
         t0 = time.perf_counter()
         print(f"== {r.name}: {r.title} ({time.strftime('%Y-%m-%d %H:%M:%S')})", flush=True)
-        summary = r.run(r.presets.get(preset, preset), seeds, sub, jobs, None, {a: out / a for a in r.after})
-        # kept after every part, so a grid stopped and resumed counts each finished part's time once
-        total = pool.add_wall_time(out / f"wall-{preset}.json", t0)
+        # kept after every part, finished or failed, so a grid stopped and resumed counts each
+        # part's time once
+        with pool.wall_clock(out / f"wall-{preset}.json") as clock:
+            summary = r.run(r.presets.get(preset, preset), seeds, sub, jobs, None, {a: out / a for a in r.after})
+        total = clock.total
         parts.append({"name": r.name, "title": r.title, "report": f"{r.name}/{r.report}",
                       "preset": r.presets.get(preset, preset), "wall_s": time.perf_counter() - t0,
                       "claims_held": sum(c["held"] for c in summary.get("claims", [])),

@@ -24,7 +24,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.pool import check_preset, check_run_folder, run_tasks, runs_git, wall_clock
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 from alongside.sim.realism import realism_tag
@@ -222,13 +222,13 @@ def reproduce_attend(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     and the figures."""
     p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
-    start = time.perf_counter()
-    train_runs([(smoothing, side, s, "ideal") for smoothing, side in TRAINED for s in _seeds(p, seeds, side)], p, out, jobs)
-    if mirrored:
-        for s in range(seeds):
-            for name, source, variant in MIRRORED:
-                _mirror_one(out, name, source, variant, p, s)
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        train_runs([(smoothing, side, s, "ideal") for smoothing, side in TRAINED for s in _seeds(p, seeds, side)], p, out, jobs)
+        if mirrored:
+            for s in range(seeds):
+                for name, source, variant in MIRRORED:
+                    _mirror_one(out, name, source, variant, p, s)
+    wall = clock.total
     return _report(out, preset, p, seeds, wall, docs, mirrored, "attend")
 
 
@@ -238,12 +238,12 @@ def reproduce_mirror(preset: str = "quick", seeds: int = 1, out: str | Path = "r
     pose-only mirrors, validated from the same starts; writes the same report."""
     p = check_preset(PRESETS, preset, seeds, jobs)
     out = _out_dir(out)
-    start = time.perf_counter()
-    train_runs([(sm, side, s, "ideal") for sm, side in TRAINED[:2] for s in range(seeds)], p, out, jobs)
-    for s in range(seeds):
-        for name, source, variant in MIRRORED:
-            _mirror_one(out, name, source, variant, p, s)
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        train_runs([(sm, side, s, "ideal") for sm, side in TRAINED[:2] for s in range(seeds)], p, out, jobs)
+        for s in range(seeds):
+            for name, source, variant in MIRRORED:
+                _mirror_one(out, name, source, variant, p, s)
+    wall = clock.total
     return _report(out, preset, p, seeds, wall, docs, True, "mirror")
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json, replace_tree
 from alongside.experiments.config import FollowTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.pool import check_preset, check_run_folder, run_tasks, runs_git, wall_clock
 from alongside.experiments.reproduce_follow import PRESETS as FOLLOW_PRESETS, SELECT_SEED, VAL_SEED, _mean_std, _train_stats
 from alongside.experiments.reproduce_follow import _validate
 from alongside.experiments.reproduce_follow import run_dir
@@ -228,20 +228,20 @@ def reproduce_dynamic(preset: str = "quick", seeds: int = 3, out: str | Path = "
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     _follow_summary(follow_out)  # fails early, with the fix, when the static reproduction is missing
     out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    order = [s for s in SCENARIOS if s in scenarios]
-    run_tasks(_run_one, [(sc, p, s, out, follow_out) for s in range(seeds) for sc in order], jobs)
-    _static_row(follow_out, p, seeds, out)
-    rows = collect_rows(out, seeds)
-    best = min((r for r in rows if r["scenario"] in SCENARIOS), key=lambda r: r["collision"], default=None)
-    chosen = None
-    if best is not None:
-        chosen = _select(out, p, best["scenario"], best["seeds"], follow_out)
-        _gif(out, p, best["scenario"], chosen, follow_out)
-        ps = _policy_set(out, p, preset, seeds, best["scenario"], chosen, follow_out)
-        if ship:
-            replace_tree(ps, shipped_crowd_set())
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        order = [s for s in SCENARIOS if s in scenarios]
+        run_tasks(_run_one, [(sc, p, s, out, follow_out) for s in range(seeds) for sc in order], jobs)
+        _static_row(follow_out, p, seeds, out)
+        rows = collect_rows(out, seeds)
+        best = min((r for r in rows if r["scenario"] in SCENARIOS), key=lambda r: r["collision"], default=None)
+        chosen = None
+        if best is not None:
+            chosen = _select(out, p, best["scenario"], best["seeds"], follow_out)
+            _gif(out, p, best["scenario"], chosen, follow_out)
+            ps = _policy_set(out, p, preset, seeds, best["scenario"], chosen, follow_out)
+            if ship:
+                replace_tree(ps, shipped_crowd_set())
+    wall = clock.total
     from alongside.plots.dynamic import claims, write_report
 
     summary = {"preset": preset, "command": f"alongside reproduce dynamic --preset {preset} --seeds {seeds}",

@@ -28,7 +28,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json, replace_tree
 from alongside.experiments.config import AttendTrainConfig, FollowTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.pool import check_preset, check_run_folder, run_tasks, runs_git, wall_clock
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
@@ -350,23 +350,23 @@ def reproduce_follow(preset: str = "quick", seeds: int = 3, out: str | Path = "r
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    sub = subpolicies(out, p, jobs, nav, left, right)
-    order = [m for m in METHODS if m in methods]
-    run_tasks(_run_one, [(m, p, s, out, sub) for s in range(seeds) for m in order], jobs)
-    _switch(out, p, sub)
-    chosen = _selected_seed(out, seeds) if "proposed" in order else None
-    if chosen is not None:
-        for sd in range(seeds):  # every seed on the corridor: the selected one is reported, the others beside it
-            if (run_dir(out, "proposed", sd) / "val" / "metrics.json").exists():
-                _corridor(out, p, sd, sub)
-        _gifs(out, p, chosen, sub)
-        ps = _policy_set(out, p, preset, chosen, sub, seeds)
-        if ship:
-            from alongside.experiments.follow import shipped_policy_set
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        sub = subpolicies(out, p, jobs, nav, left, right)
+        order = [m for m in METHODS if m in methods]
+        run_tasks(_run_one, [(m, p, s, out, sub) for s in range(seeds) for m in order], jobs)
+        _switch(out, p, sub)
+        chosen = _selected_seed(out, seeds) if "proposed" in order else None
+        if chosen is not None:
+            for sd in range(seeds):  # every seed on the corridor: the selected one is reported, the others beside it
+                if (run_dir(out, "proposed", sd) / "val" / "metrics.json").exists():
+                    _corridor(out, p, sd, sub)
+            _gifs(out, p, chosen, sub)
+            ps = _policy_set(out, p, preset, chosen, sub, seeds)
+            if ship:
+                from alongside.experiments.follow import shipped_policy_set
 
-            replace_tree(ps, shipped_policy_set())
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+                replace_tree(ps, shipped_policy_set())
+    wall = clock.total
     return _report(out, preset, p, seeds, wall, docs, chosen, sub)
 
 

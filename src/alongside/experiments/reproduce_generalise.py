@@ -23,7 +23,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import AttendTrainConfig, NavTrainConfig
-from alongside.experiments.pool import add_wall_time, check_preset, check_run_folder, run_tasks, runs_git
+from alongside.experiments.pool import check_preset, check_run_folder, run_tasks, runs_git, wall_clock
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision
 
@@ -228,37 +228,37 @@ def reproduce_generalise(preset: str = "quick", out: str | Path = "results/gener
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    work = []
-    for seed in range(seeds):
-        for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
-            if "nav" not in tasks:
-                break
-            folder = run_dir(out, policy, seed)
-            if given and seed == 0:  # a run made elsewhere: linked by its files, not retrained
-                _adopt(Path(given), folder)
-            else:
-                cfg = dataclasses.replace(cfg, seed=seed)
-                check_run_folder(folder, cfg)
-                work.append((cfg, folder))
-        if p.attend_thesis is not None and "attend" in tasks:
-            thesis = run_dir(out, "thesis", seed, "attend")
-            if attend_thesis and seed == 0:
-                _adopt(Path(attend_thesis), thesis, "attend")
-            else:
-                cfg = dataclasses.replace(p.attend_thesis, seed=seed)
-                check_run_folder(thesis, cfg)
-                work.append((cfg, thesis))
-            robust = run_dir(out, "robust", seed, "attend")
-            if attend_robust and seed == 0:
-                _adopt(Path(attend_robust), robust, "attend")
-            elif p.attend_robust is not None:  # learns in rooms from scratch, beside the open-world run
-                cfg = dataclasses.replace(p.attend_robust, seed=seed)
-                check_run_folder(robust, cfg)
-                work.append((cfg, robust))
-    run_tasks(_train, work, jobs)
-    rows = collect_rows(out, p.suite_episodes, seeds, tasks, attend_shield)
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        work = []
+        for seed in range(seeds):
+            for policy, cfg, given in (("thesis", p.nav_thesis, nav_thesis), ("robust", p.nav_robust, nav_robust)):
+                if "nav" not in tasks:
+                    break
+                folder = run_dir(out, policy, seed)
+                if given and seed == 0:  # a run made elsewhere: linked by its files, not retrained
+                    _adopt(Path(given), folder)
+                else:
+                    cfg = dataclasses.replace(cfg, seed=seed)
+                    check_run_folder(folder, cfg)
+                    work.append((cfg, folder))
+            if p.attend_thesis is not None and "attend" in tasks:
+                thesis = run_dir(out, "thesis", seed, "attend")
+                if attend_thesis and seed == 0:
+                    _adopt(Path(attend_thesis), thesis, "attend")
+                else:
+                    cfg = dataclasses.replace(p.attend_thesis, seed=seed)
+                    check_run_folder(thesis, cfg)
+                    work.append((cfg, thesis))
+                robust = run_dir(out, "robust", seed, "attend")
+                if attend_robust and seed == 0:
+                    _adopt(Path(attend_robust), robust, "attend")
+                elif p.attend_robust is not None:  # learns in rooms from scratch, beside the open-world run
+                    cfg = dataclasses.replace(p.attend_robust, seed=seed)
+                    check_run_folder(robust, cfg)
+                    work.append((cfg, robust))
+        run_tasks(_train, work, jobs)
+        rows = collect_rows(out, p.suite_episodes, seeds, tasks, attend_shield)
+    wall = clock.total
     from alongside.plots.generalise import claims, write_report
 
     command = f"alongside reproduce generalise --preset {preset} --seeds {seeds}" + \

@@ -23,7 +23,7 @@ import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
 from alongside.experiments.config import NavTrainConfig
-from alongside.experiments.pool import STACK, add_wall_time, check_preset, run_tasks, stack_runs
+from alongside.experiments.pool import STACK, check_preset, run_tasks, stack_runs, wall_clock
 from alongside.experiments.reproduce_all import register
 from alongside.experiments.train import git_revision, stack_group
 from alongside.sim.realism import realism_tag
@@ -237,9 +237,9 @@ def reproduce_nav(preset: str = "quick", seeds: int = 1, out: str | Path = "resu
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
-    start = time.perf_counter()
-    train_runs([(row, seed, r) for r in realism for row in ROWS for seed in seed_list], p, out, jobs, stack)
-    wall = add_wall_time(out / "wall.json", start)
+    with wall_clock(out / "wall.json") as clock:
+        train_runs([(row, seed, r) for r in realism for row in ROWS for seed in seed_list], p, out, jobs, stack)
+    wall = clock.total
     from alongside.plots.navigation import claims, write_report
 
     rows, claim_list = [], []

@@ -18,14 +18,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from alongside.experiments.checkpoint import atomic_write_json
-from alongside.experiments.pool import add_wall_time, check_preset, run_tasks
+from alongside.experiments.pool import check_preset, run_tasks, wall_clock
 from alongside.experiments.reproduce_all import register
 from alongside.experiments import reproduce_attend as attend
 from alongside.experiments.reproduce_nav import PRESETS, row_config, run_dir, train_runs
@@ -164,15 +163,15 @@ def reproduce_robustness(preset: str = "quick", seeds: int = 1, out: str | Path 
     att = None if attend_out is None else Path(attend_out)
     out.mkdir(parents=True, exist_ok=True)
     seed_list = list(range(seeds))
-    start = time.perf_counter()
-    train_runs([(ROW, s, r) for r in TRAINED for s in seed_list], p, nav, jobs)
-    episodes = min(VAL_EPISODES, p.val_episodes)
-    run_tasks(_evaluate, [(run_dir(nav, ROW, s, r), episodes) for r in TRAINED for s in seed_list], jobs)
-    if att is not None:
-        attend.train_runs([(*ATTEND_POLICY, s, r) for r in ATTEND_TRAINED for s in seed_list], ap, att, jobs)
-        run_tasks(_evaluate_attend, [(_attend_folder(att, r, s), ap.max_steps) for r in ATTEND_TRAINED
-                                     for s in seed_list], jobs)
-    wall = add_wall_time(out / f"wall-{preset}.json", start)
+    with wall_clock(out / f"wall-{preset}.json") as clock:
+        train_runs([(ROW, s, r) for r in TRAINED for s in seed_list], p, nav, jobs)
+        episodes = min(VAL_EPISODES, p.val_episodes)
+        run_tasks(_evaluate, [(run_dir(nav, ROW, s, r), episodes) for r in TRAINED for s in seed_list], jobs)
+        if att is not None:
+            attend.train_runs([(*ATTEND_POLICY, s, r) for r in ATTEND_TRAINED for s in seed_list], ap, att, jobs)
+            run_tasks(_evaluate_attend, [(_attend_folder(att, r, s), ap.max_steps) for r in ATTEND_TRAINED
+                                         for s in seed_list], jobs)
+    wall = clock.total
     from alongside.plots.robustness import claims, write_report
 
     rows = collect_rows(nav, seed_list, att)

@@ -9,12 +9,15 @@ before meets each stacked update's ~1 MiB activations as fresh pages (hundreds o
 per update), which ``bench learn``'s process, with its larger cases, and a training process do
 not (docs/agents.md). From them:
 
-- ``fixed_ms``: the stacked update at batch 8 (dispatch, Python, per-run sampling and noise);
+- ``fixed_ms``: the stacked update at batch 8: dispatch and Python, and the work that scales
+  with the runs' weights rather than with the batch (Adam and the Polyak average over R runs'
+  parameters, the weight-gradient products), which still grows with R;
 - ``per_run_ms``: what batch 128 adds over batch 8, per run (the arithmetic and memory traffic
   that grow with the runs);
 - ``stack_ratio``: R runs' updates/s summed over one run's, at batch 128 (``bench learn``'s figure);
-- ``ceiling``: one run's update at 128 over ``per_run_ms``, the ratio that no number of runs
-  can pass while the per-run part stays what it is.
+- ``ceiling``: one run's update at 128 over ``per_run_ms``, a bound that no number of runs
+  can pass while the per-run part stays what it is (the weight-sized work in ``fixed_ms`` only
+  lowers the real limit).
 
 Run: ``python benchmarks/stack_bound.py [--net nav-mlp-64] [--runs 8] [--rounds 5]`` (prints JSON).
 """

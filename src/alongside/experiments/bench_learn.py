@@ -67,11 +67,12 @@ def _filled_buffer(obs_space, act_space, seed: int) -> ReplayBuffer:
     return buf
 
 
-def _ours(variant: str, net: str) -> Callable[[int], None]:
+def _ours(variant: str, net: str, matmul_dtype: str = "auto") -> Callable[[int], None]:
     obs_dim, layout, hidden = NETS[net]
     obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
-    agent = SAC(obs_space, act_space, SACConfig(variant=variant, hidden=hidden), layout=layout, seed=0)
+    cfg = SACConfig(variant=variant, hidden=hidden, matmul_dtype=matmul_dtype)
+    agent = SAC(obs_space, act_space, cfg, layout=layout, seed=0)
     buf = _filled_buffer(obs_space, act_space, 0)
 
     def updates(n: int) -> None:
@@ -84,12 +85,12 @@ def _ours(variant: str, net: str) -> Callable[[int], None]:
 STACK_RUNS = 8
 
 
-def _stacked(variant: str, net: str, runs: int) -> Callable[[int], None]:
+def _stacked(variant: str, net: str, runs: int, matmul_dtype: str = "auto") -> Callable[[int], None]:
     obs_dim, layout, hidden = NETS[net]
     obs_space = spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
     act_space = spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
-    stack = SACStack([SAC(obs_space, act_space, SACConfig(variant=variant, hidden=hidden), layout=layout, seed=s)
-                      for s in range(runs)])
+    cfg = SACConfig(variant=variant, hidden=hidden, matmul_dtype=matmul_dtype)
+    stack = SACStack([SAC(obs_space, act_space, cfg, layout=layout, seed=s) for s in range(runs)])
     bufs = [_filled_buffer(obs_space, act_space, s) for s in range(runs)]
 
     def updates(n: int) -> None:  # n stacked updates = n · runs run-updates

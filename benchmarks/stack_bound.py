@@ -108,7 +108,7 @@ def _numpy_matmuls() -> None:
     torch.bmm, torch.baddbmm, torch.matmul = np_bmm, np_baddbmm, np_matmul
 
 
-def split(net: str, runs: int, rounds: int, dtype: str) -> dict:
+def split(net: str, runs: int, rounds: int, dtype: str, bmm: str) -> dict:
     full = bench.BATCH
     cases = {"one": bench._ours("v1", net, dtype), "stack": bench._stacked("v1", net, runs, dtype)}
     ms: dict[tuple[str, int], list[float]] = {}
@@ -126,7 +126,7 @@ def split(net: str, runs: int, rounds: int, dtype: str) -> dict:
     per_run = (med[("stack", full)] - med[("stack", SMALL)]) / runs
     return {
         "benchmark": "stack-bound", "net": net, "runs": runs, "batch": full, "matmul_dtype": dtype,
-        "bmm": "numpy" if torch.bmm.__name__ == "np_bmm" else "torch",
+        "bmm": bmm,
         "one_ms": {str(b): round(med[("one", b)], 2) for b in (SMALL, full)},
         "stack_ms": {str(b): round(med[("stack", b)], 2) for b in (SMALL, full)},
         "fixed_ms": round(med[("stack", SMALL)], 2), "per_run_ms": round(per_run, 3),
@@ -152,7 +152,7 @@ def main() -> None:
         libc = ctypes.CDLL(None)
         libc.mallopt(-3, 32 << 20)
         libc.mallopt(-1, 256 << 20)
-    result = kernels(args.rounds) if args.kernels else split(args.net, args.runs, args.rounds, args.matmul_dtype)
+    result = kernels(args.rounds) if args.kernels else split(args.net, args.runs, args.rounds, args.matmul_dtype, args.bmm)
     print(json.dumps(result))
 
 

@@ -4,7 +4,6 @@ their wall time over calls."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import multiprocessing as mp
 import os
@@ -12,7 +11,7 @@ import time
 import types
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from alongside.experiments.checkpoint import atomic_write_json
@@ -210,7 +209,7 @@ def wall_clock(path: Path) -> Iterator[types.SimpleNamespace]:
     try:
         yield clock
     except BaseException:
-        with contextlib.suppress(OSError):  # the error that stopped the call is the one to show
+        with suppress(OSError):  # the error that stopped the call is the one to show
             clock.total = add_wall_time(path, start)
         raise
     clock.total = add_wall_time(path, start)

@@ -4,6 +4,7 @@ import json
 
 from alongside.cli import main
 from alongside.plots.dynamic import claims
+from alongside.reproduce.dynamic import PRESETS, choose, config_hash
 
 ROW_KEYS = {"scenario", "seeds", "collision", "collision_std", "intrusions_per_min"}
 
@@ -29,7 +30,12 @@ def test_reproduce_dynamic_smoke(tmp_path, capsys):
     for name in ("dynamic.md", "dynamic_fig6_7_curves.png", "dynamic.gif"):
         assert (docs / name).exists(), name
     manifest = json.loads((out / "policy-set" / "manifest.json").read_text())
-    assert manifest["scenario"] == summary["best"] and manifest["selected_seed"] == 0
+    assert manifest["scenario"] == summary["shipped"] and manifest["selected_seed"] == summary["shipped_seed"] == 0
+    assert summary["config_hash"] == config_hash(PRESETS["smoke"])
+    scores = summary["selection"]["scores"]
+    assert set(scores) == {"static", "scratch", "transfer", "social"}
+    assert all(set(e["per_seed"]) == {"0"} and e["episodes"] == 2 for e in scores.values())
+    assert (out / "runs" / "static_s0" / "select" / "metrics.json").exists()
     assert (out / "policy-set" / "meta" / "policy.pt").exists()
     cfg = json.loads((out / "runs" / "social_s0" / "config.json").read_text())
     assert cfg["map"] == "follow-crowd" and cfg["init_meta"].endswith("proposed_s0") and cfg["intrusion_penalty"] < 0
@@ -55,3 +61,29 @@ def test_claims_are_decided_by_tests_over_seeds():
     c = next(c for c in claims({"rows": rows, "val_episodes": 100, "best": "transfer"})
              if c["claim"].startswith("The personal-space penalty"))
     assert c["decision"] == "undecided" and c["p_value"] > 0.05 and c["test"].startswith("Welch")
+
+
+def _sel(col, held, seeds=(0, 1, 2)):
+    per = {str(s): {"collision": c, "reached_and_held": h} for s, c, h in zip(seeds, col, held)}
+    return {"episodes": 50, "per_seed": per, "collision": sum(col) / len(col), "reached_and_held": sum(held) / len(held)}
+
+
+def test_the_best_scenario_is_chosen_on_the_selection_set_and_shipped_only_if_it_beats_static():
+    table = {"static": _sel([0.1, 0.0, 0.2], [0.5, 0.6, 0.4]), "scratch": _sel([0.3, 0.3, 0.3], [0.9] * 3),
+             "transfer": _sel([0.2, 0.1, 0.1], [0.5, 0.7, 0.6]), "social": _sel([0.2, 0.1, 0.1], [0.5, 0.5, 0.5])}
+    # transfer: fewest collisions among the trained (tie with social broken by reached-and-held), but not below static
+    assert choose(table) == {"best": "transfer", "selected_seed": 1, "beats_static": False, "shipped": "static",
+                             "shipped_seed": 1}
+    table["transfer"] = _sel([0.05, 0.0, 0.1], [0.5, 0.7, 0.6])
+    assert choose(table) == {"best": "transfer", "selected_seed": 1, "beats_static": True, "shipped": "transfer",
+                             "shipped_seed": 1}
+    assert choose({"static": table["static"]})["best"] is None
+
+
+def test_the_config_hash_changes_with_what_is_run():
+    import dataclasses
+
+    quick = PRESETS["quick"]
+    assert config_hash(quick) == config_hash(dataclasses.replace(quick))
+    assert config_hash(quick) != config_hash(dataclasses.replace(quick, intrusion_penalty=-4.0))
+    assert config_hash(quick) != config_hash(quick, ("scratch", "transfer"))

@@ -138,6 +138,23 @@ def _table(summary: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _selection_lines(summary: dict[str, Any]) -> list[str]:
+    """How the best scenario and the shipped crowd set were chosen (reports from before the
+    selection set have none)."""
+    sel = summary.get("selection")
+    if not sel or summary.get("best") is None:
+        return []
+    scores = "; ".join(f"{sc} {fmt_pct(e['collision'])} % collisions, {fmt_pct(e['reached_and_held'])} % reached and "
+                       f"held ({len(e['per_seed'])} seeds)" for sc, e in sel["scores"].items())
+    verdict = (f"it beats the static meta-agents there, so the crowd set is {summary['best']} seed "
+               f"{summary['shipped_seed']}" if summary.get("beats_static") else
+               f"it does not beat the static meta-agents there, so the crowd set keeps the static meta-agent (seed "
+               f"{summary['shipped_seed']})")
+    return [f"Selection (config `{summary.get('config_hash', 'n/a')}`): {sel['episodes']} episodes per seed on "
+            f"`{summary['map']}` seeded from {sel['seed']}, apart from validation ({sel['rule']}): {scores}. Best "
+            f"scenario: {summary['best']}; {verdict}.", ""]
+
+
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None, redraw: bool = True) -> Path:
     """dynamic.md, dynamic.json (per-episode values beside it) and the figure in ``out``
     (copies in ``docs``); ``redraw`` False keeps the figure already there."""
@@ -162,6 +179,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None, r
         f"`{summary['follow']}`.",
         "",
         *source_lines(summary, "scenario"),
+        *_selection_lines(summary),
         f"Validation: {summary['val_episodes']} deterministic episodes of {summary['val_steps']} steps per run on "
         f"`{summary['map']}` from the map's start region (seeds {summary['val_seed']} + episode; training never "
         "uses them); random choices and the distance switch run through the transfer scenario's domains and "

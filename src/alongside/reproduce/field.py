@@ -1,0 +1,239 @@
+"""``alongside reproduce field``: following where people really walk, in Follow-Bench's metrics.
+
+Every follower runs on the validation scenes of ``suite:field`` (seeds 200,000 on, never trained
+or selected on), family by family, the target seen only in line of sight (``target_obs:
+visible``), for each robot profile:
+
+- ``proposed``: a policy set trained for that robot (one per training seed: the row's spread is
+  over those seeds), given as ``--policies ROBOT=DIR[+DIR...]``;
+- ``switch`` (the distance switch) and ``random`` (uniform choices, one row over three seeds of
+  their generator), over the first proposed set's sub-policies, domains, smoothing and shield;
+- ``dwa`` and ``sfm``, the rule-based followers of the kind Follow-Bench ships
+  (``alongside.integration.rule_followers``), needing no sub-policies.
+
+Each row holds SR, TVR, TinT, side TinT, TinP, jerk and the collision rate (docs/following.md,
+"Field metrics") per family and over all families (``all``: every episode of every family), with
+the standard deviation over seeds; the claims are decided by tests over seeds
+(``alongside.stats``). Reports are drawn from the saved results (``alongside.plots.field``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from alongside.sim.field import FAMILIES
+from alongside.training.checkpoint import atomic_write_json
+from alongside.training.process import git_revision, use_threads
+
+__all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_policies", "evaluate_cell",
+           "family_gif", "collect_rows", "reproduce_field"]
+
+METHODS = ("proposed", "switch", "random", "dwa", "sfm")
+RULES = ("switch", "random", "dwa", "sfm")
+METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "collision", "reached_and_held")
+RANDOM_SEEDS = 3  # generator seeds of the random choices' row
+
+
+@dataclass(frozen=True)
+class FieldPreset:
+    episodes: int  # validation scenes per family (the first of the family's validation seeds)
+    families: tuple[str, ...] = FAMILIES
+    gifs: bool = True  # one validation episode per family and robot, of the first proposed set
+    max_steps: int | None = None  # steps per episode (None: each scene's own budget, 2m with people)
+
+
+PRESETS = {
+    "quick": FieldPreset(episodes=50),
+    "full": FieldPreset(episodes=100),
+    # seconds: the pipeline runs (tests); numbers mean nothing
+    "smoke": FieldPreset(episodes=1, families=("doorway", "circular"), gifs=False, max_steps=20),
+}
+
+
+def parse_policies(text: str | None) -> dict[str, list[Path]]:
+    """``--policies fast=DIR+DIR,fetch=DIR`` → {robot: [policy-set folders]} (one per training
+    seed), each checked to be a policy set."""
+    out: dict[str, list[Path]] = {}
+    if not text:
+        return out
+    for part in text.split(","):
+        robot, eq, dirs = part.partition("=")
+        if not eq or not robot.strip() or not dirs.strip():
+            raise ValueError(f"--policies {part!r}: write ROBOT=DIR (several seeds: ROBOT=DIR+DIR). "
+                             "Fix: e.g. --policies fast=results/field/fast/s0+results/field/fast/s1")
+        folders = [Path(d) for d in dirs.split("+")]
+        for f in folders:
+            if not all((f / p).is_dir() for p in ("nav", "left", "right", "meta")):
+                raise ValueError(f"--policies {robot}={f}: not a policy set (nav/, left/, right/ and meta/). "
+                                 "Fix: give a folder made by `alongside reproduce follow` or a shipped set.")
+        out.setdefault(robot.strip(), []).extend(folders)
+    return out
+
+
+def _cell_path(out: Path, robot: str, method: str, seed: int, family: str) -> Path:
+    return Path(out) / "cells" / robot / f"{method}_s{seed}" / f"{family}.json"
+
+
+def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, policy_set: Path,
+                  episodes: int, max_steps: int | None = None) -> dict[str, Any]:
+    """One follower (``method``; ``seed``: the proposed set's index, or the random choices'
+    generator seed) on ``episodes`` validation scenes of ``family``: its metrics and the
+    per-episode values, saved in ``OUT/cells`` (a re-run reuses them)."""
+    from alongside.integration.followers import UnionView, make_follower
+    from alongside.tasks.follow_config import follow_params
+    from alongside.tasks.follow_eval import VAL_SEED, evaluate_follow
+    from alongside.tasks.policy_sets import load_policy_set
+
+    path = _cell_path(out, robot, method, seed, family)
+    if path.exists():
+        return json.loads(path.read_text())
+    sub, meta, cfg = load_policy_set(policy_set)
+    base = dataclasses.replace(follow_params(cfg), target_obs="visible")
+    if max_steps:
+        base = dataclasses.replace(base, max_steps=max_steps)
+    if method == "proposed":
+        policy, params, policies = UnionView(meta), base, sub
+    else:
+        policy, params = make_follower(method, base, seed=VAL_SEED + seed)
+        policies = sub if params.interface == "discrete" else None
+    scenes = _scenes(robot, family, episodes)
+    start = time.perf_counter()
+    r = evaluate_follow(policy, params, episodes, VAL_SEED, scenes, policies)
+    per = r["per_episode"]
+    cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
+            "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
+            **{k: r["field"][k] for k in ("sr", "tvr", "tint", "tint_side", "tinp", "jerk")},
+            "collision": r["collision"], "reached_and_held": r["reached_and_held"],
+            "per_episode": {k: per[k] for k in METRICS if k in per}}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(path, cell)
+    return cell
+
+
+def _scenes(robot: str, family: str, n: int) -> list:
+    """The first ``n`` validation scenes of ``family``, the target's speed capped for ``robot``."""
+    from alongside.sim.field import FieldParams, field_suite
+    from alongside.sim.robots import load_robot
+
+    return field_suite(n, "validation", (family,), FieldParams.for_robot(load_robot(robot)))
+
+
+def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
+    """``OUT/field_<robot>_<family>.gif``: the first validation episode of ``family`` with the
+    policy set (kept when it exists)."""
+    from alongside.integration.followers import UnionView
+    from alongside.sim.render import save_gif
+    from alongside.tasks.follow_config import follow_params
+    from alongside.tasks.follow_eval import VAL_SEED, render_episode
+    from alongside.tasks.policy_sets import load_policy_set
+
+    path = Path(out) / f"field_{robot}_{family}.gif"
+    if not path.exists():
+        sub, meta, cfg = load_policy_set(policy_set)
+        params = dataclasses.replace(follow_params(cfg), target_obs="visible")
+        frames = render_episode(UnionView(meta), sub, params, _scenes(robot, family, 1)[0], VAL_SEED, every=6,
+                                size_px=240)
+        save_gif(frames, path, fps=10)
+    return path
+
+
+def _seeds_of(method: str, sets: list[Path]) -> list[int]:
+    if method == "proposed":
+        return list(range(len(sets)))
+    return list(range(RANDOM_SEEDS)) if method == "random" else [0]
+
+
+def _row(method: str, robot: str, family: str, cells: list[dict[str, Any]]) -> dict[str, Any]:
+    """Mean over seeds of the seed means, the population std over seeds (ddof 0, as every
+    report's rows), each seed's value (``per_seed``) and the per-episode values by seed."""
+    row: dict[str, Any] = {"id": f"{method}/{robot}/{family}", "method": method, "robot": robot, "family": family,
+                           "episodes": int(sum(c["episodes"] for c in cells) // len(cells)),
+                           "seeds": [c["seed"] for c in cells] if method in ("proposed", "random") else [],
+                           "deterministic": method not in ("proposed", "random")}
+    for k in METRICS:
+        vals = [c[k] for c in cells]
+        row[k] = float(np.mean(vals))
+        row[k + "_std"] = float(np.std(vals)) if len(vals) > 1 else None
+    row["per_seed"] = {k: [c[k] for c in cells] for k in METRICS}
+    groups = {k: [c["per_episode"][k] for c in cells] for k in ("sr", "collision") if
+              all(k in c["per_episode"] for c in cells)}
+    if groups:
+        row["episodes_by_seed"] = groups
+    return row
+
+
+def _pooled(cells_by_family: list[list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Per seed, one cell over every family (each family the same number of episodes: the
+    mean of the family means)."""
+    out = []
+    for per_seed in zip(*cells_by_family):
+        c = {"seed": per_seed[0]["seed"], "episodes": sum(x["episodes"] for x in per_seed),
+             **{k: float(np.mean([x[k] for x in per_seed])) for k in METRICS}, "per_episode": {}}
+        for k in ("sr", "collision"):
+            if all(k in x["per_episode"] for x in per_seed):
+                c["per_episode"][k] = [v for x in per_seed for v in x["per_episode"][k]]
+        out.append(c)
+    return out
+
+
+def collect_rows(out: Path, p: FieldPreset, policies: dict[str, list[Path]]) -> list[dict[str, Any]]:
+    """Every (method, robot) over each family and ``all``, from the saved cells."""
+    rows = []
+    for robot, sets in policies.items():
+        for method in METHODS:
+            by_family = []
+            for family in p.families:
+                cells = [json.loads(q.read_text()) for s in _seeds_of(method, sets)
+                         if (q := _cell_path(out, robot, method, s, family)).exists()]
+                if cells:
+                    rows.append(_row(method, robot, family, cells))
+                    by_family.append(cells)
+            if len(by_family) == len(p.families) and len({len(c) for c in by_family}) == 1:
+                rows.append(_row(method, robot, "all", _pooled(by_family)))
+    return rows
+
+
+def reproduce_field(preset: str = "quick", out: str | Path = "results/field", docs: str | Path | None = None,
+                    policies: str | dict[str, list[Path]] | None = None,
+                    methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
+    """Evaluate every method × robot × family (see the module docstring) and write the report."""
+    from alongside.plots.field import claims, write_report
+
+    if preset not in PRESETS:
+        raise ValueError(f"--preset {preset!r}: unknown. Fix: use one of {list(PRESETS)}.")
+    unknown = sorted(set(methods) - set(METHODS))
+    if unknown:
+        raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")
+    sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else policies
+    if not sets:
+        raise ValueError("--policies: none given. Fix: name a policy set per robot, e.g. --policies fetch=src/"
+                         "alongside/policies/crowd (several training seeds: fetch=DIR+DIR+DIR).")
+    p, out = PRESETS[preset], Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    use_threads(1)
+    start = time.perf_counter()
+    for robot, folders in sets.items():
+        for method in (m for m in METHODS if m in methods):
+            for s in _seeds_of(method, folders):
+                folder = folders[s] if method == "proposed" else folders[0]
+                for family in p.families:
+                    evaluate_cell(out, robot, method, s, family, folder, p.episodes, p.max_steps)
+        if p.gifs and "proposed" in methods:
+            for family in p.families:
+                family_gif(out, robot, family, folders[0])
+    rows = collect_rows(out, p, sets)
+    summary = {"preset": preset, "command": f"alongside reproduce field --preset {preset}", "git": git_revision(),
+               "wall_s": time.perf_counter() - start, "episodes_per_family": p.episodes, "families": list(p.families),
+               "target_obs": "visible", "split": "validation",
+               "policies": {r: [str(f) for f in fs] for r, fs in sets.items()}, "rows": rows}
+    summary["claims"] = claims(summary)
+    atomic_write_json(out / "summary.json", summary)
+    write_report(out, summary, docs=Path(docs) if docs else None)
+    return summary

@@ -1,0 +1,58 @@
+"""`alongside reproduce field`: the pipeline on a smoke preset (not the numbers), the policy
+argument's checks, and the claims decided over seeds."""
+
+import json
+
+import pytest
+
+from alongside.plots.field import claims
+from alongside.reproduce.field import PRESETS, parse_policies, reproduce_field
+
+CROWD = "src/alongside/policies/crowd"
+
+
+def test_reproduce_field_smoke(tmp_path):
+    out, docs = tmp_path / "f", tmp_path / "docs"
+    summary = reproduce_field("smoke", out, docs, policies=f"fetch={CROWD}")
+    fams = [*PRESETS["smoke"].families, "all"]
+    assert [(r["method"], r["family"]) for r in summary["rows"]] == [
+        (m, f) for m in ("proposed", "switch", "random", "dwa", "sfm") for f in fams]
+    saved = json.loads((docs / "field.json").read_text())
+    for r in saved["rows"]:
+        assert {"method", "robot", "family", "sr", "tvr", "tint", "tinp", "jerk", "collision", "episodes",
+                "seeds", "sr_std"} <= set(r) and r["robot"] == "fetch" and 0.0 <= r["sr"] <= 1.0
+    assert [len(r["seeds"]) for r in saved["rows"] if r["family"] == "all"] == [1, 0, 3, 0, 0]
+    assert saved["claims"] and all({"claim", "test", "p_value", "decision"} <= set(c) for c in saved["claims"])
+    assert (docs / "field.md").exists() and (docs / "field_sr_fetch.png").exists()
+    again = reproduce_field("smoke", out, None, policies=f"fetch={CROWD}")  # the saved cells are reused
+    assert again["rows"] == summary["rows"]
+
+
+@pytest.mark.parametrize("text, words", [("fetch", "ROBOT=DIR"), ("fetch=", "ROBOT=DIR"),
+                                         ("fetch=/nonexistent", "not a policy set")])
+def test_bad_policies_are_refused_with_the_fix(text, words):
+    with pytest.raises(ValueError, match=words):
+        parse_policies(text)
+
+
+def _row(method, family, sr, robot="fast", coll=0.0, tinp=0.0, seeds=3):
+    det = method not in ("proposed", "random")
+    vals = [sr] if det else [sr - 0.01, sr, sr + 0.01][:seeds]
+    return {"method": method, "robot": robot, "family": family, "episodes": 50, "seeds": [] if det else [0, 1, 2],
+            "deterministic": det, "sr": sr, "collision": coll, "tinp": tinp,
+            "per_seed": {"sr": vals, "collision": [coll] * len(vals), "tinp": [tinp] * len(vals)}}
+
+
+def test_field_claims_are_decided_over_seeds():
+    fams = ["doorway", "circular"]
+    rows = [_row("proposed", f, 0.9) for f in [*fams, "all"]]
+    rows += [_row(m, f, 0.5) for m in ("switch", "random", "dwa", "sfm") for f in [*fams, "all"]]
+    result = {c["claim"]: c["decision"] for c in claims({"rows": rows, "families": fams})}
+    assert result["fast: the proposed follower's SR over all families is at least 85 %"] == "held"
+    assert result["fast: the proposed follower's SR is at least 70 % in every family"] == "held"
+    assert result["fast: the proposed follower's SR over all families beats the DWA follower's by ≥ 15 points"] == "held"
+    assert result["fast, doorway: the learned meta-agent's SR beats random choices' by ≥ 10 points"] == "held"
+    rows = [_row("proposed", f, 0.6) for f in [*fams, "all"]] + [_row("dwa", "all", 0.55)]
+    result = {c["claim"]: c["decision"] for c in claims({"rows": rows, "families": fams})}
+    assert result["fast: the proposed follower's SR over all families is at least 85 %"] == "not held"
+    assert result["fast: the proposed follower's SR over all families beats the DWA follower's by ≥ 15 points"] == "not held"

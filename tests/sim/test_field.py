@@ -4,6 +4,7 @@ reachable), seeds reproduce, the seed ranges never meet, the families' ranges ho
 select families, bad names and parameters are refused with a fix, and the budget m is the
 walker's own time."""
 
+import dataclasses
 import itertools
 import math
 
@@ -92,7 +93,17 @@ def check_scene(spec: FieldScene, p: FieldParams = P) -> None:
     # the target's speed and the budget m
     lo_v, hi_v = p.speed_range
     assert lo_v <= person.speed <= hi_v
-    assert spec.budget_steps == target_budget(path, person.speed) > 0
+    assert spec.budget_steps == target_budget(path, person.speed, person.dwell) > 0
+    # a stop-and-go target stands 2–6 s at 2–4 interior waypoints, and only there
+    dwell = np.array(person.dwell)
+    if spec.path_kind == "stop_and_go":
+        stops = dwell[dwell > 0]
+        assert len(dwell) == len(path) and dwell[0] == dwell[-1] == 0.0
+        assert p.stop_count[0] <= len(stops) <= p.stop_count[1] and (stops >= p.stop_time[0]).all()
+        assert (stops <= p.stop_time[1]).all() and dict(spec.drawn)["stop_time"] == pytest.approx(stops.sum())
+        assert "stop-and-go" in spec.description
+    else:
+        assert person.dwell == ()
     assert spec.max_steps == (2 * spec.budget_steps if spec.humans else spec.budget_steps)
     assert spec.lost_steps == spec.budget_steps // 2
 
@@ -126,6 +137,11 @@ def test_every_path_kind_fits_every_family(kind):
             assert np.sort(turns)[-2:] == pytest.approx([90.0, 90.0]) and turns.sum() == pytest.approx(180.0)
             legs = np.diff(path, axis=0)
             assert np.dot(legs[0], legs[-1]) < 0  # he comes back the way he went
+        elif kind == "stop_and_go":  # the shape this seed's layout drew, with stops on its legs
+            plain = set(generate_scene(family, 100_000 + len(family)).person.path)
+            assert plain <= set(spec.person.path)
+            added = [j for j, q in enumerate(spec.person.path) if q not in plain]
+            assert all(spec.person.dwell[j] > 0 for j in added) and (turns[np.array(added, int) - 1] < 1e-6).all()
         else:  # two full circles: 720° of turning, and he ends his eight where it began, heading his first way
             heading = np.unwrap(np.arctan2(*np.diff(path, axis=0).T[::-1]))
             assert abs(heading[1:-1].max() - heading[1:-1].min()) > 2 * math.pi - 0.5
@@ -207,7 +223,7 @@ def test_names_select_families():
     (lambda: field_suite(8000), "holds 1000 seeds per family. Fix: ask for 1 to 7000"),
     (lambda: generate_scene("hall", 1), "field family 'hall': unknown. Fix:"),
     (lambda: generate_scene("corridor", -1), "must be a whole number ≥ 0. Fix:"),
-    (lambda: FieldParams(path_kinds=("stop_and_go",)), "no dwell time per waypoint yet. Fix:"),
+    (lambda: FieldParams(stop_count=(0, 2)), "stops at least once, for more than 0 s. Fix:"),
     (lambda: FieldParams(path_kinds=("zigzag",)), "'zigzag' is unknown. Fix:"),
     (lambda: FieldParams(crowd_kind="static"), "crowd_kind='static': not a kind of pedestrian that walks"),
     (lambda: FieldParams(corridor_width=(7.0, 5.0)), "need a range (low, high) with 0 ≤ low ≤ high. Fix:"),
@@ -242,6 +258,30 @@ def test_the_budget_is_the_walkers_own_time():
     assert (done > 0).all()
     walked = done * params.dt  # s
     assert (walked <= budget * STEP_S + 1e-9).all() and (walked > (budget - 1) * STEP_S - 0.03).all()
+
+
+def test_stop_and_go_takes_its_share_and_its_budget_covers_the_stops():
+    kinds = [generate_scene(f, 200_000 + i).path_kind for f in FAMILIES for i in range(40)]
+    share = kinds.count("stop_and_go") / len(kinds)
+    assert abs(share - 1 / len(PATH_KINDS)) < 0.05 and set(kinds) == set(PATH_KINDS)
+    # the simulator's walker, stops and all, walks his path within the budget, and not much sooner
+    brisk = FieldParams(robot_top_speed=1.8, target_speed=(1.3, 1.5), path_kinds=("stop_and_go",))
+    scenes = [generate_scene(f, 200_000 + i, brisk) for f in ("circular", "parallel") for i in range(2)]
+    empty = [dataclasses.replace(s, humans=()) for s in scenes]  # the target alone: the budget needs no crowd
+    params = sim.SimParams()
+    state, _ = state_from_maps(empty)
+    state.robot.pose[:] = (0.6, 0.6, 0.0)  # the corner, off every path
+    done = np.full(len(scenes), -1)
+    budget = np.array([s.budget_steps for s in scenes])
+    for t in range(1, int(budget.max() * STEP_S / params.dt) + 10):
+        sim.tick(state, params)
+        end = (state.humans.path_idx[:, 0] >= state.humans.path_len[:, 0]) & (done < 0)
+        done[end] = t
+    walked = done * params.dt  # s
+    assert (done > 0).all() and (walked <= budget * STEP_S + 1e-9).all() and (walked > (budget - 1) * STEP_S - 0.03).all()
+    stood = np.array([sum(s.person.dwell) for s in scenes])
+    plain = np.array([target_budget(s.person.path, s.person.speed) for s in scenes])
+    assert (stood >= 4.0).all() and (np.abs((budget - plain) * STEP_S - stood) <= STEP_S).all()
 
 
 def test_capacity_holds_every_scene_and_a_suite_runs_in_the_following_env():

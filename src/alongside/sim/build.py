@@ -45,7 +45,7 @@ def _human_dict(h: HumanSpec, person: bool = False) -> dict:
     # the target person never yields to the robot (Follow-Bench's rule: he is followed, not avoided)
     return dict(x=h.x, y=h.y, heading=h.heading, radius=h.radius, kind=_KINDS[h.kind], speed=h.speed,
                 path=np.asarray(h.goals if h.kind in _GOAL_KINDS else h.path, float).reshape(-1, 2), loop=h.loop,
-                yields=h.yields and not person)
+                yields=h.yields and not person, dwell=h.dwell if h.kind == "path" else ())
 
 
 def humans_from_maps(specs: Sequence[MapSpec], capacity: dict[str, int] | None = None):
@@ -81,18 +81,20 @@ def load_world(state: SimState, b: int, spec: MapSpec) -> None:
     g.segments[b, : len(segments)] = segments
     g.n_segments[b] = len(segments)
     k = int(fresh.n[0])
-    for name in ("pose", "radius", "kind", "speed", "path_len", "path_idx", "loop", "vel", "yields", "memory"):
+    for name in ("pose", "radius", "kind", "speed", "path_len", "path_idx", "loop", "vel", "yields", "memory", "wait"):
         getattr(h, name)[b, :k] = getattr(fresh, name)[0, :k]
     h.clock[b] = 0.0  # the walkers decide at the next tick
-    h.path[b, :k] = 0.0
-    h.path[b, :k, : min(npath, h.path.shape[2])] = fresh.path[0, :k, : h.path.shape[2]]
+    for name in ("path", "dwell"):
+        rows = getattr(h, name)
+        rows[b, :k] = 0.0
+        rows[b, :k, : min(npath, rows.shape[2])] = getattr(fresh, name)[0, :k, : rows.shape[2]]
     h.n[b] = k
     h.has_person[b] = fresh.has_person[0]
 
 
 def reset_humans(state: SimState, specs: Sequence[MapSpec], worlds: np.ndarray) -> None:
     """Put the humans of the given worlds back at their initial poses and first waypoints, at
-    rest, with nothing remembered."""
+    rest, with nothing remembered (no stand at a waypoint left)."""
     fresh = humans_from_maps([specs[b] for b in worlds])
     h = state.humans
     nh = fresh.pose.shape[1]
@@ -100,6 +102,7 @@ def reset_humans(state: SimState, specs: Sequence[MapSpec], worlds: np.ndarray) 
     h.path_idx[worlds, :nh] = 0
     h.vel[worlds, :nh] = 0.0
     h.memory[worlds, :nh] = 0.0
+    h.wait[worlds, :nh] = 0.0
     h.clock[worlds] = 0.0
 
 
@@ -123,7 +126,7 @@ def _check_memory(specs: Sequence[MapSpec], capacity: dict[str, int]) -> None:
     nc = max(capacity.get("circles", 1), max(len(s.cylinders) for s in specs))
     nb = max(capacity.get("boxes", 1), max(len(s.boxes) for s in specs))
     ns = max(capacity.get("segments", 1), max(len(s.border_segments()) for s in specs))
-    per_world = nh * (16 * npath + 112) + 24 * nc + 96 * nb + 32 * ns + 4096  # bytes, the arrays' rows
+    per_world = nh * (24 * npath + 120) + 24 * nc + 96 * nb + 32 * ns + 4096  # bytes, the arrays' rows
     budget = memory_budget()
     fits = budget // per_world
     check_memory(f"{len(specs):,} worlds of {nh:,} humans ({npath:,} waypoints each), {nc:,} circles, {nb:,} boxes "

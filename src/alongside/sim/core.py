@@ -78,7 +78,8 @@ def _dyn(state: SimState, params: SimParams) -> tuple:
     return (params.dt, rp.radius, rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
             r.pose, r.vel, r.cmd, r.odom, r.contact, state.rng,
             g.circles, g.n_circles, g.boxes, g.n_boxes, g.segments, g.n_segments,
-            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.n, _packed(params.pedestrians),
+            h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.dwell, h.wait, h.n,
+            _packed(params.pedestrians),
             h.vel, h.yields, h.memory, h.clock, _packed(params.walkers), _packed(params.realism), r.applied, r.est)
 
 

@@ -27,21 +27,21 @@ from alongside.sim.field_scenes import LAYOUTS, build
 from alongside.sim.maps import HUMAN_KINDS, Box, HumanSpec, MapSpec, Pose, map_yaml
 from alongside.sim.world import SimParams
 
-__all__ = ["FAMILIES", "PATH_KINDS", "SPLITS", "STEP_S", "FieldParams", "FieldScene", "draw_scene", "field_capacity",
-           "field_eval", "field_map", "field_params", "field_suite", "generate_scene", "is_field_name", "scene_yaml",
-           "target_budget"]
+__all__ = ["FAMILIES", "PATH_KINDS", "SPLITS", "STEP_S", "FieldParams", "FieldScene", "add_stops", "draw_scene",
+           "field_capacity", "field_eval", "field_map", "field_params", "field_suite", "generate_scene", "is_field_name",
+           "scene_yaml", "target_budget"]
 
 FAMILIES = tuple(LAYOUTS)  # corridor, doorway, intersection, clutter, circular, perpendicular, parallel
-PATH_KINDS = ("straight", "l_turn", "u_turn", "eight")
-# stop-and-go needs the scripted walker to wait at a waypoint, which the map schema cannot say yet
-_PLANNED_KINDS = {"stop_and_go": "the target's path walker has no dwell time per waypoint yet"}
+PATH_KINDS = ("straight", "l_turn", "u_turn", "eight", "stop_and_go")
+_SHAPES = PATH_KINDS[:4]  # the kinds with a shape of their own; stop_and_go is one of them with stops
 # scene seeds [first, last + 1) of each split: training, selection and validation never share a scene
 SPLITS = {"train": (0, 100_000), "select": (100_000, 101_000), "validation": (200_000, 201_000)}
 _SUITES = {"field": "validation", "field-select": "select", "field-train": "train"}
 STEP_S = 0.1  # s, Follow-Bench's step: a scene's budget m counts steps of this length
 _TRIES = 80  # draws of one scene before giving up
 _FLOWS = ("circular", "perpendicular", "parallel")
-_KIND_WORDS = {"straight": "a straight", "l_turn": "an L-turn", "u_turn": "a U-turn", "eight": "a figure-eight"}
+_KIND_WORDS = {"straight": "a straight", "l_turn": "an L-turn", "u_turn": "a U-turn", "eight": "a figure-eight",
+               "stop_and_go": "a stop-and-go"}
 _START_WORDS = {"behind": "behind him", "left": "to his left", "right": "to his right"}
 
 
@@ -75,6 +75,8 @@ class FieldParams:
     clutter_start: tuple[float, float] = (1.5, 2.5)  # m, the same in clutter
     flow_start: tuple[float, float] = (1.5, 2.0)  # m, the same in the crowd flows
     uturn_shift: tuple[float, float] = (2.0, 3.5)  # m, a U-turn's lane offset (capped by a corridor's width)
+    stop_count: tuple[int, int] = (2, 4)  # stops of a stop-and-go path, at random interior points
+    stop_time: tuple[float, float] = (2.0, 6.0)  # s, each stop's length (to 0.1 s)
     eight_radius: tuple[float, float] = (1.5, 4.0)  # m, a figure eight's lobe radius (capped by the space)
     corridor_width: tuple[float, float] = (5.0, 7.0)  # m
     corridor_length: tuple[float, float] = (30.0, 40.0)  # m, along its centreline (an L: both arms)
@@ -101,9 +103,6 @@ class FieldParams:
             if not isinstance(v, tuple) or not v:
                 raise ValueError(f"FieldParams.{name}={v!r}: need a non-empty tuple. Fix: e.g. {allowed[:2]}.")
             for item in v:
-                if item in _PLANNED_KINDS:
-                    raise ValueError(f"FieldParams.path_kinds: {item!r} is not available: {_PLANNED_KINDS[item]}. "
-                                     f"Fix: use some of {list(PATH_KINDS)}.")
                 if item not in allowed:
                     raise ValueError(f"FieldParams.{name}: {item!r} is unknown. Fix: use some of {list(allowed)}.")
         if self.split not in SPLITS:
@@ -124,7 +123,7 @@ class FieldParams:
                         or not 0 <= v[0] <= v[1]:
                     raise ValueError(f"FieldParams.{f.name}={v}: need a range (low, high) with 0 ≤ low ≤ high. "
                                      f"Fix: e.g. {getattr(FieldParams, f.name)}.")
-                counts = f.name.endswith("_people") or f.name == "clutter_boxes"
+                counts = f.name.endswith("_people") or f.name in ("clutter_boxes", "stop_count")
                 if counts and not all(isinstance(x, int) for x in v):
                     raise ValueError(f"FieldParams.{f.name}={v}: counts are whole numbers. Fix: e.g. "
                                      f"{getattr(FieldParams, f.name)}.")
@@ -135,6 +134,9 @@ class FieldParams:
         if not (self.robot_top_speed > 0 and self.target_speed[0] > 0 and self.crowd_speed[0] > 0):
             raise ValueError("FieldParams: robot_top_speed and the low ends of target_speed and crowd_speed must be "
                              "> 0 m/s. Fix: e.g. 0.75, (0.5, 1.5), (0.8, 1.4).")
+        if self.stop_count[0] < 1 or self.stop_time[0] <= 0:
+            raise ValueError(f"FieldParams: stop_count={self.stop_count} and stop_time={self.stop_time}: a stop-and-go "
+                             "path stops at least once, for more than 0 s. Fix: e.g. (2, 4) and (2.0, 6.0).")
         if self.person_radius <= 0 or self.target_clearance < self.person_radius:
             raise ValueError(f"FieldParams: need person_radius > 0 and target_clearance ≥ person_radius "
                              f"({self.person_radius} m), got {self.target_clearance}. Fix: use 0.30 and 0.7.")
@@ -205,22 +207,55 @@ class FieldScene(MapSpec):
         return int(0.5 * self.budget_steps)
 
 
-def target_budget(path: np.ndarray, speed: float, tick_s: float = SimParams.dt, step_s: float = STEP_S) -> int:
-    """Follow-Bench's m for a target who walks ``path`` (k, 2) at ``speed`` m/s: the steps of
-    ``step_s`` the scripted walker needs, ticking at ``tick_s`` s. The walker covers speed·tick per
-    tick and takes one tick to step onto a waypoint it is within a tick of (it starts on
-    path[0]), so a leg of length ℓ takes max(1, ⌈ℓ / (speed·tick)⌉) ticks."""
+def target_budget(path: np.ndarray, speed: float, dwell=(), tick_s: float = SimParams.dt,
+                  step_s: float = STEP_S) -> int:
+    """Follow-Bench's m for a target who walks ``path`` (k, 2) at ``speed`` m/s, standing
+    ``dwell[j]`` s at waypoint j (none if empty): the steps of ``step_s`` the scripted walker
+    needs, ticking at ``tick_s`` s. The walker covers speed·tick per tick and takes one tick to
+    step onto a waypoint it is within a tick of (it starts on path[0]), so a leg of length ℓ takes
+    max(1, ⌈ℓ / (speed·tick)⌉) ticks; a stand of d s takes ⌈d / tick⌉ ticks (to 1 ns), every
+    waypoint's but the last's (he is there: his path is walked)."""
     legs = np.hypot(*np.diff(np.asarray(path, np.float64), axis=0).T)
     step = speed * tick_s
     ticks = 1 + int(np.maximum(1, np.ceil(legs / step - 1e-9)).sum())
+    stands = np.asarray(dwell, np.float64).reshape(-1)[:-1]
+    ticks += int(np.ceil((stands[stands > 0.0] - 1e-9) / tick_s).sum())
     return math.ceil(ticks * tick_s / step_s - 1e-9)
 
 
-def _stream(family: str, seed: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """The scene's two generators (layout, target speed) from its family and seed."""
+def add_stops(path: np.ndarray, rng: np.random.Generator, count: tuple[int, int],
+              times: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """A stop-and-go version of ``path`` (k, 2): n stops (``count``, inclusive) at random interior
+    points, one uniform in each of n equal stretches of its length between 10 % and 90 %, each
+    of a uniform time in ``times`` to 0.1 s. A stop within 5 cm of a waypoint is made there;
+    elsewhere a waypoint is inserted (on the leg: the path keeps its shape). Returns the path
+    and its dwell (one time per waypoint, 0 where he walks straight on)."""
+    path = np.asarray(path, np.float64)
+    n = int(rng.integers(count[0], count[1] + 1))
+    at = np.cumsum(np.concatenate([[0.0], np.hypot(*np.diff(path, axis=0).T)]))  # m along the path, per waypoint
+    length = at[-1]
+    edges = np.linspace(0.1 * length, 0.9 * length, n + 1)
+    spots = rng.uniform(edges[:-1], edges[1:])
+    secs = np.round(rng.uniform(times[0], times[1], n), 1)
+    # (m along the path, order among equals, point, dwell) of every waypoint, old and new
+    points = [(at[j], float(j), path[j], 0.0) for j in range(len(path))]
+    for s, t in zip(spots, secs):
+        j = int(np.argmin(np.abs(at - s)))
+        if abs(at[j] - s) <= 0.05 and 0 < j < len(path) - 1 and points[j][3] == 0.0:
+            points[j] = (at[j], float(j), path[j], float(t))
+            continue
+        i = int(np.searchsorted(at, s, side="right")) - 1  # s lies on leg i (path[i] → path[i + 1])
+        u = (s - at[i]) / (at[i + 1] - at[i])
+        points.append((s, i + 0.5, path[i] + u * (path[i + 1] - path[i]), float(t)))
+    points.sort(key=lambda e: (e[0], e[1]))
+    return np.array([e[2] for e in points]), np.array([e[3] for e in points])
+
+
+def _stream(family: str, seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
+    """The scene's three generators (layout, target speed, stops) from its family and seed (the
+    first two as before stops existed: a scene without stops is the one it was)."""
     ss = np.random.SeedSequence([int(seed), zlib.crc32(family.encode())])
-    layout, speed = ss.spawn(2)
-    return np.random.default_rng(layout), np.random.default_rng(speed)
+    return tuple(np.random.default_rng(c) for c in ss.spawn(3))
 
 
 def generate_scene(family: str, seed: int, params: FieldParams | None = None, name: str | None = None) -> FieldScene:
@@ -230,21 +265,30 @@ def generate_scene(family: str, seed: int, params: FieldParams | None = None, na
         raise ValueError(f"field family {family!r}: unknown. Fix: use one of {list(FAMILIES)}.")
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ValueError(f"field scene seed {seed!r}: must be a whole number ≥ 0. Fix: e.g. 200000.")
-    rng, speed_rng = _stream(family, seed)
-    kind = p.path_kinds[int(rng.integers(len(p.path_kinds)))]
+    rng, speed_rng, stop_rng = _stream(family, seed)
+    # a shape from the layout's generator as before; stop_and_go (when asked for) takes its share
+    # of the kinds by a draw of its own stream, and stops on the shape the layout drew
+    shapes = tuple(k for k in p.path_kinds if k != "stop_and_go") or _SHAPES
+    shape = shapes[int(rng.integers(len(shapes)))]
+    stops = "stop_and_go" in p.path_kinds and stop_rng.random() < 1.0 / len(p.path_kinds)
+    kind = "stop_and_go" if stops else shape
     for _ in range(_TRIES):
-        draft = build(p, family, kind, rng)
+        draft = build(p, family, shape, rng)
         if draft is not None:
             break
     else:
-        raise RuntimeError(f"generate_scene: no valid {family} scene with a {kind} path from seed {seed} in {_TRIES} "
+        raise RuntimeError(f"generate_scene: no valid {family} scene with a {shape} path from seed {seed} in {_TRIES} "
                            "draws. Fix: widen the family's sizes or lower its counts and clearances.")
     lo, hi = p.speed_range
     speed = float(lo + speed_rng.random() * (hi - lo))
     lay = draft.layout
-    path = tuple((float(x), float(y)) for x, y in lay.path)
+    waypoints, dwell = lay.path, np.zeros(0)
+    if stops:
+        waypoints, dwell = add_stops(lay.path, stop_rng, p.stop_count, p.stop_time)
+    path = tuple((float(x), float(y)) for x, y in waypoints)
     heading = math.atan2(path[1][1] - path[0][1], path[1][0] - path[0][0])
-    person = HumanSpec(*path[0], heading, kind="path", path=path, speed=speed, radius=p.person_radius)
+    person = HumanSpec(*path[0], heading, kind="path", path=path, speed=speed, radius=p.person_radius,
+                       dwell=tuple(float(t) for t in dwell))
     extra = {} if p.crowd_yields is None else {"yields": p.crowd_yields}
     if p.crowd_kind != "apf":  # APF walkers take their goals round by themselves; sfm / orca stop at the last unless looping
         extra["loop"] = True
@@ -252,14 +296,19 @@ def generate_scene(family: str, seed: int, params: FieldParams | None = None, na
                             goals=tuple((float(x), float(y)) for x, y in g), speed=float(rng.uniform(*p.crowd_speed)),
                             radius=p.person_radius, **extra)
                   for s, g in draft.crowd)
-    budget = target_budget(lay.path, speed)
+    budget = target_budget(waypoints, speed, dwell)
     drawn = {**lay.drawn, "people": float(len(crowd)), "speed": speed}
+    walk = f"{_KIND_WORDS[kind]} path"
+    if stops:
+        drawn.update(stops=float((dwell > 0).sum()), stop_time=float(dwell.sum()))
+        walk += (f" ({_KIND_WORDS[shape]} one, standing {int((dwell > 0).sum())} times for {dwell[dwell > 0].min():.1f}–"
+                 f"{dwell.max():.1f} s)")
     name = name or f"{family}-{seed}"
     return FieldScene(
         name=name, source=f"<field {family} seed {seed}>", width=float(lay.w), height=float(lay.h), border_walls=True,
         walls=(), cylinders=(), boxes=tuple(Box(*map(float, b)) for b in lay.boxes), humans=crowd,
         robot_starts=(Pose(*map(float, draft.robot)),), robot_start_region=None, goals=(), person=person,
-        description=(f"field scene: {family}, seed {seed}; the target walks {_KIND_WORDS[kind]} path at {speed:.2f} "
+        description=(f"field scene: {family}, seed {seed}; the target walks {walk} at {speed:.2f} "
                      f"m/s; the robot starts {_START_WORDS[draft.start_mode]}; budget m = {budget} steps of {STEP_S:g} s"),
         family=family, path_kind=kind, seed=int(seed), start_mode=draft.start_mode, budget_steps=budget,
         drawn=tuple(sorted(drawn.items())))
@@ -344,7 +393,8 @@ def field_capacity(params: FieldParams) -> dict[str, int]:
     boxes = {"corridor": 1, "doorway": 2, "intersection": 4, "clutter": p.clutter_boxes[1], **{f: 0 for f in _FLOWS}}
     circle = max(16, math.ceil(2 * math.pi * p.eight_radius[1] / 0.5))
     return {"circles": 0, "boxes": max(boxes[f] for f in p.families), "segments": 4,
-            "humans": 1 + max(people[f][1] for f in p.families), "path": max(2 * circle + 4, 13)}
+            "humans": 1 + max(people[f][1] for f in p.families),
+            "path": max(2 * circle + 4, 13) + (p.stop_count[1] if "stop_and_go" in p.path_kinds else 0)}
 
 
 def scene_yaml(spec: MapSpec) -> str:

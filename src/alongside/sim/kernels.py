@@ -326,8 +326,8 @@ def _unicycle(x, y, th, v, w, dt):
 
 @njit(**KW)
 def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-                hvel, hyield, hmem, hclock, walk, u, tv, tw, slip, slip_std, odom_scale, est_on, est):
+                circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+                n_h, apf, hvel, hyield, hmem, hclock, walk, u, tv, tw, slip, slip_std, odom_scale, est_on, est):
     """One physics tick of world b: velocity tracking toward (tv, tw), unicycle motion with
     contact (and wheel slip: mean ``slip``, std ``slip_std``), odometry (× ``odom_scale``) and,
     with ``est_on``, its pose estimate ``est``, humans (APF, scripted, social-force and ORCA
@@ -405,15 +405,21 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
             _apf_walk(b, k, dt, x1, y1, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hspeed, hpath,
                       hplen, hpidx, n_h, apf, u, hyield[b, k])
         else:
-            _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop)
+            _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait)
         hvel[b, k, 0] = (hpose[b, k, 0] - x0) / dt  # what the walkers see of them
         hvel[b, k, 1] = (hpose[b, k, 1] - y0) / dt
 
 
 @njit(**KW)
-def _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop):
+def _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait):
     """One tick of scripted walker k of world b toward its next waypoint; it waits rather than
-    walk into the robot at (x1, y1) (paths are assumed clear of static obstacles)."""
+    walk into the robot at (x1, y1) (paths are assumed clear of static obstacles). On reaching
+    waypoint j it stands hdwell[b, k, j] s (whole ticks: until 1 ns or less is left), counted
+    down in hwait[b, k]."""
+    if hwait[b, k] > 0.0:  # standing at the waypoint he reached
+        left = hwait[b, k] - dt
+        hwait[b, k] = left if left > 1e-9 else 0.0
+        return
     if hpidx[b, k] >= hplen[b, k]:
         return
     wx = hpath[b, k, hpidx[b, k], 0]
@@ -436,6 +442,7 @@ def _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpid
     hpose[b, k, 0] = nx
     hpose[b, k, 1] = ny
     if dist <= step:
+        hwait[b, k] = hdwell[b, k, hpidx[b, k]]  # looping, he stands there every lap
         hpidx[b, k] += 1
         if hpidx[b, k] >= hplen[b, k] and hloop[b, k]:
             hpidx[b, k] = 0
@@ -448,8 +455,8 @@ REALISM_FIELDS = ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip"
 
 @njit(parallel=True, **KW)
 def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-         hvel, hyield, hmem, hclock, walk,
+         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+         n_h, apf, hvel, hyield, hmem, hclock, walk,
          real, applied, est):
     """One physics tick of every world under its command (no latency: the command applies now)."""
     for b in prange(pose.shape[0]):
@@ -457,15 +464,15 @@ def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, conta
         applied[b, 0] = cmd[b, 0]
         applied[b, 1] = cmd[b, 1]
         _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-                    hvel, hyield, hmem, hclock, walk, u,
+                    circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+                    n_h, apf, hvel, hyield, hmem, hclock, walk, u,
                     cmd[b, 0], cmd[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
 
 
 @njit(parallel=True, **KW)
 def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-          circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-          hvel, hyield, hmem, hclock, walk,
+          circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+          n_h, apf, hvel, hyield, hmem, hclock, walk,
           real, applied, est, out_time):
     """The scan-lag model: every active world goes on under its applied command for a uniform
     whole number of ticks in [0, ticks_max] (drawn from its generator); out_time (B,) += s."""
@@ -476,8 +483,8 @@ def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, v
         k = int(uniform01(rng, b) * (ticks_max + 1))
         for _ in range(k):
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h,
-                        apf, hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7],
+                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+                        n_h, apf, hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7],
                         real[8] != 0.0, est)
         out_time[b] += k * dt
 
@@ -485,8 +492,8 @@ def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, v
 @njit(parallel=True, **KW)
 def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time, fixed_ticks,
             dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-            circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-            hvel, hyield, hmem, hclock, walk,
+            circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+            n_h, apf, hvel, hyield, hmem, hclock, walk,
             real, applied, est, ca, sa, rmin, rmax, out_time, out_stalled):
     """Carry out one agent action in every active world: tick until its step procedure says the
     action is over (thesis Algorithm 3.1 and its baselines, SPEC §2).
@@ -527,8 +534,8 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
                 applied[b, 0] = cmd[b, 0]
                 applied[b, 1] = cmd[b, 1]
             _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
-                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, n_h, apf,
-                        hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
+                        circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
+                        n_h, apf, hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
             n += 1
             elapsed = n * dt
             if mode == STEP_FIXED:

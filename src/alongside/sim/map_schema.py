@@ -31,9 +31,10 @@ from alongside.sim.map_types import (
     Segment,
 )
 
-__all__ = ["MapParser", "MAX_HUMAN_SPEED"]
+__all__ = ["MapParser", "MAX_HUMAN_SPEED", "MAX_DWELL"]
 
 MAX_HUMAN_SPEED = 10.0  # m/s: faster than anyone walks or runs; the APF and path kernels assume walkers
+MAX_DWELL = 3600.0  # s: the longest stand at a waypoint (an hour; longer is a static human)
 
 
 def _join(prefix: str, key: str | int) -> str:
@@ -96,10 +97,11 @@ _HUMAN = {
     "speed": ("0.5", "walking speed in m/s"),
     "loop": ("false", "repeat the path or goals"),
     "yields": ("false", "avoids the robot"),
+    "dwell": ("[0, 3.0]", "seconds standing at each waypoint"),
 }
 # which kinds of human a field applies to, and the kind a fix suggests
 _OWNERS = {"path": (("path",), "path"), "loop": (("path", "sfm", "orca"), "path"), "goals": (GOAL_KINDS, "apf"),
-           "speed": (("path", *GOAL_KINDS), "path"), "yields": (GOAL_KINDS, "sfm")}
+           "speed": (("path", *GOAL_KINDS), "path"), "yields": (GOAL_KINDS, "sfm"), "dwell": (("path",), "path")}
 # YAML 1.1 (PyYAML) reads a number with an exponent as a float only with a decimal point and a
 # signed exponent (1.0e-1, 1.0e+308); 1e-1 and 1.0e308 are read as text.
 _EXPONENT = re.compile(r"[-+]?(\d+(\.\d*)?|\.\d+)[eE][-+]?\d+")
@@ -382,6 +384,7 @@ class MapParser:
         goals: tuple[tuple[float, float], ...] = ()
         speed = 0.0
         loop = False
+        dwell: tuple[float, ...] = ()
         if kind == "path":
             raw = self.sequence(m.get("path"), _join(field, "path"), "[x, y] waypoints", "[[1, 1], [5, 1]]")
             path = tuple(self.point(v, _join(_join(field, "path"), i)) for i, v in enumerate(raw))
@@ -391,6 +394,7 @@ class MapParser:
             for i, p in enumerate(path):
                 self.inside(_join(_join(field, "path"), i), [p], radius, "the waypoint")
             loop = self.boolean(m.get("loop", False), _join(field, "loop"))
+            dwell = self.dwell(m, _join(field, "dwell"), len(path))
         if kind in GOAL_KINDS:
             raw = self.sequence(m.get("goals"), _join(field, "goals"), "[x, y] goals", "[[1, 1], [5, 5]]")
             goals = tuple(self.point(v, _join(_join(field, "goals"), i)) for i, v in enumerate(raw))
@@ -432,7 +436,28 @@ class MapParser:
             heading = 0.0
         self.inside(field, [(x, y)], radius, "the human")
         return HumanSpec(x=x, y=y, heading=heading, kind=kind, path=path, goals=goals, speed=speed,
-                         loop=loop, radius=radius, yields=yields)
+                         loop=loop, radius=radius, yields=yields, dwell=dwell)
+
+    def dwell(self, m: dict, field: str, n_path: int) -> tuple[float, ...]:
+        """A path walker's standing times, s: one finite value in [0, MAX_DWELL] per waypoint."""
+        if "dwell" not in m:
+            return ()
+        example = "[" + ", ".join(["0"] * (n_path - 1) + ["3.0"]) + "]"
+        raw = self.sequence(m["dwell"], field, "seconds, one per waypoint", example)
+        if len(raw) != n_path:
+            self.fail(field, f"{len(raw)} value{'s' if len(raw) != 1 else ''} for {n_path} waypoints",
+                      f"give one time in s per waypoint (0 to walk straight on), e.g. dwell: {example}")
+        out = []
+        for i, v in enumerate(raw):
+            t = self.number(v, _join(field, i), "s")
+            if t < 0.0:
+                self.fail(_join(field, i), f"a negative standing time ({t:g} s)",
+                          "give 0 (walk straight on) or a time in s such as 3.0")
+            if t > MAX_DWELL:
+                self.fail(_join(field, i), f"{t:g} s is more than a stop at a waypoint ({MAX_DWELL:g} s at most)",
+                          "give a time in s such as 3.0, or make the human 'kind: static'")
+            out.append(t)
+        return tuple(out)
 
     # ---------------------------------------------------------------- clearances
     def check_clearances(self, spec: MapSpec) -> None:

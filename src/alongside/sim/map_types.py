@@ -109,7 +109,8 @@ class HumanSpec:
 
     ``kind == "path"``: starts at (x, y) and walks at ``speed`` to ``path[0]``, ``path[1]``, …;
     after the last waypoint it stops there, or with ``loop`` heads back to ``path[0]`` and goes
-    round again. In the file x, y default to ``path[0]`` and the heading to the direction of the
+    round again; ``dwell`` (one value per waypoint, or none) is how long it stands on reaching
+    each waypoint before walking on (every lap, when looping). In the file x, y default to ``path[0]`` and the heading to the direction of the
     first leg. ``kind == "apf"``: driven by the artificial potential field toward ``goals`` in
     turn, round again after the last (SPEC §6), ``speed`` is its cruising speed. ``kind ==
     "sfm"`` (social force) or ``"orca"``: walks to ``goals`` in turn at ``speed`` among the
@@ -129,6 +130,7 @@ class HumanSpec:
     loop: bool = False  # path, sfm, orca: go back to the first waypoint / goal after the last
     radius: float = HUMAN_RADIUS  # m
     yields: bool = True  # apf, sfm, orca: treats the robot as an obstacle
+    dwell: tuple[float, ...] = ()  # s standing at each waypoint (kind "path"): one per waypoint, or () for none
 
 
 @dataclass(frozen=True)

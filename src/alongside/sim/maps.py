@@ -158,6 +158,8 @@ def map_yaml(spec: MapSpec, description: str | None = None) -> str:
         d["heading_deg"] = r(math.degrees(h.heading))
         if h.path:
             d.update(path=[[r(a), r(b)] for a, b in h.path], loop=h.loop)
+            if getattr(h, "dwell", ()):
+                d["dwell"] = [r(t) for t in h.dwell]
         if h.goals:
             d["goals"] = [[r(a), r(b)] for a, b in h.goals]
             if h.loop:

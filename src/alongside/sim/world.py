@@ -323,6 +323,8 @@ class Humans:
     memory (B, NH, 4): sfm/orca walkers' stall time (s), detour time left (s), gap to the
            nearest static body at the last decision (m), stalls in a row
     clock  (B,): s until the next decision of the world's sfm/orca walkers
+    dwell  (B, NH, P): s a scripted walker stands on reaching each waypoint (0: walks straight on)
+    wait   (B, NH): s of standing left at the waypoint he last reached
     """
 
     pose: np.ndarray
@@ -339,6 +341,8 @@ class Humans:
     yields: np.ndarray
     memory: np.ndarray
     clock: np.ndarray
+    dwell: np.ndarray
+    wait: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -413,7 +417,8 @@ def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: 
                 capacity: dict[str, int] | None = None) -> Humans:
     """Batch per-world human lists. Each human is a dict with keys x, y, heading and optionally
     radius (0.25 m), kind (HUMAN_*), speed, path ((k, 2) waypoints; an apf, sfm or orca
-    walker's goals), loop, yields (True). ``capacity``: room for at least this many "humans"
+    walker's goals), loop, yields (True), dwell ((k,) s standing at each waypoint; none by
+    default). ``capacity``: room for at least this many "humans"
     per world and "path" waypoints per human."""
     humans = humans if humans is not None else [[] for _ in range(batch)]
     if len(humans) != batch:
@@ -427,6 +432,7 @@ def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: 
     speed = np.zeros((batch, nh))
     path = np.zeros((batch, nh, npath, 2))
     path_len = np.zeros((batch, nh), np.int32)
+    dwell = np.zeros((batch, nh, npath))
     loop = np.zeros((batch, nh), bool)
     yields = np.ones((batch, nh), bool)
     n = np.zeros(batch, np.int32)
@@ -440,11 +446,17 @@ def make_humans(batch: int, humans: list[list[dict]] | None = None, has_person: 
             p = np.asarray(h.get("path", ()), float).reshape(-1, 2)
             path[b, i, : len(p)] = p
             path_len[b, i] = len(p)
+            d = np.asarray(h.get("dwell", ()), float).reshape(-1)
+            if len(d) not in (0, len(p)) or not (np.isfinite(d) & (d >= 0.0)).all():
+                raise ValueError(f"make_humans: human {i} of world {b} has dwell {d.tolist()} for {len(p)} "
+                                 "waypoints. Fix: give one time ≥ 0 s per waypoint, or none.")
+            dwell[b, i, : len(d)] = d
             loop[b, i] = bool(h.get("loop", False))
             yields[b, i] = bool(h.get("yields", True))
     hp = np.zeros(batch, bool) if has_person is None else np.asarray(has_person, bool)
     return Humans(pose, radius, kind, speed, path, path_len, np.zeros((batch, nh), np.int32), loop, n, hp,
-                  np.zeros((batch, nh, 2)), yields, np.zeros((batch, nh, 4)), np.zeros(batch))
+                  np.zeros((batch, nh, 2)), yields, np.zeros((batch, nh, 4)), np.zeros(batch), dwell,
+                  np.zeros((batch, nh)))
 
 
 def seed_worlds(seed: int | np.random.SeedSequence, batch: int) -> tuple[list[np.random.Generator], np.ndarray]:

@@ -14,7 +14,7 @@ from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_ma
 from alongside.sim.maps import MapSpec
 from alongside.sim.procgen import distance_field, path_waypoints
 
-__all__ = ["SPEEDS", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "GoalFields", "NavigationTask",
+__all__ = ["SPEEDS", "FETCH_TOP", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "GoalFields", "NavigationTask",
            "NavigationEnv", "NavigationVectorEnv"]
 
 
@@ -34,6 +34,15 @@ class SpeedRange:
 
     def as_array(self) -> np.ndarray:
         return np.array([self.v_min, self.v_max, self.w_min, self.w_max])
+
+    def scaled(self, k_v: float, k_w: float) -> "SpeedRange":
+        """The setting with its v bounds times ``k_v`` and its ω bounds times ``k_w``."""
+        return SpeedRange(self.v_min * k_v, self.v_max * k_v, self.w_min * k_w, self.w_max * k_w)
+
+
+# (m/s, rad/s): the Fetch base's limits (Table 5.1), speed D's top; a robot profile's (v_max,
+# w_max) scales every speed setting by its ratio to these (NavParams.top_speed)
+FETCH_TOP = (0.75, 1.2)
 
 
 SPEEDS = {
@@ -81,8 +90,31 @@ class NavParams:
     # planner on the room's map, the geodesic reward's distance field) leads after this much path,
     # in the robot frame — a global planner's carrot for the local policy; None: none (the thesis)
     obs_waypoint: float | None = None
+    # (m/s, rad/s): the robot's (v_max, w_max), the top of the speed schedule: every setting A–D is
+    # the thesis' scaled by top_speed / FETCH_TOP on v and ω apart, so D, VIS' usual target, is the
+    # robot's own limits (the default: the Fetch base, the thesis' settings as they are)
+    top_speed: tuple[float, float] = FETCH_TOP
+
+    @classmethod
+    def for_robot(cls, robot, **overrides) -> "NavParams":
+        """The parameters for a robot profile (``alongside.sim.robots.load_robot``): its top
+        speed and turn rate scale the speed schedule (``top_speed``)."""
+        return cls(**{"top_speed": (float(robot.v_max), float(robot.w_max)), **overrides})
+
+    def speed_range(self, name: str) -> SpeedRange:
+        """Speed setting ``name`` (A–D) for this robot: the thesis' bounds scaled by
+        ``top_speed`` / ``FETCH_TOP`` (the thesis' own for the Fetch base)."""
+        if tuple(self.top_speed) == FETCH_TOP:
+            return SPEEDS[name]
+        return SPEEDS[name].scaled(self.top_speed[0] / FETCH_TOP[0], self.top_speed[1] / FETCH_TOP[1])
 
     def __post_init__(self) -> None:
+        top = self.top_speed
+        if not (isinstance(top, (tuple, list)) and len(top) == 2 and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) and x > 0 for x in top)):
+            raise ValueError(f"NavParams.top_speed={shown(top)}: need (v_max m/s, w_max rad/s), both > 0. Fix: use "
+                             f"{FETCH_TOP} (the Fetch base) or NavParams.for_robot(load_robot(NAME)).")
+        object.__setattr__(self, "top_speed", (float(top[0]), float(top[1])))
         for name in ("n_sectors", "max_steps", "vis_episodes"):
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v > 0):
@@ -259,16 +291,16 @@ class NavigationTask(BatchTask):
         step = sim.StepSpec(params.step, xi=params.xi, eps_obs=params.eps_obs)
         super().__init__(maps, sim_params, step, params.max_steps, rooms)
         self.goal = np.zeros((num_worlds, 2))
-        self.bounds = np.tile(SPEEDS[params.speed].as_array(), (num_worlds, 1))  # per-episode VIS bounds
+        start = params.speed_range(params.speed)
+        self.bounds = np.tile(start.as_array(), (num_worlds, 1))  # per-episode VIS bounds
         self.potential = np.zeros(num_worlds)
-        top = SPEEDS[params.speed_to or params.speed]
+        top = params.speed_range(params.speed_to or params.speed)
         diag = world_diagonal(maps, rooms)
         view = params.view
         wp = [] if params.obs_waypoint is None else [diag, diag]
-        low = np.r_[np.zeros(view.n), -diag, -diag, np.negative(wp), min(top.v_min, 0.0),
-                    min(top.w_min, SPEEDS[params.speed].w_min)]
-        high = np.r_[np.full(view.n, view.l_max), diag, diag, wp, max(top.v_max, SPEEDS[params.speed].v_max),
-                     max(top.w_max, SPEEDS[params.speed].w_max)]
+        low = np.r_[np.zeros(view.n), -diag, -diag, np.negative(wp), min(top.v_min, 0.0), min(top.w_min, start.w_min)]
+        high = np.r_[np.full(view.n, view.l_max), diag, diag, wp, max(top.v_max, start.v_max),
+                     max(top.w_max, start.w_max)]
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         # reward "geodesic": the distance field to each world's goal; the waypoint: a path cost that
@@ -279,7 +311,8 @@ class NavigationTask(BatchTask):
     # ---- curriculum ----------------------------------------------------------------------------
     def speed_bounds(self, episode: int) -> np.ndarray:
         p = self.params
-        return vis_bounds(SPEEDS[p.speed], SPEEDS[p.speed_to] if p.speed_to else None, episode, p.vis_episodes)
+        return vis_bounds(p.speed_range(p.speed), p.speed_range(p.speed_to) if p.speed_to else None, episode,
+                          p.vis_episodes)
 
     # ---- hooks ---------------------------------------------------------------------------------
     def reset_worlds(self, worlds: np.ndarray) -> None:
@@ -371,7 +404,8 @@ class NavigationEnv(SingleEnv):
     ``Box(-1, 1, (2,), float32)``: (v, ω) normalised; mapped to the speed setting's bounds by
     Eq. 3.5–3.6 and clipped (Eq. 3.7–3.8). Speeds: A v∈[0, 0.4] ω∈[−1.2, 1.2]; B [0, 0.5]
     [−1.5, 1.5]; C [0, 0.75] [−2, 2]; D [0, 0.75] [−1.2, 1.2]. With ``speed_to`` the bounds grow
-    per episode by VIS (Eq. 3.14–3.15).
+    per episode by VIS (Eq. 3.14–3.15). Another robot (``NavParams.for_robot``): every setting's
+    v bounds × v_max / 0.75 and ω bounds × w_max / 1.2, so D is the robot's own limits.
 
     ## Observation Space
     ``Box(14,) float32``: 10 sector means of the 662-beam laser clipped at l_max = 2 m (Eq. 3.2–

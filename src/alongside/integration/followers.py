@@ -19,7 +19,7 @@ from alongside.integration.following import FollowParams
 from alongside.integration.generator import NAV, UNION_EXTRA, robot_side
 from alongside.integration.rule_followers import DwaFollower, RuleParams, SfmFollower
 
-__all__ = ["FOLLOWERS", "DistanceSwitch", "RandomChoices", "UnionView", "make_follower"]
+__all__ = ["FOLLOWERS", "DistanceSwitch", "RandomChoices", "UnionView", "make_follower", "rule_params_for"]
 
 FOLLOWERS = ("dwa", "sfm", "switch", "random")
 
@@ -72,18 +72,30 @@ class UnionView:
         return self.agent.act(np.asarray(obs)[:, :self.width], deterministic=deterministic)
 
 
+def rule_params_for(params: FollowParams, sim_params=None) -> RuleParams:
+    """The rule-based followers' robot: the simulator's acceleration limits, and the disc kept
+    clear of every return at least the robot's circle + 0.05 m (the default 0.45 m holds the
+    Fetch base's 0.30 m; a bigger base, ``AttendParams.robot_radius``, widens it)."""
+    from alongside import sim
+
+    rp, base = (sim_params or sim.SimParams()).robot, RuleParams()
+    return dataclasses.replace(base, accel_v=rp.max_accel_v, accel_w=rp.max_accel_w,
+                               clearance=max(base.clearance, params.attend.robot_radius + 0.05))
+
+
 def make_follower(name: str, params: FollowParams, seed: int = 0, rule: RuleParams | None = None,
                   sim_params=None) -> tuple[object, FollowParams]:
     """(the policy, the FollowParams to run it with) for ``name`` in ``FOLLOWERS``, from the
     following params of an evaluation (``params``: map-independent settings, ``target_obs``, the
     episode length). ``dwa`` / ``sfm``: the continuous interface with the attending observation,
     no safety shield (their own clearance replaces it); ``switch`` / ``random``: the discrete
-    interface (the env then needs sub-policies)."""
+    interface (the env then needs sub-policies). ``rule`` None: ``rule_params_for`` the robot of
+    ``params`` and ``sim_params``."""
     if name in ("dwa", "sfm"):
         fp = dataclasses.replace(params, interface="continuous", obs_mode="attending",
                                  attend=dataclasses.replace(params.attend, shield=None))
         cls = DwaFollower if name == "dwa" else SfmFollower
-        return cls(fp, rule, sim_params), fp
+        return cls(fp, rule or rule_params_for(params, sim_params), sim_params), fp
     if name == "switch":
         return DistanceSwitch(params.xi), dataclasses.replace(params, interface="discrete", obs_mode="attending")
     if name == "random":

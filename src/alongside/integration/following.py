@@ -39,8 +39,9 @@ from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_d
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
-from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics
+from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, lost_limit
 from alongside.integration.visibility import TARGET_OBS, TAU_CAP, VEL_CAP, Sighting, line_of_sight, sight_scan
+from alongside.sim.field import FieldScene
 from alongside.sim.maps import MapSpec
 from alongside.sim.procgen import CrowdParams
 
@@ -168,6 +169,17 @@ class FollowParams:
         if not isinstance(self.attend, AttendParams) or not isinstance(self.nav, NavParams):
             raise ValueError("FollowParams: 'attend' must be an AttendParams and 'nav' a NavParams.")
 
+    @classmethod
+    def for_robot(cls, robot, **overrides) -> "FollowParams":
+        """The parameters for a robot profile (``alongside.sim.robots.load_robot``): its action
+        range for the continuous interface and every executed command, and the attending and
+        navigation parameters for it (``AttendParams.for_robot``, ``NavParams.for_robot``);
+        ``overrides`` may set ``attend`` and ``nav`` (then taken as they are)."""
+        v_min, v_max, w_min, w_max = (float(x) for x in robot.bounds)
+        return cls(**{"v_min": v_min, "v_max": v_max, "w_min": w_min, "w_max": w_max,
+                      "attend": AttendParams.for_robot(robot, side="both"), "nav": NavParams.for_robot(robot),
+                      **overrides})
+
     @property
     def generator(self) -> GeneratorParams:
         return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi,
@@ -235,6 +247,10 @@ class FollowingTask(AttendingTask):
         self._person_prev = np.zeros((b, 2))  # his position at the last step's end (m), for his velocity
         self._extent = np.zeros((b, 2))  # m, each world's width and height: a belief stays inside
         self.field = FieldMetrics(b)  # Follow-Bench's metrics, running
+        # each world's step limit N and SR's lost limit: max_steps and ⌊N/4⌋, or on a field scene its
+        # budget (FieldScene.max_steps, capped by max_steps) and lost_steps (docs/following.md)
+        self.max_steps = np.full(b, fp.max_steps, np.int64)
+        self.lost_steps = np.full(b, lost_limit(fp.max_steps), np.int64)
         self.potential = np.zeros(b)  # Φ of r_nav (Eq. 3.10–3.11), the person as the goal
         self.choice = np.full(b, NAV, np.int64)  # the meta-agent's last choice
         self.candidates = np.zeros((b, 3, 2))  # the sub-policies' last (v, ω)
@@ -308,12 +324,19 @@ class FollowingTask(AttendingTask):
         if h.pose.shape[1] < 2:
             return np.full(self.batch, np.inf)
         d = np.hypot(*(h.pose[:, 1:, :2] - self.state.robot.pose[:, None, :2]).transpose(2, 0, 1))
-        gap = d - h.radius[:, 1:] - self.sim_params.robot.radius
+        gap = d - h.radius[:, 1:] - self.params.robot_radius
         real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
         return np.where(real, gap, np.inf).min(-1)
 
     # ---- hooks ------------------------------------------------------------------------------
     def reset_worlds(self, worlds: np.ndarray) -> None:
+        fp = self.follow
+        for b in worlds:
+            scene = self.base_maps[b]  # the world as drawn (pedestrians added at the reset are no part of it)
+            if isinstance(scene, FieldScene):
+                self.max_steps[b], self.lost_steps[b] = min(fp.max_steps, scene.max_steps), scene.lost_steps
+            else:
+                self.max_steps[b], self.lost_steps[b] = fp.max_steps, lost_limit(fp.max_steps)
         self._extent[worlds] = [(self.maps[b].width, self.maps[b].height) for b in worlds]
         pp = self.person_pose
         self.sighting.reset(worlds, pp[:, :2], pp[:, 2], self.time)
@@ -415,7 +438,7 @@ class FollowingTask(AttendingTask):
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_tgt = self.d_person()
         r_person = self.state.humans.radius[:, 0]
-        hit_person = crash & (d_tgt - r_person < p.eps_obs + 1e-3)
+        hit_person = crash & (d_tgt - r_person < p.reach + 1e-3)
         alpha = self.alpha()
         # Eq. 5.8: the attending reward near the person, the navigation reward (progress toward
         # him, Φ_{t−1} − Φ_t) beyond; Φ is tracked at every step so that leaving ξ and coming
@@ -445,7 +468,7 @@ class FollowingTask(AttendingTask):
         self._intrusions += intruding & ~self._intruding
         self._intruding = intruding
         self._min_other = np.minimum(self._min_other, other)
-        hit_other = crash & ~hit_person & (other + self.sim_params.robot.radius < p.eps_obs + 1e-3)
+        hit_other = crash & ~hit_person & (other + p.robot_radius < p.reach + 1e-3)
         self._record_field(dt, visible, d_tgt, d_spots)
         self._min_d = np.minimum(self._min_d, d_tgt)
         if self.generator is not None:
@@ -472,11 +495,21 @@ class FollowingTask(AttendingTask):
         centre distances less the robot's and the *target's* radius, for him and for the nearest
         other person — and the robot's world-frame velocity."""
         fp, r = self.follow, self.state.robot
-        radii = self.sim_params.robot.radius + self.state.humans.radius[:, 0]
+        radii = self.params.robot_radius + self.state.humans.radius[:, 0]
         gap = d_tgt - radii
         v_xy = r.vel[:, :1] * np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
         self.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
                           d_spots.min(-1) < fp.hold_radius, self.nearest_other() - radii < fp.other_close, v_xy)
+
+    def _field_result(self, crash: np.ndarray) -> dict[str, np.ndarray]:
+        """Follow-Bench's metrics of every world (``FieldMetrics.result``) over its own step limit
+        N, SR's lost rule at its own ``lost_steps``."""
+        out: dict[str, np.ndarray] = {}
+        for n in np.unique(self.max_steps):
+            res, mine = self.field.result(self.time, int(n), crash), self.max_steps == n
+            out = {k: np.where(mine, v, out[k]) if out else v for k, v in res.items()}
+        out["sr"] = ~np.asarray(crash, bool) & (self.field.max_lost <= self.lost_steps)
+        return out
 
     def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
         m = super().episode_metrics(done, flags, stalled)
@@ -498,10 +531,10 @@ class FollowingTask(AttendingTask):
             "held": held & done,
             "reached_and_held": held & done & ~m["crash"],
             "min_d_person": self._min_d.copy(),
-            "min_gap": self._min_d - self.state.humans.radius[:, 0] - self.sim_params.robot.radius,
+            "min_gap": self._min_d - self.state.humans.radius[:, 0] - self.params.robot_radius,
             "choice_left": counts[:, LEFT], "choice_nav": counts[:, NAV], "choice_right": counts[:, RIGHT],
         })
-        field = self.field.result(self.time, fp.max_steps, m["crash"])
+        field = self._field_result(m["crash"])
         field["sr"] &= done
         m.update(field)
         m.update({old: field[new].copy() for new, old in LEGACY_KEYS.items()})

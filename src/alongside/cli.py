@@ -81,7 +81,7 @@ def _train(args: argparse.Namespace) -> int:
 def _eval(args: argparse.Namespace) -> int:
     from alongside.tasks.runs import eval_run
 
-    result = eval_run(args.run, args.map, args.episodes, args.seed, realism=args.realism)
+    result = eval_run(args.run, args.map, args.episodes, args.seed, realism=args.realism, robot=args.robot)
     print(dumps_json(result))
     return 0
 
@@ -176,7 +176,8 @@ def _follow(args: argparse.Namespace) -> int:
     from alongside.tasks.follow_eval import follow_run
 
     result = follow_run(args.map, args.policies, args.out, args.episodes, args.seed, gif=not args.no_gif,
-                        max_steps=args.max_steps, target_obs=args.target_obs)
+                        max_steps=args.max_steps, target_obs=args.target_obs, robot=args.robot, realism=args.realism,
+                        pedestrians=args.pedestrians)
     fm = result["field"]
     tts = result["time_to_spot_s"]
     print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {args.target_obs}), collision "
@@ -268,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     from alongside.tasks.attend import ATTEND_PRESETS, AttendTrainConfig
     from alongside.tasks.follow_config import FOLLOW_PRESETS
     from alongside.tasks.nav import PRESETS, NavTrainConfig
-    from alongside.training.config import add_config_arguments
+    from alongside.training.config import LearnerConfig, add_config_arguments, add_field_option
 
     p = sub.add_parser("train", help="train an agent (see `train nav --help`)",
                        description="Train an agent; a run folder resumes where it stopped when run again.")
@@ -318,14 +319,18 @@ def build_parser() -> argparse.ArgumentParser:
                                                    "of the following suite per episode: open, clutter, doorways, "
                                                    "walking; metrics per category too) or suite:field[/family] (the "
                                                    "field's scenes, docs/maps.md) (default: follow)")
-    p.add_argument("--policies", default="shipped", help="policy set folder, 'shipped' (default), or a rule-based "
-                                                          "follower: dwa, sfm, switch (the distance switch), random")
+    p.add_argument("--policies", default="shipped", help="policy set folder, 'shipped' (default), a shipped set's name "
+                                                          "(follow, crowd), or a rule-based follower: dwa, sfm, switch "
+                                                          "(the distance switch), random")
+    add_field_option(p, LearnerConfig, "robot", note="default: the set's own; dwa and sfm drive any")
+    add_field_option(p, LearnerConfig, "realism", note="default: the set's own")
+    add_field_option(p, FollowTrainConfig, "pedestrians", note="default: the set's own")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default="oracle",
                    help="what the follower knows of the person: oracle (always, the thesis' setting; default) or "
                         "visible (only while he is in the laser's line of sight, else where it last saw him)")
     p.add_argument("--out", type=path_arg, default="runs/follow", help="output folder (default: runs/follow)")
     p.add_argument("--episodes", type=count_arg, default=20, help="episodes from the map's starts (default: 20)")
-    p.add_argument("--max-steps", type=count_arg, default=None, help="steps per episode (default: the policy's training length)")
+    p.add_argument("--max-steps", type=count_arg, default=None, help="steps per episode (default: the policy's training length; on a field scene its budget, which this caps)")
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the starts (default: 0)")
     p.add_argument("--no-gif", action="store_true", help="no GIF")
     p.set_defaults(func=_follow)
@@ -336,8 +341,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
     p.add_argument("--episodes", type=count_arg, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
     p.add_argument("--seed", type=seed_arg, default=0, help="evaluation seed (default: 0)")
-    p.add_argument("--realism", default=None, help="simulator realism profile: ideal | gazebo | a YAML file "
-                   "(default: the run's own, ideal for most; docs/simulator.md)")
+    add_field_option(p, LearnerConfig, "realism", note="default: the run's own, ideal for most")
+    add_field_option(p, LearnerConfig, "robot", note="default: the run's own; another is refused")
     p.set_defaults(func=_eval)
 
     p = sub.add_parser("render", help="GIF of a run's policy driving to each goal",

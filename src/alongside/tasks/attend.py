@@ -14,12 +14,12 @@ from alongside.agents import SAC, ObsLayout
 from alongside.envs.attending import AttendingTask, AttendingVectorEnv, AttendParams
 from alongside.envs.mirror import MirroredPolicy
 from alongside.envs.smoothing import SmoothingParams, smoothing_weights
-from alongside.sim.procgen import eval_rooms, room_map
-from alongside.sim.realism import realism_sim_params
+from alongside.sim.robots import load_robot
 from alongside.training.agents import init_from_run, make_agent
 from alongside.training.config import LearnerConfig, check_common, check_laser_cover, field
 from alongside.training.loop import train
 from alongside.training.spec import TaskSpec, randomised_env, register_task
+from alongside.tasks.robot import robot_eval_rooms, robot_map, robot_sim_params
 
 __all__ = ["AttendTrainConfig", "ATTEND_PRESETS", "ATTEND_COLUMNS", "attend_params", "attend_vectors", "attend_layout",
            "ATTEND_EVAL_STARTS", "VAL_STARTS", "VAL_SEED", "evaluate_attend", "ATTEND", "train_attend"]
@@ -163,13 +163,16 @@ def attend_params(cfg: AttendTrainConfig, *, final: bool = False, episodes_run: 
     """Env parameters of an attending run. ``final``: smoothing held at the weights the WSAS
     schedule had reached after ``episodes_run`` training episodes (None: the run's full
     ``episodes``, where WSAS equals fixed smoothing), so a run stopped early by its time limit
-    is evaluated as it was trained."""
+    is evaluated as it was trained. The robot's profile gives the action range
+    (``AttendParams.for_robot``), reversing at most as fast as ``v_min`` and the profile allow."""
+    robot = load_robot(cfg.robot)
+    options = {**cfg.env_options(), "v_min": max(cfg.v_min, robot.v_min)}
     smoothing = SmoothingParams(kind=cfg.smoothing, episodes=cfg.episodes)
     if final and cfg.smoothing == "wsas":
         w = smoothing_weights(smoothing, cfg.episodes if episodes_run is None else episodes_run)
         smoothing = SmoothingParams(kind="fixed", c_v=float(w[0]), c_w=float(w[1]))
-    return AttendParams(side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
-                        collision_penalty=cfg.collision_penalty, **cfg.env_options())
+    return AttendParams.for_robot(robot, side=cfg.side, max_steps=cfg.max_steps, smoothing=smoothing,
+                                  collision_penalty=cfg.collision_penalty, **options)
 
 
 def attend_vectors(cfg: AttendTrainConfig) -> int:
@@ -266,13 +269,14 @@ def evaluate_attend(agent: SAC, params: AttendParams, starts: np.ndarray | None 
 
 
 def _attend_eval(agent: SAC, cfg: AttendTrainConfig, env, seed: int) -> dict[str, Any]:
-    rooms = eval_rooms(cfg.eval_map, "attend", cfg.eval_episodes)
+    rooms = robot_eval_rooms(cfg.eval_map, "attend", cfg.eval_episodes, cfg.robot)
     # a suite: one episode per room from its own start; a map: the grid of starts behind the person
     starts = None if isinstance(rooms, list) else ATTEND_EVAL_STARTS[np.arange(cfg.eval_episodes) % len(ATTEND_EVAL_STARTS)]
-    ev = evaluate_attend(agent, attend_params(cfg, final=True, episodes_run=env.task.episode_count), starts,
-                         seed=seed, map_name=rooms, sim_params=realism_sim_params(cfg.realism))
+    params = attend_params(cfg, final=True, episodes_run=env.task.episode_count)
+    ev = evaluate_attend(agent, params, starts, seed=seed, map_name=rooms,
+                         sim_params=robot_sim_params(cfg.robot, cfg.realism))
     return {"success": ev["success"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
-            "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
+            "path_length_m": float("nan"), "return": ev["return"], "v_max": params.v_max, "w_max": params.w_max}
 
 
 def _attend_row(env, ep: dict, b: int) -> dict[str, Any]:
@@ -294,9 +298,10 @@ def _loaded(agent, cfg: AttendTrainConfig, ck: dict, path) -> Any:
 ATTEND = register_task(TaskSpec(
     kind="attend", config_cls=AttendTrainConfig,
     make_env=lambda cfg: randomised_env(AttendingVectorEnv(num_envs=cfg.num_envs,
-                                                           map=room_map(cfg.map, "attend", cfg.clutter_episodes),
+                                                           map=robot_map(cfg.map, "attend", cfg.robot,
+                                                                         cfg.clutter_episodes),
                                                            params=attend_params(cfg),
-                                                           sim_params=realism_sim_params(cfg.realism)), cfg),
+                                                           sim_params=robot_sim_params(cfg.robot, cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed, attend_layout(cfg)),
     evaluate=_attend_eval, columns=ATTEND_COLUMNS, row=_attend_row, stall_ends_run=lambda cfg: False,
     best_from=lambda cfg: cfg.clutter_episodes, init_agent=lambda cfg, agent: init_from_run(agent, cfg.init, "attend", cfg.init_alpha),

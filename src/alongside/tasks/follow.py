@@ -12,7 +12,6 @@ import gymnasium as gym
 from alongside.agents import DoubleDQN, DQNConfig, ObsLayout
 from alongside.integration.following import FollowingTask, FollowingVectorEnv
 from alongside.integration.generator import UNION_EXTRA, admissible, robot_side
-from alongside.sim.realism import realism_sim_params
 from alongside.training.checkpoint import load_checkpoint
 from alongside.training.agents import laser_net, load_agent_state, make_agent
 from alongside.training.loop import train
@@ -20,20 +19,23 @@ from alongside.training.spec import TaskSpec, register_task
 from alongside.tasks.follow_config import FollowTrainConfig, follow_params
 from alongside.tasks.follow_eval import evaluate_follow
 from alongside.tasks.policy_sets import load_subpolicies, resolve_run
+from alongside.tasks.robot import robot_map, robot_sim_params
 
 __all__ = ["FOLLOW", "FOLLOW_COLUMNS", "follow_map", "train_follow"]
 
 
 
 def _make_env(cfg: FollowTrainConfig) -> FollowingVectorEnv:
-    policies = load_subpolicies(cfg.nav, cfg.left, cfg.right) if cfg.meta else None
+    policies = load_subpolicies(cfg.nav, cfg.left, cfg.right, robot=cfg.robot) if cfg.meta else None
     return FollowingVectorEnv(num_envs=cfg.num_envs, map=follow_map(cfg), params=follow_params(cfg),
-                              policies=policies, sim_params=realism_sim_params(cfg.realism))
+                              policies=policies, sim_params=robot_sim_params(cfg.robot, cfg.realism))
 
 
 def follow_map(cfg: FollowTrainConfig):
     """The training map, or for procedural rooms (``random``, ``random:<preset>``) their
-    distribution for the following task."""
+    distribution for the following task; ``random:field…``: the field's scenes for the run's robot."""
+    if cfg.map.startswith("random:field"):
+        return robot_map(cfg.map, "follow", cfg.robot)
     if cfg.map == "random" or cfg.map.startswith("random:"):
         from alongside.sim.procgen import room_params
 
@@ -99,12 +101,13 @@ FOLLOW_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", 
 
 def _follow_eval(agent, cfg: FollowTrainConfig, env, seed: int) -> dict[str, Any]:
     policies = env.task.generator.policies if env.task.generator is not None else None
-    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, cfg.map, policies,
-                         sim_params=realism_sim_params(cfg.realism))
+    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, follow_map(cfg), policies,
+                         sim_params=robot_sim_params(cfg.robot, cfg.realism))
+    fp = env.task.follow
     # best.pt is chosen on the figure runs were selected by before the stricter reached-and-held
     # (a run's training and selection stay what they were)
     return {"success": ev["reached_and_held_loose"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
-            "path_length_m": float("nan"), "return": ev["return"], "v_max": 0.75, "w_max": 1.2}
+            "path_length_m": float("nan"), "return": ev["return"], "v_max": fp.v_max, "w_max": fp.w_max}
 
 
 def _follow_row(env, ep: dict, b: int) -> dict[str, Any]:

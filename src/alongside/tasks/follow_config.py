@@ -8,10 +8,11 @@ from pathlib import Path
 
 
 from alongside.envs.attending import AttendParams
-from alongside.envs.navigation import SPEEDS, NavParams
+from alongside.envs.navigation import NavParams
 from alongside.integration.following import FollowParams
+from alongside.sim.robots import load_robot
 from alongside.training.checkpoint import load_checkpoint
-from alongside.training.config import LearnerConfig, check_common, check_laser_cover, field
+from alongside.training.config import LearnerConfig, check_common, check_laser_cover, check_robot, field
 from alongside.training.policies import checkpoint_config
 from alongside.tasks.nav import NavTrainConfig, nav_params
 from alongside.tasks.policy_sets import check_run, resolve_run
@@ -156,30 +157,34 @@ FOLLOW_PRESETS: dict[str, FollowTrainConfig] = {
 
 
 def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None) -> FollowParams:
-    """Env parameters of a following run (method → interface, smoothing, observation).
-    ``nav_cfg``: the navigation run's config, which sac-transfer takes its observation and
-    velocity range from (so the transferred actor keeps its meaning)."""
+    """Env parameters of a following run (method → interface, smoothing, observation), for its
+    robot (``FollowParams.for_robot``: the profile's action range and footprint). ``nav_cfg``:
+    the navigation run's config, which sac-transfer takes its observation and velocity range
+    from (so the transferred actor keeps its meaning)."""
+    robot = load_robot(cfg.robot)
     base = dict(max_steps=cfg.max_steps, collision_penalty=cfg.collision_penalty, k_crash=cfg.k_crash,
-                person_clip=cfg.person_clip, nav=NavParams(k_attr=cfg.k_attr), pedestrians=cfg.pedestrians,
-                pedestrian_kind=cfg.pedestrian_kind, pedestrian_yields=cfg.pedestrian_yields,
-                intrusion_penalty=cfg.intrusion_penalty, attend=AttendParams(side="both", shield=cfg.shield))
+                person_clip=cfg.person_clip, nav=NavParams.for_robot(robot, k_attr=cfg.k_attr),
+                pedestrians=cfg.pedestrians, pedestrian_kind=cfg.pedestrian_kind,
+                pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
+                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
     if cfg.meta:
-        return FollowParams(interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
-                            nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)
+        return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
+                                      nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)
     mode = {"sac-attending": "attending", "sac-navigation": "navigation", "sac-transfer": "sectors"}[cfg.method]
     if cfg.method == "sac-transfer":
         nav_cfg = nav_cfg if nav_cfg is not None else nav_config(cfg)
-        b = SPEEDS[nav_cfg.to or nav_cfg.speed].as_array()
         base["nav"] = dataclasses.replace(nav_params(nav_cfg), k_attr=cfg.k_attr)
-        return FollowParams(interface="continuous", obs_mode=mode, v_min=float(b[0]), v_max=float(b[1]),
-                            w_min=float(b[2]), w_max=float(b[3]), **base)
-    return FollowParams(interface="continuous", obs_mode=mode, **base)
+        b = base["nav"].speed_range(nav_cfg.to or nav_cfg.speed).as_array()
+        return FollowParams.for_robot(robot, interface="continuous", obs_mode=mode, v_min=float(b[0]),
+                                      v_max=float(b[1]), w_min=float(b[2]), w_max=float(b[3]), **base)
+    return FollowParams.for_robot(robot, interface="continuous", obs_mode=mode, **base)
 
 
 def nav_config(cfg: FollowTrainConfig) -> NavTrainConfig:
     path = resolve_run(cfg.nav, "nav")
     check_run(path, "nav", "--nav")
     nav_cfg = checkpoint_config(load_checkpoint(path / "policy.pt"), NavTrainConfig, path / "policy.pt")
+    check_robot(f"--nav {path}", nav_cfg.robot, cfg.robot, f"give a navigation run trained with --robot {cfg.robot}")
     check_no_waypoint(nav_cfg, path)
     return nav_cfg
 

@@ -15,13 +15,16 @@ from alongside.integration.following import FollowingTask, FollowParams
 from alongside.integration.field_metrics import FIELD_KEYS
 from alongside.integration.followers import FOLLOWERS, DistanceSwitch, RandomChoices, UnionView, make_follower
 from alongside.integration.generator import NAV, SubPolicies
+from alongside.sim.field import FieldScene
 from alongside.sim.maps import load_map
 from alongside.training.checkpoint import atomic_write_json
+from alongside.training.config import check_robot
 from alongside.tasks.follow_config import follow_params
 from alongside.tasks.policy_sets import SHIPPED, load_policy_set
+from alongside.tasks.robot import robot_eval_rooms, robot_sim_params
 
 __all__ = ["DistanceSwitch", "RandomChoices", "VAL_SEED", "SELECT_SEED", "THESIS_STEP_S", "SUMMARY_KEYS", "EPISODE_KEYS",
-           "evaluate_follow", "follow_run", "render_episode"]
+           "evaluate_follow", "follow_run", "render_episode", "scene_steps"]
 
 
 VAL_SEED = 1_000_000  # validation episodes: worlds seeded VAL_SEED + b (training draws elsewhere)
@@ -197,13 +200,19 @@ def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[s
 
 def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: str | Path = "runs/follow",
                episodes: int = 20, seed: int = 0, gif: bool = True, max_steps: int | None = None,
-               threads: int | None = 1, target_obs: str = "oracle") -> dict[str, Any]:
+               threads: int | None = 1, target_obs: str = "oracle", robot: str | None = None,
+               realism: str | None = None, pedestrians: int | None = None) -> dict[str, Any]:
     """``alongside follow``: a policy set on a map: metrics.json over ``episodes`` episodes and a
-    GIF of the first one. ``policies``: a policy-set folder, ``"shipped"``, or a rule-based
-    follower by name (``dwa``, ``sfm``, ``switch``, ``random``: ``alongside.integration.followers``);
+    GIF of the first one. ``policies``: a policy-set folder, ``"shipped"`` or a shipped set's name
+    (``crowd``), or a rule-based follower by name (``dwa``, ``sfm``, ``switch``, ``random``:
+    ``alongside.integration.followers``; they take the shipped set's settings);
     ``target_obs``: ``oracle`` (the person's pose always known, the thesis' setting) or ``visible``
-    (only while he is in the laser's line of sight). ``episodes`` is bounded by the memory its worlds take (checked before
-    anything is built); ``out`` is held by its folder lock while the files are written."""
+    (only while he is in the laser's line of sight). ``robot`` (a profile; None: the set's own),
+    ``realism`` (None: the set's own) and ``pedestrians`` (added to every world; None: the set's
+    own) as ``train`` takes them; a set trained for another robot is refused (dwa and sfm drive
+    any). On field scenes an episode lasts the scene's budget (``max_steps`` caps it).
+    ``episodes`` is bounded by the memory its worlds take (checked before anything is built);
+    ``out`` is held by its folder lock while the files are written."""
     from alongside.envs.core import WORLD_BYTES
     from alongside.limits import check_count
     from alongside.sim.render import save_gif
@@ -217,15 +226,28 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
     if target_obs not in ("oracle", "visible"):
         raise ValueError(f"--target-obs {target_obs!r}: unknown. Fix: use oracle or visible.")
     rule = str(policies) in FOLLOWERS
-    sub, meta, cfg = load_policy_set(SHIPPED if rule else policies)
-    rooms, groups = _follow_rooms(map_name, episodes)
+    if realism is not None:
+        from alongside.sim.realism import realism_fields
+
+        realism_fields(realism)  # a bad profile is refused before any work
+    sub, meta, cfg = load_policy_set(SHIPPED if rule else policies, robot=None if rule else robot)
+    if rule and robot is not None:  # the shipped set's settings for this robot; dwa and sfm drive any
+        if str(policies) in ("switch", "random"):
+            check_robot(f"--policies {policies} (the shipped set's sub-policies)", cfg.robot, robot,
+                        f"use --policies dwa or sfm, or a policy set trained with --robot {robot}")
+        cfg = dataclasses.replace(cfg, robot=robot)
+    changes = {k: v for k, v in (("realism", realism), ("pedestrians", pedestrians)) if v is not None}
+    cfg = dataclasses.replace(cfg, **changes) if changes else cfg
+    rooms, groups = _follow_rooms(map_name, episodes, cfg.robot)
     spec = rooms[0] if rooms else load_map(map_name)
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: add person: {{x: ..., y: ..., "
                          "heading_deg: ...}} (docs/maps.md).")
-    params = dataclasses.replace(follow_params(cfg), max_steps=max_steps or cfg.max_steps, target_obs=target_obs)
+    params = dataclasses.replace(follow_params(cfg), max_steps=max_steps or scene_steps(rooms, cfg.max_steps),
+                                 target_obs=target_obs)
+    sim_params = robot_sim_params(cfg.robot, cfg.realism)
     if rule:  # the shipped set's settings (episode length, domains, ξ); the rule acts instead of its meta-agent
-        meta, params = make_follower(str(policies), params, seed=seed)
+        meta, params = make_follower(str(policies), params, seed=seed, sim_params=sim_params)
         sub = sub if params.interface == "discrete" else None
     elif target_obs == "visible":  # the meta-agent reads the union state with the person as believed
         meta = UnionView(meta)
@@ -234,41 +256,50 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     with folder_lock(out, "follow"):
         start = time.perf_counter()
-        result = evaluate_follow(meta, params, episodes, seed, rooms or spec, sub, trajectories=True, groups=groups)
+        result = evaluate_follow(meta, params, episodes, seed, rooms or spec, sub, trajectories=True, groups=groups,
+                                 sim_params=sim_params)
         trajs = result.pop("trajectories")
-        result.update({"policies": str(policies), "target_obs": target_obs, "wall_s": time.perf_counter() - start})
+        result.update({"policies": str(policies), "target_obs": target_obs, "robot": cfg.robot, "realism": cfg.realism,
+                       "pedestrians": cfg.pedestrians, "wall_s": time.perf_counter() - start})
         if rooms:
             result["map"] = map_name
         atomic_write_json(out / "metrics.json", result)
         atomic_write_json(out / "trajectories.json", trajs, indent=None)
         if gif:
-            frames = render_episode(meta, sub, params, spec, seed)
+            frames = render_episode(meta, sub, params, spec, seed, sim_params=sim_params)
             save_gif(frames, out / "follow.gif", fps=15)
             result["gif"] = str(out / "follow.gif")
     return result
 
 
-def _follow_rooms(map_name: str, episodes: int) -> tuple[list | None, list[str] | None]:
+def scene_steps(rooms, default: int) -> int:
+    """The step limit of an evaluation on ``rooms``: the longest field scene's budget
+    (``FieldScene.max_steps``; each world then runs its own), else ``default``."""
+    budgets = [r.max_steps for r in rooms or [] if isinstance(r, FieldScene)] if isinstance(rooms, list) else []
+    return max(budgets) if budgets else default
+
+
+def _follow_rooms(map_name: str, episodes: int, robot: str = "fetch") -> tuple[list | None, list[str] | None]:
     """``suite:generated`` / ``suite:select``: ``episodes`` rooms of the following suite (one per
-    episode; open, clutter, doorways, walking) and their categories; a map name: (None, None)."""
+    episode; open, clutter, doorways, walking) and their categories; ``suite:field…``: the field's
+    scenes for ``robot`` and their families; a map name: (None, None)."""
     if not (isinstance(map_name, str) and map_name.startswith("suite:")):
         return None, None
-    from alongside.sim.procgen import eval_rooms
     from alongside.sim.procgen import room_category
 
     try:
-        rooms = eval_rooms(map_name, "follow", episodes)
+        rooms = robot_eval_rooms(map_name, "follow", episodes, robot)
     except ValueError as exc:
         raise ValueError(f"--map {map_name}: {exc}") from None
     return rooms, [room_category(r) for r in rooms]
 
 
 def render_episode(meta, sub: SubPolicies, params: FollowParams, spec, seed: int, every: int = 3,
-                   size_px: int = 360) -> list[np.ndarray]:
+                   size_px: int = 360, sim_params: sim.SimParams | None = None) -> list[np.ndarray]:
     """Frames of one deterministic following episode (every ``every``-th step)."""
     from alongside.sim.render import draw_scene
 
-    task = FollowingTask(num_worlds=1, map=spec, params=params, policies=sub)
+    task = FollowingTask(num_worlds=1, map=spec, params=params, policies=sub, sim_params=sim_params)
     task.seed([seed])
     task.reset(np.array([0]))
     view = 10.0 if max(spec.width, spec.height) > 25 else None

@@ -15,11 +15,12 @@ from alongside.agents import SAC
 from alongside.envs.navigation import SPEEDS, NavigationTask, NavigationVectorEnv, NavParams
 from alongside.sim import STEP_MODES
 from alongside.sim.procgen import eval_rooms, room_map
-from alongside.sim.realism import realism_sim_params
+from alongside.sim.robots import load_robot
 from alongside.training.agents import make_agent
 from alongside.training.config import LearnerConfig, check_common, field
 from alongside.training.loop import train
 from alongside.training.spec import TaskSpec, randomised_env, register_task
+from alongside.tasks.robot import robot_sim_params
 
 __all__ = ["NavTrainConfig", "PRESETS", "EPISODE_COLUMNS", "nav_params", "nav_map", "evaluate_nav", "NAV", "train_nav",
            "START_JITTER"]
@@ -106,13 +107,16 @@ EPISODE_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps",
 
 
 def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
-    """Env parameters of a run; ``final_speed`` gives the speed the curriculum ends at, fixed."""
+    """Env parameters of a run, for its robot (``NavParams.for_robot``: the speed settings scaled
+    to the profile's limits); ``final_speed`` gives the speed the curriculum ends at, fixed."""
+    robot = load_robot(cfg.robot)
     common = dict(step=cfg.step, reward=cfg.reward, max_steps=cfg.max_steps, obs_sectors=cfg.obs_sectors,
                   obs_stat=cfg.obs_stat, obs_l_max=cfg.obs_clip, k_crash=cfg.k_crash,
                   obs_waypoint=cfg.obs_waypoint)
     if final_speed:
-        return NavParams(speed=cfg.to or cfg.speed, **common)
-    return NavParams(speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes, **common)
+        return NavParams.for_robot(robot, speed=cfg.to or cfg.speed, **common)
+    return NavParams.for_robot(robot, speed=cfg.speed, speed_to=cfg.to, vis_episodes=cfg.vis_episodes or cfg.episodes,
+                               **common)
 
 
 def nav_map(cfg: NavTrainConfig):
@@ -195,7 +199,7 @@ def evaluate_nav(agent: SAC, map_name, params: NavParams, episodes: int, seed: i
 def _nav_eval(agent: SAC, cfg: NavTrainConfig, env, seed: int) -> dict[str, Any]:
     b_now = env.task.speed_bounds(env.task.episode_count)
     ev = evaluate_nav(agent, eval_rooms(cfg.eval_map, "nav", cfg.eval_episodes), nav_params(cfg, final_speed=True),
-                      cfg.eval_episodes, seed=seed, bounds=b_now, sim_params=realism_sim_params(cfg.realism))
+                      cfg.eval_episodes, seed=seed, bounds=b_now, sim_params=robot_sim_params(cfg.robot, cfg.realism))
     return {**{k: ev[k] for k in ("success", "collision", "time_to_goal_s", "path_length_m", "return")},
             "v_max": b_now[1], "w_max": b_now[3]}
 
@@ -210,7 +214,7 @@ NAV = register_task(TaskSpec(
     kind="nav", config_cls=NavTrainConfig,
     make_env=lambda cfg: randomised_env(NavigationVectorEnv(num_envs=cfg.num_envs, map=nav_map(cfg),
                                                             params=nav_params(cfg),
-                                                            sim_params=realism_sim_params(cfg.realism)), cfg),
+                                                            sim_params=robot_sim_params(cfg.robot, cfg.realism)), cfg),
     make_agent=lambda cfg, obs, act, seed: make_agent(cfg, obs, act, seed),
     evaluate=_nav_eval, columns=EPISODE_COLUMNS, row=_nav_row, stall_ends_run=lambda cfg: cfg.stop_on_stall,
     best_from=lambda cfg: max(cfg.vis_episodes or cfg.episodes if cfg.to else 0, cfg.clutter_episodes),

@@ -8,7 +8,10 @@ A *policy set* is a folder with the four run folders of a follower, each holding
     right/  right attending (e.g. a mirror)      meta/   the Double-DQN meta-agent (ch. 5)
     manifest.json   the command, revision and validation figures that made it
 
-The package ships one (``alongside/policies/follow``), made by ``alongside reproduce follow``.
+The package ships several (``alongside/policies/<name>/``), each selectable by its name:
+``follow`` (also ``shipped``, the default), made by ``alongside reproduce follow``, and ``crowd``,
+by ``alongside reproduce dynamic``. Any other name is a folder's path. A set's four runs drive one
+robot (config field ``robot``): a set of mixed robots is refused.
 """
 
 from __future__ import annotations
@@ -19,26 +22,42 @@ from typing import Any
 
 
 from alongside.agents import DoubleDQN
-from alongside.envs.attending import AttendParams
 from alongside.envs.mirror import MirroredPolicy
-from alongside.envs.navigation import SPEEDS
 from alongside.integration.following import FollowingVectorEnv, FollowParams, FollowingEnv
 from alongside.integration.generator import SubPolicies
 from alongside.training.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
+from alongside.training.config import check_robot
 from alongside.training.policies import load_policy, policy_file, policy_kind
+from alongside.tasks.attend import attend_params
 from alongside.tasks.nav import nav_params
 
-__all__ = ["SHIPPED", "shipped_policy_set", "load_subpolicies", "load_policy_set", "write_policy_set", "FollowEnv",
-           "FollowVectorEnv", "resolve_run", "check_run"]
+__all__ = ["SHIPPED", "shipped_policy_set", "shipped_sets", "policy_set_folder", "load_subpolicies", "load_policy_set",
+           "write_policy_set", "FollowEnv", "FollowVectorEnv", "resolve_run", "check_run"]
 
 
 
-SHIPPED = "shipped"  # the name of the policy set inside the package
+SHIPPED = "shipped"  # the name of the default policy set inside the package ("follow")
 
 
-def shipped_policy_set() -> Path:
-    """The folder of the policy set shipped in the package."""
-    return Path(str(resources.files("alongside") / "policies" / "follow"))
+def shipped_policy_set(name: str = "follow") -> Path:
+    """The folder of a policy set shipped in the package (default: ``follow``, the follower)."""
+    return Path(str(resources.files("alongside") / "policies" / name))
+
+
+def shipped_sets() -> list[str]:
+    """The names of the policy sets shipped in the package (folders with a meta-agent)."""
+    root = Path(str(resources.files("alongside") / "policies"))
+    return sorted(p.name for p in root.iterdir() if (p / "meta" / "policy.pt").exists()) if root.is_dir() else []
+
+
+def policy_set_folder(name: str | Path) -> Path:
+    """A policy set's folder: ``shipped`` or a shipped set's name (``follow``, ``crowd``) → the
+    package's; anything else is a folder's path."""
+    if str(name) == SHIPPED:
+        return shipped_policy_set()
+    if isinstance(name, str) and name in shipped_sets():
+        return shipped_policy_set(name)
+    return Path(name)
 
 
 def resolve_run(run: str | Path | None, part: str) -> Path:
@@ -56,20 +75,27 @@ def check_run(path: Path, want: str, flag: str) -> None:
 
 
 def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = None,
-                     right: str | Path | None = None) -> SubPolicies:
+                     right: str | Path | None = None, robot: str | None = None) -> SubPolicies:
     """The three frozen sub-policies from their run folders (None: the shipped ones), checked:
     a navigation run as ``nav``, attending runs of the left and the right side, observations of
-    the layouts the action generator feeds them. Each run's best.pt where it kept one (its best
+    the layouts the action generator feeds them, all three trained for one robot (``robot``:
+    this one; None: the navigation run's). Each run's best.pt where it kept one (its best
     periodic evaluation round), else its policy.pt; ``sources`` names the files."""
     paths = {"nav": resolve_run(nav, "nav"), "left": resolve_run(left, "left"), "right": resolve_run(right, "right")}
     check_run(paths["nav"], "nav", "--nav")
     nav_agent, nav_cfg = load_policy(paths["nav"], "nav", "auto")
-    view = nav_params(nav_cfg).view
+    robot = nav_cfg.robot if robot is None else robot
+    check_robot(f"--nav {paths['nav']}", nav_cfg.robot, robot,
+                f"give sub-policies trained with --robot {robot}, or drive robot {nav_cfg.robot!r} (--robot {nav_cfg.robot})")
+    nav = nav_params(nav_cfg, final_speed=True)
+    view = nav.view
     agents, cfgs = {}, {}
     for side in ("left", "right"):
         flag = f"--{side}"
         check_run(paths[side], "attend", flag)
         agent, cfg = load_policy(paths[side], "attend", "auto")
+        check_robot(f"{flag} {paths[side]}", cfg.robot, robot,
+                    f"give a {side} attending run trained with --robot {robot} (sub-policies of one robot)")
         if cfg.side != side:
             raise ValueError(f"{flag} {paths[side]}: attends the {cfg.side} side, not the {side}. Fix: pass a "
                              f"{side} run, or make one with `alongside mirror {paths[side]} --out RUN`.")
@@ -85,24 +111,28 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
                          "observations or speeds (obs_waypoint, obs_person_velocity, v_min: "
                          f"{reads['left']} vs {reads['right']}). Fix: pass two runs of one preset, or a run and its mirror.")
     left_cfg = cfgs["left"]
-    att = AttendParams(v_min=left_cfg.v_min)
+    att = attend_params(left_cfg)
     return SubPolicies(left=agents["left"], nav=nav_agent, right=agents["right"],
-                       nav_bounds=SPEEDS[nav_cfg.to or nav_cfg.speed].as_array(), att_bounds=att.bounds,
+                       nav_bounds=nav.speed_range(nav.speed).as_array(), att_bounds=att.bounds,
                        nav_view=view, sources={k: str(policy_file(v, "auto")) for k, v in paths.items()},
                        att_waypoint=left_cfg.obs_waypoint, att_person_velocity=left_cfg.obs_person_velocity,
                        nav_waypoint=nav_cfg.obs_waypoint)
 
 
-def load_policy_set(folder: str | Path = SHIPPED) -> tuple[SubPolicies, DoubleDQN, Any]:
-    """A policy set (folder with nav/, left/, right/, meta/; ``"shipped"``: the package's):
-    the sub-policies, the meta-agent and its training config."""
-    root = shipped_policy_set() if str(folder) == SHIPPED else Path(folder)
+def load_policy_set(folder: str | Path = SHIPPED, robot: str | None = None) -> tuple[SubPolicies, DoubleDQN, Any]:
+    """A policy set (folder with nav/, left/, right/, meta/; ``"shipped"`` or a shipped set's
+    name: the package's): the sub-policies, the meta-agent and its training config, all for one
+    robot (``robot``: this one, else refused; None: the set's own)."""
+    root = policy_set_folder(folder)
     if not root.is_dir():
         raise ValueError(f"policy set {root}: no such folder. Fix: give a folder with nav/, left/, right/ and meta/ "
-                         "(made by `alongside reproduce follow`), or 'shipped'.")
-    sub = load_subpolicies(root / "nav", root / "left", root / "right")
+                         f"(made by `alongside reproduce follow`), or a shipped set: {', '.join([SHIPPED, *shipped_sets()])}.")
     check_run(root / "meta", "follow", "meta")
     meta, cfg = load_policy(root / "meta", "follow")
+    if robot is not None:
+        check_robot(f"policy set {folder}", cfg.robot, robot,
+                    f"drive it with --robot {cfg.robot}, or give a set trained with --robot {robot}")
+    sub = load_subpolicies(root / "nav", root / "left", root / "right", robot=cfg.robot)
     if not cfg.meta:
         raise ValueError(f"policy set {root}: meta/ holds a '{cfg.method}' policy, not a meta-agent. Fix: put a "
                          "proposed/full/half run there.")
@@ -137,7 +167,7 @@ def _policies_arg(kwargs: dict[str, Any]) -> dict[str, Any]:
 
 
 def _resolve_set(ps: str | Path) -> Path:
-    return shipped_policy_set() if str(ps) == SHIPPED else Path(ps)
+    return policy_set_folder(ps)
 
 
 class FollowEnv(FollowingEnv):

@@ -10,6 +10,7 @@ run folder's lock (``alongside.training.lock``): no evaluation while the run tra
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -22,41 +23,55 @@ from alongside.tasks.attend import ATTEND_EVAL_STARTS, attend_params, evaluate_a
 from alongside.tasks.nav import evaluate_nav, nav_params
 from alongside.envs.core import WORLD_BYTES
 from alongside.limits import check_count
+from alongside.training.config import check_robot
 from alongside.training.lock import folder_lock
 from alongside.training.policies import load_policy, policy_kind, trained_episodes
 from alongside.sim.maps import MapSpec, available_maps, folder_name, load_map
-from alongside.sim.procgen import eval_rooms, generate_room, room_params
-from alongside.sim.realism import realism_fields, realism_sim_params, realism_tag
+from alongside.sim.procgen import generate_room, room_params
+from alongside.sim.realism import realism_fields, realism_tag
+from alongside.sim.robots import load_robot
+from alongside.tasks.robot import robot_eval_rooms, robot_sim_params
 from alongside.sim.render import draw_scene, plot_trajectories, save_gif
 
 __all__ = ["eval_run", "render_run"]
 
 
 def eval_run(run: str | Path, map_name: str | None = None, episodes: int = 100, seed: int = 0,
-             out: str | Path | None = None, realism: str | None = None) -> dict:
+             out: str | Path | None = None, realism: str | None = None, robot: str | None = None) -> dict:
     """Deterministic episodes of the run's final policy at the run's final speed; writes
     ``eval-<map>/metrics.json`` and ``eval-<map>/trajectories.png`` in the run folder
-    (``eval-<map>-<realism>/`` under another realism profile than the run's own)."""
+    (``eval-<map>-<realism>/`` under another realism profile than the run's own). ``robot``: the
+    robot it drives (None: the run's own); a policy trained for another robot is refused."""
     check_count("--episodes", episodes, per_item=WORLD_BYTES, what="episodes (one world each)", example=100)
     if realism is not None:
         realism_fields(realism)  # a bad profile is refused before any work
+    if robot is not None:
+        load_robot(robot)  # likewise a bad robot profile
     kind = policy_kind(run)  # a missing run or policy is refused before the lock makes anything
     with folder_lock(run, "eval", flag="run folder"):
         if kind == "attend":
-            return _eval_attend(run, map_name, episodes, seed, out, realism)
+            return _eval_attend(run, map_name, episodes, seed, out, realism, robot)
         if kind == "follow":
-            return _eval_follow(run, map_name, episodes, seed, out, realism)
-        return _eval_nav(run, map_name, episodes, seed, out, realism)
+            return _eval_follow(run, map_name, episodes, seed, out, realism, robot)
+        return _eval_nav(run, map_name, episodes, seed, out, realism, robot)
 
 
-def _eval_nav(run, map_name, episodes, seed, out, realism=None) -> dict:
+def _check_robot(run, cfg, robot: str | None) -> None:
+    """The run's policy drives the robot it was trained for, or is refused."""
+    if robot is not None:
+        check_robot(f"run folder {run}", cfg.robot, robot,
+                    f"evaluate it with --robot {cfg.robot} (or leave --robot out), or train a run with --robot {robot}")
+
+
+def _eval_nav(run, map_name, episodes, seed, out, realism=None, robot=None) -> dict:
     agent, cfg = load_policy(run)
+    _check_robot(run, cfg, robot)
     name = map_name or cfg.eval_map
-    maps, spec = _eval_maps(name, "nav", episodes, seed)
+    maps, spec = _eval_maps(name, "nav", episodes, seed, cfg.robot)
     realism = realism or cfg.realism
     out = _out(run, name, spec, out, realism, cfg)
     result = evaluate_nav(agent, maps, nav_params(cfg, final_speed=True), episodes, seed, trajectories=True,
-                          sim_params=realism_sim_params(realism))
+                          sim_params=robot_sim_params(cfg.robot, realism))
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
     shown = trajs[: 3 * max(1, len(spec.goals))]
@@ -65,13 +80,14 @@ def _eval_nav(run, map_name, episodes, seed, out, realism=None) -> dict:
                             path=out / "trajectories.png", extent="world")
     del fig
     result.update({"run": str(run), "map": spec.name if isinstance(maps, str) else name, "map_source": _source(name),
-                   "seed": seed, "speed": cfg.to or cfg.speed, "step": cfg.step, "realism": realism})
+                   "seed": seed, "speed": cfg.to or cfg.speed, "step": cfg.step, "realism": realism,
+                   "robot": cfg.robot})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 
-def _eval_maps(name, task: str, episodes: int, seed: int):
+def _eval_maps(name, task: str, episodes: int, seed: int, robot: str = "fetch"):
     """What an evaluation runs on: (the map's name, or one room per episode; a map to draw
     and to name the results by). ``random``/``random:<preset>``: ``episodes`` rooms drawn from
     ``seed``; ``suite:...``: the seeded suite's rooms; else a shipped map or a map file."""
@@ -80,7 +96,7 @@ def _eval_maps(name, task: str, episodes: int, seed: int):
         rng = np.random.default_rng([seed, 0x0E7A1])
         rooms = [generate_room(params, rng, params.density(10**9), name=f"random-{i}") for i in range(episodes)]
         return rooms, rooms[0]
-    rooms = eval_rooms(name, task, episodes)
+    rooms = robot_eval_rooms(name, task, episodes, robot)
     if isinstance(rooms, (list, tuple)):
         return list(rooms), rooms[0]
     return name, load_map(name)
@@ -113,12 +129,13 @@ def _out(run, name, spec: MapSpec, out, realism: str, cfg) -> Path:
     return folder  # made once the evaluation has run: a refused map leaves no empty folder
 
 
-def _eval_attend(run, map_name, episodes, seed, out, realism=None) -> dict:
+def _eval_attend(run, map_name, episodes, seed, out, realism=None, robot=None) -> dict:
     """Attending: deterministic episodes from the grid of starts behind the person (cycled), or
     one per room of ``random`` / a suite from each room's own start."""
     agent, cfg = load_policy(run, "attend")
+    _check_robot(run, cfg, robot)
     name = map_name or cfg.map
-    maps, spec = _eval_maps(name, "attend", episodes, seed)
+    maps, spec = _eval_maps(name, "attend", episodes, seed, cfg.robot)
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: give a map with a person (docs/maps.md).")
     starts = ATTEND_EVAL_STARTS[np.arange(episodes) % len(ATTEND_EVAL_STARTS)] if isinstance(maps, str) else None
@@ -126,41 +143,45 @@ def _eval_attend(run, map_name, episodes, seed, out, realism=None) -> dict:
     realism = realism or cfg.realism
     out = _out(run, name, spec, out, realism, cfg)
     result = evaluate_attend(agent, params, starts, seed, maps, trajectories=True,
-                             sim_params=realism_sim_params(realism))
+                             sim_params=robot_sim_params(cfg.robot, realism))
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
     plot_trajectories(spec, [np.array(t["pose"])[:, :2] for t in trajs[: len(ATTEND_EVAL_STARTS)]],
                       person=spec.person, title=f"{Path(run).name}: left {result['success_left']:.0%}, "
                       f"right {result['success_right']:.0%}", path=out / "trajectories.png")
     result.update({"run": str(run), "map": spec.name if isinstance(maps, str) else name, "map_source": _source(name),
-                   "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing, "realism": realism})
+                   "seed": seed, "side": cfg.side, "smoothing": cfg.smoothing, "realism": realism,
+                   "robot": cfg.robot})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
 
 
-def _eval_follow(run, map_name, episodes, seed, out, realism=None) -> dict:
+def _eval_follow(run, map_name, episodes, seed, out, realism=None, robot=None) -> dict:
     """Following: the run's policy (its best round where it kept one) with its sub-policies, on
     its map or another with a person (or rooms, a suite); seeds ``seed`` + episode for the starts."""
     from alongside.tasks.follow_config import follow_params
-    from alongside.tasks.follow_eval import evaluate_follow
+    from alongside.tasks.follow_eval import evaluate_follow, scene_steps
     from alongside.tasks.policy_sets import load_subpolicies
     from alongside.training.policies import policy_file
 
     agent, cfg = load_policy(run, "follow", "auto")
+    _check_robot(run, cfg, robot)
     name = map_name or cfg.map
-    maps, spec = _eval_maps(name, "follow", episodes, seed)
+    maps, spec = _eval_maps(name, "follow", episodes, seed, cfg.robot)
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: give a map with a person (docs/maps.md).")
-    policies = load_subpolicies(cfg.nav, cfg.left, cfg.right) if cfg.meta else None
+    policies = load_subpolicies(cfg.nav, cfg.left, cfg.right, robot=cfg.robot) if cfg.meta else None
     realism = realism or cfg.realism
     out = _out(run, name, spec, out, realism, cfg)
-    result = evaluate_follow(agent, follow_params(cfg), episodes, seed, spec if isinstance(maps, str) else maps,
-                             policies, trajectories=True, sim_params=realism_sim_params(realism))
+    params = follow_params(cfg)
+    params = dataclasses.replace(params, max_steps=scene_steps(maps, params.max_steps))  # a field scene's budget
+    result = evaluate_follow(agent, params, episodes, seed, spec if isinstance(maps, str) else maps,
+                             policies, trajectories=True, sim_params=robot_sim_params(cfg.robot, realism))
     out.mkdir(parents=True, exist_ok=True)
     trajs = result.pop("trajectories")
     result.update({"run": str(run), "policy_file": policy_file(run, "auto").name, "method": cfg.method,
-                   "map_source": _source(name), "realism": realism})
+                   "map_source": _source(name), "realism": realism, "robot": cfg.robot})
     atomic_write_json(out / "metrics.json", result)
     atomic_write_json(out / "trajectories.json", trajs, indent=None)
     return result
@@ -186,7 +207,8 @@ def _render_nav(run, map_name, seed, out) -> Path:
     agent, cfg = load_policy(run)
     map_name = map_name or cfg.eval_map
     spec = load_map(map_name)
-    task = NavigationTask(num_worlds=1, map=map_name, params=nav_params(cfg, final_speed=True))
+    task = NavigationTask(num_worlds=1, map=map_name, params=nav_params(cfg, final_speed=True),
+                          sim_params=robot_sim_params(cfg.robot))
     task.seed([seed])
     frames = []
     for goal in spec.goals:
@@ -209,7 +231,8 @@ def _render_nav(run, map_name, seed, out) -> Path:
 def _render_attend(run, map_name, seed, out) -> Path:
     agent, cfg = load_policy(run, "attend")
     spec = load_map(map_name or cfg.map)
-    task = AttendingTask(num_worlds=1, map=spec, params=attend_params(cfg, final=True, episodes_run=trained_episodes(run)))
+    task = AttendingTask(num_worlds=1, map=spec, params=attend_params(cfg, final=True, episodes_run=trained_episodes(run)),
+                         sim_params=robot_sim_params(cfg.robot))
     task.seed([seed])
     frames = []
     for _ in range(3):
@@ -238,7 +261,8 @@ def _render_follow(run, map_name, seed, out) -> Path:
         raise ValueError(f"{run}: a '{cfg.method}' baseline; render draws the meta-agent's runs. Fix: use `alongside "
                          "eval` for its figures, or render a proposed/full/half run.")
     spec = load_map(map_name or cfg.map)
-    frames = render_episode(agent, load_subpolicies(cfg.nav, cfg.left, cfg.right), follow_params(cfg), spec, seed)
+    frames = render_episode(agent, load_subpolicies(cfg.nav, cfg.left, cfg.right, robot=cfg.robot), follow_params(cfg),
+                            spec, seed, sim_params=robot_sim_params(cfg.robot))
     path = Path(out) if out is not None else Path(run) / f"render-{spec.slug}.gif"
     save_gif(frames, path, fps=15)
     return path

@@ -24,7 +24,7 @@ MAX_PEDESTRIANS = 200  # APF pedestrians a world may hold: the kernel weighs eve
 MAX_CONFIG_BYTES = 1_000_000  # a run's config.json holds a few dozen fields
 
 __all__ = ["LearnerConfig", "field", "check_common", "check_laser_cover", "LEGACY", "with_legacy", "config_from_json",
-           "add_config_arguments", "config_from_args", "NONE"]
+           "add_config_arguments", "add_field_option", "config_from_args", "NONE", "same_robot", "check_robot"]
 
 
 
@@ -54,6 +54,9 @@ class LearnerConfig:
     realism: str = field("ideal", "simulator realism models: ideal (none) | gazebo | a profile YAML file "
                                   "(latency, pacing, scan lag, laser noise, slip, odometry: docs/simulator.md) | "
                                   "random:<profile> (drawn anew for every set of episodes, none to twice the profile)")
+    robot: str = field("fetch", "robot profile: fetch (the thesis' Fetch base, Table 5.1) | fast (1.8 m/s, 2.0 rad/s, "
+                                "a 0.7 × 0.55 m base) | a profile YAML file (docs/simulator.md, 'Robot profiles'): "
+                                "its speed and turn limits, accelerations and footprint")
 
 
 def check_laser_cover(cfg) -> None:
@@ -89,6 +92,12 @@ def check_common(cfg) -> None:
         realism_fields(cfg.realism)
     except ValueError as exc:
         raise ValueError(f"config field 'realism': {exc}") from None
+    if not isinstance(cfg.robot, str) or not cfg.robot.strip():
+        raise ValueError(f"config field 'robot'={cfg.robot!r}: must be a profile name or a file. Fix: use fetch, fast "
+                         "or a YAML path.")
+    from alongside.sim.robots import load_robot
+
+    load_robot(cfg.robot)  # a bad name, file, field or value: the loader's one line, naming it
     if cfg.algo not in ("sac-v1", "sac-v2"):
         raise ValueError(f"config field 'algo'={cfg.algo!r}: unknown. Fix: use sac-v1 or sac-v2.")
     if cfg.schedule not in ("episode", "steps"):
@@ -151,6 +160,24 @@ def _check_types(cfg) -> None:
                                    else "true or false" if t is bool else "none" for t in allowed}))
         raise ValueError(f"config field '{f.name}'={shown(v)}: must be {want}. Fix: e.g. "
                          f"--{f.name.replace('_', '-')} {_show(f.default) if not callable(f.default) else 'VALUE'}.")
+
+
+def same_robot(a: str, b: str) -> bool:
+    """Whether two robot settings (profile names or files) name the same base: the same name, or
+    profiles of equal fields wherever they were read from."""
+    if a == b:
+        return True
+    from alongside.sim.robots import load_robot
+
+    return dataclasses.replace(load_robot(a), source="") == dataclasses.replace(load_robot(b), source="")
+
+
+def check_robot(what: str, trained: str, wanted: str, fix: str) -> None:
+    """Refuse a policy trained for robot ``trained`` where robot ``wanted`` drives (its speeds,
+    footprint and dynamics are another's): one line naming ``what`` (the run folder and flag),
+    both robots and ``fix``."""
+    if not same_robot(trained, wanted):
+        raise ValueError(f"{what}: its policy was trained for robot {trained!r}, not {wanted!r}. Fix: {fix}.")
 
 
 # Fields added after runs were saved whose default for new runs differs from what those runs had:
@@ -249,6 +276,16 @@ def add_config_arguments(parser, cls: type, skip: tuple[str, ...] = (), preset: 
             kind = float
         parser.add_argument(flag, type=_parse_optional(kind, "None" in str(f.type)), default=None,
                             help=f"{doc} ({shown})")
+
+
+def add_field_option(parser, cls: type, name: str, default: Any = None, note: str = "") -> None:
+    """The ``--name`` option of one config field, as ``train`` defines it (the field's doc as its
+    help), for a command that is no training run (``eval``, ``follow``): ``default`` is what it
+    gets when left out, ``note`` says so in the help."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    kind = {int: int, float: float}.get(type(f.default), str)
+    parser.add_argument("--" + name.replace("_", "-"), type=kind, default=default,
+                        help=f"{f.metadata.get('help', '')} ({note or f'default: {_show(f.default)}'})")
 
 
 def _show(value: Any) -> str:

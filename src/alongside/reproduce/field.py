@@ -95,15 +95,18 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     if path.exists():
         return json.loads(path.read_text())
     sub, meta, cfg = load_policy_set(policy_set)
-    base = dataclasses.replace(follow_params(cfg), target_obs="visible")
-    if max_steps:
-        base = dataclasses.replace(base, max_steps=max_steps)
+    if getattr(cfg, "robot", "fetch") != robot:
+        raise ValueError(f"--policies {robot}={policy_set}: the set was trained for robot {cfg.robot!r}. Fix: list it "
+                         f"as {cfg.robot}={policy_set}.")
+    scenes = _scenes(robot, family, episodes)
+    # each scene's own budget (2m steps with people) unless the preset caps it
+    base = dataclasses.replace(follow_params(cfg), target_obs="visible",
+                               max_steps=max_steps or max(sc.max_steps for sc in scenes))
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
     else:
         policy, params = make_follower(method, base, seed=VAL_SEED + seed)
         policies = sub if params.interface == "discrete" else None
-    scenes = _scenes(robot, family, episodes)
     start = time.perf_counter()
     r = evaluate_follow(policy, params, episodes, VAL_SEED, scenes, policies)
     per = r["per_episode"]
@@ -137,9 +140,9 @@ def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
     path = Path(out) / f"field_{robot}_{family}.gif"
     if not path.exists():
         sub, meta, cfg = load_policy_set(policy_set)
-        params = dataclasses.replace(follow_params(cfg), target_obs="visible")
-        frames = render_episode(UnionView(meta), sub, params, _scenes(robot, family, 1)[0], VAL_SEED, every=6,
-                                size_px=240)
+        scene = _scenes(robot, family, 1)[0]
+        params = dataclasses.replace(follow_params(cfg), target_obs="visible", max_steps=min(scene.max_steps, 900))
+        frames = render_episode(UnionView(meta), sub, params, scene, VAL_SEED, every=6, size_px=240)
         save_gif(frames, path, fps=10)
     return path
 

@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     from alongside.tasks.attend import ATTEND_PRESETS, AttendTrainConfig
     from alongside.tasks.follow_config import FOLLOW_PRESETS
     from alongside.tasks.nav import PRESETS, NavTrainConfig
-    from alongside.training.config import LearnerConfig, add_config_arguments, add_field_option
+    from alongside.training.config import add_config_arguments, add_field_options
 
     p = sub.add_parser("train", help="train an agent (see `train nav --help`)",
                        description="Train an agent; a run folder resumes where it stopped when run again.")
@@ -322,15 +322,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policies", default="shipped", help="policy set folder, 'shipped' (default), a shipped set's name "
                                                           "(follow, crowd), or a rule-based follower: dwa, sfm, switch "
                                                           "(the distance switch), random")
-    add_field_option(p, LearnerConfig, "robot", note="default: the set's own; dwa and sfm drive any")
-    add_field_option(p, LearnerConfig, "realism", note="default: the set's own")
-    add_field_option(p, FollowTrainConfig, "pedestrians", note="default: the set's own")
+    add_field_options(p, FollowTrainConfig, robot="default: the set's own; dwa and sfm drive any",
+                      realism="default: the set's own", pedestrians="default: the set's own")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default="oracle",
                    help="what the follower knows of the person: oracle (always, the thesis' setting; default) or "
                         "visible (only while he is in the laser's line of sight, else where it last saw him)")
     p.add_argument("--out", type=path_arg, default="runs/follow", help="output folder (default: runs/follow)")
     p.add_argument("--episodes", type=count_arg, default=20, help="episodes from the map's starts (default: 20)")
-    p.add_argument("--max-steps", type=count_arg, default=None, help="steps per episode (default: the policy's training length; on a field scene its budget, which this caps)")
+    p.add_argument("--max-steps", type=count_arg, default=None, help="steps per episode (default: the policy's "
+                                                                     "training length; on a field scene its budget, "
+                                                                     "which this caps)")
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the starts (default: 0)")
     p.add_argument("--no-gif", action="store_true", help="no GIF")
     p.set_defaults(func=_follow)
@@ -341,8 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", default=None, help="map name or YAML path (default: the run's eval map)")
     p.add_argument("--episodes", type=count_arg, default=100, help="episodes, goals cycling over the map's candidates (default: 100)")
     p.add_argument("--seed", type=seed_arg, default=0, help="evaluation seed (default: 0)")
-    add_field_option(p, LearnerConfig, "realism", note="default: the run's own, ideal for most")
-    add_field_option(p, LearnerConfig, "robot", note="default: the run's own; another is refused")
+    add_field_options(p, FollowTrainConfig, realism="default: the run's own, ideal for most",
+                      robot="default: the run's own; another is refused")
     p.set_defaults(func=_eval)
 
     p = sub.add_parser("render", help="GIF of a run's policy driving to each goal",

@@ -24,7 +24,7 @@ MAX_PEDESTRIANS = 200  # APF pedestrians a world may hold: the kernel weighs eve
 MAX_CONFIG_BYTES = 1_000_000  # a run's config.json holds a few dozen fields
 
 __all__ = ["LearnerConfig", "field", "check_common", "check_laser_cover", "LEGACY", "with_legacy", "config_from_json",
-           "add_config_arguments", "add_field_option", "config_from_args", "NONE", "same_robot", "check_robot"]
+           "add_config_arguments", "add_field_options", "config_from_args", "NONE", "same_robot", "check_robot"]
 
 
 
@@ -278,14 +278,16 @@ def add_config_arguments(parser, cls: type, skip: tuple[str, ...] = (), preset: 
                             help=f"{doc} ({shown})")
 
 
-def add_field_option(parser, cls: type, name: str, default: Any = None, note: str = "") -> None:
-    """The ``--name`` option of one config field, as ``train`` defines it (the field's doc as its
-    help), for a command that is no training run (``eval``, ``follow``): ``default`` is what it
-    gets when left out, ``note`` says so in the help."""
-    f = next(f for f in dataclasses.fields(cls) if f.name == name)
-    kind = {int: int, float: float}.get(type(f.default), str)
-    parser.add_argument("--" + name.replace("_", "-"), type=kind, default=default,
-                        help=f"{f.metadata.get('help', '')} ({note or f'default: {_show(f.default)}'})")
+def add_field_options(parser, cls: type, **notes: str) -> None:
+    """The ``--name`` options of config fields, as ``train`` defines them (each field's doc as its
+    help), for a command that is no training run (``eval``, ``follow``): one per keyword, its
+    value saying in the help what the option is when left out (None in the parsed arguments)."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for name, note in notes.items():
+        f = fields[name]
+        kind = {int: int, float: float}.get(type(f.default), str)
+        parser.add_argument("--" + name.replace("_", "-"), type=kind, default=None,
+                            help=f"{f.metadata.get('help', '')} ({note})")
 
 
 def _show(value: Any) -> str:

@@ -99,6 +99,8 @@ def _scenario_fields(p: DynamicPreset, scenario: str, seed: int = 0) -> FollowTr
 
 
 _PATHS = ("nav", "left", "right", "init_meta", "seed")  # where a run's inputs lie: not part of its configuration
+# config fields added later, at the value that runs as before (a report made before them hashes the same)
+_ADDED = (("robot", "fetch"),)
 
 
 def config_hash(p: DynamicPreset, scenarios: tuple[str, ...] = SCENARIOS) -> str:
@@ -106,8 +108,8 @@ def config_hash(p: DynamicPreset, scenarios: tuple[str, ...] = SCENARIOS) -> str
     and every scenario's run config, less the paths of its inputs and its seed. A saved report
     whose hash differs from today's was made by another configuration (``tests`` check the
     committed one)."""
-    configs = {sc: {k: v for k, v in dataclasses.asdict(_scenario_fields(p, sc)).items() if k not in _PATHS}
-               for sc in scenarios}
+    configs = {sc: {k: v for k, v in dataclasses.asdict(_scenario_fields(p, sc)).items()
+                    if k not in _PATHS and (k, v) not in _ADDED} for sc in scenarios}
     blob = json.dumps({"preset": dataclasses.asdict(p), "scenarios": configs}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

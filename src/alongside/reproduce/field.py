@@ -90,14 +90,13 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     from alongside.tasks.follow_config import follow_params
     from alongside.tasks.follow_eval import VAL_SEED, evaluate_follow
     from alongside.tasks.policy_sets import load_policy_set
+    from alongside.tasks.robot import robot_sim_params
 
     path = _cell_path(out, robot, method, seed, family)
     if path.exists():
         return json.loads(path.read_text())
-    sub, meta, cfg = load_policy_set(policy_set)
-    if getattr(cfg, "robot", "fetch") != robot:
-        raise ValueError(f"--policies {robot}={policy_set}: the set was trained for robot {cfg.robot!r}. Fix: list it "
-                         f"as {cfg.robot}={policy_set}.")
+    sub, meta, cfg = load_policy_set(policy_set, robot=robot)  # a set of another robot: refused
+    sp = robot_sim_params(robot)
     scenes = _scenes(robot, family, episodes)
     # each scene's own budget (2m steps with people) unless the preset caps it
     base = dataclasses.replace(follow_params(cfg), target_obs="visible",
@@ -105,10 +104,10 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
     else:
-        policy, params = make_follower(method, base, seed=VAL_SEED + seed)
+        policy, params = make_follower(method, base, seed=VAL_SEED + seed, sim_params=sp)
         policies = sub if params.interface == "discrete" else None
     start = time.perf_counter()
-    r = evaluate_follow(policy, params, episodes, VAL_SEED, scenes, policies)
+    r = evaluate_follow(policy, params, episodes, VAL_SEED, scenes, policies, sim_params=sp)
     per = r["per_episode"]
     cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
             "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
@@ -136,13 +135,15 @@ def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
     from alongside.tasks.follow_config import follow_params
     from alongside.tasks.follow_eval import VAL_SEED, render_episode
     from alongside.tasks.policy_sets import load_policy_set
+    from alongside.tasks.robot import robot_sim_params
 
     path = Path(out) / f"field_{robot}_{family}.gif"
     if not path.exists():
-        sub, meta, cfg = load_policy_set(policy_set)
+        sub, meta, cfg = load_policy_set(policy_set, robot=robot)
         scene = _scenes(robot, family, 1)[0]
         params = dataclasses.replace(follow_params(cfg), target_obs="visible", max_steps=min(scene.max_steps, 900))
-        frames = render_episode(UnionView(meta), sub, params, scene, VAL_SEED, every=6, size_px=240)
+        frames = render_episode(UnionView(meta), sub, params, scene, VAL_SEED, every=6, size_px=240,
+                                sim_params=robot_sim_params(robot))
         save_gif(frames, path, fps=10)
     return path
 

@@ -56,3 +56,15 @@ def test_field_claims_are_decided_over_seeds():
     result = {c["claim"]: c["decision"] for c in claims({"rows": rows, "families": fams})}
     assert result["fast: the proposed follower's SR over all families is at least 85 %"] == "not held"
     assert result["fast: the proposed follower's SR over all families beats the DWA follower's by ≥ 15 points"] == "not held"
+
+
+def test_the_command_runs_and_refuses_a_bad_set(tmp_path, capsys):
+    from alongside.cli import main
+
+    assert main(["reproduce", "field", "--preset", "smoke", "--out", str(tmp_path / "f"), "--policies", "fetch=crowd",
+                 "--methods", "dwa"]) == 0
+    assert "field.md" in capsys.readouterr().out
+    assert main(["reproduce", "field", "--preset", "smoke", "--out", str(tmp_path / "g"),
+                 "--policies", f"fast={CROWD}"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "fetch" in err and "fast" in err

@@ -59,7 +59,9 @@ PRESETS = {
 
 def parse_policies(text: str | None) -> dict[str, list[Path]]:
     """``--policies fast=DIR+DIR,fetch=DIR`` → {robot: [policy-set folders]} (one per training
-    seed), each checked to be a policy set."""
+    seed; a shipped set by its name, e.g. ``fetch=crowd``), each checked to be a policy set."""
+    from alongside.tasks.policy_sets import policy_set_folder
+
     out: dict[str, list[Path]] = {}
     if not text:
         return out
@@ -68,7 +70,7 @@ def parse_policies(text: str | None) -> dict[str, list[Path]]:
         if not eq or not robot.strip() or not dirs.strip():
             raise ValueError(f"--policies {part!r}: write ROBOT=DIR (several seeds: ROBOT=DIR+DIR). "
                              "Fix: e.g. --policies fast=results/field/fast/s0+results/field/fast/s1")
-        folders = [Path(d) for d in dirs.split("+")]
+        folders = [policy_set_folder(d.strip()) for d in dirs.split("+")]  # a folder, or a shipped set's name
         for f in folders:
             if not all((f / p).is_dir() for p in ("nav", "left", "right", "meta")):
                 raise ValueError(f"--policies {robot}={f}: not a policy set (nav/, left/, right/ and meta/). "

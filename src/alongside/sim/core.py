@@ -16,6 +16,7 @@ from alongside.sim.world import (
     LaserParams,
     PedestrianParams,
     RealismParams,
+    RobotParams,
     SimParams,
     SimState,
     WalkerParams,
@@ -72,10 +73,22 @@ def _packed(p: PedestrianParams | WalkerParams | RealismParams) -> np.ndarray:
     return a
 
 
+_DISC = np.zeros(4)  # the disc's footprint packing (RobotParams.footprint), shared: no hashing per call
+_DISC.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=16)
+def _footprint(robot: RobotParams) -> np.ndarray:
+    """A rectangle's packing for the kernels, once per parameter set."""
+    a = robot.footprint()
+    a.setflags(write=False)
+    return a
+
+
 def _dyn(state: SimState, params: SimParams) -> tuple:
     r, h, g = state.robot, state.humans, state.geometry
     rp = params.robot
-    return (params.dt, rp.radius, rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
+    return (params.dt, rp.radius, _DISC if rp.length == 0.0 else _footprint(rp), rp.max_accel_v, rp.max_accel_w, rp.odom_noise_v, rp.odom_noise_w,
             r.pose, r.vel, r.cmd, r.odom, r.contact, state.rng,
             g.circles, g.n_circles, g.boxes, g.n_boxes, g.segments, g.n_segments,
             h.pose, h.radius, h.kind, h.speed, h.path, h.path_len, h.path_idx, h.loop, h.dwell, h.wait, h.n,

@@ -1,10 +1,10 @@
 """Compiled per-tick work of the simulator (numba).
 
-Physics (float64: positions at 50 m keep sub-micrometre resolution): contact by time of impact,
-APF pedestrians, the motion of social-force and ORCA walkers, a tick of every world and the step
-procedures' tick loops. The walkers' decisions are in ``crowd_kernels``, the laser and the
-distance queries in ``laser_kernels``, the shared compile options and random numbers in
-``kernel_base``.
+Physics (float64: positions at 50 m keep sub-micrometre resolution): APF pedestrians, the
+motion of social-force and ORCA walkers, a tick of every world and the step procedures' tick
+loops. Contact by time of impact is in ``contact_kernels``, the walkers' decisions in
+``crowd_kernels``, the laser and the distance queries in ``laser_kernels``, the shared compile
+options and random numbers in ``kernel_base``.
 
 Every kernel takes plain arrays with a leading world axis and loops over worlds with ``prange``;
 nothing here keeps state between calls. ``reference.py`` holds the numpy float64 twins used by
@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from alongside.sim.contact_kernels import box_move, toi_circle, toi_world
 from alongside.sim.crowd_kernels import decide_world
 from alongside.sim.kernel_base import INF, KW, SKIN, normal01, uniform01
 from alongside.sim.laser_kernels import near_min_range, near_min_world, point_box_distance, point_segment_distance, scan
@@ -40,98 +41,6 @@ STEP_STC = 0
 STEP_ODOMETRY = 1
 STEP_FIXED = 2
 _TURN_RATE = WALKER_FIELDS.index("turn_rate")
-
-
-# --------------------------------------------------------------------------------------------
-# Contact: time of impact of a disc of radius R moving along a straight chord. The swept test is
-# a ray cast from the disc centre against every obstacle grown by R (Minkowski sum), so no body
-# is ever passed through, at any speed.
-# --------------------------------------------------------------------------------------------
-@njit(inline="always", **KW)
-def _toi_circle(ox, oy, dx, dy, cx, cy, r):
-    lx = ox - cx
-    ly = oy - cy
-    b = lx * dx + ly * dy
-    cc = lx * lx + ly * ly - r * r
-    if cc <= 0.0:  # touching or inside: only motion inward is blocked
-        return 0.0 if b < 0.0 else INF
-    if b >= 0.0:
-        return INF
-    disc = b * b - cc
-    if disc < 0.0:
-        return INF
-    return -b - math.sqrt(disc)
-
-
-@njit(inline="always", **KW)
-def _toi_obb(qx, qy, ux, uy, hx, hy):
-    """Ray (origin q, unit direction u, both in the box frame) against the box |x|≤hx, |y|≤hy."""
-    if abs(qx) <= hx and abs(qy) <= hy:
-        if hx - abs(qx) < hy - abs(qy):
-            inward = qx * ux < 0.0
-        else:
-            inward = qy * uy < 0.0
-        return 0.0 if inward else INF
-    tmin = -INF
-    tmax = INF
-    if ux == 0.0:
-        if abs(qx) > hx:
-            return INF
-    else:
-        t1 = (-hx - qx) / ux
-        t2 = (hx - qx) / ux
-        tmin = max(tmin, min(t1, t2))
-        tmax = min(tmax, max(t1, t2))
-    if uy == 0.0:
-        if abs(qy) > hy:
-            return INF
-    else:
-        t1 = (-hy - qy) / uy
-        t2 = (hy - qy) / uy
-        tmin = max(tmin, min(t1, t2))
-        tmax = min(tmax, max(t1, t2))
-    if tmax < tmin or tmax < 0.0:
-        return INF
-    return max(tmin, 0.0)
-
-
-@njit(inline="always", **KW)
-def _toi_rounded_box(ox, oy, dx, dy, cx, cy, hx, hy, c, s, r):
-    """Ray against a box of half extents (hx, hy) grown by r: two slabs and four corner discs."""
-    lx = ox - cx
-    ly = oy - cy
-    qx = c * lx + s * ly
-    qy = c * ly - s * lx
-    ux = c * dx + s * dy
-    uy = c * dy - s * dx
-    t = min(_toi_obb(qx, qy, ux, uy, hx + r, hy), _toi_obb(qx, qy, ux, uy, hx, hy + r))
-    for sx in (-1.0, 1.0):
-        for sy in (-1.0, 1.0):
-            t = min(t, _toi_circle(qx, qy, ux, uy, sx * hx, sy * hy, r))
-    return t
-
-
-@njit(**KW)
-def _toi_world(b, ox, oy, dx, dy, radius, skip_human, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h):
-    t = INF
-    for k in range(n_c[b]):
-        t = min(t, _toi_circle(ox, oy, dx, dy, circles[b, k, 0], circles[b, k, 1], circles[b, k, 2] + radius))
-    for k in range(n_h[b]):
-        if k != skip_human:
-            t = min(t, _toi_circle(ox, oy, dx, dy, hpose[b, k, 0], hpose[b, k, 1], hrad[b, k] + radius))
-    for k in range(n_b[b]):
-        bx = boxes[b, k]
-        t = min(t, _toi_rounded_box(ox, oy, dx, dy, bx[0], bx[1], bx[2], bx[3], bx[4], bx[5], radius))
-    for k in range(n_s[b]):
-        sg = segs[b, k]
-        ex = sg[2] - sg[0]
-        ey = sg[3] - sg[1]
-        half = 0.5 * math.hypot(ex, ey)
-        if half == 0.0:
-            t = min(t, _toi_circle(ox, oy, dx, dy, sg[0], sg[1], radius))
-        else:  # a segment grown by r is a rounded box of zero thickness
-            t = min(t, _toi_rounded_box(ox, oy, dx, dy, 0.5 * (sg[0] + sg[2]), 0.5 * (sg[1] + sg[3]), half, 0.0, ex / (2 * half), ey / (2 * half), radius))
-    return t
 
 
 # APF pedestrians (thesis Eq. 6.1–6.3, SPEC §6). apf = (k_p, η, ρ0, lookahead, ω_max, goal_tol).
@@ -249,8 +158,8 @@ def _apf_walk(b, k, dt, rx, ry, robot_radius, circles, n_c, boxes, n_b, segs, n_
     dy = math.sin(th1)
     moved = step
     if nearest <= step + SKIN:  # a body within this tick's walk: stop short of it
-        t_hit = min(_toi_world(b, hx, hy, dx, dy, r, k, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h),
-                    _toi_circle(hx, hy, dx, dy, rx, ry, robot_radius + r))
+        t_hit = min(toi_world(b, hx, hy, dx, dy, r, k, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h),
+                    toi_circle(hx, hy, dx, dy, rx, ry, robot_radius + r))
         if t_hit < step + SKIN:
             moved = max(t_hit - SKIN, 0.0)
     hpose[b, k, 0] = hx + dx * moved
@@ -278,16 +187,16 @@ def _walker_move(b, k, dt, rx, ry, robot_radius, circles, n_c, boxes, n_b, segs,
     t_hit = INF
     near = robot_radius + r + step + SKIN
     if (rx - hx) * (rx - hx) + (ry - hy) * (ry - hy) <= near * near:
-        t_hit = _toi_circle(hx, hy, dx, dy, rx, ry, robot_radius + r)
+        t_hit = toi_circle(hx, hy, dx, dy, rx, ry, robot_radius + r)
     if hmem[b, k, 2] <= step + SKIN:  # near a static body: every body
-        t_hit = min(t_hit, _toi_world(b, hx, hy, dx, dy, r, k, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h))
+        t_hit = min(t_hit, toi_world(b, hx, hy, dx, dy, r, k, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h))
     else:  # only the humans within this tick's step (squared distances: no square root per pair)
         for j in range(n_h[b]):
             ox = hpose[b, j, 0] - hx
             oy = hpose[b, j, 1] - hy
             near = hrad[b, j] + r + step + SKIN
             if j != k and ox * ox + oy * oy <= near * near:
-                t_hit = min(t_hit, _toi_circle(hx, hy, dx, dy, hpose[b, j, 0], hpose[b, j, 1], hrad[b, j] + r))
+                t_hit = min(t_hit, toi_circle(hx, hy, dx, dy, hpose[b, j, 0], hpose[b, j, 1], hrad[b, j] + r))
     moved = step
     if t_hit < step + SKIN:
         moved = max(t_hit - SKIN, 0.0)
@@ -325,7 +234,7 @@ def _unicycle(x, y, th, v, w, dt):
 
 
 @njit(**KW)
-def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+def _tick_world(b, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                 circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
                 n_h, apf, hvel, hyield, hmem, hclock, walk, u, tv, tw, slip, slip_std, odom_scale, est_on, est):
     """One physics tick of world b: velocity tracking toward (tv, tw), unicycle motion with
@@ -345,14 +254,19 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
         vb = v * (1.0 - min(max(slip + slip_std * normal01(rng, b), 0.0), 0.95))
         wb = w * (1.0 - min(max(slip + slip_std * normal01(rng, b), 0.0), 0.95))
     x1, y1, th1 = _unicycle(x, y, th, vb, wb, dt)
-    mx = x1 - x
-    my = y1 - y
-    length = math.hypot(mx, my)
     blocked = False
+    length = 0.0
+    if foot[2] > 0.0:  # a rectangle footprint: swept as one, its turn tested too (contact_kernels)
+        x1, y1, th1, v, w, blocked = box_move(b, dt, x, y, th, x1, y1, th1, v, w, foot, circles, n_c, boxes, n_b, segs,
+                                              n_s, hpose, hrad, n_h)
+    else:  # a disc about the turning point: its chord (a turn moves nothing)
+        length = math.hypot(x1 - x, y1 - y)
     if length > 0.0:
+        mx = x1 - x
+        my = y1 - y
         dx = mx / length
         dy = my / length
-        t_hit = _toi_world(b, x, y, dx, dy, radius, -1, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h)
+        t_hit = toi_world(b, x, y, dx, dy, radius, -1, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h)
         if t_hit < length + SKIN:
             moved = max(t_hit - SKIN, 0.0)
             x1 = x + dx * moved
@@ -384,17 +298,28 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
         est[b, 0] = ex
         est[b, 1] = ey
         est[b, 2] = eth
-    # Social-force and ORCA walkers choose their velocities every walk[0] s, all from one
-    # snapshot (crowd_kernels); they see the robot where it is after this tick, at its velocity.
+    # People see the robot as the disc of ``radius`` about its footprint's centre (foot[3] ahead
+    # of the turning point; a rectangle's holding disc, as Follow-Bench's people do), where it is
+    # after this tick. Social-force and ORCA walkers choose their velocities every walk[0] s, all
+    # from one snapshot (crowd_kernels), seeing that centre's velocity.
+    rx = x1
+    ry = y1
+    rvx = v * math.cos(th1)
+    rvy = v * math.sin(th1)
+    if foot[3] != 0.0:
+        rx += foot[3] * math.cos(th1)
+        ry += foot[3] * math.sin(th1)
+        rvx -= w * foot[3] * math.sin(th1)
+        rvy += w * foot[3] * math.cos(th1)
     if hclock[b] < 0.5 * dt:
-        decide_world(b, x1, y1, v * math.cos(th1), v * math.sin(th1), radius, circles, n_c, boxes, n_b, segs, n_s,
+        decide_world(b, rx, ry, rvx, rvy, radius, circles, n_c, boxes, n_b, segs, n_s,
                      hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hvel, hyield, hmem, n_h, walk, rng)
         hclock[b] += walk[0]
     hclock[b] -= dt
     for k in range(n_h[b]):
         kind = hkind[b, k]
         if kind == HUMAN_SFM or kind == HUMAN_ORCA:
-            _walker_move(b, k, dt, x1, y1, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hvel, hmem, n_h,
+            _walker_move(b, k, dt, rx, ry, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hvel, hmem, n_h,
                          walk[_TURN_RATE])
             continue
         if kind != 1 and kind != 2:
@@ -402,10 +327,10 @@ def _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, o
         x0 = hpose[b, k, 0]
         y0 = hpose[b, k, 1]
         if kind == 2:
-            _apf_walk(b, k, dt, x1, y1, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hspeed, hpath,
+            _apf_walk(b, k, dt, rx, ry, radius, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hspeed, hpath,
                       hplen, hpidx, n_h, apf, u, hyield[b, k])
         else:
-            _path_walk(b, k, dt, x1, y1, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait)
+            _path_walk(b, k, dt, rx, ry, radius, hpose, hrad, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait)
         hvel[b, k, 0] = (hpose[b, k, 0] - x0) / dt  # what the walkers see of them
         hvel[b, k, 1] = (hpose[b, k, 1] - y0) / dt
 
@@ -454,7 +379,7 @@ REALISM_FIELDS = ("latency", "latency_std", "rtf", "rtf_std", "scan_lag", "slip"
 
 
 @njit(parallel=True, **KW)
-def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+def tick(dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
          circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
          n_h, apf, hvel, hyield, hmem, hclock, walk,
          real, applied, est):
@@ -463,14 +388,14 @@ def tick(dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, conta
         u = np.empty(27)
         applied[b, 0] = cmd[b, 0]
         applied[b, 1] = cmd[b, 1]
-        _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+        _tick_world(b, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                     circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
                     n_h, apf, hvel, hyield, hmem, hclock, walk, u,
                     cmd[b, 0], cmd[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
 
 
 @njit(parallel=True, **KW)
-def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+def coast(ticks_max, active, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
           circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
           n_h, apf, hvel, hyield, hmem, hclock, walk,
           real, applied, est, out_time):
@@ -482,7 +407,7 @@ def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, v
         u = np.empty(27)
         k = int(uniform01(rng, b) * (ticks_max + 1))
         for _ in range(k):
-            _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+            _tick_world(b, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
                         n_h, apf, hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7],
                         real[8] != 0.0, est)
@@ -491,7 +416,7 @@ def coast(ticks_max, active, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, v
 
 @njit(parallel=True, **KW)
 def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time, fixed_ticks,
-            dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+            dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
             circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
             n_h, apf, hvel, hyield, hmem, hclock, walk,
             real, applied, est, ca, sa, rmin, rmax, out_time, out_stalled):
@@ -533,7 +458,7 @@ def advance(mode, active, last, goal, eps_goal, eps_obs, xi, min_time, max_time,
             if n >= delay:
                 applied[b, 0] = cmd[b, 0]
                 applied[b, 1] = cmd[b, 1]
-            _tick_world(b, dt, radius, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
+            _tick_world(b, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, cmd, odom, contact, rng,
                         circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hdwell, hwait,
                         n_h, apf, hvel, hyield, hmem, hclock, walk, u, applied[b, 0], applied[b, 1], real[5], real[6], real[7], real[8] != 0.0, est)
             n += 1

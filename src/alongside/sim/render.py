@@ -27,6 +27,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from alongside.sim.maps import ROBOT_RADIUS, HumanSpec, MapSpec
+from alongside.sim.world import RobotParams
 
 if TYPE_CHECKING:  # matplotlib is imported lazily: frames must not pay for it
     from matplotlib.axes import Axes
@@ -145,12 +146,13 @@ def draw_scene(
     trail: np.ndarray | None = None,
     size_px: int = 400,
     view: float | None = None,
+    footprint: RobotParams | None = None,
 ) -> np.ndarray:
     """Draw one frame of the world; returns an ``(H, W, 3)`` uint8 RGB array.
 
     Args:
         spec: the map; its static part (walls, cylinders, boxes, static human models) is cached.
-        robot: (x, y, yaw) in m, m, rad; drawn as a disc of radius 0.30 m with a heading tick.
+        robot: (x, y, yaw) in m, m, rad of its turning point; drawn with a heading tick.
         humans: current (x, y, heading[, radius]) of moving humans (radius defaults to 0.25 m).
             Static human models come from ``spec``; passing them here as well is harmless.
         person: (x, y, heading[, radius]) of the target person, or None.
@@ -162,6 +164,8 @@ def draw_scene(
         view: None draws the whole world (H × W follows its aspect ratio, longer side
             ``size_px``); a side length in m draws a ``size_px`` square window of that size
             centred on the robot (for long maps such as the corridor).
+        footprint: the robot's ``RobotParams``: a rectangle footprint is drawn as its
+            rectangle about the turning point (a disc: of its radius); None draws the 0.30 m disc.
     """
     if size_px < 16:
         raise ValueError(f"draw_scene: size_px must be >= 16, got {size_px}. Fix: pass e.g. size_px=400")
@@ -236,7 +240,17 @@ def draw_scene(
     if person is not None:
         (px_, py_, ph, pr), = _as_bodies([person], "person")
         _body(draw, vw, px_, py_, ph, pr, PERSON_RGB)
-    _body(draw, vw, rx, ry, ryaw, ROBOT_RADIUS, ROBOT_RGB)
+    if footprint is not None and footprint.length > 0.0:
+        c, sn = math.cos(ryaw), math.sin(ryaw)
+        rear, half = footprint.front - footprint.length, 0.5 * footprint.width
+        corners = [(rx + c * u - sn * v, ry + sn * u + c * v)
+                   for u, v in ((footprint.front, half), (rear, half), (rear, -half), (footprint.front, -half))]
+        draw.polygon([vw.px(px_, py_) for px_, py_ in corners], fill=ROBOT_RGB, outline=OUTLINE_RGB)
+        u, v = vw.px(rx, ry)
+        tip = footprint.front * s
+        draw.line((u, v, u + tip * c, v - tip * sn), fill=TICK_RGB, width=max(1, round(0.25 * half * s)))
+    else:
+        _body(draw, vw, rx, ry, ryaw, ROBOT_RADIUS if footprint is None else footprint.radius, ROBOT_RGB)
     return np.array(img, dtype=np.uint8)
 
 

@@ -108,11 +108,14 @@ class RobotProfile:
         return math.floor(0.9 * self.v_max / 0.05 + 1e-9) * 0.05
 
     def robot_params(self, **overrides: Any) -> RobotParams:
-        """The simulator's robot: acceleration limits, and the disc about the turning point
-        that holds the footprint (the contact model is a disc; a rectangle's corners are
-        therefore kept clear with the circumscribed radius)."""
-        return RobotParams(**{"radius": self.footprint.circumscribed, "max_accel_v": self.accel_v,
-                              "max_accel_w": self.accel_w, **overrides})
+        """The simulator's robot: acceleration limits and the footprint for contact — the disc,
+        or the rectangle itself (swept exactly, turns included; people see it as the disc about
+        its centre that holds it: ``RobotParams.rectangle``)."""
+        fp = self.footprint
+        shape = {"radius": fp.radius} if fp.shape == "disc" else \
+            {"radius": math.hypot(0.5 * fp.length, 0.5 * fp.width), "length": fp.length, "width": fp.width,
+             "front": fp.front}
+        return RobotParams(**{**shape, "max_accel_v": self.accel_v, "max_accel_w": self.accel_w, **overrides})
 
 
 def available_robots() -> list[str]:

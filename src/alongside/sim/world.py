@@ -9,6 +9,7 @@ Frames: world x right, y up, yaw counter-clockwise from +x; robot frame x forwar
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,17 +50,52 @@ HUMAN_ORCA = 4  # optimal reciprocal collision avoidance (van den Berg et al. 20
 
 @dataclass(frozen=True)
 class RobotParams:
-    """The Fetch base: a disc with differential drive and acceleration-limited velocity tracking."""
+    """The robot's body and drive: differential drive with acceleration-limited velocity
+    tracking, and a footprint for contact. The default is the Fetch base, a disc of ``radius``
+    about the turning point. With a ``length``, the footprint is a ``length`` × ``width``
+    rectangle whose front edge is ``front`` ahead of the turning point (``rectangle``), swept
+    exactly by the contact test, its turns included; people see it as the disc of ``radius``
+    about the rectangle's centre, which must hold the rectangle."""
 
-    radius: float = 0.30  # m
+    radius: float = 0.30  # m: the disc; with a rectangle, the disc about its centre that holds it
     max_accel_v: float = 1.0  # m/s², |dv/dt| limit of the velocity tracker
     max_accel_w: float = 3.0  # rad/s², |dω/dt| limit of the velocity tracker
     odom_noise_v: float = 0.0  # m/s, std of Gaussian noise on the reported linear velocity
     odom_noise_w: float = 0.0  # rad/s, std of Gaussian noise on the reported angular velocity
+    length: float = 0.0  # m, a rectangle footprint along the heading (0: the disc of radius)
+    width: float = 0.0  # m, the rectangle across the heading
+    front: float = 0.0  # m, the turning point to the rectangle's front edge (its rear edge: length − front behind)
 
     def __post_init__(self) -> None:
         _positive(self, "radius", "max_accel_v", "max_accel_w")
-        _non_negative(self, "odom_noise_v", "odom_noise_w")
+        _non_negative(self, "odom_noise_v", "odom_noise_w", "length", "width", "front")
+        if self.length > 0.0 or self.width > 0.0 or self.front > 0.0:
+            if not (self.length > 0.0 and self.width > 0.0 and self.front <= self.length):
+                raise ValueError(f"RobotParams: length={self.length}, width={self.width}, front={self.front}: a "
+                                 "rectangle needs length > 0, width > 0 and 0 ≤ front ≤ length. Fix: e.g. "
+                                 "RobotParams.rectangle(0.7, 0.55, 0.6).")
+            hold = math.hypot(0.5 * self.length, 0.5 * self.width)
+            if self.radius < hold - 1e-9:
+                raise ValueError(f"RobotParams.radius={self.radius}: people would walk into the {self.length} × "
+                                 f"{self.width} m rectangle; its holding disc is {hold:.4f} m. Fix: use "
+                                 "RobotParams.rectangle(length, width, front), which sets it.")
+
+    @classmethod
+    def rectangle(cls, length: float, width: float, front: float, **kw) -> RobotParams:
+        """A rectangle footprint (m), ``radius`` the disc about its centre that holds it."""
+        return cls(radius=math.hypot(0.5 * length, 0.5 * width), length=length, width=width, front=front, **kw)
+
+    @property
+    def centre_x(self) -> float:
+        """m: the footprint's centre ahead of the turning point (0 for the disc)."""
+        return self.front - 0.5 * self.length if self.length > 0.0 else 0.0
+
+    def footprint(self) -> np.ndarray:
+        """The kernels' packing: (front, rear, half width, centre ahead of the turning point), m;
+        zeros for the disc."""
+        if self.length == 0.0:
+            return np.zeros(4)
+        return np.array([self.front, self.length - self.front, 0.5 * self.width, self.centre_x])
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from alongside.sim.build import state_from_maps
 from alongside.sim.field import FieldParams, generate_scene
 from alongside.sim.maps import load_map
 from alongside.sim.robots import load_robot
-from tests.sim.helpers import world
+from tests.sim.helpers import ROOM, world
 
 P = sim.SimParams()
 FAST = load_robot("fast")
@@ -231,3 +231,34 @@ def test_the_rectangle_never_overlaps_a_body_driving_among_boxes_and_a_crowd_tha
             worst_static = min(worst_static, float(clearance(world_pts, *statics[b]).min()), inside_world)
     assert worst_people > -1e-9 and worst_static > -1e-9 and contacts > 0
     assert min(worst_people, worst_static) < 0.01  # it did meet them
+
+
+def test_the_rectangle_never_crosses_a_slanted_wall_or_a_pillar():
+    # rooms of random slanted thin walls and pillars, the fast base driving and turning at random
+    rng = np.random.default_rng(4)
+    fp = FAST.footprint
+    for room in range(4):
+        while True:  # bodies clear of the robot's start (5, 5) heading +x
+            walls = [(*rng.uniform(1, 9, 2), *rng.uniform(1, 9, 2)) for _ in range(6)]
+            pillars = [(*rng.uniform(1, 9, 2), rng.uniform(0.1, 0.4)) for _ in range(4)]
+            start = np.concatenate([np.linspace(w[:2], w[2:], 2000) for w in walls]) - (5.0, 5.0)
+            if fp.distance(start).min() > 0.05 and all(fp.distance(np.array(q[:2]) - 5.0) > q[2] + 0.05
+                                                       for q in pillars):
+                break
+        state = world(segments=np.vstack([ROOM, walls]), circles=pillars, pose=(5.0, 5.0, 0.0))
+        pts = np.concatenate([np.linspace(w[:2], w[2:], 2000) for w in walls])  # every 5 mm or less
+        worst, contacts = np.inf, 0
+        for t in range(400):
+            if t % 20 == 0:
+                state.robot.cmd[:] = (rng.uniform(-0.5, 1.8), rng.uniform(-2.0, 2.0))
+            sim.tick(state, BOX)
+            contacts += int(state.robot.contact[0])
+            x, y, th = state.robot.pose[0]
+            c, s = math.cos(th), math.sin(th)
+            rel = pts - (x, y)
+            worst = min(worst, float(fp.distance(np.column_stack([c * rel[:, 0] + s * rel[:, 1],
+                                                                   c * rel[:, 1] - s * rel[:, 0]])).min()))
+            for px, py, pr in pillars:
+                q = (c * (px - x) + s * (py - y), c * (py - y) - s * (px - x))
+                worst = min(worst, float(fp.distance(np.array(q)) - pr))
+        assert -1e-6 < worst < 0.01 and contacts > 0, (room, worst, contacts)  # it met them, never crossed one

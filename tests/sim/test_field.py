@@ -24,6 +24,7 @@ from alongside.sim.field import (
     field_capacity,
     field_suite,
     generate_scene,
+    path_kind,
     scene_yaml,
     target_budget,
 )
@@ -261,12 +262,14 @@ def test_the_budget_is_the_walkers_own_time():
 
 
 def test_stop_and_go_takes_its_share_and_its_budget_covers_the_stops():
-    kinds = [generate_scene(f, 200_000 + i).path_kind for f in FAMILIES for i in range(40)]
-    share = kinds.count("stop_and_go") / len(kinds)
-    assert abs(share - 1 / len(PATH_KINDS)) < 0.05 and set(kinds) == set(PATH_KINDS)
+    kinds = [path_kind(f, 200_000 + i) for f in FAMILIES for i in range(1000)]  # every validation scene
+    for kind in PATH_KINDS:
+        assert abs(kinds.count(kind) / len(kinds) - 1 / len(PATH_KINDS)) < 0.015, kind
+    assert [generate_scene(f, 200_000 + i).path_kind for f in FAMILIES[:3] for i in range(3)] == \
+        [kinds[1000 * j + i] for j in range(3) for i in range(3)]
     # the simulator's walker, stops and all, walks his path within the budget, and not much sooner
     brisk = FieldParams(robot_top_speed=1.8, target_speed=(1.3, 1.5), path_kinds=("stop_and_go",))
-    scenes = [generate_scene(f, 200_000 + i, brisk) for f in ("circular", "parallel") for i in range(2)]
+    scenes = [generate_scene(f, 200_000 + i, brisk) for f, i in (("circular", 0), ("parallel", 1), ("corridor", 3))]
     empty = [dataclasses.replace(s, humans=()) for s in scenes]  # the target alone: the budget needs no crowd
     params = sim.SimParams()
     state, _ = state_from_maps(empty)

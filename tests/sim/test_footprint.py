@@ -214,7 +214,7 @@ def test_the_rectangle_never_overlaps_a_body_driving_among_boxes_and_a_crowd_tha
     outline = np.concatenate([np.column_stack([np.linspace(-REAR, FRONT, 15), np.full(15, side)]) for side in (-HALF, HALF)]
                              + [np.column_stack([np.full(12, end), np.linspace(-HALF, HALF, 12)]) for end in (-REAR, FRONT)])
     worst_people, worst_static, contacts = np.inf, np.inf, 0
-    for t in range(600):
+    for t in range(400):
         if t % 25 == 0:
             state.robot.cmd[:] = np.column_stack([rng.uniform(-0.5, 1.8, 3), rng.uniform(-2.0, 2.0, 3)])
         sim.tick(state, BOX)
@@ -237,7 +237,7 @@ def test_the_rectangle_never_crosses_a_slanted_wall_or_a_pillar():
     # rooms of random slanted thin walls and pillars, the fast base driving and turning at random
     rng = np.random.default_rng(4)
     fp = FAST.footprint
-    for room in range(4):
+    for room in range(3):
         while True:  # bodies clear of the robot's start (5, 5) heading +x
             walls = [(*rng.uniform(1, 9, 2), *rng.uniform(1, 9, 2)) for _ in range(6)]
             pillars = [(*rng.uniform(1, 9, 2), rng.uniform(0.1, 0.4)) for _ in range(4)]

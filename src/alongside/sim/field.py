@@ -29,7 +29,7 @@ from alongside.sim.world import SimParams
 
 __all__ = ["FAMILIES", "PATH_KINDS", "SPLITS", "STEP_S", "FieldParams", "FieldScene", "add_stops", "draw_scene",
            "field_capacity", "field_eval", "field_map", "field_params", "field_suite", "generate_scene", "is_field_name",
-           "scene_yaml", "target_budget"]
+           "path_kind", "scene_yaml", "target_budget"]
 
 FAMILIES = tuple(LAYOUTS)  # corridor, doorway, intersection, clutter, circular, perpendicular, parallel
 PATH_KINDS = ("straight", "l_turn", "u_turn", "eight", "stop_and_go")
@@ -258,6 +258,22 @@ def _stream(family: str, seed: int) -> tuple[np.random.Generator, np.random.Gene
     return tuple(np.random.default_rng(c) for c in ss.spawn(3))
 
 
+def _draw_kind(p: FieldParams, rng: np.random.Generator, stop_rng: np.random.Generator) -> tuple[str, str]:
+    """The target path's shape, from the layout's generator as before stop_and_go existed, and
+    its kind: stop_and_go (when asked for) takes its share of the kinds by a draw of its own
+    stream and stops on that shape."""
+    shapes = tuple(k for k in p.path_kinds if k != "stop_and_go") or _SHAPES
+    shape = shapes[int(rng.integers(len(shapes)))]
+    stops = "stop_and_go" in p.path_kinds and stop_rng.random() < 1.0 / len(p.path_kinds)
+    return shape, "stop_and_go" if stops else shape
+
+
+def path_kind(family: str, seed: int, params: FieldParams | None = None) -> str:
+    """The path kind of ``generate_scene(family, seed, params)``, without building the scene."""
+    rng, _, stop_rng = _stream(family, seed)
+    return _draw_kind(params or FieldParams(), rng, stop_rng)[1]
+
+
 def generate_scene(family: str, seed: int, params: FieldParams | None = None, name: str | None = None) -> FieldScene:
     """The scene of ``family`` drawn from ``seed`` (same family, seed and params: the same scene)."""
     p = params or FieldParams()
@@ -266,12 +282,8 @@ def generate_scene(family: str, seed: int, params: FieldParams | None = None, na
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ValueError(f"field scene seed {seed!r}: must be a whole number ≥ 0. Fix: e.g. 200000.")
     rng, speed_rng, stop_rng = _stream(family, seed)
-    # a shape from the layout's generator as before; stop_and_go (when asked for) takes its share
-    # of the kinds by a draw of its own stream, and stops on the shape the layout drew
-    shapes = tuple(k for k in p.path_kinds if k != "stop_and_go") or _SHAPES
-    shape = shapes[int(rng.integers(len(shapes)))]
-    stops = "stop_and_go" in p.path_kinds and stop_rng.random() < 1.0 / len(p.path_kinds)
-    kind = "stop_and_go" if stops else shape
+    shape, kind = _draw_kind(p, rng, stop_rng)
+    stops = kind == "stop_and_go"
     for _ in range(_TRIES):
         draft = build(p, family, shape, rng)
         if draft is not None:

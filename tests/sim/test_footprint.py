@@ -200,6 +200,11 @@ def test_discs_along_the_axis_cover_the_box_only_by_reaching_past_its_ends():
     assert centres[-1] + r - FRONT == pytest.approx(0.22) and (centres[0] - r) - -REAR == pytest.approx(-0.22)
     radii = np.linspace(HALF, 0.655, 50)
     assert (radii - np.sqrt(radii ** 2 - HALF ** 2) > 0.06).all()
+    # the profile's own cover for discs-only planners: tighter, 2.4 cm past the sides
+    centres, r = FAST.footprint.cover(3)
+    assert np.hypot(pts[:, :1] - centres, pts[:, 1:]).min(axis=1).max() <= r + 1e-12
+    assert centres == pytest.approx([0.1 / 6, 0.25, 0.6 - 0.35 / 3]) and r - HALF == pytest.approx(0.0237, abs=1e-4)
+    assert load_robot("fetch").footprint.cover() == (pytest.approx([0.0]), 0.30)
 
 
 def test_the_rectangle_never_overlaps_a_body_driving_among_boxes_and_a_crowd_that_ignores_it():

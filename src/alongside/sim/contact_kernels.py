@@ -21,7 +21,7 @@ from alongside.sim.kernel_base import INF, KW, SKIN
 
 __all__ = ["toi_circle", "toi_rounded_box", "toi_world", "box_toi_world", "box_overlaps_world", "box_move"]
 
-_BISECT = 20  # halvings of a blocked rotation: 2^-20 of a tick's turn (< 0.1 µrad at 2 rad/s)
+_BISECT = 14  # halvings of a blocked turn: 2^-14 of it (a corner 0.66 m out stops within 2 µm at 2 rad/s)
 
 
 # --------------------------------------------------------------------------------------------
@@ -206,42 +206,61 @@ def _segment_frame(sg):
     return 0.5 * (sg[0] + sg[2]), 0.5 * (sg[1] + sg[3]), ex / (2 * half), ey / (2 * half), half
 
 
+@njit(inline="always", **KW)
+def _far(ax, ay, bx, by, reach):
+    """Whether a body of centre (bx, by) held by a disc of radius ``reach`` − (the rectangle's
+    holding radius + its motion) cannot meet the rectangle: the test that skips most bodies."""
+    ex = bx - ax
+    ey = by - ay
+    return ex * ex + ey * ey > reach * reach
+
+
 @njit(**KW)
-def box_toi_world(b, ax, ay, ac, as_, ha, hb, dx, dy, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h):
-    """m the rectangle moves along the unit (dx, dy) in world b before it touches a body; INF if
-    none. A circle or a person: a ray from its centre, moving the other way, against the
-    rectangle grown by its radius."""
+def box_toi_world(b, ax, ay, ac, as_, ha, hb, dx, dy, length, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h):
+    """m the rectangle moves along the unit (dx, dy) in world b before it touches a body, looking
+    ``length`` m ahead (bodies beyond it are skipped); INF if none. A circle or a person: a ray
+    from its centre, moving the other way, against the rectangle grown by its radius."""
+    reach = math.hypot(ha, hb) + length + SKIN
     t = INF
     for k in range(n_c[b]):
-        t = min(t, toi_rounded_box(circles[b, k, 0], circles[b, k, 1], -dx, -dy, ax, ay, ha, hb, ac, as_,
-                                   circles[b, k, 2]))
+        if not _far(ax, ay, circles[b, k, 0], circles[b, k, 1], reach + circles[b, k, 2]):
+            t = min(t, toi_rounded_box(circles[b, k, 0], circles[b, k, 1], -dx, -dy, ax, ay, ha, hb, ac, as_,
+                                       circles[b, k, 2]))
     for k in range(n_h[b]):
-        t = min(t, toi_rounded_box(hpose[b, k, 0], hpose[b, k, 1], -dx, -dy, ax, ay, ha, hb, ac, as_, hrad[b, k]))
+        if not _far(ax, ay, hpose[b, k, 0], hpose[b, k, 1], reach + hrad[b, k]):
+            t = min(t, toi_rounded_box(hpose[b, k, 0], hpose[b, k, 1], -dx, -dy, ax, ay, ha, hb, ac, as_, hrad[b, k]))
     for k in range(n_b[b]):
         bx = boxes[b, k]
-        t = min(t, _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, bx[0], bx[1], bx[4], bx[5], bx[2], bx[3]))
+        if not _far(ax, ay, bx[0], bx[1], reach + math.hypot(bx[2], bx[3])):
+            t = min(t, _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, bx[0], bx[1], bx[4], bx[5], bx[2], bx[3]))
     for k in range(n_s[b]):
         mx, my, uc, us, half = _segment_frame(segs[b, k])
-        t = min(t, _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, mx, my, uc, us, half, 0.0))
+        if not _far(ax, ay, mx, my, reach + half):
+            t = min(t, _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, mx, my, uc, us, half, 0.0))
     return t
 
 
 @njit(**KW)
 def box_overlaps_world(b, ax, ay, ac, as_, ha, hb, circles, n_c, boxes, n_b, segs, n_s, hpose, hrad, n_h):
     """Whether the rectangle overlaps any body of world b."""
+    reach = math.hypot(ha, hb)
     for k in range(n_c[b]):
-        if _box_disc_overlap(ax, ay, ac, as_, ha, hb, circles[b, k, 0], circles[b, k, 1], circles[b, k, 2]):
+        if not _far(ax, ay, circles[b, k, 0], circles[b, k, 1], reach + circles[b, k, 2]) and \
+                _box_disc_overlap(ax, ay, ac, as_, ha, hb, circles[b, k, 0], circles[b, k, 1], circles[b, k, 2]):
             return True
     for k in range(n_h[b]):
-        if _box_disc_overlap(ax, ay, ac, as_, ha, hb, hpose[b, k, 0], hpose[b, k, 1], hrad[b, k]):
+        if not _far(ax, ay, hpose[b, k, 0], hpose[b, k, 1], reach + hrad[b, k]) and \
+                _box_disc_overlap(ax, ay, ac, as_, ha, hb, hpose[b, k, 0], hpose[b, k, 1], hrad[b, k]):
             return True
     for k in range(n_b[b]):
         bx = boxes[b, k]
-        if _box_box_overlap(ax, ay, ac, as_, ha, hb, bx[0], bx[1], bx[4], bx[5], bx[2], bx[3]):
+        if not _far(ax, ay, bx[0], bx[1], reach + math.hypot(bx[2], bx[3])) and \
+                _box_box_overlap(ax, ay, ac, as_, ha, hb, bx[0], bx[1], bx[4], bx[5], bx[2], bx[3]):
             return True
     for k in range(n_s[b]):
         mx, my, uc, us, half = _segment_frame(segs[b, k])
-        if _box_box_overlap(ax, ay, ac, as_, ha, hb, mx, my, uc, us, half, 0.0):
+        if not _far(ax, ay, mx, my, reach + half) and _box_box_overlap(ax, ay, ac, as_, ha, hb, mx, my, uc, us, half,
+                                                                        0.0):
             return True
     return False
 
@@ -290,8 +309,8 @@ def box_move(b, dt, x, y, th, x1, y1, th1, v, w, foot, circles, n_c, boxes, n_b,
     if length > 0.0:
         dx = mx / length
         dy = my / length
-        t_hit = box_toi_world(b, x + off * c, y + off * s, c, s, ha, hb, dx, dy, circles, n_c, boxes, n_b, segs, n_s,
-                              hpose, hrad, n_h)
+        t_hit = box_toi_world(b, x + off * c, y + off * s, c, s, ha, hb, dx, dy, length, circles, n_c, boxes, n_b, segs,
+                              n_s, hpose, hrad, n_h)
         if t_hit < length + SKIN:
             moved = max(t_hit - SKIN, 0.0)
             x1 = x + dx * moved

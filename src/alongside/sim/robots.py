@@ -69,6 +69,19 @@ class Footprint:
             return self.radius
         return min(self.front, self.rear, 0.5 * self.width)
 
+    def cover(self, n: int = 3) -> tuple[np.ndarray, float]:
+        """``n`` discs of one radius along the x axis that hold the footprint, for a planner or a
+        shield that wants discs: (centres (n,) m ahead of the turning point, radius m), each
+        disc holding an n-th of a rectangle's length (the smallest such radius); a disc: itself.
+        (The simulator's contact sweeps the rectangle itself: a disc cover reaches past its ends.)"""
+        if self.shape == "disc":
+            return np.zeros(1), self.radius
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"Footprint.cover: n={n!r} discs. Fix: a whole number ≥ 1, e.g. 3.")
+        part = self.length / n
+        centres = -self.rear + part * (np.arange(n) + 0.5)
+        return centres, math.hypot(0.5 * part, 0.5 * self.width)
+
     def distance(self, points: np.ndarray) -> np.ndarray:
         """Signed distance (m) from robot-frame points (..., 2) to the footprint's edge:
         positive outside, negative inside (exact for both shapes)."""

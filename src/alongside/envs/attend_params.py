@@ -9,8 +9,10 @@ import numpy as np
 
 from alongside import sim
 from alongside.envs.attend_maths import SIDES
+from alongside.envs.clearance import check_footprint, profile_body, skin
 from alongside.envs.shield import ShieldParams
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams
+from alongside.sim.robots import Footprint
 
 __all__ = ["AttendParams", "shield_params"]
 
@@ -36,9 +38,16 @@ class AttendParams:
     w_min: float = -1.2  # rad/s, angular velocity of action −1
     w_max: float = 1.2  # rad/s, of action +1
     # m: the circle about the turning point that holds the robot's footprint (a robot profile's
-    # ``footprint.circumscribed``; the Fetch base: its 0.30 m disc): the clearance of starts, the
-    # reach of the shield and of a contact with a person, the gaps of the following metrics
+    # ``footprint.circumscribed``; the Fetch base: its 0.30 m disc): the clearance of starts and,
+    # for the thesis' disc (footprint None), the reach of the shield and of a contact with a
+    # person and the gaps of the following metrics
     robot_radius: float = 0.30
+    # the robot's footprint and its laser, m ahead of the turning point (alongside.envs.clearance):
+    # None, the thesis' disc of robot_radius on its laser (the crash: the nearest range below
+    # eps_obs); another footprint crashes, is reached by the shield and meets a person where a
+    # surface comes within eps_obs − 0.30 m (0.10 m) of the footprint itself
+    footprint: Footprint | None = None
+    laser_x: float = 0.0
     step: str = "stc"  # step procedure: "stc" | "odometry" | "fixed"
     min_duration: float = 0.1  # s, shortest stc/odometry action before the velocity test may end it
     # Eq. 4.1 smoothing: "wsas" (the thesis' method), "none" or "fixed"; a string is taken as
@@ -159,6 +168,7 @@ class AttendParams:
         if not (np.isfinite(self.robot_radius) and self.robot_radius > 0):
             raise ValueError(f"AttendParams.robot_radius={self.robot_radius}: must be > 0 m. Fix: use 0.30 (the Fetch "
                              "base) or AttendParams.for_robot(load_robot(NAME)).")
+        check_footprint("AttendParams", self.footprint, self.laser_x, self.eps_obs)
         if not self.start_clearance >= 0:
             raise ValueError(f"AttendParams.start_clearance={self.start_clearance}: must be ≥ 0.")
         if not 0.0 <= self.w_angle <= 1.0:
@@ -174,10 +184,11 @@ class AttendParams:
     @classmethod
     def for_robot(cls, robot, **overrides) -> "AttendParams":
         """The parameters for a robot profile (``alongside.sim.robots.load_robot``): its action
-        range (``RobotProfile.bounds``) and its footprint's circle (``robot_radius``)."""
+        range (``RobotProfile.bounds``), its footprint's circle (``robot_radius``) and, unless it is
+        the thesis' disc on its laser, the footprint and the laser (``footprint``, ``laser_x``)."""
         v_min, v_max, w_min, w_max = (float(x) for x in robot.bounds)
         return cls(**{"v_min": v_min, "v_max": v_max, "w_min": w_min, "w_max": w_max,
-                      "robot_radius": float(robot.footprint.circumscribed), **overrides})
+                      "robot_radius": float(robot.footprint.circumscribed), **profile_body(robot), **overrides})
 
     @property
     def bounds(self) -> np.ndarray:
@@ -194,5 +205,10 @@ class AttendParams:
 def shield_params(p: "AttendParams") -> ShieldParams:
     """The safety shield of an attending task with ``p.shield`` set: its horizon, a return within
     the robot's reach (ε_obs, or its circle where larger) + 0.05 m a hit, the person's centre
-    within his 0.25 m + that."""
-    return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05)
+    within his 0.25 m + that. Another footprint (``p.footprint``): the footprint itself at every
+    predicted pose, a return within its skin (ε_obs − 0.30 m) + 0.05 m of the footprint's edge a
+    hit, the person's centre within his 0.25 m + that."""
+    if p.footprint is None:
+        return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05)
+    fp, margin = p.footprint, skin(p.eps_obs) + 0.05
+    return ShieldParams(horizon=float(p.shield), radius=margin, person_radius=0.25 + margin, footprint=fp)

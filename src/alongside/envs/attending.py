@@ -21,7 +21,8 @@ from alongside.envs.attend_maths import (SIDES, angular_profile, mask_person, or
                                         point_clearance, radial_profile, spot_positions, straight_carrot, to_frame, wrap_angle)
 from alongside.envs.core import EPISODE_KEYS, BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.envs.attend_params import AttendParams, shield_params
-from alongside.envs.shield import ScanMemory, scan_points, shield_commands
+from alongside.envs.clearance import Clearance, step_eps
+from alongside.envs.shield import ScanMemory, scan_points, shield_commands, world_to_frame
 from alongside.envs.smoothing import smooth, smoothing_weights
 from alongside.sim.build import sample_start
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields
@@ -67,8 +68,11 @@ class AttendingTask(BatchTask):
             raise ValueError(f"AttendParams.spot_offset={p.spot_offset}: a robot of radius {p.robot_radius} m at the "
                              f"spot would overlap the person (r = {r_person} m). Fix: raise spot_offset above "
                              f"{r_person + p.robot_radius:.2f} m.")
-        step = sim.StepSpec(p.step, xi=p.xi, eps_obs=p.eps_obs, min_duration=p.min_duration)
+        body = None if p.footprint is None else Clearance(p.footprint, p.laser_x, sim.beam_angles(sim_params.laser),
+                                                          p.eps_obs)
+        step = sim.StepSpec(p.step, xi=p.xi, eps_obs=step_eps(p.eps_obs, body), min_duration=p.min_duration)
         super().__init__(maps, sim_params, step, p.max_steps, rooms, crowd)
+        self.body = body
         b = num_worlds
         # k_progress: the field's goal per world (the rewarded spot at the reset) and Φ of the last step
         self.goal = np.full((b, 2), np.nan)
@@ -116,6 +120,56 @@ class AttendingTask(BatchTask):
 
     def person_in_robot_frame(self) -> np.ndarray:
         return to_frame(self.person_pose[:, :2], self.state.robot.pose)
+
+    def person_gap(self) -> np.ndarray:
+        """(B,) m: edge-to-edge gap from the robot's body to the target person: his centre
+        distance less his radius and ``robot_radius`` (the thesis' disc), or his distance to the
+        footprint less his radius (``footprint``)."""
+        r_h = self.state.humans.radius[:, 0]
+        if self.body is None:
+            return np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T) - r_h - self.params.robot_radius
+        return self.body.gap(to_frame(self.person_pose[:, :2], self.state.robot.pose), r_h)
+
+    def human_gaps(self) -> np.ndarray:
+        """(B, H) m: edge-to-edge gaps from the robot's body to every human slot (as
+        ``person_gap``; slots beyond a world's humans hold meaningless values)."""
+        h, pose = self.state.humans, self.state.robot.pose
+        if self.body is None:
+            d = np.hypot(*(h.pose[:, :, :2] - pose[:, None, :2]).transpose(2, 0, 1))
+            return d - h.radius - self.params.robot_radius
+        return self.body.gap(world_to_frame(h.pose[:, :, :2], pose), h.radius)
+
+    def nearest_other(self, xy: np.ndarray | None = None) -> np.ndarray:
+        """(B,) m: centre distance from the robot (``xy`` (B, 2): from these points) to the nearest
+        human other than the target (inf: none)."""
+        h = self.state.humans
+        if h.pose.shape[1] < 2:
+            return np.full(self.batch, np.inf)
+        xy = self.state.robot.pose[:, :2] if xy is None else xy
+        d = np.hypot(*(h.pose[:, 1:, :2] - xy[:, None]).transpose(2, 0, 1))
+        real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
+        return np.where(real, d, np.inf).min(-1)
+
+    def other_gap(self) -> np.ndarray:
+        """(B,) m: edge-to-edge gap from the robot's body (``human_gaps``) to the nearest human other
+        than the target (inf: none)."""
+        h = self.state.humans
+        if h.pose.shape[1] < 2:
+            return np.full(self.batch, np.inf)
+        real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
+        return np.where(real, self.human_gaps()[:, 1:], np.inf).min(-1)
+
+    def hit_target(self, crash: np.ndarray, d_person: np.ndarray) -> np.ndarray:
+        """(B,) bool: a ``crash`` (B,) that met the target person (``d_person`` (B,) m, centre to
+        centre): his surface within ε_obs of the laser (seen) or touching the body (behind the
+        laser), ``reach``; a footprint: his gap to it within the skin (``in_skin``)."""
+        if self.body is None:
+            return crash & (d_person - self.state.humans.radius[:, 0] < self.params.reach + 1e-3)
+        return crash & self.in_skin(self.person_gap())
+
+    def in_skin(self, gap: np.ndarray) -> np.ndarray:
+        """A footprint's crash test for a human ``gap`` (m) from it: within the skin ε_obs − 0.30 m."""
+        return gap < self.body.skin + 1e-3
 
     def alpha(self) -> np.ndarray:
         """(B,) the person's heading relative to the robot's, rad in (−π, π]."""
@@ -214,10 +268,9 @@ class AttendingTask(BatchTask):
         ``bounds`` (v_min, v_max, ω_min, ω_max)); unchanged without a shield."""
         if self._shield is None:
             return cmd
-        laser = self.sim_params.laser
         sp, rp = self._shield, self.sim_params.robot
         k = slice(None, None, sp.scan_stride)
-        now = scan_points(self.scan[:, k], self._beam_dirs[k, 0], self._beam_dirs[k, 1], laser.range_max)
+        now = self.returns(self.scan[:, k], self._beam_dirs[k])
         points = np.concatenate([now, self._memory.in_frame(self.odometry_pose())], 1)
         return shield_commands(cmd, self.state.robot.vel, points, self.person_in_robot_frame(),
                                self.person_velocity(), bounds, sp, rp.max_accel_v, rp.max_accel_w)
@@ -240,7 +293,7 @@ class AttendingTask(BatchTask):
         """The shield's memory starts afresh for ``worlds`` from a scan ahead and one behind the
         robot where it stands (his returns left out), which it keeps all episode."""
         worlds = np.asarray(worlds, np.int64)
-        r, laser = self.state.robot, self.sim_params.laser
+        r = self.state.robot
         active = np.zeros(self.batch, bool)
         active[worlds] = True
         pose = r.pose.copy()
@@ -249,7 +302,7 @@ class AttendingTask(BatchTask):
             r.pose[worlds, 2] = pose[worlds, 2] + turn
             scan = sim.scan(self.state, self.sim_params, self.scan.copy(), active=active)
             masked = self.masked_scan(to_frame(self.person_pose[:, :2], r.pose), scan)
-            views.append(scan_points(masked, self._beam_dirs[:, 0], self._beam_dirs[:, 1], laser.range_max))
+            views.append(self.returns(masked))
         r.pose[:] = pose
         self._memory.clear(worlds)
         self._memory.set_base(worlds, views[0], views[1], self.odometry_pose())
@@ -257,10 +310,18 @@ class AttendingTask(BatchTask):
     def remember(self, worlds: np.ndarray) -> None:
         """The shield's memory takes the current scan of ``worlds``, the target person's returns
         left out (he moves on; the current scan still holds them)."""
-        laser = self.sim_params.laser
-        scan = self.masked_scan(self.person_in_robot_frame())
-        pts = scan_points(scan, self._beam_dirs[:, 0], self._beam_dirs[:, 1], laser.range_max)
+        pts = self.returns(self.masked_scan(self.person_in_robot_frame()))
         self._memory.add(np.asarray(worlds), pts, self.odometry_pose())
+
+    def returns(self, scan: np.ndarray, dirs: np.ndarray | None = None) -> np.ndarray:
+        """(B, n, 2) m: the returns of ``scan`` (B, n) along the beams ``dirs`` (n, 2) (default all)
+        in the robot frame, the turning point's (the laser ``laser_x`` ahead of it); beams that hit
+        nothing lie at ``shield.FAR``."""
+        dirs = self._beam_dirs if dirs is None else dirs
+        pts = scan_points(scan, dirs[:, 0], dirs[:, 1], self.sim_params.laser.range_max)
+        if self.params.laser_x != 0.0:
+            pts[..., 0] += self.params.laser_x
+        return pts
 
     def observe(self) -> np.ndarray:
         """(B, 667): 662 ranges (m), person (x, y) in the robot frame (m), previous (v, ω), α (rad);
@@ -334,8 +395,7 @@ class AttendingTask(BatchTask):
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_person = np.hypot(*(self.person_pose[:, :2] - self.state.robot.pose[:, :2]).T)
-        # the person's surface within eps_obs (seen) or touching the body (behind the laser)
-        hit_person = crash & (d_person - self.state.humans.radius[:, 0] < p.reach + 1e-3)
+        hit_person = self.hit_target(crash, d_person)
         alpha = self.alpha()
         r_pos, r_ori = self.rewards(alpha)
         d_spots = self.d_spots()
@@ -404,7 +464,8 @@ class AttendingEnv(SingleEnv):
     behind, −0.75 at the unrewarded spot (side "left"/"right"), −1 from 45° ahead of the spots to
     straight ahead, linear in between; k = 1 on the 1 m ring, 0 at 0.5 m beyond it, −1 at 4 m
     beyond it and at 0.35 m inside it (where the laser reads a collision), linear in between. Orientation: r_ori = 1 while |α| ≤ ε = 10°, then linear to −1 at |α| = 180°.
-    A collision (laser minimum < ε_obs = 0.4 m, or body contact) or hitting the person:
+    A collision (laser minimum < ε_obs = 0.4 m, or body contact; another ``footprint``: a
+    return within ε_obs − 0.30 m of it, ``alongside.envs.clearance``) or hitting the person:
     −500 instead. ``obstacle_cost`` > 0 (off by default) subtracts a cost growing linearly from 0
     at ``obstacle_margin`` m of the nearest laser range to ``obstacle_cost`` at ε_obs; ``k_progress``,
     ``spot_bonus``, ``reward_radius`` and the safety ``shield`` (off by default) are described on ``AttendParams``. Formulas and plots: docs/rewards.md.

@@ -125,6 +125,9 @@ class BatchTask:
         self.scan = np.zeros((b, sim_params.laser.n_beams), np.float32)
         # domain randomisation of the realism models (``randomise_realism``): off
         self._realism: dict[str, Any] | None = None
+        # the crash test of a footprint other than the thesis' disc (``alongside.envs.clearance``,
+        # set by the task after this): None, the thesis' nearest range below ε_obs
+        self.body = None
 
     def randomise_realism(self, fields: dict[str, float | bool], seed: int) -> None:
         """Train under a randomised realism profile: before every ``batch`` episodes started,
@@ -170,10 +173,21 @@ class BatchTask:
         """(B,) m: d_obs, the nearest range along the laser's beams that the crash test (< eps)
         reads: the scan's minimum; with a noisy laser (realism) the noise-free distance decides
         below eps — a dropout or a spurious short return is not a collision — and values
-        above it read the scan's minimum, at least eps."""
+        above it read the scan's minimum, at least eps. A footprint other than the thesis' disc
+        (``self.body``): the clearance of the returns to the footprint plus 0.30 m, the range the
+        Fetch would read at that clearance (``alongside.envs.clearance``), by the same rule."""
         lp = self.sim_params.laser
+        noisy = not (lp.noise_std == 0.0 and lp.dropout == 0.0 and lp.spurious == 0.0)
+        if self.body is not None:
+            d = self.body.d_obs(self.scan)
+            if not noisy:
+                return d
+            clean = dataclasses.replace(self.sim_params, laser=dataclasses.replace(lp, noise_std=0.0, dropout=0.0,
+                                                                                   spurious=0.0))
+            exact = self.body.d_obs(sim.scan(self.state, clean))
+            return np.where(exact < eps, exact, np.maximum(d, eps))
         d = self.scan.min(-1)
-        if lp.noise_std == 0.0 and lp.dropout == 0.0 and lp.spurious == 0.0:
+        if not noisy:
             return d
         exact = sim.near_min_range(self.state, self.sim_params, eps)
         return np.where(exact < eps, exact, np.maximum(d, eps)).astype(d.dtype)

@@ -10,8 +10,10 @@ import numpy as np
 
 from alongside import sim
 from alongside.limits import check_memory, memory_budget, shown
+from alongside.envs.clearance import Clearance, check_footprint, profile_body, step_eps
 from alongside.envs.core import BatchTask, BatchVectorEnv, SingleEnv, resolve_maps, scale_action, world_diagonal
 from alongside.sim.maps import MapSpec
+from alongside.sim.robots import Footprint
 from alongside.sim.procgen import distance_field, path_waypoints
 
 __all__ = ["SPEEDS", "FETCH_TOP", "SpeedRange", "NavParams", "SectorView", "vis_bounds", "sector_means", "apf_potential", "GoalFields", "NavigationTask",
@@ -94,12 +96,18 @@ class NavParams:
     # the thesis' scaled by top_speed / FETCH_TOP on v and ω apart, so D, VIS' usual target, is the
     # robot's own limits (the default: the Fetch base, the thesis' settings as they are)
     top_speed: tuple[float, float] = FETCH_TOP
+    # the robot's footprint and its laser, m ahead of the turning point (alongside.envs.clearance):
+    # None, the thesis' 0.30 m disc on its laser, whose crash is the nearest range below eps_obs;
+    # another footprint crashes where a return comes within eps_obs − 0.30 m of the footprint itself
+    footprint: Footprint | None = None
+    laser_x: float = 0.0
 
     @classmethod
     def for_robot(cls, robot, **overrides) -> "NavParams":
         """The parameters for a robot profile (``alongside.sim.robots.load_robot``): its top
-        speed and turn rate scale the speed schedule (``top_speed``)."""
-        return cls(**{"top_speed": (float(robot.v_max), float(robot.w_max)), **overrides})
+        speed and turn rate scale the speed schedule (``top_speed``), and its footprint and laser
+        set the crash test (``footprint``, ``laser_x``; the Fetch: the thesis' test)."""
+        return cls(**{"top_speed": (float(robot.v_max), float(robot.w_max)), **profile_body(robot), **overrides})
 
     def speed_range(self, name: str) -> SpeedRange:
         """Speed setting ``name`` (A–D) for this robot: the thesis' bounds scaled by
@@ -144,6 +152,7 @@ class NavParams:
             raise ValueError(f"NavParams.obs_waypoint={self.obs_waypoint}: must be a path length > 0 m or None. "
                              "Fix: use 1.5.")
         _ = self.view  # validates the observation's sectors
+        check_footprint("NavParams", self.footprint, self.laser_x, self.eps_obs)
 
     @property
     def view(self) -> "SectorView":
@@ -288,8 +297,11 @@ class NavigationTask(BatchTask):
                 raise ValueError(f"{m.source}: field 'goals': a navigation map needs goal candidates. "
                                  "Fix: add goals: [[x, y], ...].")
         sim_params = sim_params or sim.SimParams()
-        step = sim.StepSpec(params.step, xi=params.xi, eps_obs=params.eps_obs)
+        body = None if params.footprint is None else Clearance(params.footprint, params.laser_x,
+                                                               sim.beam_angles(sim_params.laser), params.eps_obs)
+        step = sim.StepSpec(params.step, xi=params.xi, eps_obs=step_eps(params.eps_obs, body))
         super().__init__(maps, sim_params, step, params.max_steps, rooms)
+        self.body = body
         self.goal = np.zeros((num_worlds, 2))
         start = params.speed_range(params.speed)
         self.bounds = np.tile(start.as_array(), (num_worlds, 1))  # per-episode VIS bounds
@@ -416,7 +428,8 @@ class NavigationEnv(SingleEnv):
 
     ## Rewards
     +k_goal (100) when d_goal < ε_goal (0.6 m); −k_crash (100) when the laser minimum
-    d_obs < ε_obs (0.4 m) or the robot touches a body; otherwise, with Φ = k_attr d_goal +
+    d_obs < ε_obs (0.4 m) or the robot touches a body (another ``footprint``: a return within
+    ε_obs − 0.30 m of the footprint, ``alongside.envs.clearance``); otherwise, with Φ = k_attr d_goal +
     k_rep Σ_i (1/(c + d_i) − 1/(c + l_max)): ``reward="progress"`` (default) Φ_{t−1} − Φ_t, or
     ``reward="literal"`` −Φ_t − r_{t−1} (Eq. 3.9 as printed), or ``reward="geodesic"``: progress
     with U_attr on the shortest-path distance round the obstacles (the robust presets).

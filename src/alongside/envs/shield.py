@@ -13,6 +13,12 @@ nearer than ``radius`` to a return, or than ``person_radius`` to the person, unl
 nearer than the robot is now (moving along a wall it already is close to is allowed). The
 target person's returns are left out of the memory (he moves; the current scan and his tracked
 position still hold him).
+
+With a ``footprint`` (a robot profile's rectangle, or a disc not the thesis'), the distances are
+measured from the footprint itself at each predicted pose, not from the turning point: the
+returns and the person are carried into that pose's frame and their signed distance to the
+footprint is tested against ``radius`` and ``person_radius`` (then gaps to the footprint's edge:
+a box passes a wall 0.3 m beside it and stops short of one ahead).
 """
 from __future__ import annotations
 
@@ -20,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+
+from alongside.sim.robots import Footprint
 
 FAR = 1e6  # m, where an empty memory slot's points and beams that hit nothing lie
 
@@ -34,6 +42,9 @@ class ShieldParams:
     memory: int = 8  # past scans kept
     stride: int = 4  # every stride-th beam of a past scan is kept
     scan_stride: int = 2  # every scan_stride-th beam of the current scan is read
+    # None: the robot is a point whose reach is ``radius`` (the thesis' disc); a footprint: radius
+    # and person_radius are distances from its edge (signed, negative inside) at each predicted pose
+    footprint: Footprint | None = None
 
     def __post_init__(self) -> None:
         if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
@@ -42,6 +53,20 @@ class ShieldParams:
         if self.samples < 1 or self.grid < 2 or self.memory < 0 or self.stride < 1 or self.scan_stride < 1:
             raise ValueError("ShieldParams: need samples ≥ 1, grid ≥ 2, memory ≥ 0 and strides ≥ 1. "
                              "Fix: pass such integers.")
+        if self.footprint is not None and not isinstance(self.footprint, Footprint):
+            raise ValueError(f"ShieldParams.footprint={self.footprint!r}: need an alongside.sim.robots.Footprint "
+                             "or None. Fix: e.g. load_robot('fast').footprint.")
+
+    def packed(self) -> np.ndarray:
+        """The kernels' footprint: (kind, a, b, c, reach), kind 0 none, 1 a disc of radius a about
+        the turning point, 2 a rectangle of centre a m ahead of it, half length b and half width c;
+        reach the farthest point of the footprint from the turning point (m)."""
+        fp = self.footprint
+        if fp is None:
+            return np.zeros(5)
+        if fp.shape == "disc":
+            return np.array([1.0, fp.radius, 0.0, 0.0, fp.radius])
+        return np.array([2.0, 0.5 * (fp.front - fp.rear), 0.5 * fp.length, 0.5 * fp.width, fp.circumscribed])
 
 
 def scan_points(scan: np.ndarray, cos: np.ndarray, sin: np.ndarray, range_max: float) -> np.ndarray:
@@ -96,25 +121,78 @@ def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizo
 
 
 @njit(cache=True)
-def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, out):
+def _foot_distance(foot, u, v):
+    """Signed distance (m) of the point (u, v), in a pose's frame, to the footprint ``foot``
+    (``ShieldParams.packed``): positive outside, negative inside."""
+    if foot[0] == 1.0:
+        return np.sqrt(u * u + v * v) - foot[1]
+    qx, qy = abs(u - foot[1]) - foot[2], abs(v) - foot[3]
+    if qx <= 0.0 and qy <= 0.0:
+        return max(qx, qy)
+    mx, my = max(qx, 0.0), max(qy, 0.0)
+    return np.sqrt(mx * mx + my * my)
+
+
+@njit(cache=True)
+def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
+                     acc_v, acc_w, foot):
+    """``_clear_time`` measured from the footprint ``foot`` at each pose: a return within ``radius``
+    of its edge, or the person's centre within ``p_radius``, and nearer than now."""
+    dt = horizon / samples
+    x = y = th = 0.0
+    v, w = v0, w0
+    thr = min(radius, now_s - 1e-3)  # a pose is blocked by any return nearer than this
+    for k in range(1, samples + 1):
+        v += min(max(v_c - v, -acc_v * dt), acc_v * dt)
+        w += min(max(w_c - w, -acc_w * dt), acc_w * dt)
+        x += v * dt * np.cos(th + 0.5 * w * dt)
+        y += v * dt * np.sin(th + 0.5 * w * dt)
+        th += w * dt
+        c, s = np.cos(th), np.sin(th)
+        t = k * dt
+        px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
+        dp = _foot_distance(foot, c * px + s * py, c * py - s * px)
+        if dp < p_radius and dp < now_p - 1e-3:
+            return (k - 1) * dt
+        for i in range(n_pts):
+            dx, dy = pts[i, 0] - x, pts[i, 1] - y
+            if _foot_distance(foot, c * dx + s * dy, c * dy - s * dx) < thr:
+                return (k - 1) * dt
+    return horizon
+
+
+@njit(cache=True)
+def _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v, acc_w,
+           foot):
+    if foot[0] == 0.0:
+        return _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
+                           acc_v, acc_w)
+    return _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius,
+                            p_radius, acc_v, acc_w, foot)
+
+
+@njit(cache=True)
+def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, foot, out):
     b_n, n_pts = pts.shape[0], pts.shape[1]
     span_v, span_w = bounds[1] - bounds[0], bounds[3] - bounds[2]
     for b in range(b_n):
         near = np.empty((n_pts, 2))
         m = 0
         now_s = FAR
-        reach = max(abs(bounds[0]), abs(bounds[1]), abs(vel[b, 0])) * horizon + radius  # no roll-out's pose hits beyond
+        # no roll-out's pose hits beyond this (a footprint: its farthest point from the turning point further)
+        reach = max(abs(bounds[0]), abs(bounds[1]), abs(vel[b, 0])) * horizon + radius + foot[4]
         for i in range(n_pts):
             d = np.sqrt(pts[b, i, 0] ** 2 + pts[b, i, 1] ** 2)
-            now_s = min(now_s, d)
+            now_s = min(now_s, d if foot[0] == 0.0 else _foot_distance(foot, pts[b, i, 0], pts[b, i, 1]))
             if d < reach:
                 near[m, 0], near[m, 1] = pts[b, i, 0], pts[b, i, 1]
                 m += 1
-        now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2)
+        now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2) if foot[0] == 0.0 else \
+            _foot_distance(foot, person[b, 0], person[b, 1])
         args = (vel[b, 0], vel[b, 1], near, m, now_s, person[b], pvel[b], now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w)
+                acc_v, acc_w, foot)
         out[b, 0], out[b, 1] = cmd[b, 0], cmd[b, 1]
-        if _clear_time(cmd[b, 0], cmd[b, 1], *args) >= horizon:
+        if _clear(cmd[b, 0], cmd[b, 1], *args) >= horizon:
             continue
         best_t, best_cost = -1.0, np.inf
         n_c = grid * grid + 4
@@ -125,7 +203,7 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
                 i, j = (c - 4) // grid, (c - 4) % grid
                 v_c = bounds[0] + span_v * i / (grid - 1)
                 w_c = bounds[2] + span_w * j / (grid - 1)
-            t = _clear_time(v_c, w_c, *args)
+            t = _clear(v_c, w_c, *args)
             cost = abs(v_c - cmd[b, 0]) / span_v + abs(w_c - cmd[b, 1]) / span_w
             if t > best_t + 1e-9 or (abs(t - best_t) <= 1e-9 and cost < best_cost):
                 best_t, best_cost = t, cost
@@ -143,7 +221,7 @@ def shield_commands(cmd: np.ndarray, vel: np.ndarray, points: np.ndarray, person
                    np.ascontiguousarray(points, np.float64), np.ascontiguousarray(person, np.float64),
                    np.ascontiguousarray(person_vel, np.float64), np.asarray(bounds, np.float64), float(p.horizon),
                    int(p.samples), float(p.radius), float(p.person_radius), int(p.grid), float(max_accel_v),
-                   float(max_accel_w), out)
+                   float(max_accel_w), p.packed(), out)
 
 
 class ScanMemory:

@@ -27,10 +27,23 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FIELD_KEYS", "FieldMetrics", "lost_limit", "reference_metrics"]
+__all__ = ["FIELD_KEYS", "FieldMetrics", "bench_circle", "lost_limit", "reference_metrics"]
 
 # info["episode"] keys of the field metrics (docs/following.md)
 FIELD_KEYS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "max_lost_steps", "max_lost_s")
+
+
+def bench_circle(footprint, robot_radius: float) -> tuple[float, float]:
+    """(centre m ahead of the turning point, radius m): the robot's circle in TinT's and TinP's
+    gaps, as Follow-Bench draws its robot: a circle about its state point. The thesis' disc
+    (``footprint`` None): the circle of ``robot_radius`` about the turning point; a rectangle: the
+    circle about its centre that holds it (0.445 m about a point 0.25 m ahead of the turning
+    point for ``fast``, Follow-Bench's own robot); a disc: itself."""
+    if footprint is None:
+        return 0.0, float(robot_radius)
+    if footprint.shape == "disc":
+        return 0.0, float(footprint.radius)
+    return 0.5 * (footprint.front - footprint.rear), float(np.hypot(0.5 * footprint.length, 0.5 * footprint.width))
 
 
 def lost_limit(max_steps: int) -> int:

@@ -39,7 +39,7 @@ from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_d
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
-from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, lost_limit
+from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, bench_circle, lost_limit
 from alongside.integration.visibility import TARGET_OBS, TAU_CAP, VEL_CAP, Sighting, line_of_sight, sight_scan
 from alongside.sim.field import FieldScene
 from alongside.sim.maps import MapSpec
@@ -258,6 +258,8 @@ class FollowingTask(AttendingTask):
         self._counts = np.zeros((b, 3))
         self._min_d = np.full(b, np.inf)
         self._min_other = np.full(b, np.inf)  # m, nearest edge-to-edge gap to a non-target person
+        self._min_gap = np.full(b, np.inf)  # m, a footprint's nearest gap to the target (the disc's: from _min_d)
+        self._bench = bench_circle(self.params.footprint, self.params.robot_radius)  # TinT's and TinP's circle
         self._intruding = np.zeros(b, bool)  # inside a non-target person's personal space now
         self._intrusions = np.zeros(b)  # times the robot entered one this episode
 
@@ -309,25 +311,6 @@ class FollowingTask(AttendingTask):
         return line_of_sight(sight_scan(self), rel, self.state.humans.radius[:, 0], self._beam_angles,
                              min(fp.sight_range, laser.range_max), fp.visibility_tol)
 
-    def nearest_other(self) -> np.ndarray:
-        """(B,) m: centre distance from the robot to the nearest human other than the target (inf: none)."""
-        h = self.state.humans
-        if h.pose.shape[1] < 2:
-            return np.full(self.batch, np.inf)
-        d = np.hypot(*(h.pose[:, 1:, :2] - self.state.robot.pose[:, None, :2]).transpose(2, 0, 1))
-        real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
-        return np.where(real, d, np.inf).min(-1)
-
-    def other_gap(self) -> np.ndarray:
-        """(B,) m: edge-to-edge gap from the robot to the nearest human other than the target (inf: none)."""
-        h = self.state.humans
-        if h.pose.shape[1] < 2:
-            return np.full(self.batch, np.inf)
-        d = np.hypot(*(h.pose[:, 1:, :2] - self.state.robot.pose[:, None, :2]).transpose(2, 0, 1))
-        gap = d - h.radius[:, 1:] - self.params.robot_radius
-        real = np.arange(1, h.pose.shape[1])[None, :] < h.n[:, None]
-        return np.where(real, gap, np.inf).min(-1)
-
     # ---- hooks ------------------------------------------------------------------------------
     def reset_worlds(self, worlds: np.ndarray) -> None:
         fp = self.follow
@@ -350,6 +333,7 @@ class FollowingTask(AttendingTask):
         self._counts[worlds] = 0.0
         self._min_d[worlds] = d[worlds]
         self._min_other[worlds] = np.inf
+        self._min_gap[worlds] = np.inf if self.body is None else self.person_gap()[worlds]
         self._intruding[worlds] = False
         self._intrusions[worlds] = 0.0
         self.choice[worlds] = NAV
@@ -437,8 +421,7 @@ class FollowingTask(AttendingTask):
         d_obs = self.nearest_range(p.eps_obs)
         crash = (d_obs < p.eps_obs) | self.state.robot.contact
         d_tgt = self.d_person()
-        r_person = self.state.humans.radius[:, 0]
-        hit_person = crash & (d_tgt - r_person < p.reach + 1e-3)
+        hit_person = self.hit_target(crash, d_tgt)
         alpha = self.alpha()
         # Eq. 5.8: the attending reward near the person, the navigation reward (progress toward
         # him, Φ_{t−1} − Φ_t) beyond; Φ is tracked at every step so that leaving ξ and coming
@@ -468,7 +451,10 @@ class FollowingTask(AttendingTask):
         self._intrusions += intruding & ~self._intruding
         self._intruding = intruding
         self._min_other = np.minimum(self._min_other, other)
-        hit_other = crash & ~hit_person & (other + p.robot_radius < p.reach + 1e-3)
+        hit_other = crash & ~hit_person & ((other + p.robot_radius < p.reach + 1e-3) if self.body is None
+                                           else self.in_skin(other))
+        if self.body is not None:
+            self._min_gap = np.minimum(self._min_gap, self.person_gap())
         self._record_field(dt, visible, d_tgt, d_spots)
         self._min_d = np.minimum(self._min_d, d_tgt)
         if self.generator is not None:
@@ -493,13 +479,20 @@ class FollowingTask(AttendingTask):
     def _record_field(self, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray) -> None:
         """One step of Follow-Bench's metrics (``field_metrics``): the gaps as it measures them —
         centre distances less the robot's and the *target's* radius, for him and for the nearest
-        other person — and the robot's world-frame velocity."""
+        other person, from the robot's circle (``bench_circle``: a footprint's about its centre)
+        — and the robot's world-frame velocity."""
         fp, r = self.follow, self.state.robot
-        radii = self.params.robot_radius + self.state.humans.radius[:, 0]
-        gap = d_tgt - radii
-        v_xy = r.vel[:, :1] * np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
+        heading = np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
+        radii = self._bench[1] + self.state.humans.radius[:, 0]
+        if self._bench[0] == 0.0:
+            gap, other = d_tgt - radii, self.nearest_other() - radii
+        else:
+            centre = r.pose[:, :2] + self._bench[0] * heading
+            gap = np.hypot(*(self.person_pose[:, :2] - centre).T) - radii
+            other = self.nearest_other(centre) - radii
+        v_xy = r.vel[:, :1] * heading
         self.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
-                          d_spots.min(-1) < fp.hold_radius, self.nearest_other() - radii < fp.other_close, v_xy)
+                          d_spots.min(-1) < fp.hold_radius, other < fp.other_close, v_xy)
 
     def _field_result(self, crash: np.ndarray) -> dict[str, np.ndarray]:
         """Follow-Bench's metrics of every world (``FieldMetrics.result``) over its own step limit
@@ -531,7 +524,8 @@ class FollowingTask(AttendingTask):
             "held": held & done,
             "reached_and_held": held & done & ~m["crash"],
             "min_d_person": self._min_d.copy(),
-            "min_gap": self._min_d - self.state.humans.radius[:, 0] - self.params.robot_radius,
+            "min_gap": self._min_d - self.state.humans.radius[:, 0] - self.params.robot_radius if self.body is None
+            else self._min_gap.copy(),
             "choice_left": counts[:, LEFT], "choice_nav": counts[:, NAV], "choice_right": counts[:, RIGHT],
         })
         field = self._field_result(m["crash"])
@@ -576,8 +570,9 @@ class FollowingEnv(SingleEnv):
 
     ## Episode End
     Terminated on a collision with an obstacle or the person (laser minimum < 0.4 m, or body
-    contact); truncated after ``max_steps`` (1,500). ``info["episode"]`` carries the following
-    metrics (docs/following.md): collision with obstacles / the person, reached, time to spot,
+    contact; another footprint: a return within 0.1 m of it); truncated after ``max_steps``
+    (1,500). ``info["episode"]`` carries the following metrics (docs/following.md): collision
+    with obstacles / the person, reached, time to spot,
     time at a spot, reached-and-held, minimum distance, policy choices, smoothness and
     Follow-Bench's metrics, exactly (SR, TVR, TinT, TinP, jerk) with a side-following TinT.
 

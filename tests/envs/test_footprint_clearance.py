@@ -120,3 +120,12 @@ def test_the_shield_stops_the_box_before_its_front_reaches_a_wall():
         assert not term[0]
     front_gap = wall_x - (task.state.robot.pose[0, 0] + 0.6)
     assert 0.1 < front_gap < 0.5 and task.state.robot.vel[0, 0] == 0.0 and abs(task.state.robot.pose[0, 1] - Y) < 0.05
+
+
+def test_the_shield_keeps_room_for_the_box_to_stop():
+    # at 1.8 m/s a wall 2.3 m ahead of the front edge is clear for the 1 s horizon (1.8 m on), but
+    # braking from 1.8 m/s at 2 m/s² takes 0.81 m more: the command is slowed
+    wall = np.stack([np.full(40, 0.6 + 2.3), np.linspace(-2.0, 2.0, 40)], -1)
+    p = dict(horizon=1.0, radius=0.15, person_radius=0.4, footprint=BOX)
+    assert _shield_cmd(wall, (1.8, 0.0), ShieldParams(**p, brake=False))[0] == 1.8
+    assert _shield_cmd(wall, (1.8, 0.0), ShieldParams(**p))[0] < 1.8

@@ -18,7 +18,11 @@ With a ``footprint`` (a robot profile's rectangle, or a disc not the thesis'), t
 measured from the footprint itself at each predicted pose, not from the turning point: the
 returns and the person are carried into that pose's frame and their signed distance to the
 footprint is tested against ``radius`` and ``person_radius`` (then gaps to the footprint's edge:
-a box passes a wall 0.3 m beside it and stops short of one ahead).
+a box passes a wall 0.3 m beside it and stops short of one ahead). A roll-out then also holds the
+command until the velocity reaches it (an stc step holds it that long, over 1 s for a fast
+base's turns) and brakes to a stand at the acceleration limits, all of it clear (``brake``): at
+1.8 m/s a command clear for 1 s can leave no room to stop (0.81 m at 2 m/s²). The thesis' disc
+keeps the roll-out as it was.
 """
 from __future__ import annotations
 
@@ -45,6 +49,9 @@ class ShieldParams:
     # None: the robot is a point whose reach is ``radius`` (the thesis' disc); a footprint: radius
     # and person_radius are distances from its edge (signed, negative inside) at each predicted pose
     footprint: Footprint | None = None
+    # with a footprint: the command held until the velocity reaches it, then braking to a stand,
+    # must stay clear too (``_clear_time_foot``)
+    brake: bool = True
 
     def __post_init__(self) -> None:
         if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
@@ -63,10 +70,11 @@ class ShieldParams:
         reach the farthest point of the footprint from the turning point (m)."""
         fp = self.footprint
         if fp is None:
-            return np.zeros(5)
+            return np.zeros(6)
+        brake = float(self.brake)
         if fp.shape == "disc":
-            return np.array([1.0, fp.radius, 0.0, 0.0, fp.radius])
-        return np.array([2.0, 0.5 * (fp.front - fp.rear), 0.5 * fp.length, 0.5 * fp.width, fp.circumscribed])
+            return np.array([1.0, fp.radius, 0.0, 0.0, fp.radius, brake])
+        return np.array([2.0, 0.5 * (fp.front - fp.rear), 0.5 * fp.length, 0.5 * fp.width, fp.circumscribed, brake])
 
 
 def scan_points(scan: np.ndarray, cos: np.ndarray, sin: np.ndarray, range_max: float) -> np.ndarray:
@@ -134,31 +142,54 @@ def _foot_distance(foot, u, v):
 
 
 @njit(cache=True)
+def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p):
+    """Whether the footprint at pose (x, y, θ), t s ahead, meets a return nearer than ``thr`` or
+    the person nearer than ``p_radius`` and than now."""
+    c, s = np.cos(th), np.sin(th)
+    px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
+    dp = _foot_distance(foot, c * px + s * py, c * py - s * px)
+    if dp < p_radius and dp < now_p - 1e-3:
+        return True
+    far2 = (foot[4] + max(thr, 0.0)) ** 2  # a return beyond this from the turning point is clear of it
+    for i in range(n_pts):
+        dx, dy = pts[i, 0] - x, pts[i, 1] - y
+        if dx * dx + dy * dy < far2 and _foot_distance(foot, c * dx + s * dy, c * dy - s * dx) < thr:
+            return True
+    return False
+
+
+@njit(cache=True)
 def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
                      acc_v, acc_w, foot):
     """``_clear_time`` measured from the footprint ``foot`` at each pose: a return within ``radius``
-    of its edge, or the person's centre within ``p_radius``, and nearer than now."""
+    of its edge, or the person's centre within ``p_radius``, and nearer than now. With ``brake``
+    (foot[5]) the command is held at least until the velocity reaches it (an stc step holds it
+    that long), then the robot brakes to a stand at the acceleration limits, and all of that must
+    stay clear too: a command clear for the horizon may leave a fast base no room to stop. One
+    blocked only past the horizon ranks just below the wholly clear ones."""
     dt = horizon / samples
     x = y = th = 0.0
     v, w = v0, w0
     thr = min(radius, now_s - 1e-3)  # a pose is blocked by any return nearer than this
-    for k in range(1, samples + 1):
+    n_cmd = samples
+    if foot[5] > 0.0:
+        n_cmd = max(samples, int(np.ceil(max(abs(v_c - v0) / acc_v, abs(w_c - w0) / acc_w) / dt)))
+    k, braking = 0, False
+    while True:
+        k += 1
+        if k > n_cmd and not braking:
+            if foot[5] == 0.0 or (v == 0.0 and w == 0.0):
+                return horizon
+            braking, v_c, w_c = True, 0.0, 0.0
         v += min(max(v_c - v, -acc_v * dt), acc_v * dt)
         w += min(max(w_c - w, -acc_w * dt), acc_w * dt)
         x += v * dt * np.cos(th + 0.5 * w * dt)
         y += v * dt * np.sin(th + 0.5 * w * dt)
         th += w * dt
-        c, s = np.cos(th), np.sin(th)
-        t = k * dt
-        px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
-        dp = _foot_distance(foot, c * px + s * py, c * py - s * px)
-        if dp < p_radius and dp < now_p - 1e-3:
-            return (k - 1) * dt
-        for i in range(n_pts):
-            dx, dy = pts[i, 0] - x, pts[i, 1] - y
-            if _foot_distance(foot, c * dx + s * dy, c * dy - s * dx) < thr:
-                return (k - 1) * dt
-    return horizon
+        if _blocked(foot, x, y, th, k * dt, pts, n_pts, thr, person, pvel, p_radius, now_p):
+            return (k - 1) * dt if k <= samples else horizon - 0.5 * dt
+        if braking and v == 0.0 and w == 0.0:
+            return horizon
 
 
 @njit(cache=True)
@@ -179,8 +210,15 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
         near = np.empty((n_pts, 2))
         m = 0
         now_s = FAR
-        # no roll-out's pose hits beyond this (a footprint: its farthest point from the turning point further)
-        reach = max(abs(bounds[0]), abs(bounds[1]), abs(vel[b, 0])) * horizon + radius + foot[4]
+        # no roll-out's pose hits beyond this (a footprint: its farthest point from the turning point
+        # further; braking: a roll-out held until the velocity matches, then the stop)
+        top = max(abs(bounds[0]), abs(bounds[1]), abs(vel[b, 0]))
+        travel = horizon
+        if foot[5] > 0.0:
+            match = max((top + max(abs(bounds[0]), abs(bounds[1]))) / acc_v,
+                        (max(abs(bounds[2]), abs(bounds[3])) + abs(vel[b, 1])) / acc_w)
+            travel = max(horizon, match + horizon / samples) + top / (2.0 * acc_v)
+        reach = top * travel + radius + foot[4]
         for i in range(n_pts):
             d = np.sqrt(pts[b, i, 0] ** 2 + pts[b, i, 1] ** 2)
             now_s = min(now_s, d if foot[0] == 0.0 else _foot_distance(foot, pts[b, i, 0], pts[b, i, 1]))

@@ -16,6 +16,10 @@ set (:class:`TorchFollower`, the simulator's own ``ActionGenerator`` path) or an
 file (:class:`OnnxFollower`). A missing or stale input (no scan for ``scan_timeout`` s, a NaN
 pose, ...) gives a zero command with the reason; no command is ever NaN or outside the
 following range.
+
+The robot is the policy set's own (config field ``robot``; an exported file's ``alongside.robot``,
+``fetch`` where it names none): its profile (:func:`alongside.sim.robots.load_robot`) bounds every
+command and gives the safety shield its footprint and accelerations.
 """
 
 from __future__ import annotations
@@ -32,10 +36,12 @@ from alongside.envs.attending import (AttendParams, mask_person, shield_params, 
                                      wrap_angle)
 from alongside.envs.shield import ScanMemory, scan_points, shield_commands
 from alongside.integration.generator import UNION_EXTRA, clip_person
-from alongside.sim.world import LaserParams, RobotParams, beam_angles
+from alongside.sim.robots import RobotProfile, load_robot
+from alongside.sim.world import LaserParams, beam_angles
 
 __all__ = ["CoreParams", "Command", "LaserMount", "LaserResampler", "Backend", "DeployExtras", "DeployShield",
-           "TorchFollower", "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view"]
+           "TorchFollower", "OnnxFollower", "FollowerCore", "deployed_params", "load_backend", "meta_view",
+           "robot_bounds"]
 
 
 
@@ -193,7 +199,8 @@ class LaserResampler:
 
 class Backend(Protocol):
     """A policy set's decision: ``decide(union (1, n_beams + 5) float32[, extras])`` → (cmd (2,)
-    float64 (v m/s, ω rad/s), choice int); ``bounds`` (v_min, v_max, ω_min, ω_max); ``extras``
+    float64 (v m/s, ω rad/s), choice int); ``bounds`` (v_min, v_max, ω_min, ω_max); ``robot``
+    (optional, ``fetch`` where absent): the robot profile it drives, a name or a file; ``extras``
     (optional): the :class:`DeployExtras` its sub-policies read, handed in as ``extras``."""
 
     bounds: np.ndarray
@@ -284,11 +291,14 @@ class DeployShield:
     against the current scan, the scans of the last ``memory`` decisions carried in the odometry
     frame (the person's returns left out) and the person where his tracked velocity carries him.
     Unlike the simulator's it has no look round at the start: what lies behind the ±110° laser
-    is known only once the robot has seen it."""
+    is known only once the robot has seen it. ``profile``: the robot (None: ``fetch``), whose
+    circle sets what counts as a hit (``AttendParams.for_robot``, ``shield_params``) and whose
+    accelerations the roll-outs obey, as in the simulator's shield."""
 
-    def __init__(self, horizon: float, laser: LaserParams = LaserParams(), robot: RobotParams = RobotParams()) -> None:
-        self.params = shield_params(AttendParams(shield=horizon))
-        self.laser, self.robot = laser, robot
+    def __init__(self, horizon: float, laser: LaserParams = LaserParams(), profile: RobotProfile | None = None) -> None:
+        profile = profile if profile is not None else load_robot("fetch")
+        self.params = shield_params(AttendParams.for_robot(profile, shield=horizon))
+        self.laser, self.robot = laser, profile.robot_params()
         a = beam_angles(laser)
         self.dirs = np.stack([np.cos(a), np.sin(a)], -1)
         self.memory = ScanMemory(1, laser.n_beams, self.params)
@@ -328,6 +338,7 @@ class TorchFollower:
         from alongside.integration.generator import ActionGenerator
 
         self.sub, self.meta, cfg = load_policy_set(policies)
+        self.robot = cfg.robot  # the profile its four runs were trained for (load_policy_set checks they agree)
         self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)
         self.shield = self.params.attend.shield  # s: the horizon of the shield it trained behind (None: none)
@@ -357,6 +368,7 @@ class OnnxFollower:
                              "set (a folder with nav/, left/, right/, meta/, or 'shipped').")
         b = md["bounds"]
         self.bounds = np.array([b["v_min_mps"], b["v_max_mps"], b["w_min_radps"], b["w_max_radps"]])
+        self.robot = self.policy.robot  # "fetch" for a file exported before the metadata named its robot
         self.extras = DeployExtras.from_meta(md.get("extras"))
         self.shield = md.get("shield_s")
 
@@ -387,14 +399,29 @@ class _Stamped:
     error: str = ""  # why the last message was refused ("" when it was taken)
 
 
+def robot_bounds(bounds: np.ndarray, profile: RobotProfile, source: str = "the policy") -> np.ndarray:
+    """(v_min, v_max, ω_min, ω_max): a backend's range within the robot's own
+    (``RobotProfile.bounds``); a range that leaves the robot no command is refused."""
+    b, r = np.asarray(bounds, np.float64), np.asarray(profile.bounds, np.float64)
+    out = np.array([max(b[0], r[0]), min(b[1], r[1]), max(b[2], r[2]), min(b[3], r[3])])
+    if not (out[0] < out[1] and out[2] < out[3]):
+        raise ValueError(f"{source}: its range v [{b[0]:g}, {b[1]:g}] m/s, ω [{b[2]:g}, {b[3]:g}] rad/s lies outside "
+                         f"robot {profile.name!r}'s (v [{r[0]:g}, {r[1]:g}], ω [{r[2]:g}, {r[3]:g}]). Fix: run a "
+                         "policy set trained for this robot (alongside train ... --robot).")
+    return out
+
+
 class FollowerCore:
     """Inputs → command, with stale-input handling (see the module docstring). Times are in
-    seconds on one clock (the node's, ROS time or simulated time)."""
+    seconds on one clock (the node's, ROS time or simulated time). The robot is the backend's
+    (``backend.robot``, ``fetch`` where it names none): ``profile``, whose range bounds every
+    command (``bounds``) and whose footprint and accelerations the shield uses."""
 
     def __init__(self, backend: Backend, params: CoreParams = CoreParams(), laser: LaserParams = LaserParams(),
                  mount: LaserMount = LaserMount()) -> None:
         self.backend, self.params, self.laser, self.mount = backend, params, laser, mount
-        self.bounds = np.asarray(backend.bounds, np.float64)
+        self.profile = load_robot(getattr(backend, "robot", "fetch"))
+        self.bounds = robot_bounds(backend.bounds, self.profile, type(backend).__name__)
         self._resampler: LaserResampler | None = None
         self._scan, self._odom, self._target = _Stamped(), _Stamped(), _Stamped()
         self.prev_cmd = np.zeros(2)  # the last command sent (0 after a stop): part of the union state
@@ -403,7 +430,7 @@ class FollowerCore:
         self._decided_at: float | None = None  # when the held command was decided (stc)
         self._track: list[tuple[float, np.ndarray]] = []  # the target's recent (t, fixed-frame x, y)
         horizon = getattr(backend, "shield", None)
-        self.shield = DeployShield(horizon, laser) if params.shield and horizon else None
+        self.shield = DeployShield(horizon, laser, self.profile) if params.shield and horizon else None
 
     # ---- inputs ---------------------------------------------------------------------------
     def on_scan(self, ranges: np.ndarray, angle_min: float, angle_increment: float, range_min: float,

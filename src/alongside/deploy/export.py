@@ -25,8 +25,10 @@ A set whose sub-policies read more (``attend-robust``'s waypoint and the person'
 :class:`alongside.deploy.core.DeployExtras` computes them (metadata ``alongside.extras``).
 
 Each file carries its observation layout, units and ranges as metadata (``metadata_props``:
-``alongside.kind``, ``alongside.layout`` JSON, ``alongside.laser`` JSON, ...); :func:`read_metadata`
-reads them back.
+``alongside.kind``, ``alongside.inputs`` JSON, ``alongside.bounds`` JSON, ...);
+:func:`alongside.deploy.onnx_runtime.read_metadata` reads them back. ``alongside.robot`` names
+the robot profile the policy was trained for (config field ``robot``: ``fetch``, ``fast`` or a
+profile file), whose range the bounds are; a file written before it existed reads as ``fetch``.
 """
 
 from __future__ import annotations
@@ -335,8 +337,7 @@ def policy_graph_kind(run: str | Path) -> str:
 def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int]], dict[str, Any]]:
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
     from alongside.deploy.core import DeployExtras
-    from alongside.envs.attending import AttendParams
-    from alongside.envs.navigation import SPEEDS
+    from alongside.tasks.attend import attend_params
     from alongside.tasks.policy_sets import SHIPPED, load_policy_set, shipped_policy_set
     from alongside.tasks.follow_config import follow_params
     from alongside.training.policies import load_policy, policy_file
@@ -371,6 +372,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         if extras is not None:  # what the robust sub-policies read beyond the union state
             md["extras"] = {**extras.meta(), "note": "robot frame: each waypoint that far along the straight line to "
                             "the person (nav) or his left/right spot, then his velocity m/s (DeployExtras)"}
+        md["robot"] = cfg.robot  # the profile the set drives: FollowerCore's shield and range come from it
         widths = [("union", n + UNION_EXTRA)] + ([("extras", extras.width)] if extras is not None else [])
         return g, md, widths, {"sub": sub, "meta": meta, "params": fp}
     path = Path(run)
@@ -379,22 +381,24 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         agent, cfg = load_policy(path, "nav", "auto")
         view = nav_params(cfg).view
         g.op("Identity", _actor(g, agent, "obs"), out="action")
-        b = SPEEDS[cfg.to or cfg.speed]
+        p = nav_params(cfg, final_speed=True)  # the speed the run ends at, scaled to its robot
+        b = p.speed_range(p.speed)
         layout = _nav_layout(view, cfg.obs_waypoint)
         md = {"kind": kind, "source": src, "inputs": {"obs": layout},
               "outputs": {"action": "(B, 2) in [-1, 1], linear onto bounds"},
-              "bounds": _bounds(b.v_min, b.v_max, b.w_min, b.w_max)}
+              "bounds": _bounds(b.v_min, b.v_max, b.w_min, b.w_max), "robot": cfg.robot}
         return g, md, [("obs", _width(layout))], {"policy": agent}
     if kind in ("attend", "mirrored"):
         agent, cfg = load_policy(path, "attend", "auto")
         g.op("Identity", _policy(g, agent, "obs", n), out="action")
-        a = AttendParams(v_min=cfg.v_min)
+        a = attend_params(cfg)  # its robot's range, reversing at most as fast as the run's v_min
         layout = _attend_layout(n, cfg)
         md = {"kind": kind, "source": src, "side": cfg.side, "inputs": {"obs": layout},
               "outputs": {"action": "(B, 2) in [-1, 1], linear onto bounds"},
               "bounds": _bounds(a.v_min, a.v_max, a.w_min, a.w_max)}
         if kind == "mirrored":
             md["mirror_variants"] = list(agent.variants)
+        md["robot"] = cfg.robot
         return g, md, [("obs", _width(layout))], {"policy": agent}
     agent, cfg = load_policy(path, "follow")  # the meta-agent alone
     if not cfg.meta:
@@ -409,7 +413,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
           "outputs": {"q": "(B, 3) Q values", "choice": "(B,) 0 left, 1 nav, 2 right, among the admissible ones"},
           "person_clip_m": cfg.person_clip, "note": "obs: the union state with the person clipped to person_clip_m",
           "domains_m": {"attend_within": gp.attend_within, "nav_beyond": gp.nav_beyond,
-                        "own_side_within": gp.own_side_within}}
+                        "own_side_within": gp.own_side_within}, "robot": cfg.robot}
     return g, md, [("obs", n + UNION_EXTRA)], {"policy": agent}
 
 

@@ -12,9 +12,10 @@ import numpy as np
 
 from alongside.limits import read_file
 
-__all__ = ["OnnxPolicy", "read_metadata", "MAX_BYTES"]
+__all__ = ["OnnxPolicy", "read_metadata", "metadata_robot", "MAX_BYTES"]
 
 MAX_BYTES = 200_000_000  # bytes of an exported file (the shipped follower's is a few MB)
+OLD_ROBOT = "fetch"  # the robot of a file exported before the metadata named one: every policy then drove the Fetch
 
 
 def _model_bytes(path: str | Path) -> bytes:
@@ -41,9 +42,16 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
         raise _bad_file(path, exc) from None
 
 
+def metadata_robot(md: dict[str, Any]) -> str:
+    """The robot profile (name or file) an exported policy was trained for: its ``alongside.robot``,
+    ``fetch`` for a file written before exports recorded it."""
+    return str(md.get("robot", OLD_ROBOT))
+
+
 class OnnxPolicy:
     """An exported file run by onnxruntime on one CPU thread: ``__call__(**inputs)`` → a dict
-    of outputs by name (float32 inputs, shape (B, width))."""
+    of outputs by name (float32 inputs, shape (B, width)); ``metadata`` its ``alongside.*``
+    metadata, ``robot`` the robot profile it was trained for (:func:`metadata_robot`)."""
 
     def __init__(self, path: str | Path) -> None:
         try:
@@ -60,6 +68,7 @@ class OnnxPolicy:
         except Exception as exc:  # onnxruntime's InvalidProtobuf, Fail, InvalidGraph ...
             raise _bad_file(path, exc) from None
         self.metadata = read_metadata(path)
+        self.robot = metadata_robot(self.metadata)
         self.outputs = [o.name for o in self.session.get_outputs()]
 
     def __call__(self, **inputs: np.ndarray) -> dict[str, np.ndarray]:

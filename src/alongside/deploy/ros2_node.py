@@ -291,7 +291,9 @@ def _spin(context, stop, defaults: dict, record: str | Path | None) -> int:
             subscribe(PoseStamped, "target_pose", relay.on_target)]
     if not sync:
         node.create_timer(1.0 / v["rate"], lambda: relay.tick(clock_ns() * 1e-9))
-    log.info(f"{type(backend).__name__} from {v['onnx'] or v['policy']}, trigger {v['trigger']}"
+    b = core.bounds
+    log.info(f"{type(backend).__name__} from {v['onnx'] or v['policy']} for robot {core.profile.name} "
+             f"(v {b[0]:g}…{b[1]:g} m/s, ω {b[2]:g}…{b[3]:g} rad/s), trigger {v['trigger']}"
              + ("" if sync else f" at {v['rate']} Hz") + f", {params.step} steps, inputs "
              f"{', '.join(s.topic_name for s in subs)}, commands on {pub_cmd.topic_name}, laser at {mount}"
              + (f", recording {recorder.path}" if recorder else ""))

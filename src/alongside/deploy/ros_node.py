@@ -108,7 +108,9 @@ def run_node(policy: str | Path = "shipped", onnx: str | Path | None = None, rat
     rospy.Subscriber("scan", LaserScan, stamped(relay.on_scan), queue_size=1)
     rospy.Subscriber("odom", Odometry, stamped(relay.on_odom), queue_size=1)
     rospy.Subscriber("target_pose", PoseStamped, stamped(relay.on_target), queue_size=1)
-    rospy.loginfo(f"{NODE_NAME}: {type(core.backend).__name__} from {onnx or policy}, trigger {trigger}"
+    rospy.loginfo(f"{NODE_NAME}: {type(core.backend).__name__} from {onnx or policy} for robot {core.profile.name} "
+                  f"(v {core.bounds[0]:g}…{core.bounds[1]:g} m/s, ω {core.bounds[2]:g}…{core.bounds[3]:g} rad/s), "
+                  f"trigger {trigger}"
                   + (f" at {rate} Hz" if trigger == "timer" else "") + f", {params.step} steps, stop after "
                   f"{params.scan_timeout} s without a scan, laser at {mount}")
     rospy.on_shutdown(lambda: send(STOPPED))

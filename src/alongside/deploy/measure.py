@@ -22,7 +22,6 @@ import numpy as np
 from alongside.envs.attending import spot_positions, wrap_angle
 from alongside.integration.following import FollowParams
 from alongside.sim.maps import HUMAN_RADIUS
-from alongside.sim.world import RobotParams
 
 __all__ = ["Recording", "run_metrics", "TRAJECTORY_COLUMNS"]
 
@@ -54,13 +53,16 @@ def _latest(rows: list, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def run_metrics(rec: Recording, source: str, fp: FollowParams = FollowParams(),
-                person_radius: float = HUMAN_RADIUS, robot_radius: float = RobotParams().radius
+                person_radius: float = HUMAN_RADIUS, robot_radius: float | None = None
                 ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(metrics, trajectories) of one recorded run: the keys of ``alongside follow``'s
     metrics.json that a recording can measure (one episode: rates are 0.0 or 1.0), then what
     only a recording has (message counts, the command rate and range); trajectories.json's one
     episode, its rows (t from the episode's start, robot pose, person pose, centre distance,
-    the last choice). ``source`` names the file in errors."""
+    the last choice). ``source`` names the file in errors. ``fp``: the following task's
+    parameters (another robot: ``FollowParams.for_robot``); ``robot_radius`` (m) for the gaps,
+    None: the robot's circle, ``fp.attend.robot_radius``."""
+    robot_radius = fp.attend.robot_radius if robot_radius is None else robot_radius
     if not rec.odom or not rec.target or not rec.cmd:
         raise ValueError(f"{source}: messages per topic {rec.messages}; need odometry, a target pose and commands. "
                          "Fix: record odom, target_pose and cmd_vel while the follower runs.")

@@ -45,7 +45,8 @@ def run_bridge(map_name: str = "follow", seed: int = 0, speed: float = 1.0, dura
     scan, odometry and target topics each have this many subscribers (and, in lockstep, cmd_vel a
     publisher)."""
     p = params or BridgeParams(map=map_name, seed=seed, speed=speed, duration=duration)
-    robot = SimRobot(p.map, p.seed, truth=p.duration is not None)  # a bad map fails here, before ROS is involved
+    # a bad map or robot profile fails here, before ROS is involved
+    robot = SimRobot(p.map, p.seed, truth=p.duration is not None, robot=p.robot)
     context, stop = ros_init(ros_args)
     try:
         return _run(context, stop, robot, p, lockstep, subscribers, record)
@@ -109,7 +110,8 @@ def _run(context, stop: threading.Event, robot: SimRobot, p: BridgeParams, locks
         return context.ok() and not stop.is_set()
 
     try:
-        log.info(f"map {p.map}, seed {p.seed}, " + ("lockstep" if lockstep else f"real time × {p.speed}")
+        log.info(f"map {p.map}, seed {p.seed}, robot {robot.profile.name}, "
+                 + ("lockstep" if lockstep else f"real time × {p.speed}")
                  + f"; waiting for {subscribers} subscriber(s) on {pub_scan.topic_name}, {pub_odom.topic_name}, "
                  f"{pub_target.topic_name}" + (f" and a publisher on {sub_cmd.topic_name}" if lockstep else ""))
         while alive() and (min(x.get_subscription_count() for x in (pub_scan, pub_odom, pub_target)) < subscribers

@@ -26,7 +26,7 @@ def _sim(args: argparse.Namespace) -> int:
     from alongside.deploy.ros2_bridge import run_bridge
     from alongside.deploy.sim_robot import BridgeParams
 
-    params = BridgeParams(map=args.map, seed=args.seed, speed=args.speed, duration=args.duration)
+    params = BridgeParams(map=args.map, seed=args.seed, speed=args.speed, duration=args.duration, robot=args.robot)
     return run_bridge(params=params, lockstep=args.lockstep, subscribers=args.subscribers, record=args.record,
                       ros_args=args.ros_args)
 
@@ -61,8 +61,14 @@ def add_follower_options(r: argparse.ArgumentParser, sim: str) -> None:
 
 
 def add_robot_options(r: argparse.ArgumentParser, follow: str) -> None:
-    """The options of the simulated robot (ROS 1 or ROS 2): ``follow`` names the follower command."""
+    """The options of the simulated robot (ROS 1 or ROS 2): ``follow`` names the follower command.
+    ``--robot`` is the config field's option, as ``train`` defines it (``args.robot``: fetch where
+    left out)."""
+    from alongside.training.config import LearnerConfig, add_field_options
+
     r.add_argument("--map", default="follow", help="map name or YAML path with a person (default: follow)")
+    add_field_options(r, LearnerConfig, robot=f"default: fetch; give the robot of the set `{follow}` runs")
+    r.set_defaults(robot="fetch")
     r.add_argument("--seed", type=seed_arg, default=0, help="seed of the start pose (default: 0)")
     r.add_argument("--speed", type=positive_arg, default=1.0, help="simulated seconds per wall-clock second "
                                                                    "(default: 1)")

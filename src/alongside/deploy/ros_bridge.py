@@ -35,7 +35,7 @@ __all__ = ["BridgeParams", "SimRobot", "run_bridge", "bag_metrics", "quaternion"
 
 def run_bridge(map_name: str = "follow", seed: int = 0, speed: float = 1.0, duration: float | None = None,
                params: BridgeParams | None = None, lockstep: bool = False, subscribers: int = 1,
-               ros_args: list[str] | tuple[str, ...] = ()) -> int:
+               ros_args: list[str] | tuple[str, ...] = (), robot: str = "fetch") -> int:
     """Run the simulated robot until ROS shuts down or ``duration`` simulated seconds passed;
     prints its ground-truth summary as one JSON line.
 
@@ -46,7 +46,8 @@ def run_bridge(map_name: str = "follow", seed: int = 0, speed: float = 1.0, dura
     their rates, simulated time runs at ``speed`` × wall time and the node runs on its own timer.
     ``subscribers``: before the first tick, wait until each sensor topic and /clock has this
     many subscribers connected (the node, and e.g. a rosbag recorder, so that it
-    misses nothing). ``ros_args``: remappings (``scan:=/base_scan``)."""
+    misses nothing). ``ros_args``: remappings (``scan:=/base_scan``). ``robot``: the base's
+    profile (name or file; give the policy set's), where ``params`` is not given."""
     import json
     import time
 
@@ -59,8 +60,9 @@ def run_bridge(map_name: str = "follow", seed: int = 0, speed: float = 1.0, dura
         from tf2_msgs.msg import TFMessage
     except ImportError as exc:
         raise ValueError(f"ROS 1 is not importable ({exc}). Fix: run scripts/install-ros.sh.") from None
-    p = params or BridgeParams(map=map_name, seed=seed, speed=speed, duration=duration)
-    robot = SimRobot(p.map, p.seed, truth=p.duration is not None)
+    p = params or BridgeParams(map=map_name, seed=seed, speed=speed, duration=duration, robot=robot)
+    # a bad map or robot profile fails here, before ROS is involved
+    robot = SimRobot(p.map, p.seed, truth=p.duration is not None, robot=p.robot)
     from alongside.deploy.ros_node import require_master
 
     require_master()
@@ -105,6 +107,8 @@ def run_bridge(map_name: str = "follow", seed: int = 0, speed: float = 1.0, dura
     pubs = (pub_clock, pub_scan, pub_odom, pub_target)
     while not rospy.is_shutdown() and min(q.get_num_connections() for q in pubs) < subscribers:
         time.sleep(0.05)
+    rospy.loginfo(f"alongside_sim: map {p.map}, seed {p.seed}, robot {robot.profile.name}, "
+                  + ("lockstep" if lockstep else f"real time × {p.speed}"))
     summary = drive(robot, p, lockstep, inbox, publish, lambda: not rospy.is_shutdown(),
                     lambda text: rospy.logerr(f"alongside_sim: {text}"), "alongside ros follow --trigger sync")
     print(json.dumps(summary), flush=True)

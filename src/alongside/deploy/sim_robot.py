@@ -3,6 +3,12 @@ by tick under a (v, ω) command (:class:`SimRobot`), the loop that runs it in lo
 follower or in real time (:func:`drive`), and the fields of the messages it sends. The ROS 1
 bridge (:mod:`alongside.deploy.ros_bridge`) and the ROS 2 one (:mod:`alongside.deploy.ros2_bridge`)
 only publish and subscribe around them.
+
+The robot is a profile (``BridgeParams.robot``: ``fetch``, ``fast`` or a profile file;
+:mod:`alongside.sim.robots`), driven as training drives it: its accelerations and footprint in
+the simulator (``robot_sim_params``), its circle in the ground truth's gaps
+(``FollowParams.for_robot``). The base takes any command (v, ω) as it comes; the follower bounds
+them to the profile's range.
 """
 
 from __future__ import annotations
@@ -19,7 +25,9 @@ import numpy as np
 from alongside import sim
 from alongside.deploy.measure import Recording, run_metrics
 from alongside.deploy.relay import quaternion
-from alongside.integration.following import FollowingTask
+from alongside.integration.following import FollowingTask, FollowParams
+from alongside.sim.robots import load_robot
+from alongside.tasks.robot import robot_sim_params
 
 __all__ = ["BridgeParams", "SimRobot", "CommandInbox", "drive", "fill_odom", "fill_target", "fill_scan"]
 
@@ -30,6 +38,7 @@ class BridgeParams:
 
     map: str = "follow"  # map name or YAML path with a person
     seed: int = 0  # seed of the start pose (world seeded as in `alongside follow --seed`)
+    robot: str = "fetch"  # robot profile (name or file): the base's accelerations and footprint
     speed: float = 1.0  # simulated seconds per wall-clock second
     duration: float | None = None  # simulated s before the bridge exits (None: until shut down)
     scan_rate: float = 12.5  # Hz, laser scans and target poses (multiple of the tick: every 4 ticks of 0.02 s)
@@ -52,10 +61,14 @@ class SimRobot:
     """One world of the following task stepped tick by tick under a (v, ω) command, with the
     task's own geometry for the ground-truth metrics. ``truth``: keep every tick's pose and
     command, measured at the end as a recording is (``summary()["metrics"]``; about 80 MB an
-    hour, so the bridges keep it for runs with a duration)."""
+    hour, so the bridges keep it for runs with a duration). ``robot``: the profile (name or
+    file) of the base; a bad one is refused with the loader's one line."""
 
-    def __init__(self, map_name: str = "follow", seed: int = 0, truth: bool = True) -> None:
-        self.task = FollowingTask(num_worlds=1, map=map_name, interface="continuous")
+    def __init__(self, map_name: str = "follow", seed: int = 0, truth: bool = True, robot: str = "fetch") -> None:
+        self.profile = load_robot(robot)
+        self.params = FollowParams.for_robot(self.profile, interface="continuous")
+        self.task = FollowingTask(num_worlds=1, map=map_name, params=self.params,
+                                  sim_params=robot_sim_params(self.profile))
         self.task.seed([seed])
         self.task.reset(np.array([0]))
         self.dt = self.task.sim_params.dt
@@ -101,7 +114,7 @@ class SimRobot:
                "start_d_person_m": round(self.start_d, 4), "min_d_person_m": round(self.min_d, 4),
                "contact_ticks": self.contacts}
         if self.truth is not None and self.truth.cmd:
-            out["metrics"] = run_metrics(self.truth, "the simulated robot")[0]
+            out["metrics"] = run_metrics(self.truth, "the simulated robot", self.params)[0]
         return out
 
 

@@ -354,7 +354,8 @@ def test_people_who_do_not_yield_walk_into_the_robot_and_the_others_go_round(kin
         run(state, 20.0, each=note)
         closest[yields] = (gap[0], dev[0], state.humans.pose[0, 0, :2].copy())
     gap, _, end = closest[True]
-    room = WALK.orca.safety - 1e-3 if kind == "orca" else 0.15  # (ORCA passes at its safety margin)
+    # they keep the robot's berth (outside its collision skin), ORCA its safety margin on top
+    room = WALK.robot_berth + (WALK.orca.safety if kind == "orca" else 0.0) - 1e-3
     assert gap > room and np.hypot(*(end - (9, 5))) < 0.5, closest  # round the robot, with room, to the goal
     gap, dev, end = closest[False]
     assert -1e-9 <= gap < 1e-3 and dev < 0.05, closest  # straight on, stopped at contact (never through)

@@ -26,14 +26,14 @@ from numba import njit
 from alongside.sim.kernel_base import KW, uniform01
 from alongside.sim.world import HUMAN_ORCA, HUMAN_SFM, WALKER_FIELDS
 
-__all__ = ["decide_world", "lp_solve"]
+__all__ = ["decide_world", "lp_solve", "BERTH"]
 
 _EPS = 1e-5  # RVO2's epsilon: lines this close to parallel are parallel
 
 # indices into the packed ``world.WalkerParams.array()`` (``WALKER_FIELDS`` order)
 (_PERIOD, _K, _REACH, _REACH_S, _GOAL_TOL, _ARRIVE, _SLOW, _SPEED_F, _JITTER, _STALL_V, _STALL_T, _DETOUR_A, _DETOUR_T,
  _TURN, _S_TAU, _S_V0, _S_SIGMA, _S_DT, _S_U0, _S_RW, _S_PHI, _S_C, _S_ACC, _O_TAU, _O_TAU_S, _O_SAFETY,
- _O_BIAS) = range(len(WALKER_FIELDS))
+ _O_BIAS, BERTH) = range(len(WALKER_FIELDS))
 
 
 @njit(inline="always", **KW)

@@ -60,7 +60,9 @@ class FieldParams:
     split: str = "train"  # random:field draws its scene seeds from this range of SPLITS
     robot_top_speed: float = 0.75  # m/s, the robot's top speed (Fetch, thesis Table 5.1)
     target_speed: tuple[float, float] = (0.5, 1.5)  # m/s, the target's walking speed (top capped, above)
-    crowd_kind: str = "apf"  # the pedestrians' kind in the map schema (any kind that walks to goals)
+    # the pedestrians' kind in the map schema (any kind that walks to goals): ORCA, as Follow-Bench's
+    # layout scenes; those who yield keep the robot's berth (WalkerParams.robot_berth)
+    crowd_kind: str = "orca"
     crowd_speed: tuple[float, float] = (0.8, 1.4)  # m/s, each pedestrian's speed
     crowd_yields: bool | None = None  # the pedestrians' yields flag where the schema has one (None: its default)
     person_radius: float = 0.30  # m, every person's disc (Follow-Bench's people)

@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from alongside.sim.contact_kernels import box_move, toi_circle, toi_world
-from alongside.sim.crowd_kernels import decide_world
+from alongside.sim.crowd_kernels import BERTH, decide_world
 from alongside.sim.kernel_base import INF, KW, SKIN, normal01, uniform01
 from alongside.sim.laser_kernels import near_min_range, near_min_world, point_box_distance, point_segment_distance, scan
 from alongside.sim.world import HUMAN_ORCA, HUMAN_SFM, WALKER_FIELDS
@@ -312,7 +312,8 @@ def _tick_world(b, dt, radius, foot, acc_v, acc_w, noise_v, noise_w, pose, vel, 
         rvx -= w * foot[3] * math.sin(th1)
         rvy += w * foot[3] * math.cos(th1)
     if hclock[b] < 0.5 * dt:
-        decide_world(b, rx, ry, rvx, rvy, radius, circles, n_c, boxes, n_b, segs, n_s,
+        # (people who yield keep walk[BERTH] clear of the robot's disc: outside its collision skin)
+        decide_world(b, rx, ry, rvx, rvy, radius + walk[BERTH], circles, n_c, boxes, n_b, segs, n_s,
                      hpose, hrad, hkind, hspeed, hpath, hplen, hpidx, hloop, hvel, hyield, hmem, n_h, walk, rng)
         hclock[b] += walk[0]
     hclock[b] -= dt

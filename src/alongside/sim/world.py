@@ -202,7 +202,7 @@ WALKER_FIELDS = (
     "period", "neighbours", "reach", "reach_static", "goal_tol", "arrive_tol", "slow_radius", "speed_factor", "jitter",
     "stall_speed", "stall_time", "detour_angle", "detour_time", "turn_rate",
     "sfm.tau", "sfm.v0_ped", "sfm.sigma", "sfm.delta_t", "sfm.u0_wall", "sfm.r_wall", "sfm.phi", "sfm.c_behind",
-    "sfm.max_accel", "orca.tau", "orca.tau_static", "orca.safety", "orca.bias",
+    "sfm.max_accel", "orca.tau", "orca.tau_static", "orca.safety", "orca.bias", "robot_berth",
 )
 
 
@@ -227,12 +227,15 @@ class WalkerParams:
     detour_angle: float = float(np.deg2rad(30.0))  # rad, the preferred direction turns this far right on a detour (× the stalls in a row, up to 3)
     detour_time: float = 1.0  # s, length of a detour
     turn_rate: float = float(np.pi)  # rad/s, the heading turns toward the walking direction at most this fast
+    # m added to the robot's disc by the walkers who yield: they keep this much clear of it, outside
+    # the thesis' collision skin (a body within 0.4 m of a 0.30 m robot's laser, 0.1 m from its edge)
+    robot_berth: float = 0.15
     sfm: SocialForceParams = field(default_factory=SocialForceParams)
     orca: OrcaParams = field(default_factory=OrcaParams)
 
     def __post_init__(self) -> None:
         _positive(self, "period", "reach", "goal_tol", "arrive_tol", "slow_radius", "speed_factor", "stall_time", "turn_rate")
-        _non_negative(self, "reach_static", "jitter", "stall_speed", "detour_angle", "detour_time")
+        _non_negative(self, "reach_static", "jitter", "stall_speed", "detour_angle", "detour_time", "robot_berth")
         if isinstance(self.neighbours, bool) or not isinstance(self.neighbours, (int, np.integer)) or self.neighbours < 1:
             raise ValueError(f"WalkerParams.neighbours={self.neighbours!r}: must be a whole number ≥ 1. Fix: 10.")
 

@@ -143,7 +143,7 @@ def _ros(args: argparse.Namespace) -> int:
     from alongside.deploy.ros_bridge import run_bridge
 
     return run_bridge(map_name=args.map, seed=args.seed, speed=args.speed, duration=args.duration,
-                      lockstep=args.lockstep, subscribers=args.subscribers, ros_args=args.ros_args)
+                      lockstep=args.lockstep, subscribers=args.subscribers, ros_args=args.ros_args, robot=args.robot)
 
 
 def _maps(args: argparse.Namespace) -> int:

@@ -189,3 +189,18 @@ def test_ros2_sim_takes_robot(argv, want, monkeypatch):
     monkeypatch.setattr(bridge, "run_bridge", run_bridge)
     assert main(["ros2", "sim", "--duration", "1", *argv]) == 0
     assert got == {"robot": want}
+
+
+@pytest.mark.parametrize("argv,want", [([], "fetch"), (["--robot", "fast"], "fast")])
+def test_ros_sim_takes_robot(argv, want, monkeypatch):
+    import alongside.deploy.ros_bridge as bridge
+
+    got = {}
+
+    def run_bridge(**kwargs):
+        got["robot"] = kwargs["robot"]
+        return 0
+
+    monkeypatch.setattr(bridge, "run_bridge", run_bridge)
+    assert main(["ros", "sim", "--duration", "1", *argv]) == 0
+    assert got == {"robot": want}

@@ -124,3 +124,23 @@ def test_follow_takes_robot_realism_pedestrians_and_shipped_sets(tmp_path, capsy
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "Traceback" not in err, err
         assert ("'fetch', not 'fast'" if "switch" in argv else "nope") in err, err
+
+
+def test_procedural_rooms_keep_starts_clear_by_the_robots_own_disc():
+    import numpy as np
+
+    from alongside.sim.procgen import generate_room, room_params
+    from alongside.sim.robots import load_robot
+    from alongside.tasks.robot import robot_map, rooms_for
+
+    base = room_params("clutter", "nav")
+    assert rooms_for(base, load_robot("fetch")) is base  # fetch: the rooms as they were
+    fast = rooms_for(base, load_robot("fast"))
+    assert fast.robot_radius == pytest.approx(load_robot("fast").footprint.circumscribed)
+    assert robot_map("random:clutter", "nav", "fast").robot_radius == fast.robot_radius
+    from alongside.sim.grid import clearance, spec_arrays
+
+    for seed in range(4):
+        room = generate_room(fast, np.random.default_rng(seed))
+        start = np.array([[room.robot_starts[0].x, room.robot_starts[0].y]])
+        assert clearance(start, *spec_arrays(room)[:3]).min() >= fast.robot_radius + fast.clearance - 1e-6

@@ -54,6 +54,9 @@ class RoomParams:
     box_side: tuple[float, float] = (0.3, 1.6)  # m, each side of a box
     humans: tuple[int, int] = (0, 3)  # static human models
     clearance: float = 0.2  # m beyond the robot's radius around starts, goals and spots (the attending start rule)
+    # m, the disc about the turning point that holds the robot (fetch's 0.30; a profile's
+    # ``footprint.circumscribed``): starts, goals, spots and a walking person's spots keep it + clearance
+    robot_radius: float = ROBOT_RADIUS
     path_clearance: float = 0.45  # m from any surface for a grid cell of the reachability check
     goal_distance: tuple[float, float] = (3.0, 12.0)  # m from the start (nav); at low density the range is shorter
     start_distance: tuple[float, float] = (1.5, 4.0)  # m, attend: behind the person; follow: from him
@@ -86,9 +89,10 @@ class RoomParams:
         if self.width[0] < 4.0 or self.height[0] < 4.0:
             raise ValueError(f"RoomParams: rooms must be at least 4 m wide and high, got width {self.width}, "
                              f"height {self.height}. Fix: use e.g. (8, 16).")
-        if not (self.clearance >= 0 and self.path_clearance >= ROBOT_RADIUS and self.grid > 0):
-            raise ValueError(f"RoomParams: need clearance ≥ 0, path_clearance ≥ the robot radius ({ROBOT_RADIUS} m) "
-                             "and grid > 0. Fix: use clearance 0.15, path_clearance 0.45, grid 0.1.")
+        if not (self.clearance >= 0 and self.path_clearance >= ROBOT_RADIUS and self.grid > 0 and self.robot_radius > 0):
+            raise ValueError(f"RoomParams: need clearance ≥ 0, path_clearance ≥ the robot radius ({ROBOT_RADIUS} m), "
+                             "grid > 0 and robot_radius > 0. Fix: use clearance 0.15, path_clearance 0.45, grid 0.1, "
+                             f"robot_radius {ROBOT_RADIUS}.")
         if self.doorway[0] < 2 * self.path_clearance:
             raise ValueError(f"RoomParams.doorway={self.doorway}: a doorway narrower than 2 × path_clearance "
                              f"({2 * self.path_clearance:.2f} m) cannot be passed. Fix: widen it.")
@@ -305,9 +309,10 @@ def generate_room(params: RoomParams, rng: np.random.Generator, density: float =
     p = params
     if p.mix:  # a mixture: this room from one of its presets, with the mixture's task and curriculum
         pick = p.mix[int(rng.integers(len(p.mix)))]
-        p = room_params(pick, p.task, density_episodes=p.density_episodes, density_start=p.density_start)
+        p = room_params(pick, p.task, density_episodes=p.density_episodes, density_start=p.density_start,
+                        robot_radius=p.robot_radius)
     density = float(np.clip(density, 0.0, 1.0))
-    need = ROBOT_RADIUS + p.clearance
+    need = p.robot_radius + p.clearance
     for attempt in range(_TRIES):
         thin = attempt >= _TRIES // 2  # a layout that keeps failing loses its clutter
         w, h = rng.uniform(*p.width), rng.uniform(*p.height)
@@ -466,7 +471,7 @@ def _target(rng, p: RoomParams, person: np.ndarray, w: float, h: float, arrays: 
             line = here + np.linspace(0, 1, 12)[:, None] * (nxt - here)
             # his spots, 1 m to each side, stay clear of every body by the robot's radius + 0.15 m
             if (1.5 < nxt[0] < w - 1.5 and 1.5 < nxt[1] < h - 1.5
-                    and clearance(line, *arrays).min() >= 1.0 + ROBOT_RADIUS + p.clearance):
+                    and clearance(line, *arrays).min() >= 1.0 + p.robot_radius + p.clearance):
                 path.append((float(nxt[0]), float(nxt[1])))
                 here, head = nxt, turn
                 break

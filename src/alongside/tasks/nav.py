@@ -14,13 +14,13 @@ from alongside import sim
 from alongside.agents import SAC
 from alongside.envs.navigation import SPEEDS, NavigationTask, NavigationVectorEnv, NavParams
 from alongside.sim import STEP_MODES
-from alongside.sim.procgen import eval_rooms, room_map
+from alongside.sim.procgen import eval_rooms
 from alongside.sim.robots import load_robot
 from alongside.training.agents import make_agent
 from alongside.training.config import LearnerConfig, check_common, field
 from alongside.training.loop import train
 from alongside.training.spec import TaskSpec, randomised_env, register_task
-from alongside.tasks.robot import robot_sim_params
+from alongside.tasks.robot import robot_map, robot_sim_params
 
 __all__ = ["NavTrainConfig", "PRESETS", "EPISODE_COLUMNS", "nav_params", "nav_map", "evaluate_nav", "NAV", "train_nav",
            "START_JITTER"]
@@ -120,8 +120,8 @@ def nav_params(cfg: NavTrainConfig, *, final_speed: bool = False) -> NavParams:
 
 
 def nav_map(cfg: NavTrainConfig):
-    """The training map of a navigation run (see ``room_map``)."""
-    return room_map(cfg.map, "nav", cfg.clutter_episodes)
+    """The training map of a navigation run (see ``room_map``; procedural rooms for its robot)."""
+    return robot_map(cfg.map, "nav", cfg.robot, cfg.clutter_episodes)
 
 
 # Validation starts are jittered around the map's start: the simulator is deterministic, so with

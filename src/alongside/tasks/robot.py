@@ -4,7 +4,9 @@
 The env parameters take a profile through their ``for_robot`` constructors (``NavParams``,
 ``AttendParams``, ``FollowParams``); what the simulator drives (acceleration limits, the contact
 disc) comes from ``RobotProfile.robot_params()`` here, under the run's realism models; and the
-field's scenes draw their target's speed up to the profile's cap (``FieldParams.for_robot``).
+field's scenes draw their target's speed up to the profile's cap (``FieldParams.for_robot``);
+procedural rooms keep starts, goals and spots clear of bodies by the disc that holds the
+footprint (``rooms_for``).
 The default, ``fetch``, gives every parameter the value it had before profiles existed.
 """
 
@@ -14,11 +16,12 @@ import dataclasses
 
 from alongside.sim import SimParams
 from alongside.sim.field import FieldParams, FieldScene, generate_scene
-from alongside.sim.procgen import eval_rooms, room_map
+from alongside.sim.maps import ROBOT_RADIUS
+from alongside.sim.procgen import RoomParams, eval_rooms, room_map
 from alongside.sim.realism import realism_sim_params
 from alongside.sim.robots import RobotProfile, load_robot
 
-__all__ = ["robot_sim_params", "robot_map", "robot_eval_rooms", "field_params_for"]
+__all__ = ["robot_sim_params", "robot_map", "robot_eval_rooms", "field_params_for", "rooms_for"]
 
 
 def robot_sim_params(robot: str | RobotProfile = "fetch", realism: str | None = None) -> SimParams:
@@ -41,7 +44,16 @@ def robot_map(name, task: str, robot: str = "fetch", clutter_episodes: int = 0):
     """A run's training map (``alongside.sim.procgen.room_map``), the field's scenes
     (``random:field…``) drawn for ``robot``."""
     rooms = room_map(name, task, clutter_episodes)
-    return field_params_for(rooms, load_robot(robot)) if isinstance(rooms, FieldParams) else rooms
+    if isinstance(rooms, FieldParams):
+        return field_params_for(rooms, load_robot(robot))
+    return rooms_for(rooms, load_robot(robot)) if isinstance(rooms, RoomParams) else rooms
+
+
+def rooms_for(params: RoomParams, robot: RobotProfile) -> RoomParams:
+    """A procedural room distribution for ``robot``: starts, goals and spots kept clear of every
+    body by the disc that holds its footprint (at least fetch's 0.30 m; fetch: unchanged)."""
+    radius = max(ROBOT_RADIUS, robot.footprint.circumscribed)
+    return params if radius == params.robot_radius else dataclasses.replace(params, robot_radius=radius)
 
 
 def robot_eval_rooms(name, task: str, n: int, robot: str = "fetch"):

@@ -65,9 +65,10 @@ class ShieldParams:
                              "or None. Fix: e.g. load_robot('fast').footprint.")
 
     def packed(self) -> np.ndarray:
-        """The kernels' footprint: (kind, a, b, c, reach), kind 0 none, 1 a disc of radius a about
-        the turning point, 2 a rectangle of centre a m ahead of it, half length b and half width c;
-        reach the farthest point of the footprint from the turning point (m)."""
+        """The kernels' footprint: (kind, a, b, c, reach, brake), kind 0 none, 1 a disc of radius a
+        about the turning point, 2 a rectangle of centre a m ahead of it, half length b and half
+        width c; reach the farthest point of the footprint from the turning point (m); brake 1.0
+        where the roll-out ends in a stop (``brake``)."""
         fp = self.footprint
         if fp is None:
             return np.zeros(6)

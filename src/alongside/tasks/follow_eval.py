@@ -314,7 +314,7 @@ def render_episode(meta, sub: SubPolicies, params: FollowParams, spec, seed: int
             person = tuple(h.pose[0, 0]) + (float(h.radius[0, 0]),)
             frames.append(draw_scene(spec, tuple(task.state.robot.pose[0]), humans=humans, person=person,
                                      scan=task.scan[0], goal=task.render_goal(0), trail=np.array(trail),
-                                     size_px=size_px, view=view))
+                                     size_px=size_px, view=view, footprint=task.sim_params.robot))
         if term[0] or trunc[0]:
             break
     return frames

@@ -220,7 +220,7 @@ def _render_nav(run, map_name, seed, out) -> Path:
             _, _, term, trunc, _ = task.step(agent.act(task.observe(), deterministic=True))
             trail.append(task.state.robot.pose[0, :2].copy())
             frames.append(draw_scene(spec, tuple(task.state.robot.pose[0]), scan=task.scan[0], goal=tuple(goal),
-                                     trail=np.array(trail), size_px=360))
+                                     trail=np.array(trail), size_px=360, footprint=task.sim_params.robot))
             if term[0] or trunc[0]:
                 break
     path = Path(out) if out is not None else Path(run) / f"render-{spec.slug}.gif"
@@ -243,7 +243,8 @@ def _render_attend(run, map_name, seed, out) -> Path:
             trail.append(task.state.robot.pose[0, :2].copy())
             person = tuple(task.state.humans.pose[0, 0]) + (float(task.state.humans.radius[0, 0]),)
             frames.append(draw_scene(spec, tuple(task.state.robot.pose[0]), person=person, scan=task.scan[0],
-                                     goal=task.render_goal(0), trail=np.array(trail), size_px=360, view=8.0))
+                                     goal=task.render_goal(0), trail=np.array(trail), size_px=360, view=8.0,
+                                     footprint=task.sim_params.robot))
             if term[0] or trunc[0]:
                 break
     path = Path(out) if out is not None else Path(run) / f"render-{spec.slug}.gif"

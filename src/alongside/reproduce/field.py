@@ -168,7 +168,7 @@ def _row(method: str, robot: str, family: str, cells: list[dict[str, Any]]) -> d
         row[k] = float(np.mean(vals))
         row[k + "_std"] = float(np.std(vals)) if len(vals) > 1 else None
     row["per_seed"] = {k: [c[k] for c in cells] for k in METRICS}
-    groups = {k: [c["per_episode"][k] for c in cells] for k in ("sr", "collision") if
+    groups = {k: [c["per_episode"][k] for c in cells] for k in ("sr", "collision", "tinp") if
               all(k in c["per_episode"] for c in cells)}
     if groups:
         row["episodes_by_seed"] = groups
@@ -182,7 +182,7 @@ def _pooled(cells_by_family: list[list[dict[str, Any]]]) -> list[dict[str, Any]]
     for per_seed in zip(*cells_by_family):
         c = {"seed": per_seed[0]["seed"], "episodes": sum(x["episodes"] for x in per_seed),
              **{k: float(np.mean([x[k] for x in per_seed])) for k in METRICS}, "per_episode": {}}
-        for k in ("sr", "collision"):
+        for k in ("sr", "collision", "tinp"):
             if all(k in x["per_episode"] for x in per_seed):
                 c["per_episode"][k] = [v for x in per_seed for v in x["per_episode"][k]]
         out.append(c)

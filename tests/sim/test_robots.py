@@ -73,3 +73,13 @@ def test_unknown_names_and_missing_files(tmp_path):
         load_robot(tmp_path / "none.yaml")
     with pytest.raises(InputError, match="missing"):
         load_robot(_write(tmp_path, GOOD.replace("w_max: 1.0\n", "")))
+
+
+def test_a_laser_off_the_turning_point_is_refused_until_simulated(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "src/alongside/robots/fast.yaml").read_text()
+    f = tmp_path / "b.yaml"
+    f.write_text(text.replace("laser_x: 0.0 ", "laser_x: 0.2 "))
+    with pytest.raises(InputError, match=r"laser_x.*not simulated yet.*laser_x: 0"):
+        load_robot(f)

@@ -429,7 +429,8 @@ class SingleEnv(gym.Env):
         if h.has_person[0]:
             person, humans = humans[0], humans[1:]
         return draw_scene(t.maps[0], tuple(t.state.robot.pose[0]), humans=humans, person=person,
-                          scan=t.scan[0], goal=t.render_goal(0), trail=np.array(self._trail))
+                          scan=t.scan[0], goal=t.render_goal(0), trail=np.array(self._trail),
+                          footprint=t.sim_params.robot)
 
 
 class BatchVectorEnv(VectorEnv):

@@ -11,7 +11,7 @@ the same fields (docs/simulator.md, "Robot profiles")::
     v_max: 1.2          # m/s forward          v_min: -0.3   # m/s reverse (≤ 0)
     w_max: 1.5          # rad/s, |ω|           accel_v: 1.5  # m/s²      accel_w: 3.0  # rad/s²
     footprint: {shape: rectangle, length: 0.6, width: 0.5, front: 0.45}   # or {shape: disc, radius: 0.3}
-    laser_x: 0.1        # m, the laser ahead of the turning point
+    laser_x: 0.0        # m, the laser ahead of the turning point (0 only, for now)
 
 Frames: the robot frame has its origin at the turning point (the midpoint of the drive
 wheels), x forward, y left. A rectangle's front edge lies ``front`` m ahead of the turning
@@ -204,5 +204,8 @@ def load_robot(name: str | Path = "fetch") -> RobotProfile:
                       f"give a front below the length ({length:g} m)")
         footprint = Footprint("rectangle", length=length, width=width, front=front)
     laser_x = number("laser_x", doc.get("laser_x", 0.0), -footprint.rear, footprint.front, low_ok=True)
+    if laser_x != 0.0:  # the simulator casts its laser from the turning point
+        raise bad("laser_x", f"{laser_x:g} m: a laser off the turning point is not simulated yet",
+                  "write laser_x: 0 (the laser over the turning point, as both shipped profiles have it)")
     return RobotProfile(name=doc["name"].strip(), v_max=v_max, v_min=v_min, w_max=w_max, accel_v=accel_v,
                         accel_w=accel_w, footprint=footprint, laser_x=laser_x, source=source)

@@ -149,3 +149,15 @@ def test_follow_runs_rule_based_followers_and_line_of_sight(tmp_path, capsys, po
     assert metrics["policies"] == policies and metrics["target_obs"] == target_obs
     assert set(metrics["field"]) >= {"sr", "tvr", "tint", "tint_side", "tinp", "jerk", "max_lost_steps"}
     assert "Follow-Bench SR" in capsys.readouterr().out
+
+
+def test_a_following_run_can_train_on_the_person_as_seen_and_choose_on_another_suite():
+    import pytest
+
+    from alongside.tasks.follow_config import FollowTrainConfig, follow_params
+
+    cfg = FollowTrainConfig(target_obs="visible", eval_map="suite:field-select", map="random:field")
+    assert follow_params(cfg).target_obs == "visible"
+    assert follow_params(FollowTrainConfig()).target_obs == "oracle"  # the thesis' setting by default
+    with pytest.raises(ValueError, match="target_obs.*Fix: use one of oracle, visible"):
+        FollowTrainConfig(target_obs="seen")

@@ -19,7 +19,7 @@ from alongside.training.spec import TaskSpec, register_task
 from alongside.tasks.follow_config import FollowTrainConfig, follow_params
 from alongside.tasks.follow_eval import evaluate_follow
 from alongside.tasks.policy_sets import load_subpolicies, resolve_run
-from alongside.tasks.robot import robot_map, robot_sim_params
+from alongside.tasks.robot import robot_eval_rooms, robot_map, robot_sim_params
 
 __all__ = ["FOLLOW", "FOLLOW_COLUMNS", "follow_map", "train_follow"]
 
@@ -101,7 +101,9 @@ FOLLOW_COLUMNS = ("episode", "world", "env_steps", "wall_s", "return", "steps", 
 
 def _follow_eval(agent, cfg: FollowTrainConfig, env, seed: int) -> dict[str, Any]:
     policies = env.task.generator.policies if env.task.generator is not None else None
-    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, follow_map(cfg), policies,
+    # the evaluation map (a suite's scenes for the run's robot, or a map), else the training map
+    rooms = robot_eval_rooms(cfg.eval_map, "follow", cfg.eval_episodes, cfg.robot) if cfg.eval_map else follow_map(cfg)
+    ev = evaluate_follow(agent, env.task.follow, cfg.eval_episodes, seed, rooms, policies,
                          sim_params=robot_sim_params(cfg.robot, cfg.realism))
     fp = env.task.follow
     # best.pt is chosen on the figure runs were selected by before the stricter reached-and-held

@@ -10,6 +10,7 @@ from pathlib import Path
 from alongside.envs.attending import AttendParams
 from alongside.envs.navigation import NavParams
 from alongside.integration.following import FollowParams
+from alongside.integration.visibility import TARGET_OBS
 from alongside.sim.robots import load_robot
 from alongside.training.checkpoint import load_checkpoint
 from alongside.training.config import LearnerConfig, check_common, check_laser_cover, check_robot, field
@@ -75,9 +76,16 @@ class FollowTrainConfig(LearnerConfig):
                                     "other nets record stride)")
     eval_every: int = field(0, "episodes between evaluation rounds (0: never)")
     eval_episodes: int = field(16, "episodes per evaluation round")
+    eval_map: str | None = field(None, "map of the evaluation rounds that choose best.pt (none: the training map); "
+                                       "e.g. suite:field-select, scenes apart from training and validation")
+    target_obs: str = field("oracle", "what the follower knows of the person: oracle (always, the thesis' setting) | "
+                                      "visible (only in the laser's line of sight, else where it last saw him)")
 
     def __post_init__(self) -> None:
         check_laser_cover(self)
+        if self.target_obs not in TARGET_OBS:
+            raise ValueError(f"config field 'target_obs'={self.target_obs!r}: unknown. Fix: use one of "
+                             f"{', '.join(TARGET_OBS)}.")
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -166,7 +174,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 person_clip=cfg.person_clip, nav=NavParams.for_robot(robot, k_attr=cfg.k_attr),
                 pedestrians=cfg.pedestrians, pedestrian_kind=cfg.pedestrian_kind,
                 pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
-                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
+                target_obs=cfg.target_obs, attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                                       nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

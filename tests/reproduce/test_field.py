@@ -68,3 +68,15 @@ def test_the_command_runs_and_refuses_a_bad_set(tmp_path, capsys):
                  "--policies", f"fast={CROWD}"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "fetch" in err and "fast" in err
+
+
+def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
+    summary = reproduce_field("smoke", tmp_path, None, methods=("proposed", "dwa"), train=("fast",), seeds=2, jobs=1)
+    sets = summary["policies"]["fast"]
+    assert [p.rsplit("/", 1)[1] for p in sets] == ["set_s0", "set_s1"]
+    cfg = json.loads((tmp_path / "train" / "fast" / "runs" / "meta_s1" / "config.json").read_text())
+    assert (cfg["robot"], cfg["map"], cfg["target_obs"], cfg["eval_map"], cfg["seed"]) == (
+        "fast", "random:field", "visible", "suite:field-select", 1)
+    assert json.loads((tmp_path / "train" / "fast" / "runs" / "nav_s0" / "config.json").read_text())["robot"] == "fast"
+    row = next(r for r in summary["rows"] if (r["method"], r["family"]) == ("proposed", "all"))
+    assert row["robot"] == "fast" and row["seeds"] == [0, 1]

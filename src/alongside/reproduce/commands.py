@@ -70,7 +70,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         from alongside.reproduce.field import METHODS, reproduce_field
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
-        summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods)
+        train = tuple(r.strip() for r in args.train.split(",")) if args.train else ()
+        summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods, train, args.seeds, args.jobs)
         report = "field.md"
     elif args.what in ("attend", "mirror"):
         from alongside.reproduce.attend import reproduce_attend, reproduce_mirror
@@ -176,9 +177,14 @@ def add_parser(sub) -> None:
                                                      "numbers meaningless)")
     r.add_argument("--out", type=path_arg, default="results/field", help="results folder (default: results/field)")
     r.add_argument("--docs", default=None, help="also copy the report to this folder (e.g. docs/results)")
-    r.add_argument("--policies", required=True,
+    r.add_argument("--policies", default=None,
                    help="policy sets per robot: ROBOT=DIR, several training seeds as ROBOT=DIR+DIR, robots "
                         "comma-separated (e.g. fetch=src/alongside/policies/crowd)")
+    r.add_argument("--train", type=names_arg, default=None,
+                   help="robots whose followers are trained first on the suite's training scenes (e.g. fast,fetch; "
+                        "sub-policies once per robot, --seeds meta-agents), unless --policies names theirs")
+    r.add_argument("--seeds", type=seeds_arg, default=3, help="meta-agent seeds per trained robot (default: 3)")
+    r.add_argument("--jobs", type=jobs_arg, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--methods", type=names_arg, default=None,
                    help="comma-separated subset of proposed, switch, random, dwa, sfm (default: all)")
     r.set_defaults(func=_reproduce)

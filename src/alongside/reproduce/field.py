@@ -208,19 +208,25 @@ def collect_rows(out: Path, p: FieldPreset, policies: dict[str, list[Path]]) -> 
 
 def reproduce_field(preset: str = "quick", out: str | Path = "results/field", docs: str | Path | None = None,
                     policies: str | dict[str, list[Path]] | None = None,
-                    methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
-    """Evaluate every method × robot × family (see the module docstring) and write the report."""
+                    methods: tuple[str, ...] = METHODS, train: tuple[str, ...] = (), seeds: int = 3,
+                    jobs: int = 2) -> dict[str, Any]:
+    """Evaluate every method × robot × family (see the module docstring) and write the report;
+    ``train``: robots whose followers are trained first (``alongside.reproduce.field_train``,
+    ``seeds`` meta-agents each, ``jobs`` runs at once) unless ``policies`` names theirs."""
     from alongside.plots.field import claims, write_report
+    from alongside.reproduce.field_train import train_sets
 
     if preset not in PRESETS:
         raise ValueError(f"--preset {preset!r}: unknown. Fix: use one of {list(PRESETS)}.")
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")
-    sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else policies
+    sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else dict(policies)
+    for robot in (r for r in train if r not in sets):
+        sets[robot] = train_sets(Path(out), robot, "smoke" if preset == "smoke" else "quick", seeds, jobs)
     if not sets:
-        raise ValueError("--policies: none given. Fix: name a policy set per robot, e.g. --policies fetch=src/"
-                         "alongside/policies/crowd (several training seeds: fetch=DIR+DIR+DIR).")
+        raise ValueError("--policies: none given. Fix: train some (--train fast) or name a policy set per robot, "
+                         "e.g. --policies fetch=crowd (several training seeds: fetch=DIR+DIR+DIR).")
     p, out = PRESETS[preset], Path(out)
     out.mkdir(parents=True, exist_ok=True)
     use_threads(1)

@@ -1,0 +1,111 @@
+"""Training a follower for the field's scenes, per robot (``alongside reproduce field --train``).
+
+The thesis' protocol, moved to where people walk: the sub-policies are trained once per robot
+(navigation in procedural rooms, the left attending policy beside standing and walking persons
+behind the safety shield, the right one its mirror), then the Double-DQN meta-agent over them
+on ``random:field`` — the suite's training scenes, every family, the target seen only in line
+of sight — over several seeds, each keeping as ``best.pt`` its best round on the selection
+scenes (``suite:field-select``). Each seed becomes a policy set ``OUT/train/<robot>/set_s<k>``
+that :mod:`alongside.reproduce.field` validates on scenes none of them saw.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from alongside.tasks.attend import AttendTrainConfig
+from alongside.tasks.follow_config import FollowTrainConfig
+from alongside.tasks.nav import NavTrainConfig
+from alongside.training.pool import check_run_folder, run_tasks
+
+__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir"]
+
+
+@dataclass(frozen=True)
+class FieldTraining:
+    """What one robot's follower is trained with (the robot and seed filled in per run)."""
+
+    nav: NavTrainConfig
+    attend: AttendTrainConfig  # the left policy; the right one is its mirror
+    follow: FollowTrainConfig  # the meta-agent
+
+
+def _training() -> dict[str, FieldTraining]:
+    from alongside.tasks.attend import ATTEND_PRESETS
+    from alongside.tasks.follow_config import FOLLOW_PRESETS
+    from alongside.tasks.nav import PRESETS as NAV_PRESETS
+
+    one = dict(threads=1)
+    tiny = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, eval_every=0, **one)
+    field = dict(map="random:field", target_obs="visible", eval_map="suite:field-select", shield=1.5)
+    return {
+        # navigation as the shipped crowd follower's (procedural rooms, 20 sectors of the nearest
+        # range, the geodesic reward), attending as the shipped follower's (robust rooms, walking
+        # persons, behind the shield), the meta-agent as follow-quick's on the field's scenes
+        "quick": FieldTraining(
+            nav=dataclasses.replace(NAV_PRESETS["nav-robust"], episodes=2_000, vis_episodes=1_000,
+                                    clutter_episodes=1_000, lr=1e-3, eval_every=0, **one),
+            attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", eval_every=0, **one),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], eval_every=100, eval_episodes=28, **field,
+                                       **one)),
+        # seconds: the pipeline runs (tests); numbers mean nothing
+        "smoke": FieldTraining(
+            nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
+            attend=AttendTrainConfig(episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
+            follow=FollowTrainConfig(episodes=2, num_envs=2, max_steps=20, learning_starts=20, target_update_every=5,
+                                     attend_within=4.0, nav_beyond=2.0, own_side_within=2.0, net="sectors",
+                                     **{**tiny, **field})),
+    }
+
+
+TRAINING = _training()
+
+
+def set_dir(out: Path, robot: str, seed: int) -> Path:
+    """The policy set of ``robot``'s meta-agent of ``seed``."""
+    return Path(out) / "train" / robot / f"set_s{seed}"
+
+
+def _meta_run(args: tuple) -> str:
+    """Train one meta-agent run unless finished (a worker)."""
+    cfg, folder = args
+    from alongside.tasks.follow import train_follow
+
+    check_run_folder(folder, cfg, ignore=("threads",))
+    if (folder / "policy.pt").exists():
+        return f"{folder.name}: done before"
+    start = time.perf_counter()
+    train_follow(cfg, folder, progress=False, tensorboard=False)
+    return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> list[Path]:
+    """``robot``'s sub-policies (once), its meta-agents (``seeds``) and a policy set per seed;
+    finished runs are kept (a re-run resumes)."""
+    from alongside.reproduce.follow import FollowPreset, subpolicies
+    from alongside.tasks.policy_sets import write_policy_set
+    from alongside.training.process import git_revision
+
+    if preset not in TRAINING:
+        raise ValueError(f"--preset {preset!r}: no field training for it. Fix: use one of {list(TRAINING)}.")
+    t = TRAINING[preset]
+    root = Path(out) / "train" / robot
+    sub_preset = FollowPreset(nav=dataclasses.replace(t.nav, robot=robot),
+                              attend=dataclasses.replace(t.attend, robot=robot), follow=t.follow, sac_env_steps=None,
+                              val_episodes=0, val_steps=0, select_episodes=0, corridor_episodes=0, corridor_steps=0)
+    sub = subpolicies(root, sub_preset, jobs)
+    paths = {k: str(v) for k, v in sub.items()}
+    runs = [(dataclasses.replace(t.follow, robot=robot, seed=s, **paths), root / "runs" / f"meta_s{s}")
+            for s in range(seeds)]
+    run_tasks(_meta_run, runs, jobs)
+    sets = []
+    for cfg, folder in runs:
+        manifest = {"command": f"alongside reproduce field --train --preset {preset} --seeds {seeds}",
+                    "git": git_revision(), "robot": robot, "seed": cfg.seed,
+                    "selected_on": f"best.pt: its best evaluation round on {cfg.eval_map}", "sources": paths}
+        sets.append(write_policy_set(set_dir(out, robot, cfg.seed), sub["nav"], sub["left"], sub["right"], folder,
+                                     manifest))
+    return sets

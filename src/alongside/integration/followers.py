@@ -73,14 +73,21 @@ class UnionView:
 
 
 def rule_params_for(params: FollowParams, sim_params=None) -> RuleParams:
-    """The rule-based followers' robot: the simulator's acceleration limits, and the disc kept
-    clear of every return at least the robot's circle + 0.05 m (the default 0.45 m holds the
-    Fetch base's 0.30 m; a bigger base, ``AttendParams.robot_radius``, widens it)."""
+    """The rule-based followers' robot: the simulator's acceleration limits, and its body. The
+    Fetch (``AttendParams.footprint`` None): the disc kept clear of every return, at least the
+    robot's circle + 0.05 m (the default 0.45 m holds its 0.30 m). Another footprint (a robot
+    profile's box) is judged as itself, at every predicted pose, kept as far clear of every return
+    as the Fetch's disc keeps beyond its body (0.45 − 0.30 = 0.15 m; at least the env's collision
+    skin + 0.05 m), its laser ``AttendParams.laser_x`` ahead of the turning point."""
     from alongside import sim
+    from alongside.envs.clearance import THESIS_RADIUS, skin
 
-    rp, base = (sim_params or sim.SimParams()).robot, RuleParams()
+    rp, base, att = (sim_params or sim.SimParams()).robot, RuleParams(), params.attend
+    body = {} if att.footprint is None else {
+        "footprint": att.footprint, "laser_x": float(att.laser_x),
+        "margin": max(base.clearance - THESIS_RADIUS, skin(att.eps_obs) + 0.05)}
     return dataclasses.replace(base, accel_v=rp.max_accel_v, accel_w=rp.max_accel_w,
-                               clearance=max(base.clearance, params.attend.robot_radius + 0.05))
+                               clearance=max(base.clearance, att.robot_radius + 0.05), **body)
 
 
 def make_follower(name: str, params: FollowParams, seed: int = 0, rule: RuleParams | None = None,

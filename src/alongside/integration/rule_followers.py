@@ -17,9 +17,11 @@ prediction from the last sighting stands ``horizon`` s after it, approached to 0
 
 Ours where it is cheap, against Follow-Bench's: DWA's roll-out is 1.5 s (theirs one 0.1 s step)
 and its clearance is the exact free arc length of the robot's disc along each candidate arc,
-the disc being the body plus the env's collision margin (footprint-aware; theirs a point check at
-the roll-out's end), with a braking bound, a goal-distance term (theirs has none, and it always
-drives at full speed, into the person); SFM's walls repel through the nearest return of each
+the disc being the body plus the env's collision margin (theirs a point check at the roll-out's
+end; a robot profile's box is judged as itself: each return's exact distance to the box at every
+pose of the arc, against the margin the disc keeps beyond the Fetch's body, ``swept_footprint``),
+with a braking bound, a goal-distance term (theirs has none, and it always drives at full speed,
+into the person); SFM's walls repel through the nearest return of each
 sector (theirs: one centre per laser cluster, so a long wall barely repels, and a normalisation
 over the whole stack that weakens every term as obstacles multiply), it slows down at the goal
 and it brakes for what is ahead; neither masks the person's returns (the laser shows him; a
@@ -36,8 +38,10 @@ from numba import njit
 
 from alongside.envs.attend_maths import wrap_angle
 from alongside.integration.generator import UNION_EXTRA
+from alongside.integration.swept_footprint import free_arc_time, free_ray_box
 from alongside.integration.visibility import SIGHTING_EXTRA
 from alongside.sim.kernel_base import KW
+from alongside.sim.robots import Footprint
 
 __all__ = ["SPOTS", "RuleParams", "FollowerView", "follow_goal", "DwaFollower", "SfmFollower", "to_action",
            "arc_end", "free_arc_length", "free_arc_length_reference"]
@@ -56,6 +60,11 @@ class RuleParams:
     search_speed: float = 0.5  # m/s: after the prediction's horizon the search goal walks on along his heading
     detour: float = 1.5  # m: a goal direction is taken where the robot's disc sweeps this far (or to the goal) free
     clearance: float = 0.45  # m: the disc kept clear of every laser return (the env's collision: 0.4)
+    # the robot's own body, about its turning point: None, the disc of ``clearance`` (the Fetch);
+    # a footprint (a robot profile's box), kept ``margin`` m clear of every return itself
+    footprint: Footprint | None = None
+    margin: float = 0.15  # m beyond a footprint's edge (the Fetch's disc keeps 0.45 − 0.30)
+    laser_x: float = 0.0  # m, the laser ahead of the turning point (with a footprint)
     accel_v: float = 1.0  # m/s², the robot's linear acceleration (sim.RobotParams.max_accel_v)
     accel_w: float = 3.0  # rad/s², its angular acceleration
     period: float = 0.1  # s: one decision (the env's shortest step)
@@ -63,7 +72,10 @@ class RuleParams:
     def __post_init__(self) -> None:
         if self.spot not in SPOTS:
             raise ValueError(f"RuleParams.spot={self.spot!r}: unknown. Fix: use one of {list(SPOTS)}.")
-        for name in ("behind", "clearance", "accel_v", "accel_w", "period"):
+        if self.footprint is not None and not isinstance(self.footprint, Footprint):
+            raise ValueError(f"RuleParams.footprint={self.footprint!r}: need an alongside.sim.robots.Footprint or "
+                             "None. Fix: use followers.rule_params_for(params).")
+        for name in ("behind", "clearance", "margin", "accel_v", "accel_w", "period"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ValueError(f"RuleParams.{name}={getattr(self, name)}: must be finite and > 0.")
         for name in ("lead", "search_short", "search_speed", "detour"):
@@ -179,17 +191,47 @@ class _RuleFollower:
         self.n_beams = sp.laser.n_beams
         self.angles = sim.beam_angles(sp.laser)
         self.range_max = sp.laser.range_max
+        body = self.rp.footprint
+        # a disc footprint is a disc of its radius + the margin; a box is judged as itself
+        self.box = body if body is not None and body.shape == "rectangle" else None
+        # m: the disc of the disc tests (a box: the circle that holds it, which its own tests do not read)
+        self.radius = self.rp.clearance if body is None else (body.radius if self.box is None else
+                                                              body.circumscribed) + self.rp.margin
+        self.body_reach = self.rp.clearance if body is None else body.circumscribed + self.rp.margin  # m
 
     def view(self, obs: np.ndarray) -> FollowerView:
         return view(obs, self.n_beams, self.layout)
+
+    def points(self, v: FollowerView, stride: int) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`_points`, about the turning point (the laser ``laser_x`` m ahead of it)."""
+        pts, real = _points(v, self.angles, self.range_max, stride)
+        if self.rp.footprint is not None and self.rp.laser_x != 0.0:
+            pts[..., 0] += self.rp.laser_x
+        return pts, real
+
+    def free_length(self, cand: np.ndarray, pts: np.ndarray, real: np.ndarray, s_cap: float) -> np.ndarray:
+        """(B, K) m: the free arc length of each candidate (:func:`free_arc_length` of the disc; a
+        box: ``swept_footprint.free_arc_time``, inf beyond ``s_cap`` m). Turning in place (v = 0)
+        a box is free (inf) where it can stop its turn short of contact (as the arcs' braking
+        test: ω²/(2·accel_w) + |ω|·period + 0.05 rad within the free turn), else blocked (0)."""
+        if self.box is None:
+            return free_arc_length(cand, pts, real, self.radius)
+        rp = self.rp
+        t = free_arc_time(cand, pts, real, self.box, rp.margin, s_cap)
+        v, w = cand[..., 0], np.abs(cand[..., 1])
+        free = np.isinf(t)
+        t_fin = np.where(free, 0.0, t)
+        turn_ok = free | (w * t_fin >= w**2 / (2.0 * rp.accel_w) + w * rp.period + 0.05)
+        return np.where(v > 1e-9, np.where(free, np.inf, v * t_fin), np.where(turn_ok, np.inf, 0.0))
 
     def goal(self, v: FollowerView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(goal (B, 2), heading there (B,), whether the goal moves with him (B,) bool): the goal
         of :func:`follow_goal`, or a detour toward it where its straight way is blocked
         (:func:`local_carrot`)."""
         goal, heading, searching = follow_goal(v, self.rp, self.fp.attend.spot_offset, self.fp.predict_horizon)
-        pts, real = _points(v, self.angles, self.range_max, 3)
-        carrot, detour = local_carrot(goal, pts, real, self.angles[::6], self.rp.clearance, self.rp.detour)
+        pts, real = self.points(v, 3)
+        carrot, detour = local_carrot(goal, pts, real, self.angles[::6], self.radius, self.rp.detour, self.box,
+                                      self.rp.margin)
         heading = np.where(detour, np.arctan2(carrot[:, 1], carrot[:, 0]), heading)
         return carrot, heading, ~searching & ~detour
 
@@ -206,7 +248,8 @@ class DwaFollower(_RuleFollower):
     only ahead), each held for ``horizon`` s along its arc; the admissible ones (the robot can stop
     within the arc's free length) are scored by the distance from the arc's end to the goal (where
     the goal will be then), the heading error there and the clearance; none admissible: turn in
-    place toward the goal (a disc turning in place touches nothing)."""
+    place toward the goal (a disc turning in place touches nothing; a box turns that way where
+    the turn is free, else the other way, else it waits)."""
 
     def __init__(self, params, rule: RuleParams | None = None, sim_params=None, window: float = 0.3,
                  horizon: float = 1.5, n_v: int = 7, n_w: int = 11, stride: int = 3,
@@ -231,13 +274,18 @@ class DwaFollower(_RuleFollower):
         rp = self.rp
         goal, heading, moves = self.goal(v)
         cand = self.candidates(v.prev)
-        pts, real = _points(v, self.angles, self.range_max, self.stride)
-        reach = self.fp.v_max * self.horizon + rp.clearance
+        pts, real = self.points(v, self.stride)
+        v_max = self.fp.v_max
+        # m: the longest free length the scores read (the arc, the clearance term, the braking test)
+        s_cap = max(v_max * self.horizon, 2.0, v_max**2 / (2.0 * rp.accel_v) + v_max * rp.period + 0.05) + 0.05
+        reach = v_max * self.horizon + self.body_reach if self.box is None else s_cap + self.body_reach
         real &= np.linalg.norm(pts, axis=-1) < reach + 0.5
-        s_free = free_arc_length(cand, pts, real, rp.clearance)  # (B, K) m
+        s_free = self.free_length(cand, pts, real, s_cap)  # (B, K) m
         vv, ww = cand[..., 0], cand[..., 1]
         ok = vv**2 <= 2.0 * rp.accel_v * np.maximum(s_free - vv * rp.period - 0.05, 0.0)
         ok |= vv <= 1e-9
+        if self.box is not None:
+            ok &= s_free > 0.0  # a box's turn in place can be blocked
         t = np.minimum(self.horizon, s_free / np.maximum(vv, 1e-9))  # the arc is driven until its end or contact
         end, theta = arc_end(vv, ww, t)
         # where the goal is when the arc ends: a walking person's spot has moved on by then
@@ -254,13 +302,19 @@ class DwaFollower(_RuleFollower):
         stuck = ~np.isfinite(cost).any(-1)
         bearing = np.arctan2(goal[:, 1], goal[:, 0])
         turn = np.where(bearing >= 0, self.bounds[3], self.bounds[2])
+        if self.box is not None:  # a box turns toward the goal where it can, else the other way, else it waits
+            other = self.bounds[2] + self.bounds[3] - turn
+            spins = np.stack([np.zeros((len(turn), 2)), np.stack([turn, other], -1)], -1)  # (B, 2, 2)
+            free = self.free_length(spins, pts, real, s_cap) > 0.0
+            turn = np.where(free[:, 0], turn, np.where(free[:, 1], other, 0.0))
         return np.where(stuck[:, None], np.stack([np.zeros_like(turn), turn], -1), best)
 
 
 def local_carrot(goal: np.ndarray, pts: np.ndarray, real: np.ndarray, angles: np.ndarray, clearance: float,
-                 need: float) -> tuple[np.ndarray, np.ndarray]:
+                 need: float, box: Footprint | None = None, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(carrot (B, 2) m, detour (B,) bool), robot frame: the goal itself where the robot's disc
-    (radius ``clearance``) can drive straight toward it ``need`` m (or all the way) without
+    (radius ``clearance``; a ``box`` footprint: the box turned toward it, ``margin`` m clear,
+    ``swept_footprint.free_ray_box``) can drive straight toward it ``need`` m (or all the way) without
     touching a return; else the point up to ``need`` m along the free direction among
     ``angles`` (the laser's view) nearest the goal's bearing — a gap to pass the obstacle by;
     none free: the goal (the follower turns toward it). ``pts``, ``real``: as for
@@ -268,9 +322,12 @@ def local_carrot(goal: np.ndarray, pts: np.ndarray, real: np.ndarray, angles: np
     d_goal = np.linalg.norm(goal, axis=-1)
     bearing = np.arctan2(goal[:, 1], goal[:, 0])
     dirs = np.concatenate([bearing[:, None], np.broadcast_to(angles, (len(goal), len(angles)))], 1)  # (B, 1 + A)
-    free = np.empty(dirs.shape)
-    _free_ray_kernel(np.ascontiguousarray(dirs), np.ascontiguousarray(pts, np.float64),
-                     np.ascontiguousarray(real, np.bool_), float(clearance), free)
+    if box is None:
+        free = np.empty(dirs.shape)
+        _free_ray_kernel(np.ascontiguousarray(dirs), np.ascontiguousarray(pts, np.float64),
+                         np.ascontiguousarray(real, np.bool_), float(clearance), free)
+    else:
+        free = free_ray_box(dirs, pts, real, box, margin)
     want = np.minimum(d_goal, need)
     direct = free[:, 0] >= want
     ok = free[:, 1:] >= want[:, None]
@@ -431,14 +488,21 @@ class SfmFollower(_RuleFollower):
             np.where(moves[:, None], v.vel, 0.0)
         n_u = np.linalg.norm(u_goal, axis=-1, keepdims=True)
         u_goal *= np.minimum(1.0, fp.v_max / np.maximum(n_u, 1e-9))
-        pts, real = _points(v, self.angles, self.range_max, max(1, self.n_beams // self.sectors))
+        pts, real = self.points(v, max(1, self.n_beams // self.sectors))
         d = np.linalg.norm(pts, axis=-1)
-        mag = np.where(real & (d < self.reach), self.a_wall * np.exp((rp.clearance - d) / self.b_wall), 0.0)
+        if rp.footprint is None:
+            mag = np.where(real & (d < self.reach), self.a_wall * np.exp((rp.clearance - d) / self.b_wall), 0.0)
+            away = pts / np.maximum(d, 1e-9)[..., None]
+        else:  # the return's clearance to the body itself, pushing away from the body's nearest point
+            gap = rp.footprint.distance(pts)
+            mag = np.where(real & (d < self.reach), self.a_wall * np.exp((rp.margin - gap) / self.b_wall), 0.0)
+            away = _away_from(rp.footprint, pts, d)
         # Helbing & Johansson's anisotropy: what lies off the way it wants to go pushes less
         e_goal = u_goal / np.maximum(np.linalg.norm(u_goal, axis=-1, keepdims=True), 1e-9)
         cos_phi = (pts * e_goal[:, None]).sum(-1) / np.maximum(d, 1e-9)
         mag *= self.anisotropy + (1.0 - self.anisotropy) * (1.0 + cos_phi) / 2.0
-        force = -(mag / np.maximum(d, 1e-9))[..., None] * pts  # away from each sector's nearest return
+        force = -mag[..., None] * away if rp.footprint is not None else \
+            -(mag / np.maximum(d, 1e-9))[..., None] * pts  # away from each sector's nearest return
         u_prev = np.stack([np.maximum(v.prev[:, 0], 0.0), np.zeros(len(d))], -1)
         u = u_prev + rp.period * (self.gain * (u_goal - u_prev) + force.sum(1))
         dtheta = np.arctan2(u[:, 1], u[:, 0])
@@ -452,8 +516,30 @@ class SfmFollower(_RuleFollower):
         dtheta = np.where(near, wrap_angle(heading), dtheta)
         lin = np.where(near, np.maximum(goal[:, 0] / self.slow + np.where(moves, v.vel[:, 0], 0.0), 0.0), lin)
         w = np.clip(dtheta / self.turn_time, fp.w_min, fp.w_max)
-        fine, fine_real = _points(v, self.angles, self.range_max, 3)
+        fine, fine_real = self.points(v, 3)
         arc = np.stack([np.maximum(lin, 0.05), w], -1)[:, None]  # the arc it is about to drive
-        ahead = free_arc_length(arc, fine, fine_real, rp.clearance)[:, 0]
+        s_cap = fp.v_max**2 / (2.0 * rp.accel_v) + 0.1
+        ahead = self.free_length(arc, fine, fine_real, s_cap)[:, 0]
         lin = np.minimum(lin, np.sqrt(2.0 * rp.accel_v * np.maximum(ahead - 0.05, 0.0)))
+        if self.box is not None:  # a box's turn sweeps its corners: the capped command's own arc must be
+            # clear to brake in, else it drives straight (capped the same way)
+            s_cmd = self.free_length(np.stack([lin, w], -1)[:, None], fine, fine_real, s_cap)[:, 0]
+            bad = (s_cmd <= 0.0) | (lin**2 > 2.0 * rp.accel_v * np.maximum(s_cmd - 0.05, 0.0))
+            line = np.stack([np.maximum(lin, 0.05), np.zeros_like(w)], -1)[:, None]
+            straight = self.free_length(line, fine, fine_real, s_cap)[:, 0]
+            lin = np.where(bad, np.minimum(lin, np.sqrt(2.0 * rp.accel_v * np.maximum(straight - 0.05, 0.0))), lin)
+            w = np.where(bad, 0.0, w)
         return np.stack([np.minimum(lin, fp.v_max), w], -1)
+
+
+def _away_from(footprint: Footprint, pts: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """(B, m, 2) unit vectors from the footprint's nearest point to each return (from the
+    turning point where the return is inside the footprint)."""
+    if footprint.shape == "disc":
+        return pts / np.maximum(d, 1e-9)[..., None]
+    near = np.stack([np.clip(pts[..., 0], -footprint.rear, footprint.front),
+                     np.clip(pts[..., 1], -0.5 * footprint.width, 0.5 * footprint.width)], -1)
+    off = pts - near
+    n_off = np.linalg.norm(off, axis=-1)
+    return np.where((n_off > 1e-9)[..., None], off / np.maximum(n_off, 1e-9)[..., None],
+                    pts / np.maximum(d, 1e-9)[..., None])

@@ -3,6 +3,13 @@
 1. The shipped follower (navigation, left and right attending, and the Double-DQN meta-agent
    that picks one of them each step) runs on ``follow`` (a room with obstacles, the person at
    rest) and on ``corridor`` (a narrow corridor, the person walking): GIFs and metrics.
+   Then, beside them, on one scene it was never trained for: the first validation scene of the
+   field's doorways (``suite:field/doorway``: a wall with a door, people walking, the person
+   walking through it), the person seen only in the laser's line of sight (``target_obs:
+   visible``), for the first ``field_steps`` steps of the scene's budget (400: 46 s): a GIF and
+   ``metrics.json`` in ``field/``, and a line with Follow-Bench's metrics (SR, TVR, TinT, TinP;
+   docs/following.md, "Field metrics") — the thesis-room follower on the Fetch base, out of its
+   rooms.
 2. A new meta-agent starts learning to integrate the shipped sub-policies for a minute or two
    and is run beside random choices on the episodes of step 1, with the shipped meta-agent's
    figures from there: the closing lines say whether the short run differs from random choices
@@ -23,7 +30,10 @@ from alongside.stats import ALPHA, fisher_greater
 from alongside.tasks.follow_eval import RandomChoices
 from alongside.training.checkpoint import atomic_write_json
 
-__all__ = ["run_demo", "verdict"]
+__all__ = ["FIELD_MAP", "FIELD_STEPS", "run_demo", "verdict"]
+
+FIELD_MAP = "suite:field/doorway"  # the field scene of step 1: its first validation scene
+FIELD_STEPS = 400  # env steps (46 s): he walks through the door, the follower after him (17 s of wall time here)
 
 
 def _line(name: str, m: dict) -> str:
@@ -31,6 +41,14 @@ def _line(name: str, m: dict) -> str:
     return (f"{name}: {m['episodes']} episodes, collision {m['collision']:.0%}, reached a side {m['reached']:.0%}"
             + (f" after {t:.1f} s" if t is not None else "") + f"; reached and held one (0.3 m, 15°, ≥ 75 % of the "
             f"time after) in {m['reached_and_held']:.0%}; {m['time_at_spot']:.0%} of the time at a spot")
+
+
+def _field_line(m: dict, shipped: bool) -> str:
+    f, who = m["field"], ("the thesis-room follower on the Fetch base" if shipped else "this follower")
+    return (f"field ({FIELD_MAP}, its first validation scene, the person seen only in line of sight, "
+            f"{m['steps']:.0f} steps, {m['duration_s']:.0f} s): SR {f['sr']:.0%}, TVR {f['tvr']:.0%}, "
+            f"TinT {f['tint']:.0%}, TinP {f['tinp']:.0%} (Follow-Bench's metrics, {m['episodes']} episode); "
+            f"collision {m['collision']:.0%} — {who}, in a scene it was never trained for")
 
 
 def _held(m: dict) -> int:
@@ -56,10 +74,11 @@ def verdict(trained: dict, untrained: dict, seconds: float) -> str:
 
 
 def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float = 90.0,
-             policies: str | Path = "shipped") -> dict:
-    """The demo: the shipped follower on follow and corridor (``follow/``, ``corridor/``), then,
-    unless ``train_seconds`` is 0, a meta-agent trained for that long (``train/``) and validated
-    beside random choices. Writes ``summary.json``."""
+             policies: str | Path = "shipped", field_steps: int = FIELD_STEPS) -> dict:
+    """The demo: the shipped follower on follow and corridor (``follow/``, ``corridor/``) and for
+    ``field_steps`` steps on the field scene (``field/``; 0 skips it), then, unless
+    ``train_seconds`` is 0, a meta-agent trained for that long (``train/``) and validated beside
+    random choices. Writes ``summary.json``."""
     from alongside.tasks.follow_eval import evaluate_follow, follow_run
     from alongside.tasks.follow_config import follow_params
     from alongside.tasks.policy_sets import load_policy_set, load_subpolicies
@@ -70,6 +89,9 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
 
     if not (np.isfinite(train_seconds) and train_seconds >= 0):
         raise ValueError(f"--train-seconds={train_seconds}: must be a finite number ≥ 0. Fix: use e.g. 90, or 0 to skip.")
+    if isinstance(field_steps, bool) or not isinstance(field_steps, int) or field_steps < 0:
+        raise ValueError(f"field_steps={field_steps!r}: must be a whole number ≥ 0. Fix: use e.g. {FIELD_STEPS}, "
+                         "or 0 to skip the field scene.")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
@@ -82,6 +104,14 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_seconds: float 
         summary[name] = {k: m[k] for k in ("episodes", "collision", "reached", "reached_and_held", "time_to_spot_s",
                                            "time_at_spot", "duration_s", "choice", "per_episode")}
         print(_line(map_name, m) + f"; wrote {m['gif']}", flush=True)
+    if field_steps > 0:
+        t0 = time.perf_counter()
+        m = follow_run(FIELD_MAP, policies, out / "field", episodes=1, seed=seed, gif=True, max_steps=field_steps,
+                       target_obs="visible")
+        summary["field"] = {"map": FIELD_MAP, "target_obs": "visible", "steps": m["steps"], "episodes": m["episodes"],
+                            "collision": m["collision"], **{k: m["field"][k] for k in ("sr", "tvr", "tint", "tinp")},
+                            "wall_s": time.perf_counter() - t0}
+        print(_field_line(m, str(policies) == "shipped") + f"; wrote {m['gif']}", flush=True)
     if train_seconds > 0:
         trained_with = load_policy_set(policies)[2]  # behind the shield the set trained behind, if any
         cfg = dataclasses.replace(FOLLOW_PRESETS["follow-quick"], time_limit=train_seconds, seed=seed, threads=1,

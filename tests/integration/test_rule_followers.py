@@ -233,6 +233,10 @@ def test_box_sweeps_at_known_values():
     assert np.isinf(ray((2.0, 0.5))) and np.isinf(ray((0.3, 0.35)))  # past the side; beside it already
     assert ray((0.0, 2.0), np.pi / 2) == pytest.approx(2.0 - 0.6 - M)  # turned to face it
     assert arc((2.0, 0.0), 1.0, 0.0) == pytest.approx(1.25, abs=0.02)
+    # a margin per return (the person's returns keep more): 0.5 m short of the front edge
+    pt, half = np.array([[[2.0, 0.0]]]), np.array([[0.5]])
+    assert free_ray_box(np.zeros((1, 1)), pt, one, FAST.footprint, half)[0, 0] == pytest.approx(0.9)
+    assert free_arc_time(np.array([[[1.0, 0.0]]]), pt, one, FAST.footprint, half, 3.0)[0, 0] == pytest.approx(0.9, abs=0.02)
     assert np.isinf(arc((0.3, 0.4), 1.0, 0.0))  # 0.125 m beside the side: driving on does not near it
     assert np.isinf(arc((2.0, 0.0), 1e-10, 0.0)) and arc((2.0, 0.0), 1e-8, 0.0) == pytest.approx(1.25e8, rel=0.02)
     # turning in place the front corner (0.66 m out) sweeps within 0.15 m of a point 0.75 m to the left

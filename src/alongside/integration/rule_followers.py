@@ -65,6 +65,9 @@ class RuleParams:
     footprint: Footprint | None = None
     margin: float = 0.15  # m beyond a footprint's edge (the Fetch's disc keeps 0.45 − 0.30)
     laser_x: float = 0.0  # m, the laser ahead of the turning point (with a footprint)
+    # m more that a box keeps from the returns within 0.5 m of the person as known: he walks, and
+    # into it (fast's DWA on 8 doorway scenes: 0.0 → 3 of 8 episodes hit him, 0.25 → 2, 0.35 → 0)
+    person_margin: float = 0.35
     accel_v: float = 1.0  # m/s², the robot's linear acceleration (sim.RobotParams.max_accel_v)
     accel_w: float = 3.0  # rad/s², its angular acceleration
     period: float = 0.1  # s: one decision (the env's shortest step)
@@ -78,7 +81,7 @@ class RuleParams:
         for name in ("behind", "clearance", "margin", "accel_v", "accel_w", "period"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ValueError(f"RuleParams.{name}={getattr(self, name)}: must be finite and > 0.")
-        for name in ("lead", "search_short", "search_speed", "detour"):
+        for name in ("lead", "search_short", "search_speed", "detour", "person_margin"):
             if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise ValueError(f"RuleParams.{name}={getattr(self, name)}: must be finite and ≥ 0.")
 
@@ -209,7 +212,13 @@ class _RuleFollower:
             pts[..., 0] += self.rp.laser_x
         return pts, real
 
-    def free_length(self, cand: np.ndarray, pts: np.ndarray, real: np.ndarray, s_cap: float) -> np.ndarray:
+    def margins(self, v: FollowerView, pts: np.ndarray) -> np.ndarray:
+        """(B, m) m: the margin a box keeps from each return, ``person_margin`` more near the person."""
+        near = np.linalg.norm(pts - v.person[:, None], axis=-1) < 0.5
+        return self.rp.margin + self.rp.person_margin * near
+
+    def free_length(self, cand: np.ndarray, pts: np.ndarray, real: np.ndarray, s_cap: float,
+                    margin: np.ndarray | None = None) -> np.ndarray:
         """(B, K) m: the free arc length of each candidate (:func:`free_arc_length` of the disc; a
         box: ``swept_footprint.free_arc_time``, inf beyond ``s_cap`` m). Turning in place (v = 0)
         a box is free (inf) where it can stop its turn short of contact (as the arcs' braking
@@ -217,7 +226,7 @@ class _RuleFollower:
         if self.box is None:
             return free_arc_length(cand, pts, real, self.radius)
         rp = self.rp
-        t = free_arc_time(cand, pts, real, self.box, rp.margin, s_cap)
+        t = free_arc_time(cand, pts, real, self.box, rp.margin if margin is None else margin, s_cap)
         v, w = cand[..., 0], np.abs(cand[..., 1])
         free = np.isinf(t)
         t_fin = np.where(free, 0.0, t)
@@ -231,7 +240,7 @@ class _RuleFollower:
         goal, heading, searching = follow_goal(v, self.rp, self.fp.attend.spot_offset, self.fp.predict_horizon)
         pts, real = self.points(v, 3)
         carrot, detour = local_carrot(goal, pts, real, self.angles[::6], self.radius, self.rp.detour, self.box,
-                                      self.rp.margin)
+                                      None if self.box is None else self.margins(v, pts))
         heading = np.where(detour, np.arctan2(carrot[:, 1], carrot[:, 0]), heading)
         return carrot, heading, ~searching & ~detour
 
@@ -280,7 +289,8 @@ class DwaFollower(_RuleFollower):
         s_cap = max(v_max * self.horizon, 2.0, v_max**2 / (2.0 * rp.accel_v) + v_max * rp.period + 0.05) + 0.05
         reach = v_max * self.horizon + self.body_reach if self.box is None else s_cap + self.body_reach
         real &= np.linalg.norm(pts, axis=-1) < reach + 0.5
-        s_free = self.free_length(cand, pts, real, s_cap)  # (B, K) m
+        margin = None if self.box is None else self.margins(v, pts)
+        s_free = self.free_length(cand, pts, real, s_cap, margin)  # (B, K) m
         vv, ww = cand[..., 0], cand[..., 1]
         ok = vv**2 <= 2.0 * rp.accel_v * np.maximum(s_free - vv * rp.period - 0.05, 0.0)
         ok |= vv <= 1e-9
@@ -305,15 +315,16 @@ class DwaFollower(_RuleFollower):
         if self.box is not None:  # a box turns toward the goal where it can, else the other way, else it waits
             other = self.bounds[2] + self.bounds[3] - turn
             spins = np.stack([np.zeros((len(turn), 2)), np.stack([turn, other], -1)], -1)  # (B, 2, 2)
-            free = self.free_length(spins, pts, real, s_cap) > 0.0
+            free = self.free_length(spins, pts, real, s_cap, margin) > 0.0
             turn = np.where(free[:, 0], turn, np.where(free[:, 1], other, 0.0))
         return np.where(stuck[:, None], np.stack([np.zeros_like(turn), turn], -1), best)
 
 
 def local_carrot(goal: np.ndarray, pts: np.ndarray, real: np.ndarray, angles: np.ndarray, clearance: float,
-                 need: float, box: Footprint | None = None, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                 need: float, box: Footprint | None = None, margin=0.0) -> tuple[np.ndarray, np.ndarray]:
     """(carrot (B, 2) m, detour (B,) bool), robot frame: the goal itself where the robot's disc
-    (radius ``clearance``; a ``box`` footprint: the box turned toward it, ``margin`` m clear,
+    (radius ``clearance``; a ``box`` footprint: the box turned toward it, ``margin`` m clear (one
+    number or one per return),
     ``swept_footprint.free_ray_box``) can drive straight toward it ``need`` m (or all the way) without
     touching a return; else the point up to ``need`` m along the free direction among
     ``angles`` (the laser's view) nearest the goal's bearing — a gap to pass the obstacle by;
@@ -519,14 +530,15 @@ class SfmFollower(_RuleFollower):
         fine, fine_real = self.points(v, 3)
         arc = np.stack([np.maximum(lin, 0.05), w], -1)[:, None]  # the arc it is about to drive
         s_cap = fp.v_max**2 / (2.0 * rp.accel_v) + 0.1
-        ahead = self.free_length(arc, fine, fine_real, s_cap)[:, 0]
+        margin = None if self.box is None else self.margins(v, fine)
+        ahead = self.free_length(arc, fine, fine_real, s_cap, margin)[:, 0]
         lin = np.minimum(lin, np.sqrt(2.0 * rp.accel_v * np.maximum(ahead - 0.05, 0.0)))
         if self.box is not None:  # a box's turn sweeps its corners: the capped command's own arc must be
             # clear to brake in, else it drives straight (capped the same way)
-            s_cmd = self.free_length(np.stack([lin, w], -1)[:, None], fine, fine_real, s_cap)[:, 0]
+            s_cmd = self.free_length(np.stack([lin, w], -1)[:, None], fine, fine_real, s_cap, margin)[:, 0]
             bad = (s_cmd <= 0.0) | (lin**2 > 2.0 * rp.accel_v * np.maximum(s_cmd - 0.05, 0.0))
             line = np.stack([np.maximum(lin, 0.05), np.zeros_like(w)], -1)[:, None]
-            straight = self.free_length(line, fine, fine_real, s_cap)[:, 0]
+            straight = self.free_length(line, fine, fine_real, s_cap, margin)[:, 0]
             lin = np.where(bad, np.minimum(lin, np.sqrt(2.0 * rp.accel_v * np.maximum(straight - 0.05, 0.0))), lin)
             w = np.where(bad, 0.0, w)
         return np.stack([np.minimum(lin, fp.v_max), w], -1)

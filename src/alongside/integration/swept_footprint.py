@@ -40,6 +40,11 @@ def box_of(footprint: Footprint) -> tuple[float, float, float]:
     return float(footprint.rear), float(footprint.front), 0.5 * float(footprint.width)
 
 
+def _per_return(margin, real: np.ndarray) -> np.ndarray:
+    """(B, m) float64: the margin of every return (one number, or one per return)."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(margin, np.float64), real.shape))
+
+
 @njit(inline="always", **KW)
 def _box_distance(x, y, cx, hl, hw):
     """Signed distance of (x, y) to the box of centre (cx, 0), half sizes hl, hw (Footprint.distance)."""
@@ -47,16 +52,16 @@ def _box_distance(x, y, cx, hl, hw):
     return math.sqrt(max(qx, 0.0) ** 2 + max(qy, 0.0) ** 2) + min(max(qx, qy), 0.0)
 
 
-def free_arc_time(cand: np.ndarray, pts: np.ndarray, real: np.ndarray, footprint: Footprint, margin: float,
-                  s_cap: float) -> np.ndarray:
+def free_arc_time(cand: np.ndarray, pts: np.ndarray, real: np.ndarray, footprint: Footprint,
+                  margin: float | np.ndarray, s_cap: float) -> np.ndarray:
     """(B, K) s: how long the box can drive each candidate (cand (B, K, 2): v ≥ 0, ω) from the
     origin facing +x before a ``real`` (B, m) return of ``pts`` (B, m, 2) (turning-point frame)
-    comes within ``margin`` of it; inf where it never does within ``s_cap`` m of travel (v > 0),
+    comes within ``margin`` (m, or (B, m): one per return) of it; inf where it never does within ``s_cap`` m of travel (v > 0),
     within one full turn, or at all (at rest: v, |ω| ≤ 1e-9)."""
     rear, front, hw = box_of(footprint)
     out = np.empty(cand.shape[:2])
     _free_arc_box_kernel(np.ascontiguousarray(cand, np.float64), np.ascontiguousarray(pts, np.float64),
-                         np.ascontiguousarray(real, np.bool_), rear, front, hw, float(margin), float(s_cap),
+                         np.ascontiguousarray(real, np.bool_), rear, front, hw, _per_return(margin, real), float(s_cap),
                          float(footprint.circumscribed), out)
     return out
 
@@ -71,7 +76,7 @@ def _free_arc_box_kernel(cand, pts, real, rear, front, hw, margin, s_cap, rc, ou
         for j in range(n):
             if real[b, j]:
                 d0 = _box_distance(pts[b, j, 0], pts[b, j, 1], cx, hl, hw)
-                keep[j] = min(margin, d0 - BACK_OFF)
+                keep[j] = min(margin[b, j], d0 - BACK_OFF)
                 slack[j] = d0 - keep[j]
             else:
                 keep[j], slack[j] = 0.0, np.inf
@@ -115,7 +120,7 @@ def _free_arc_box_kernel(cand, pts, real, rear, front, hw, margin, s_cap, rc, ou
 
 
 def free_ray_box(dirs: np.ndarray, pts: np.ndarray, real: np.ndarray, footprint: Footprint,
-                 margin: float) -> np.ndarray:
+                 margin: float | np.ndarray) -> np.ndarray:
     """(B, K) m: how far the box, turned to face each angle ``dirs`` (B, K) rad and driven straight
     along it, moves before a ``real`` return of ``pts`` (B, m, 2) (turning-point frame) comes within
     ``margin`` of it (inf: never). Returns beside the turned box or behind its front edge do not
@@ -123,7 +128,7 @@ def free_ray_box(dirs: np.ndarray, pts: np.ndarray, real: np.ndarray, footprint:
     _, front, hw = box_of(footprint)
     out = np.empty(dirs.shape)
     _free_ray_box_kernel(np.ascontiguousarray(dirs, np.float64), np.ascontiguousarray(pts, np.float64),
-                         np.ascontiguousarray(real, np.bool_), front, hw, float(margin), out)
+                         np.ascontiguousarray(real, np.bool_), front, hw, _per_return(margin, real), out)
     return out
 
 
@@ -138,7 +143,8 @@ def _free_ray_box_kernel(dirs, pts, real, front, hw, margin, out):
                     continue
                 along = c * pts[b, j, 0] + s * pts[b, j, 1]
                 lat = max(abs(-s * pts[b, j, 0] + c * pts[b, j, 1]) - hw, 0.0)
-                if lat >= margin or along <= front:
+                m = margin[b, j]
+                if lat >= m or along <= front:
                     continue
-                best = min(best, max(along - front - math.sqrt(margin * margin - lat * lat), 0.0))
+                best = min(best, max(along - front - math.sqrt(m * m - lat * lat), 0.0))
             out[b, k] = best

@@ -3,6 +3,7 @@ default robot (a 0.30 m disc) moves bit for bit as it did before footprints of s
 existed; a rectangle is covered by discs along its axis that hold every point of it, and the
 tick stops it at its own edges (front, rear, corners turning in place, sides against people)."""
 
+import dataclasses
 import hashlib
 import math
 
@@ -33,7 +34,7 @@ def _digest(*arrays) -> str:
     return h.hexdigest()
 
 
-def _fetch_rollout() -> str:
+def _fetch_rollout(params: sim.SimParams = P) -> str:
     """Seeded random driving among every kind of body and person: shipped maps (APF crowd,
     scripted walkers), field scenes with social-force and ORCA crowds, and small rooms where the
     robot drives into a wall, a box, a pillar and a standing person; ticks and stc actions."""
@@ -53,17 +54,20 @@ def _fetch_rollout() -> str:
                 w_max = 1.2 if s_i == 0 or t >= 150 else 0.1
                 st.robot.cmd[:] = np.column_stack([rng.uniform(0.2 if s_i else -0.3, 0.75, st.batch),
                                                    rng.uniform(-w_max, w_max, st.batch)])
-            sim.tick(st, P)
+            sim.tick(st, params)
             contacts[s_i] += int(st.robot.contact.sum())
         for _ in range(5):
-            sim.advance(st, P, sim.StepSpec(), np.zeros((st.batch, 2)), np.full(st.batch, -1.0))
+            sim.advance(st, params, sim.StepSpec(), np.zeros((st.batch, 2)), np.full(st.batch, -1.0))
         parts += [st.robot.pose, st.robot.vel, st.robot.odom, st.humans.pose, st.humans.vel]
     assert (contacts[1:] > 0).all()  # every small room's robot met its body
     return _digest(contacts, *parts)
 
 
 def test_fetch_moves_bit_for_bit_as_before_footprints():
-    assert _fetch_rollout() == FETCH_ROLLOUT
+    # recorded before the walkers kept a berth off the robot (WalkerParams.robot_berth): without it
+    # every body, walker and contact moves as it did then
+    assert _fetch_rollout(dataclasses.replace(P, walkers=dataclasses.replace(P.walkers, robot_berth=0.0))) \
+        == FETCH_ROLLOUT
 
 
 def _corners(pose) -> np.ndarray:

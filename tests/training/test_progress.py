@@ -72,3 +72,48 @@ def test_pool_workers_end_when_their_parent_is_killed(tmp_path):
     while any(alive(p) for p in pids) and time.time() < deadline:
         time.sleep(0.2)
     assert not any(alive(p) for p in pids), pids
+
+
+def test_a_stop_signal_to_the_parent_stops_its_workers_too(tmp_path):
+    """SIGTERM to the process running a grid (a job scheduler's stop): the workers are told to
+    stop, the parent does not wait for their runs to finish, and its line says how to resume."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    script = ("import sys\n"
+              "from alongside.training.pool import run_tasks\n"
+              "from alongside.training.process import Stopped, stop_on_signals\n"
+              "from tests.training.ray_tasks import sleep_long\n"
+              "if __name__ == '__main__':\n"
+              "    stop_on_signals()\n"
+              "    try:\n"
+              f"        run_tasks(sleep_long, [({str(tmp_path / 'w0')!r},), ({str(tmp_path / 'w1')!r},)], jobs=2)\n"
+              "    except Stopped as exc:\n"
+              "        print(exc)\n"
+              "        sys.exit(3)\n")
+    (tmp_path / "grid.py").write_text(script)
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "grid.py")], cwd=root, stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "src")])})
+    deadline = time.time() + 120
+    while not all((tmp_path / f"w{i}").exists() for i in range(2)) and time.time() < deadline:
+        time.sleep(0.2)
+    pids = [int((tmp_path / f"w{i}").read_text()) for i in range(2)]
+    start = time.time()
+    parent.send_signal(signal.SIGTERM)
+    out, _ = parent.communicate(timeout=60)
+    assert parent.returncode == 3 and time.time() - start < 30  # not the workers' 120 s
+    assert "SIGTERM while its runs trained in worker processes" in out and "to resume" in out
+
+    def alive(pid):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
+
+    assert not any(alive(p) for p in pids), pids

@@ -15,6 +15,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from alongside.training.checkpoint import atomic_write_json
+from alongside.training.process import Stopped
 
 __all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "wall_clock", "check_preset", "check_run_folder",
            "runs_git"]
@@ -146,13 +147,33 @@ def _pool_rounds(fn: Callable, jobs: int):
         with ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=mp.get_context("spawn"),
                                  initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
             futures = {pool.submit(fn, t): t for t in pending}
-            for fut in as_completed(futures):
-                try:
-                    yield futures[fut], fut.result()
-                except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
-                    yield futures[fut], exc
+            try:
+                for fut in as_completed(futures):
+                    try:
+                        yield futures[fut], fut.result()
+                    except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
+                        yield futures[fut], exc
+            except BaseException as exc:  # a stop signal here (or where the rounds are read): stop the workers too
+                _stop_workers(pool)
+                if isinstance(exc, Stopped):
+                    raise Stopped(exc.signum, "while its runs trained in worker processes", resume=True) from None
+                raise
 
     return run_round
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Pass a stop to the pool's workers (SIGTERM: a training run checkpoints at its next step
+    and stops) and wait for them, the tasks not started cancelled. A signal that reached the
+    whole process group reaches them twice, and the second stops them at once: each run then
+    resumes from its last periodic checkpoint."""
+    import signal
+
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        if proc.is_alive():
+            with suppress(ProcessLookupError):
+                os.kill(proc.pid, signal.SIGTERM)
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _watch_parent(parent: int) -> None:

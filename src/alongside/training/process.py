@@ -32,10 +32,11 @@ class Stopped(Exception):
     starts (imports, building envs), evaluates or writes. The CLI prints its one line and exits
     with 128 + the signal's number."""
 
-    def __init__(self, signum: int, doing: str = "while starting up, before training began") -> None:
+    def __init__(self, signum: int, doing: str = "while starting up, before training began", resume: bool = False) -> None:
         self.signum = signum
-        super().__init__(f"{signal.Signals(signum).name} {doing}: stopped; nothing half-written is kept. Fix: run "
-                         "the same command again to start over.")
+        kept = ("each run wrote its checkpoint. Fix: run the same command again to resume." if resume else
+                "nothing half-written is kept. Fix: run the same command again to start over.")
+        super().__init__(f"{signal.Signals(signum).name} {doing}: stopped; {kept}")
 
 
 def stop_on_signals() -> dict[int, Any]:

@@ -123,6 +123,24 @@ def toi_world(b, ox, oy, dx, dy, radius, skip_human, circles, n_c, boxes, n_b, s
 # along it and hb across it, moving along the unit (dx, dy).
 # --------------------------------------------------------------------------------------------
 @njit(inline="always", **KW)
+def _axis(i, ac, as_, ha, hb, bc, bs, hx, hy):
+    """Separating axis i of the rectangle (x axis (ac, as_), half extents ha, hb) and the box
+    (x axis (bc, bs), half extents hx, hy): the unit normal (nx, ny) of an edge of either, and
+    the two bodies' summed half widths along it."""
+    if i == 0:
+        nx, ny = ac, as_
+    elif i == 1:
+        nx, ny = -as_, ac
+    elif i == 2:
+        nx, ny = bc, bs
+    else:
+        nx, ny = -bs, bc
+    reach = (ha * abs(nx * ac + ny * as_) + hb * abs(ny * ac - nx * as_)
+             + hx * abs(nx * bc + ny * bs) + hy * abs(ny * bc - nx * bs))
+    return nx, ny, reach
+
+
+@njit(inline="always", **KW)
 def _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, bx, by, bc, bs, hx, hy):
     """m the rectangle moves before it touches the box of centre (bx, by), x axis (bc, bs) and
     half extents (hx, hy) (hy = 0: a wall): separating axes, the four edge normals. 0 if they
@@ -134,16 +152,7 @@ def _box_box_toi(ax, ay, ac, as_, ha, hb, dx, dy, bx, by, bc, bs, hx, hy):
     least = INF  # the smallest overlap along an axis (> 0 on every axis: they overlap)
     inward = False
     for i in range(4):
-        if i == 0:
-            nx, ny = ac, as_
-        elif i == 1:
-            nx, ny = -as_, ac
-        elif i == 2:
-            nx, ny = bc, bs
-        else:
-            nx, ny = -bs, bc
-        reach = (ha * abs(nx * ac + ny * as_) + hb * abs(ny * ac - nx * as_)
-                 + hx * abs(nx * bc + ny * bs) + hy * abs(ny * bc - nx * bs))
+        nx, ny, reach = _axis(i, ac, as_, ha, hb, bc, bs, hx, hy)
         dist = nx * ex + ny * ey
         vel = nx * dx + ny * dy
         overlap = reach - abs(dist)
@@ -171,16 +180,7 @@ def _box_box_overlap(ax, ay, ac, as_, ha, hb, bx, by, bc, bs, hx, hy):
     ex = bx - ax
     ey = by - ay
     for i in range(4):
-        if i == 0:
-            nx, ny = ac, as_
-        elif i == 1:
-            nx, ny = -as_, ac
-        elif i == 2:
-            nx, ny = bc, bs
-        else:
-            nx, ny = -bs, bc
-        reach = (ha * abs(nx * ac + ny * as_) + hb * abs(ny * ac - nx * as_)
-                 + hx * abs(nx * bc + ny * bs) + hy * abs(ny * bc - nx * bs))
+        nx, ny, reach = _axis(i, ac, as_, ha, hb, bc, bs, hx, hy)
         if abs(nx * ex + ny * ey) >= reach:
             return False
     return True

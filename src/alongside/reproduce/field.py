@@ -20,6 +20,7 @@ the standard deviation over seeds; the claims are decided by tests over seeds
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from dataclasses import dataclass
@@ -121,12 +122,14 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     return cell
 
 
-def _scenes(robot: str, family: str, n: int) -> list:
-    """The first ``n`` validation scenes of ``family``, the target's speed capped for ``robot``."""
+@functools.lru_cache(maxsize=32)
+def _scenes(robot: str, family: str, n: int) -> tuple:
+    """The first ``n`` validation scenes of ``family``, the target's speed capped for ``robot``
+    (drawn once: every follower of a robot runs the same ones)."""
     from alongside.sim.field import FieldParams, field_suite
     from alongside.sim.robots import load_robot
 
-    return field_suite(n, "validation", (family,), FieldParams.for_robot(load_robot(robot)))
+    return tuple(field_suite(n, "validation", (family,), FieldParams.for_robot(load_robot(robot))))
 
 
 def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:

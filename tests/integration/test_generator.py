@@ -105,6 +105,27 @@ def test_adjustment_branches(variant, idx, d, smoothed):
     assert smoothing_mask(np.array([idx]), np.array([d]), p)[0] == smoothed
 
 
+@pytest.mark.parametrize("nav_beyond, same", [(2.0, True), (3.0, True), (1.0, False), (None, False)])
+def test_half_smoothing_is_the_proposed_one_when_navigation_acts_only_beyond_xi(nav_beyond, same):
+    """Table 5.2's half smoothing differs from the proposed one only for navigation within ξ:
+    with navigation's domain at ξ or beyond, every choice executes and is smoothed alike (the
+    report trains no half row then); with a nearer domain or none they differ."""
+    rng = np.random.default_rng(5)
+    n = 20_000
+    union = np.zeros((n, 4 + 5))
+    union[:, 4:6] = rng.uniform(-6.0, 6.0, (n, 2))  # the person in the robot frame
+    union[:, 8] = rng.uniform(-np.pi, np.pi, n)  # his heading
+    d = np.hypot(union[:, 4], union[:, 5])
+    idx = rng.integers(0, 3, n)
+    cands, prev = rng.uniform(-1.0, 1.0, (n, 3, 2)), rng.uniform(-1.0, 1.0, (n, 2))
+    out = {}
+    for variant in ("proposed", "half"):
+        p = GeneratorParams(variant=variant, attend_within=4.0, nav_beyond=nav_beyond, own_side_within=2.0)
+        acted = executed_choice(idx, d, p, union)
+        out[variant] = adjust_action(cands, acted, prev, d, p)
+    assert np.array_equal(out["proposed"], out["half"]) == same
+
+
 def test_adjustment_is_per_world():
     idx = np.array([LEFT, NAV, NAV, RIGHT])
     d = np.array([5.0, 5.0, 1.0, 0.8])

@@ -165,6 +165,14 @@ def _half_note(summary: dict[str, Any], method: str) -> str:
     return ""
 
 
+def _half_absent(summary: dict[str, Any]) -> list[str]:
+    """A line saying why half smoothing has no row, where it is the proposed method by construction."""
+    if _row(summary, "half") is not None or not _half_note(summary, "half"):
+        return []
+    return ["No half-smoothing row" + _half_note(summary, "half").replace(" (by construction", ": by construction")
+            .rstrip(")") + "; the same actions on random states: tests/integration/test_generator.py.", ""]
+
+
 def _rule_claims(summary: dict[str, Any], p: dict[str, Any] | None, smp, add) -> None:
     """What the trained meta-agent gains over random choices and the distance switch (the same
     sub-policies, domains, smoothing and shield, the same episodes), and what the domains, clip
@@ -382,6 +390,7 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None, r
         "",
         _table(summary),
         "",
+        *_half_absent(summary),
         "Further metrics (mean over seeds; definitions in docs/following.md):",
         "",
         _metrics_table(summary),

@@ -150,7 +150,8 @@ def add_parser(sub) -> None:
     r.add_argument("--nav", default=None, help="navigation run folder to use instead of training one")
     r.add_argument("--left", default=None, help="left attending run folder to use instead of training one")
     r.add_argument("--right", default=None, help="right attending run folder (default: the left one mirrored)")
-    r.add_argument("--methods", type=names_arg, default=None, help="comma-separated subset of the methods (default: all seven)")
+    r.add_argument("--methods", type=names_arg, default=None, help="comma-separated subset of the methods (default: all seven "
+                   "but half smoothing where navigation acts only beyond ξ: then it is the proposed method)")
     r.add_argument("--ship", action="store_true", help="copy the policy set into the package (alongside/policies/follow)")
 
     r = rsub.add_parser("dynamic", help="Table 6.1 and Fig. 6.7–6.8 (person following among APF pedestrians)",

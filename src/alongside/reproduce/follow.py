@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 
+from alongside.integration.generator import GeneratorParams
 from alongside.training.checkpoint import atomic_write_json, replace_tree
 from alongside.tasks.attend import AttendTrainConfig
 # validation starts (world b seeded VAL_SEED + b) and the selection set (choosing the shipped
@@ -42,7 +43,7 @@ from alongside.reproduce.rows import metrics, rule_row, train_stats, val_row
 from alongside.training.process import git_revision
 
 __all__ = ["FollowPreset", "PRESETS", "METHODS", "RULES", "THESIS_TABLE_5_2", "reproduce_follow", "collect_rows", "run_dir",
-           "method_config", "sac_budget", "evaluate_rules", "rule_folder"]
+           "method_config", "half_is_proposed", "sac_budget", "evaluate_rules", "rule_folder"]
 
 METHODS = ("proposed", "full", "half", "thesis-setting", "sac-attending", "sac-navigation", "sac-transfer")
 RULES = ("random", "switch")  # evaluated, not trained: random choices and the distance switch
@@ -137,6 +138,13 @@ def _train_sub(args: tuple) -> str:
     start = time.perf_counter()
     (train_nav if kind == "nav" else train_attend)(cfg, folder, progress=False, tensorboard=False)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def half_is_proposed(cfg: FollowTrainConfig) -> bool:
+    """Half smoothing differs from the proposed one only where navigation acts within ξ
+    (Fig. 5.3); with navigation admissible only at ξ or beyond it never does, and the two are
+    one method (tests/integration/test_generator.py checks it on random states)."""
+    return cfg.nav_beyond is not None and cfg.nav_beyond >= GeneratorParams().xi
 
 
 def sac_budget(p: FollowPreset) -> int:
@@ -350,10 +358,14 @@ def subpolicies(out: Path, p: FollowPreset, jobs: int, nav: str | None = None, l
 
 def reproduce_follow(preset: str = "quick", seeds: int = 3, out: str | Path = "results/follow", jobs: int = 2,
                      docs: str | Path | None = None, nav: str | None = None, left: str | None = None,
-                     right: str | None = None, ship: bool = False, methods: tuple[str, ...] = METHODS) -> dict[str, Any]:
+                     right: str | None = None, ship: bool = False, methods: tuple[str, ...] | None = None) -> dict[str, Any]:
     """Train, validate and report Table 5.2 and Fig. 5.5–5.7; ``ship`` copies the policy set of
-    the selected proposed seed into the package (``alongside/policies/follow``)."""
+    the selected proposed seed into the package (``alongside/policies/follow``). ``methods``
+    None: all of :data:`METHODS` but half smoothing where it is the proposed method by
+    construction (:func:`half_is_proposed`; the report says so)."""
     p = check_preset(PRESETS, preset, seeds, jobs)
+    if methods is None:
+        methods = tuple(m for m in METHODS if not (m == "half" and half_is_proposed(p.follow)))
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")

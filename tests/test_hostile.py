@@ -152,9 +152,14 @@ def test_none_means_none(tmp_path):
 
 
 def test_demo_budget_is_checked(tmp_path, capsys):
-    for value in ("-1", "nan"):
-        assert main(["demo", "--out", str(tmp_path / "d"), "--train-seconds", value]) == 2
-        assert "train-seconds" in capsys.readouterr().err
+    for value in ("-1", "nan", "1.5", "2000000000"):
+        with pytest.raises(SystemExit) as exc:
+            main(["demo", "--out", str(tmp_path / "d"), "--train-steps", value])
+        assert exc.value.code == 2 and "train-steps" in capsys.readouterr().err
+    from alongside.reproduce.demo import run_demo
+
+    with pytest.raises(ValueError, match="--train-steps=-1: must be a whole number ≥ 0"):
+        run_demo(tmp_path / "d", train_steps=-1)
 
 
 FILE_CASES = ["missing-run", "not-a-checkpoint", "config-null", "map-without-person", "policy-set-missing",

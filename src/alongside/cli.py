@@ -7,7 +7,7 @@ import sys
 
 from alongside.limits import os_error_line
 from alongside.options import (count_arg, jobs_arg, names_arg, path_arg, positive_arg, ros_arg, seed_arg, seeds_arg,
-                               threads_arg)
+                               steps_arg, threads_arg)
 from alongside.reproduce.commands import add_parser as add_reproduce_parser
 
 __all__ = ["main"]
@@ -49,7 +49,7 @@ def _bench(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from alongside.reproduce.demo import run_demo
 
-    run_demo(out=args.out, seed=args.seed, train_seconds=args.train_seconds, policies=args.policies)
+    run_demo(out=args.out, seed=args.seed, train_steps=args.train_steps, policies=args.policies)
     return 0
 
 
@@ -165,13 +165,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="short end-to-end demo: the robot follows a person",
                        description="Run the shipped follower (navigation, left and right attending, and the meta-agent "
                                    "choosing among them) on the follow room and the corridor with a walking person, "
-                                   "writing GIFs and metrics; then train a new meta-agent for a minute or two and "
-                                   "validate it beside random choices.")
+                                   "writing GIFs and metrics, and on a field doorway; then train a navigation policy "
+                                   "from scratch for about a minute and run it beside random actions.")
     p.add_argument("--out", type=path_arg, default="runs/demo", help="output folder (default: runs/demo)")
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the starts and of the training run (default: 0)")
     p.add_argument("--policies", default="shipped", help="policy set folder, or 'shipped' (default)")
-    p.add_argument("--train-seconds", type=float, default=90.0,
-                   help="wall-clock budget of the demo's meta-agent training (default: 90; 0: no training)")
+    p.add_argument("--train-steps", type=steps_arg, default=30_000,
+                   help="most env steps of the demo's navigation training; it stops sooner at its bar (default: 30,000; "
+                        "0: no training)")
     p.set_defaults(func=_demo)
 
     p = sub.add_parser("bench", help="throughput benchmarks, printed as JSON",

@@ -76,6 +76,11 @@ def _bounded(text: str, low: int, high: int, why: str) -> int:
     return x
 
 
+def steps_arg(text: str) -> int:
+    """A budget in env steps: a whole number from 0 (none) to 10⁹."""
+    return _bounded(text, 0, 10**9, "a budget in env steps")
+
+
 def seed_arg(text: str) -> int:
     """A seed: a whole number ≥ 0 (numpy's SeedSequence takes no negative one)."""
     return number_arg(text, int, "a whole number", 0, True)

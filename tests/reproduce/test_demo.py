@@ -1,17 +1,19 @@
 """The README's main job, at a tiny budget: the shipped follower on both maps and the first steps
 of the field scene (the person seen only in line of sight, Follow-Bench's metrics), a short
-training, and closing lines that say what the short run is (a start) beside random choices."""
+navigation training, and a closing line that says whether it beats random actions beyond the
+noise."""
 
 import json
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 
-from alongside.reproduce.demo import FIELD_MAP, run_demo, verdict
+from alongside.reproduce.demo import FIELD_MAP, NAV_EPISODES, RandomActions, run_demo, verdict
 
 
 def test_demo_follows_and_trains(tmp_path, capsys):
-    summary = run_demo(tmp_path / "demo", seed=0, train_seconds=2.0, field_steps=12)
+    summary = run_demo(tmp_path / "demo", seed=0, train_steps=2_100, field_steps=12)
     for name in ("follow", "corridor", "field"):
         assert iio.imread(tmp_path / "demo" / name / "follow.gif", index=None).ndim == 4
         assert 0.0 <= summary[name]["collision"] <= 1.0
@@ -23,22 +25,30 @@ def test_demo_follows_and_trains(tmp_path, capsys):
                                    "never trained for"))
     assert (tmp_path / "demo" / "train" / "policy.pt").exists()
     saved = json.loads((tmp_path / "demo" / "summary.json").read_text())
+    assert 2_100 <= saved["train"]["env_steps"] < 2_100 + 8  # stopped at the budget (8 worlds a vector step)
+    # one check on the selection episodes, at 2,000 env steps, below the bar
+    assert [c["env_steps"] for c in saved["train"]["checks"]] == [2_000] and saved["train"]["checks"][0]["success"] < 0.9
     assert set(saved["validation"]) == {"trained", "untrained"}
-    # the short run and random choices on the episodes the shipped follower ran (not the validation ones)
-    assert saved["validation"]["trained"]["episodes"] == saved["follow"]["episodes"]
-    assert saved["validation"]["trained"]["seed"] == 0
-    assert "random choices already reach and hold a side in" in saved["verdict"]
+    v = saved["validation"]
+    assert v["trained"]["map"] == "nav-val" and v["trained"]["episodes"] == NAV_EPISODES == v["untrained"]["episodes"]
+    assert v["untrained"]["success"] == 0.0  # random actions never reach the goal
+    assert "the navigation policy" in saved["verdict"] and f"{saved['train']['env_steps']:,} env steps" in saved["verdict"]
 
 
-def _m(held, n=16):
-    return {"episodes": n, "per_episode": {"reached_and_held": [1.0] * held + [0.0] * (n - held)}}
+def _m(successes, n=30):
+    return {"episodes": n, "success": successes / n}
 
 
-def test_verdict_says_a_start_unless_the_difference_is_beyond_the_noise():
-    same = verdict(_m(15), _m(15), 90.0)
-    assert "is a start" in same and "15 vs 15 of 16" in same and "p = 0.76" in same
-    better = verdict(_m(16), _m(6), 90.0)
-    assert "more of these episodes than random choices" in better and "is a start" not in better
+def test_verdict_says_learned_only_beyond_the_noise():
+    same = verdict(_m(2), _m(0), 15_000, 60.0)
+    assert "does not yet reach" in same and "2 vs 0 of 30" in same and "p = 0.25" in same
+    better = verdict(_m(29), _m(0), 15_000, 60.0)
+    assert "it learned" in better and "29 vs 0 of 30" in better and "does not" not in better
+
+
+def test_random_actions_are_seeded_and_in_range():
+    a, b = RandomActions(3).act(np.zeros((5, 4))), RandomActions(3).act(np.zeros((5, 4)))
+    assert np.array_equal(a, b) and a.shape == (5, 2) and np.all(np.abs(a) <= 1.0)
 
 
 def test_the_field_steps_are_checked(tmp_path):

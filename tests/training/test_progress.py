@@ -2,6 +2,8 @@
 
 import io
 
+import pytest
+
 from alongside.training.logs import LogProgress
 
 
@@ -117,3 +119,24 @@ def test_a_stop_signal_to_the_parent_stops_its_workers_too(tmp_path):
         return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
 
     assert not any(alive(p) for p in pids), pids
+
+
+def test_a_stop_signal_in_a_serial_grid_stops_the_grid_not_only_its_run(tmp_path):
+    """With one job the runs train in this process: a run stopped by SIGTERM (its checkpoint
+    written) stops the grid; the next run does not start, and no retry takes the stop for a
+    failure."""
+    import signal
+
+    from alongside.training.pool import run_tasks
+    from alongside.training.process import Stopped, TrainingInterrupted
+
+    for stop in (TrainingInterrupted(signal.SIGTERM, tmp_path, 3), Stopped(signal.SIGTERM)):
+        calls = []
+
+        def fn(task, stop=stop):
+            calls.append(task)
+            raise stop
+
+        with pytest.raises(type(stop)):
+            run_tasks(fn, [("a",), ("b",)], jobs=1)
+        assert calls == [("a",)]

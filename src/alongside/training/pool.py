@@ -15,7 +15,7 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 
 from alongside.training.checkpoint import atomic_write_json
-from alongside.training.process import Stopped
+from alongside.training.process import Stopped, TrainingInterrupted
 
 __all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAILED", "add_wall_time", "wall_clock", "check_preset", "check_run_folder",
            "runs_git"]
@@ -136,6 +136,8 @@ def _serial_rounds(fn: Callable):
         for t in pending:
             try:
                 yield t, fn(t)
+            except (Stopped, TrainingInterrupted):  # a stop signal: the reproduction stops, not only this run
+                raise
             except Exception as exc:  # noqa: BLE001 - reported, retried
                 yield t, exc
 

@@ -48,11 +48,12 @@ def test_claims_re_decided_from_the_json_are_the_committed_ones(path, tmp_path):
 
 
 def test_differences_inside_the_spread_are_not_held():
-    """dynamic.json's personal-space claim (2.64 ± 0.35 vs 2.95 ± 0.54 intrusions per minute) and
-    transfer against the static meta-agent (20.3 vs 21.3 ± 11.1 % collisions) compare means
-    inside the seeds' spread."""
+    """dynamic.json's personal-space claim (4.3 vs 4.4 intrusions per minute) and the learned
+    meta-agent against the distance switch among the pedestrians (11.0 ± 2.9 vs 7.0 %
+    collisions) compare means inside the spread."""
     claims = json.loads((DOCS / "dynamic.json").read_text())["claims"]
-    for start in ("The personal-space penalty intrudes", "Training among the pedestrians collides less"):
+    for start in ("The personal-space penalty intrudes", "The social meta-agent (the best scenario) collides less than "
+                  "the distance switch"):
         c = next(c for c in claims if c["claim"].startswith(start))
         assert c["decision"] != "held" and c["p_value"] > 0.05, c
 

@@ -87,3 +87,19 @@ def test_the_config_hash_changes_with_what_is_run():
     assert config_hash(quick) == config_hash(dataclasses.replace(quick))
     assert config_hash(quick) != config_hash(dataclasses.replace(quick, intrusion_penalty=-4.0))
     assert config_hash(quick) != config_hash(quick, ("scratch", "transfer"))
+
+
+def test_the_committed_report_matches_what_reproduce_dynamic_runs_today():
+    """A dynamic.json made by another configuration than today's is stale: rerun
+    `alongside reproduce dynamic` (docs/following.md) when this fails."""
+    from pathlib import Path
+
+    saved = json.loads((Path(__file__).parents[2] / "docs" / "results" / "dynamic.json").read_text())
+    scenarios = tuple(r["scenario"] for r in saved["rows"] if r["scenario"] in ("scratch", "transfer", "social"))
+    assert saved["config_hash"] == config_hash(PRESETS[saved["preset"]], scenarios)
+    # the shipped crowd set is what the selection set chose, never worse than the static meta-agent there
+    sel = saved["selection"]["scores"]
+    shipped = saved["shipped"]
+    assert shipped == (saved["best"] if saved["beats_static"] else "static")
+    assert (sel[shipped]["collision"], -sel[shipped]["reached_and_held"]) <= (sel["static"]["collision"],
+                                                                             -sel["static"]["reached_and_held"])

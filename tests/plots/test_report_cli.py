@@ -11,6 +11,8 @@ RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results"
 
 def test_report_redecides_a_copy_to_what_is_committed(tmp_path, capsys):
     shutil.copy(RESULTS / "following.json", tmp_path / "following.json")
+    # its per-episode values beside it: the bootstrap over episodes grouped by seed decides from them
+    shutil.copy(RESULTS / "following_episodes.json", tmp_path / "following_episodes.json")
     assert main(["report", str(tmp_path / "following.json")]) == 0
     got = json.loads((tmp_path / "following.json").read_text())["claims"]
     want = json.loads((RESULTS / "following.json").read_text())["claims"]

@@ -4,7 +4,7 @@ import json
 
 from alongside.cli import main
 from alongside.plots.dynamic import claims
-from alongside.reproduce.dynamic import PRESETS, choose, config_hash
+from alongside.reproduce.dynamic import PRESETS, _score, choose, config_hash
 
 ROW_KEYS = {"scenario", "seeds", "collision", "collision_std", "intrusions_per_min"}
 
@@ -101,5 +101,4 @@ def test_the_committed_report_matches_what_reproduce_dynamic_runs_today():
     sel = saved["selection"]["scores"]
     shipped = saved["shipped"]
     assert shipped == (saved["best"] if saved["beats_static"] else "static")
-    assert (sel[shipped]["collision"], -sel[shipped]["reached_and_held"]) <= (sel["static"]["collision"],
-                                                                             -sel["static"]["reached_and_held"])
+    assert _score(sel[shipped]) <= _score(sel["static"])

@@ -39,54 +39,62 @@ def test_a_run_made_before_a_field_existed_matches_its_default(tmp_path):
         check_run_folder(tmp_path, dataclasses.replace(cfg, pedestrians=3))
 
 
-def test_pool_workers_end_when_their_parent_is_killed(tmp_path):
-    """SIGKILL the process running a grid: its workers stop too (no orphan training on)."""
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie does not)."""
     import os
-    import signal
+
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
+
+
+def _start_grid(tmp_path, script: str, **popen):
+    """Run ``script`` (a grid of two sleeping tasks writing their pids to tmp_path/w0, w1) in a
+    process of its own; return it and its workers' pids once both started."""
+    import os
     import subprocess
     import sys
     import time
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
+    (tmp_path / "grid.py").write_text(script)
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "grid.py")], cwd=root,
+                              env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "src")])}, **popen)
+    deadline = time.time() + 120
+    while not all((tmp_path / f"w{i}").exists() for i in range(2)) and time.time() < deadline:
+        time.sleep(0.2)
+    return parent, [int((tmp_path / f"w{i}").read_text()) for i in range(2)]
+
+
+def test_pool_workers_end_when_their_parent_is_killed(tmp_path):
+    """SIGKILL the process running a grid: its workers stop too (no orphan training on)."""
+    import signal
+    import time
+
     script = ("from alongside.training.pool import run_tasks\n"
               "from tests.training.ray_tasks import sleep_long\n"
               "if __name__ == '__main__':\n"
               f"    run_tasks(sleep_long, [({str(tmp_path / 'w0')!r},), ({str(tmp_path / 'w1')!r},)], jobs=2)\n")
-    (tmp_path / "grid.py").write_text(script)
-    parent = subprocess.Popen([sys.executable, str(tmp_path / "grid.py")], cwd=root,
-                              env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "src")])})
-    deadline = time.time() + 120
-    while not all((tmp_path / f"w{i}").exists() for i in range(2)) and time.time() < deadline:
-        time.sleep(0.2)
-    pids = [int((tmp_path / f"w{i}").read_text()) for i in range(2)]
+    parent, pids = _start_grid(tmp_path, script)
     parent.send_signal(signal.SIGKILL)
     parent.wait()
-
-    def alive(pid):
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
-
     deadline = time.time() + 20
-    while any(alive(p) for p in pids) and time.time() < deadline:
+    while any(_alive(p) for p in pids) and time.time() < deadline:
         time.sleep(0.2)
-    assert not any(alive(p) for p in pids), pids
+    assert not any(_alive(p) for p in pids), pids
 
 
 def test_a_stop_signal_to_the_parent_stops_its_workers_too(tmp_path):
     """SIGTERM to the process running a grid (a job scheduler's stop): the workers are told to
     stop, the parent does not wait for their runs to finish, and its line says how to resume."""
-    import os
     import signal
     import subprocess
-    import sys
     import time
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parents[2]
     script = ("import sys\n"
               "from alongside.training.pool import run_tasks\n"
               "from alongside.training.process import Stopped, stop_on_signals\n"
@@ -98,27 +106,13 @@ def test_a_stop_signal_to_the_parent_stops_its_workers_too(tmp_path):
               "    except Stopped as exc:\n"
               "        print(exc)\n"
               "        sys.exit(3)\n")
-    (tmp_path / "grid.py").write_text(script)
-    parent = subprocess.Popen([sys.executable, str(tmp_path / "grid.py")], cwd=root, stdout=subprocess.PIPE, text=True,
-                              env={**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(root / "src")])})
-    deadline = time.time() + 120
-    while not all((tmp_path / f"w{i}").exists() for i in range(2)) and time.time() < deadline:
-        time.sleep(0.2)
-    pids = [int((tmp_path / f"w{i}").read_text()) for i in range(2)]
+    parent, pids = _start_grid(tmp_path, script, stdout=subprocess.PIPE, text=True)
     start = time.time()
     parent.send_signal(signal.SIGTERM)
     out, _ = parent.communicate(timeout=60)
     assert parent.returncode == 3 and time.time() - start < 30  # not the workers' 120 s
     assert "SIGTERM while its runs trained in worker processes" in out and "to resume" in out
-
-    def alive(pid):
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
-
-    assert not any(alive(p) for p in pids), pids
+    assert not any(_alive(p) for p in pids), pids
 
 
 def test_a_stop_signal_in_a_serial_grid_stops_the_grid_not_only_its_run(tmp_path):

@@ -30,7 +30,7 @@ from alongside.envs.navigation import SectorView
 
 __all__ = ["LEFT", "NAV", "RIGHT", "POLICY_NAMES", "SMOOTHING_VARIANTS", "UNION_EXTRA", "Policy", "SubPolicies",
            "GeneratorParams", "ActionGenerator", "clip_person", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action",
-           "executed_choice", "admissible", "robot_side"]
+           "executed_choice", "admissible", "robot_side", "half_is_proposed"]
 
 LEFT, NAV, RIGHT = 0, 1, 2  # the meta-agent's actions (thesis Fig. 5.6: policy 0, 1, 2)
 POLICY_NAMES = ("left", "nav", "right")
@@ -195,6 +195,13 @@ def smoothing_mask(idx: np.ndarray, d_tgt: np.ndarray, params: GeneratorParams) 
     if params.variant == "half":
         return attending
     return attending | (d_tgt < params.xi)
+
+
+def half_is_proposed(nav_beyond: float | None, xi: float = GeneratorParams.xi) -> bool:
+    """Half smoothing differs from the proposed one only where navigation acts within ξ
+    (Fig. 5.3, :func:`smoothing_mask`); with navigation admissible only at ξ or beyond
+    (``nav_beyond``, m) it never does, and the two are one method."""
+    return nav_beyond is not None and nav_beyond >= xi
 
 
 def admissible(d_tgt, params: GeneratorParams, side=None):

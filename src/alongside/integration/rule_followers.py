@@ -212,8 +212,11 @@ class _RuleFollower:
             pts[..., 0] += self.rp.laser_x
         return pts, real
 
-    def margins(self, v: FollowerView, pts: np.ndarray) -> np.ndarray:
-        """(B, m) m: the margin a box keeps from each return, ``person_margin`` more near the person."""
+    def margins(self, v: FollowerView, pts: np.ndarray) -> np.ndarray | None:
+        """(B, m) m: the margin a box keeps from each return, ``person_margin`` more near the person
+        (None for the disc, whose test keeps its clearance)."""
+        if self.box is None:
+            return None
         near = np.linalg.norm(pts - v.person[:, None], axis=-1) < 0.5
         return self.rp.margin + self.rp.person_margin * near
 
@@ -240,7 +243,7 @@ class _RuleFollower:
         goal, heading, searching = follow_goal(v, self.rp, self.fp.attend.spot_offset, self.fp.predict_horizon)
         pts, real = self.points(v, 3)
         carrot, detour = local_carrot(goal, pts, real, self.angles[::6], self.radius, self.rp.detour, self.box,
-                                      None if self.box is None else self.margins(v, pts))
+                                      self.margins(v, pts))
         heading = np.where(detour, np.arctan2(carrot[:, 1], carrot[:, 0]), heading)
         return carrot, heading, ~searching & ~detour
 
@@ -289,7 +292,7 @@ class DwaFollower(_RuleFollower):
         s_cap = max(v_max * self.horizon, 2.0, v_max**2 / (2.0 * rp.accel_v) + v_max * rp.period + 0.05) + 0.05
         reach = v_max * self.horizon + self.body_reach if self.box is None else s_cap + self.body_reach
         real &= np.linalg.norm(pts, axis=-1) < reach + 0.5
-        margin = None if self.box is None else self.margins(v, pts)
+        margin = self.margins(v, pts)
         s_free = self.free_length(cand, pts, real, s_cap, margin)  # (B, K) m
         vv, ww = cand[..., 0], cand[..., 1]
         ok = vv**2 <= 2.0 * rp.accel_v * np.maximum(s_free - vv * rp.period - 0.05, 0.0)
@@ -530,7 +533,7 @@ class SfmFollower(_RuleFollower):
         fine, fine_real = self.points(v, 3)
         arc = np.stack([np.maximum(lin, 0.05), w], -1)[:, None]  # the arc it is about to drive
         s_cap = fp.v_max**2 / (2.0 * rp.accel_v) + 0.1
-        margin = None if self.box is None else self.margins(v, fine)
+        margin = self.margins(v, fine)
         ahead = self.free_length(arc, fine, fine_real, s_cap, margin)[:, 0]
         lin = np.minimum(lin, np.sqrt(2.0 * rp.accel_v * np.maximum(ahead - 0.05, 0.0)))
         if self.box is not None:  # a box's turn sweeps its corners: the capped command's own arc must be

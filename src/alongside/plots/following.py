@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from alongside.integration.generator import half_is_proposed
 from alongside.stats import Sample, all_of, bar_test, compare, observed, untested
 from alongside.training.checkpoint import atomic_write_json, atomic_write_text
 from alongside.plots._common import (copy_to_docs, fmt_num, fmt_pct, held_key, save_png, seeds_label, source_lines,
@@ -157,20 +158,26 @@ def claims(summary: dict[str, Any], out: Path | None = None) -> list[dict[str, A
 def _half_note(summary: dict[str, Any], method: str) -> str:
     """Half smoothing differs from the proposed one only where navigation acts within ξ; with
     the navigation domain at ξ or beyond it never does, and the two are one method."""
-    cfg = (summary.get("preset_config") or {}).get("follow") or {}
-    nb = cfg.get("nav_beyond")
-    if method == "half" and nb is not None and nb >= 2.0:
-        return (f" (by construction the same method here: navigation is admissible only beyond {nb:g} m ≥ ξ = 2 m, "
-                "so half smoothing's only difference, navigation within ξ unsmoothed, never acts)")
-    return ""
+    reason = _half_reason(summary)
+    return f" (by construction {reason})" if method == "half" and reason else ""
+
+
+def _half_reason(summary: dict[str, Any]) -> str:
+    """Why half smoothing is the proposed method under the report's domains ('' where it is not)."""
+    nb = ((summary.get("preset_config") or {}).get("follow") or {}).get("nav_beyond")
+    if not half_is_proposed(nb):
+        return ""
+    return (f"the same method here: navigation is admissible only beyond {nb:g} m ≥ ξ = 2 m, so half smoothing's "
+            "only difference, navigation within ξ unsmoothed, never acts")
 
 
 def _half_absent(summary: dict[str, Any]) -> list[str]:
     """A line saying why half smoothing has no row, where it is the proposed method by construction."""
-    if _row(summary, "half") is not None or not _half_note(summary, "half"):
+    reason = _half_reason(summary)
+    if _row(summary, "half") is not None or not reason:
         return []
-    return ["No half-smoothing row" + _half_note(summary, "half").replace(" (by construction", ": by construction")
-            .rstrip(")") + "; the same actions on random states: tests/integration/test_generator.py.", ""]
+    return [f"No half-smoothing row: by construction {reason}; the same actions on random states: "
+            "tests/integration/test_generator.py.", ""]
 
 
 def _rule_claims(summary: dict[str, Any], p: dict[str, Any] | None, smp, add) -> None:

@@ -126,7 +126,8 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_steps: int = TR
                             "wall_s": time.perf_counter() - t0}
         print(_field_line(m, str(policies) == "shipped") + f"; wrote {m['gif']}", flush=True)
     if train_steps > 0:
-        # bench train's fastest learner on the thesis' room (docs/benchmarks.md, "bench train")
+        # bench train's fastest learner on the thesis' room (alongside.bench.train: _nav_config with OURS["nav"];
+        # bench sits beside reproduce, not below it, so the demo writes the same config out)
         cfg = NavTrainConfig(speed="A", to=None, step="stc", episodes=1_000_000, num_envs=8, algo="sac-v2", hidden=64,
                              lr=1e-3, utd=1.0, eval_every=0, threads=1, seed=seed, time_limit=None)
         params = nav_params(cfg, final_speed=True)
@@ -153,8 +154,7 @@ def run_demo(out: str | Path = "runs/demo", seed: int = 0, train_steps: int = TR
         for name, m in (("trained", trained), ("untrained (random actions)", untrained)):
             print(f"{name}: {NAV_EPISODES} nav-val episodes, reached the goal in {m['success']:.0%}, "
                   f"collision {m['collision']:.0%}", flush=True)
-        summary["verdict"] = verdict({**trained, "episodes": NAV_EPISODES}, {**untrained, "episodes": NAV_EPISODES},
-                                     train["env_steps"], train["wall_s"])
+        summary["verdict"] = verdict(trained, untrained, train["env_steps"], train["wall_s"])
         print(summary["verdict"], flush=True)
         summary["train"] = {**{k: train[k] for k in ("episodes_run", "env_steps", "updates", "wall_s")}, "checks": checks}
         summary["validation"] = {name: {"map": "nav-val", "episodes": NAV_EPISODES, "seed": NAV_SEED + seed,

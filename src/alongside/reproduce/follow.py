@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 
-from alongside.integration.generator import GeneratorParams
+from alongside.integration.generator import half_is_proposed as _half_is_proposed
 from alongside.training.checkpoint import atomic_write_json, replace_tree
 from alongside.tasks.attend import AttendTrainConfig
 # validation starts (world b seeded VAL_SEED + b) and the selection set (choosing the shipped
@@ -144,7 +144,7 @@ def half_is_proposed(cfg: FollowTrainConfig) -> bool:
     """Half smoothing differs from the proposed one only where navigation acts within ξ
     (Fig. 5.3); with navigation admissible only at ξ or beyond it never does, and the two are
     one method (tests/integration/test_generator.py checks it on random states)."""
-    return cfg.nav_beyond is not None and cfg.nav_beyond >= GeneratorParams().xi
+    return _half_is_proposed(cfg.nav_beyond)
 
 
 def sac_budget(p: FollowPreset) -> int:

@@ -44,13 +44,14 @@ def _training() -> dict[str, FieldTraining]:
     return {
         # navigation as the shipped crowd follower's (procedural rooms, 20 sectors of the nearest
         # range, the geodesic reward), attending as the shipped follower's (robust rooms, walking
-        # persons, behind the shield), the meta-agent as follow-quick's on the field's scenes
+        # persons, behind the shield), the meta-agent as follow-quick's on the field's scenes but
+        # for 400 episodes (≤ 240,000 env steps)
         "quick": FieldTraining(
             nav=dataclasses.replace(NAV_PRESETS["nav-robust"], episodes=2_000, vis_episodes=1_000,
                                     clutter_episodes=1_000, lr=1e-3, eval_every=0, **one),
             attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", eval_every=0, **one),
-            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], eval_every=100, eval_episodes=28, **field,
-                                       **one)),
+            follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], episodes=400, eval_every=100,
+                                       eval_episodes=28, **field, **one)),
         # seconds: the pipeline runs (tests); numbers mean nothing
         "smoke": FieldTraining(
             nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),

@@ -25,3 +25,29 @@ def sleep_long(task: tuple) -> str:
     Path(task[0]).write_text(str(os.getpid()))
     time.sleep(120)
     return "slept"
+
+
+def write_pid(task: tuple) -> str:
+    """Write this worker's pid and return at once (its worker then waits at the task queue)."""
+    Path(task[0]).write_text(str(os.getpid()))
+    return "written"
+
+
+def stop_at_next_step(task: tuple) -> str:
+    """A run as a training loop takes SIGTERM: a flag, the step finished (0.5 s), then return."""
+    import time
+
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    Path(task[0]).write_text(str(os.getpid()))
+    deadline = time.time() + 120
+    while not stop and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    return "checkpointed"
+
+
+def either(task: tuple) -> str:
+    """(path, name): the task of this module called ``name`` on (path,)."""
+    return globals()[task[1]]((task[0],))

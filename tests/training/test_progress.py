@@ -115,6 +115,43 @@ def test_a_stop_signal_to_the_parent_stops_its_workers_too(tmp_path):
     assert not any(_alive(p) for p in pids), pids
 
 
+def test_a_stopped_grid_whose_run_returns_beside_an_idle_worker_ends(tmp_path):
+    """SIGTERM while one worker waits idle at the task queue and the other's run takes the stop
+    at its next step and returns: the idle worker dies holding the queue's lock, and the parent
+    still ends, every worker with it (it used to wait for the returned worker for ever)."""
+    import signal
+    import subprocess
+    import time
+
+    script = ("import sys\n"
+              "from alongside.training.pool import run_tasks\n"
+              "from alongside.training.process import Stopped, stop_on_signals\n"
+              "from tests.training.ray_tasks import either\n"
+              "if __name__ == '__main__':\n"
+              "    stop_on_signals()\n"
+              "    try:\n"
+              f"        run_tasks(either, [({str(tmp_path / 'w0')!r}, 'write_pid'), "
+              f"({str(tmp_path / 'w1')!r}, 'stop_at_next_step')], jobs=2)\n"
+              "    except Stopped as exc:\n"
+              "        print(exc)\n"
+              "        sys.exit(3)\n")
+    parent, pids = _start_grid(tmp_path, script, stdout=subprocess.PIPE, text=True)
+    time.sleep(1.0)  # the first task's worker back at the queue
+    start = time.time()
+    parent.send_signal(signal.SIGTERM)
+    try:
+        out, _ = parent.communicate(timeout=60)
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+    assert parent.returncode == 3 and time.time() - start < 30, out
+    assert "SIGTERM while its runs trained in worker processes" in out
+    deadline = time.time() + 10
+    while any(_alive(p) for p in pids) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not any(_alive(p) for p in pids), pids
+
+
 def test_a_stop_signal_in_a_serial_grid_stops_the_grid_not_only_its_run(tmp_path):
     """With one job the runs train in this process: a run stopped by SIGTERM (its checkpoint
     written) stops the grid; the next run does not start, and no retry takes the stop for a

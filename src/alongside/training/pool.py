@@ -25,6 +25,10 @@ __all__ = ["run_tasks", "stack_runs", "STACK", "use_executor", "EXECUTORS", "FAI
 # gains little more per run on one core (docs/agents.md), and fewer, longer tasks balance worse.
 STACK = 4
 
+# How long a stopped grid waits for its workers' runs to checkpoint before it kills them (a step
+# and a checkpoint of the largest run take seconds)
+STOP_GRACE_S = 120.0
+
 
 def stack_runs(runs: list, key: Callable, size: int) -> list[list]:
     """``runs`` cut into stacks of at most ``size`` neighbours with equal ``key(run)`` (the
@@ -156,7 +160,7 @@ def _pool_rounds(fn: Callable, jobs: int):
                     except Exception as exc:  # noqa: BLE001 - a task's error or a dead worker (BrokenProcessPool)
                         yield futures[fut], exc
             except BaseException as exc:  # a stop signal here (or where the rounds are read): stop the workers too
-                _stop_workers(pool)
+                _stop_workers(pool, futures)
                 if isinstance(exc, Stopped):
                     raise Stopped(exc.signum, "while its runs trained in worker processes", resume=True) from None
                 raise
@@ -164,18 +168,30 @@ def _pool_rounds(fn: Callable, jobs: int):
     return run_round
 
 
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
+def _stop_workers(pool: ProcessPoolExecutor, futures) -> None:
     """Pass a stop to the pool's workers (SIGTERM: a training run checkpoints at its next step
     and stops) and wait for them, the tasks not started cancelled. A signal that reached the
     whole process group reaches them twice, and the second stops them at once: each run then
-    resumes from its last periodic checkpoint."""
+    resumes from its last periodic checkpoint. A worker idle at the task queue dies of the
+    SIGTERM and may leave the queue's lock taken, so a worker whose run then returns would wait
+    for that lock for ever: once the running tasks are done (or after ``STOP_GRACE_S``), every
+    worker still alive is killed."""
     import signal
+    from concurrent.futures import wait
 
-    for proc in list(getattr(pool, "_processes", {}).values()):
-        if proc.is_alive():
+    for fut in futures:
+        fut.cancel()  # not started: never starts
+    procs = [p for p in list(getattr(pool, "_processes", {}).values()) if p.is_alive()]
+    try:
+        for proc in procs:
             with suppress(ProcessLookupError):
                 os.kill(proc.pid, signal.SIGTERM)
-    pool.shutdown(wait=True, cancel_futures=True)
+        wait([f for f in futures if not f.cancelled()], timeout=STOP_GRACE_S)
+    finally:
+        for proc in procs:
+            if proc.is_alive():
+                proc.kill()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _watch_parent(parent: int) -> None:

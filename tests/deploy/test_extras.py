@@ -3,7 +3,6 @@ and the person's velocity, a navigation run that reads a waypoint toward him): t
 those along straight lines, and the torch and ONNX followers command what the simulator's task
 executes with ``FollowParams(carrot="straight")`` and no shield (``deployed_params``)."""
 
-import dataclasses
 import math
 
 import numpy as np

@@ -350,7 +350,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         sub, meta, cfg = load_policy_set(run)
         extras = DeployExtras.of(sub)
         fp = follow_params(cfg)
-        outs = _follower(g, "union", sub, meta, fp, extras)
+        _follower(g, "union", sub, meta, fp, extras)
         inputs = {"union": _union_layout(n)}
         if extras is not None:
             inputs["extras"] = extras.meta()["layout"]

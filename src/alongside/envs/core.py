@@ -283,7 +283,7 @@ class BatchTask:
                              f"shape {shape} of real numbers.")
         try:
             a = np.asarray(actions, dtype=np.float64 if isinstance(space, gym.spaces.Box) else None)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError):
             raise ValueError(f"step: actions {shown(actions)} are not numbers. Fix: pass an array of shape {shape}.") \
                 from None
         if a.dtype.kind not in "biuf":

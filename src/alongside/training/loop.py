@@ -202,7 +202,7 @@ def _run_loop(spec: TaskSpec, cfg, out: Path, stop: "StopRequest", *, progress: 
     ``probe``: see :class:`Probe`."""
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder for the run.")
-    cfg_path, ckpt_path, summary_path = out / "config.json", out / "checkpoint.pt", out / "summary.json"
+    ckpt_path, summary_path = out / "checkpoint.pt", out / "summary.json"
     saved = _saved_config(spec, cfg, out)
     if saved == cfg and summary_path.exists():
         done = json.loads(summary_path.read_text())

@@ -161,3 +161,23 @@ def test_a_following_run_can_train_on_the_person_as_seen_and_choose_on_another_s
     assert follow_params(FollowTrainConfig()).target_obs == "oracle"  # the thesis' setting by default
     with pytest.raises(ValueError, match="target_obs.*Fix: use one of oracle, visible"):
         FollowTrainConfig(target_obs="seen")
+
+
+@pytest.mark.parametrize("eval_map, success", [("suite:field-select", 0.25), ("suite:select", 0.75), (None, 0.75)])
+def test_a_meta_agent_is_kept_on_sr_on_the_field_and_on_reached_and_held_elsewhere(monkeypatch, eval_map, success):
+    """best.pt's score reads the evaluation's success: Follow-Bench's SR on the field's scenes
+    (what the field report validates), the loose reached-and-held anywhere else."""
+    import types
+
+    from alongside.tasks import follow as mod
+    from alongside.tasks.follow_config import FollowTrainConfig
+
+    ev = {"reached_and_held_loose": 0.75, "collision": 0.1, "time_to_spot_s": 3.0, "return": 1.0,
+          "field": {"sr": 0.25}}
+    monkeypatch.setattr(mod, "evaluate_follow", lambda *a, **k: ev)
+    monkeypatch.setattr(mod, "robot_eval_rooms", lambda *a, **k: [])
+    monkeypatch.setattr(mod, "follow_map", lambda cfg: "follow")
+    fp = types.SimpleNamespace(v_max=1.0, w_max=1.0)
+    env = types.SimpleNamespace(task=types.SimpleNamespace(generator=None, follow=fp))
+    got = mod._follow_eval(None, FollowTrainConfig(eval_map=eval_map), env, seed=0)
+    assert (got["success"], got["collision"]) == (success, 0.1)

@@ -107,8 +107,11 @@ def _follow_eval(agent, cfg: FollowTrainConfig, env, seed: int) -> dict[str, Any
                          sim_params=robot_sim_params(cfg.robot, cfg.realism))
     fp = env.task.follow
     # best.pt is chosen on the figure runs were selected by before the stricter reached-and-held
-    # (a run's training and selection stay what they were)
-    return {"success": ev["reached_and_held_loose"], "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
+    # (a run's training and selection stay what they were); on the field's scenes on
+    # Follow-Bench's SR, what the field's report validates
+    field = str(cfg.eval_map or "").startswith("suite:field")
+    success = ev["field"]["sr"] if field else ev["reached_and_held_loose"]
+    return {"success": success, "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": fp.v_max, "w_max": fp.w_max}
 
 

@@ -80,3 +80,25 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     assert json.loads((tmp_path / "train" / "fast" / "runs" / "nav_s0" / "config.json").read_text())["robot"] == "fast"
     row = next(r for r in summary["rows"] if (r["method"], r["family"]) == ("proposed", "all"))
     assert row["robot"] == "fast" and row["seeds"] == [0, 1]
+    # --ship: the seed chosen on the selection rounds (none in smoke: seed 0), then the best round's
+    from alongside.reproduce.field import ship_field_set
+    from alongside.tasks.policy_sets import load_policy_set
+
+    dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary, dest=tmp_path / "shipped")
+    manifest = json.loads((dest / "manifest.json").read_text())
+    assert (manifest["selected_seed"], manifest["selection_scores"]) == (0, [None, None])
+    assert manifest["validation"]["sr"] == row["per_seed"]["sr"][0] and "--ship" in manifest["command"]
+    assert load_policy_set(dest, robot="fast")[2].seed == 0
+    for s, rounds in ((0, "0.5,0.1\n0.6,0.3\n"), (1, "0.4,0.0\n")):  # seed 0's best round 0.4, seed 1's 0.4
+        (tmp_path / "train" / "fast" / "runs" / f"meta_s{s}" / "eval.csv").write_text("success,collision\n" + rounds)
+    assert json.loads((ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary,
+                                      dest=tmp_path / "shipped") / "manifest.json").read_text())["selected_seed"] == 0
+    (tmp_path / "train" / "fast" / "runs" / "meta_s1" / "eval.csv").write_text("success,collision\n0.7,0.2\n")
+    dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary, dest=tmp_path / "shipped")
+    assert json.loads((dest / "manifest.json").read_text())["selected_seed"] == 1
+    assert load_policy_set(dest, robot="fast")[2].seed == 1
+
+
+def test_ship_needs_a_follower_trained_here(tmp_path):
+    with pytest.raises(ValueError, match="--ship.*--train"):
+        reproduce_field("smoke", tmp_path, None, policies=f"fetch={CROWD}", ship=True)

@@ -71,7 +71,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
         train = tuple(r.strip() for r in args.train.split(",")) if args.train else ()
-        summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods, train, args.seeds, args.jobs)
+        summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods, train, args.seeds, args.jobs,
+                                  args.ship)
         report = "field.md"
     elif args.what in ("attend", "mirror"):
         from alongside.reproduce.attend import reproduce_attend, reproduce_mirror
@@ -188,6 +189,9 @@ def add_parser(sub) -> None:
     r.add_argument("--jobs", type=jobs_arg, default=2, help="runs trained at once, one thread each (default: 2)")
     r.add_argument("--methods", type=names_arg, default=None,
                    help="comma-separated subset of proposed, switch, random, dwa, sfm (default: all)")
+    r.add_argument("--ship", action="store_true", help="copy each trained robot's policy set of the seed chosen on "
+                                                       "the selection scenes into the package "
+                                                       "(alongside/policies/field-ROBOT)")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

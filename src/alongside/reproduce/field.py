@@ -34,7 +34,7 @@ from alongside.training.checkpoint import atomic_write_json
 from alongside.training.process import git_revision, use_threads
 
 __all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_policies", "evaluate_cell",
-           "family_gif", "collect_rows", "reproduce_field"]
+           "family_gif", "collect_rows", "ship_field_set", "reproduce_field"]
 
 METHODS = ("proposed", "switch", "random", "dwa", "sfm")
 RULES = ("switch", "random", "dwa", "sfm")
@@ -209,13 +209,45 @@ def collect_rows(out: Path, p: FieldPreset, policies: dict[str, list[Path]]) -> 
     return rows
 
 
+def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, Any],
+                   dest: Path | None = None) -> Path:
+    """Copy ``robot``'s trained policy set of the seed chosen on the selection scenes (its
+    meta-agent's best round on ``suite:field-select``; seed 0 where no run has rounds) into the
+    package as ``policies/field-<robot>`` (or ``dest``), its manifest saying how it was chosen
+    and what it scored on the validation scenes."""
+    from alongside.reproduce.field_train import selection_scores
+    from alongside.tasks.policy_sets import shipped_policy_set
+    from alongside.training.checkpoint import replace_tree
+
+    scores = selection_scores(out, robot, len(sets))
+    seed = max(range(len(sets)), key=lambda s: (scores[s] if scores[s] is not None else -np.inf, -s))
+    dest = Path(dest) if dest is not None else shipped_policy_set(f"field-{robot}")
+    cells = [json.loads(q.read_text()) for f in summary["families"]
+             if (q := _cell_path(out, robot, "proposed", seed, f)).exists()]
+    manifest = json.loads((sets[seed] / "manifest.json").read_text())
+    manifest.update({"command": summary["command"] + " --ship", "selected_seed": seed,
+                     "selection_scores": scores,
+                     "selected_on": "its meta-agent's best evaluation round on suite:field-select (SR minus "
+                                    "collisions), of the training seeds",
+                     "validation": {"suite": "suite:field", "target_obs": "visible",
+                                    "episodes_per_family": summary["episodes_per_family"],
+                                    "families": [c["family"] for c in cells],
+                                    **{k: float(np.mean([c[k] for c in cells])) if cells else None
+                                       for k in ("sr", "collision", "tinp", "tvr", "tint")}}})
+    replace_tree(sets[seed], dest)
+    atomic_write_json(dest / "manifest.json", manifest)
+    return dest
+
+
 def reproduce_field(preset: str = "quick", out: str | Path = "results/field", docs: str | Path | None = None,
                     policies: str | dict[str, list[Path]] | None = None,
                     methods: tuple[str, ...] = METHODS, train: tuple[str, ...] = (), seeds: int = 3,
-                    jobs: int = 2) -> dict[str, Any]:
+                    jobs: int = 2, ship: bool = False) -> dict[str, Any]:
     """Evaluate every method × robot × family (see the module docstring) and write the report;
     ``train``: robots whose followers are trained first (``alongside.reproduce.field_train``,
-    ``seeds`` meta-agents each, ``jobs`` runs at once) unless ``policies`` names theirs."""
+    ``seeds`` meta-agents each, ``jobs`` runs at once) unless ``policies`` names theirs;
+    ``ship``: each trained robot's set of the seed chosen on the selection scenes goes into the
+    package (:func:`ship_field_set`)."""
     from alongside.plots.field import claims, write_report
     from alongside.reproduce.field_train import train_sets
 
@@ -225,7 +257,11 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     if unknown:
         raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")
     sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else dict(policies)
-    for robot in (r for r in train if r not in sets):
+    trained = [r for r in train if r not in sets]
+    if ship and not trained:
+        raise ValueError("--ship: ships a follower trained here (its seed is chosen on the selection scenes). "
+                         "Fix: add --train ROBOT (a finished training resumes as done).")
+    for robot in trained:
         sets[robot] = train_sets(Path(out), robot, "smoke" if preset == "smoke" else "quick", seeds, jobs)
     if not sets:
         raise ValueError("--policies: none given. Fix: train some (--train fast) or name a policy set per robot, "
@@ -251,4 +287,7 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)
+    if ship:
+        for robot in trained:
+            print(f"shipped {robot}: {ship_field_set(out, robot, sets[robot], summary)}", flush=True)
     return summary

@@ -21,7 +21,7 @@ from alongside.tasks.follow_config import FollowTrainConfig
 from alongside.tasks.nav import NavTrainConfig
 from alongside.training.pool import check_run_folder, run_tasks
 
-__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir"]
+__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir", "meta_dir", "selection_scores"]
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,25 @@ def set_dir(out: Path, robot: str, seed: int) -> Path:
     return Path(out) / "train" / robot / f"set_s{seed}"
 
 
+def meta_dir(out: Path, robot: str, seed: int) -> Path:
+    """The run folder of ``robot``'s meta-agent of ``seed``."""
+    return Path(out) / "train" / robot / "runs" / f"meta_s{seed}"
+
+
+def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
+    """Per seed, the score its ``best.pt`` was kept for: the most SR minus collisions of its
+    evaluation rounds on ``suite:field-select`` (None: a run without rounds, e.g. the smoke
+    preset's)."""
+    import csv
+
+    scores: list[float | None] = []
+    for s in range(seeds):
+        path = meta_dir(out, robot, s) / "eval.csv"
+        rows = list(csv.DictReader(path.open())) if path.exists() else []
+        scores.append(max(float(r["success"]) - float(r["collision"]) for r in rows) if rows else None)
+    return scores
+
+
 def _meta_run(args: tuple) -> str:
     """Train one meta-agent run unless finished (a worker)."""
     cfg, folder = args
@@ -99,8 +118,7 @@ def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> lis
                               val_episodes=0, val_steps=0, select_episodes=0, corridor_episodes=0, corridor_steps=0)
     sub = subpolicies(root, sub_preset, jobs)
     paths = {k: str(v) for k, v in sub.items()}
-    runs = [(dataclasses.replace(t.follow, robot=robot, seed=s, **paths), root / "runs" / f"meta_s{s}")
-            for s in range(seeds)]
+    runs = [(dataclasses.replace(t.follow, robot=robot, seed=s, **paths), meta_dir(out, robot, s)) for s in range(seeds)]
     run_tasks(_meta_run, runs, jobs)
     sets = []
     for cfg, folder in runs:

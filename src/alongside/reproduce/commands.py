@@ -186,7 +186,8 @@ def add_parser(sub) -> None:
                    help="robots whose followers are trained first on the suite's training scenes (e.g. fast,fetch; "
                         "sub-policies once per robot, --seeds meta-agents), unless --policies names theirs")
     r.add_argument("--seeds", type=seeds_arg, default=3, help="meta-agent seeds per trained robot (default: 3)")
-    r.add_argument("--jobs", type=jobs_arg, default=2, help="runs trained at once, one thread each (default: 2)")
+    r.add_argument("--jobs", type=jobs_arg, default=2, help="runs trained, or followers evaluated on a family, at "
+                                                            "once, one thread each (default: 2)")
     r.add_argument("--methods", type=names_arg, default=None,
                    help="comma-separated subset of proposed, switch, random, dwa, sfm (default: all)")
     r.add_argument("--ship", action="store_true", help="copy each trained robot's policy set of the seed chosen on "

@@ -31,6 +31,7 @@ import numpy as np
 
 from alongside.sim.field import FAMILIES
 from alongside.training.checkpoint import atomic_write_json
+from alongside.training.pool import run_tasks
 from alongside.training.process import git_revision, use_threads
 
 __all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_policies", "evaluate_cell",
@@ -120,6 +121,13 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(path, cell)
     return cell
+
+
+def _cell_task(args: tuple) -> str:
+    """:func:`evaluate_cell` on one (out, robot, method, seed, family, set, episodes, max_steps) (a worker)."""
+    use_threads(1)
+    cell = evaluate_cell(*args)
+    return f"{cell['robot']} {cell['method']}_s{cell['seed']} {cell['family']}: SR {cell['sr']:.2f}, {cell['wall_s']:.0f} s"
 
 
 @functools.lru_cache(maxsize=32)
@@ -245,7 +253,8 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
                     jobs: int = 2, ship: bool = False) -> dict[str, Any]:
     """Evaluate every method × robot × family (see the module docstring) and write the report;
     ``train``: robots whose followers are trained first (``alongside.reproduce.field_train``,
-    ``seeds`` meta-agents each, ``jobs`` runs at once) unless ``policies`` names theirs;
+    ``seeds`` meta-agents each) unless ``policies`` names theirs; ``jobs`` runs (or evaluation
+    cells) at once;
     ``ship``: each trained robot's set of the seed chosen on the selection scenes goes into the
     package (:func:`ship_field_set`)."""
     from alongside.plots.field import claims, write_report
@@ -270,12 +279,11 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     out.mkdir(parents=True, exist_ok=True)
     use_threads(1)
     start = time.perf_counter()
+    cells = [(out, robot, method, s, family, folders[s] if method == "proposed" else folders[0], p.episodes,
+              p.max_steps) for robot, folders in sets.items() for method in METHODS if method in methods
+             for s in _seeds_of(method, folders) for family in p.families]
+    run_tasks(_cell_task, [c for c in cells if not _cell_path(*c[:5]).exists()], jobs)
     for robot, folders in sets.items():
-        for method in (m for m in METHODS if m in methods):
-            for s in _seeds_of(method, folders):
-                folder = folders[s] if method == "proposed" else folders[0]
-                for family in p.families:
-                    evaluate_cell(out, robot, method, s, family, folder, p.episodes, p.max_steps)
         if p.gifs and "proposed" in methods:
             for family in p.families:
                 family_gif(out, robot, family, folders[0])

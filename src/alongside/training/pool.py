@@ -177,16 +177,16 @@ def _stop_workers(pool: ProcessPoolExecutor, futures) -> None:
     for that lock for ever: once the running tasks are done (or after ``STOP_GRACE_S``), every
     worker still alive is killed."""
     import signal
-    from concurrent.futures import wait
 
-    for fut in futures:
-        fut.cancel()  # not started: never starts
-    procs = [p for p in list(getattr(pool, "_processes", {}).values()) if p.is_alive()]
+    procs = [p for p in list((getattr(pool, "_processes", None) or {}).values()) if p.is_alive()]
+    pool.shutdown(wait=False, cancel_futures=True)  # not started: never starts
     try:
         for proc in procs:
             with suppress(ProcessLookupError):
                 os.kill(proc.pid, signal.SIGTERM)
-        wait([f for f in futures if not f.cancelled()], timeout=STOP_GRACE_S)
+        deadline = time.monotonic() + STOP_GRACE_S
+        while any(f.running() for f in futures) and time.monotonic() < deadline:
+            time.sleep(0.1)
     finally:
         for proc in procs:
             if proc.is_alive():

@@ -69,7 +69,9 @@ class FieldParams:
     # m, the robot's start keeps this + start_clearance from every body: the circle round the fast
     # base's 0.7 × 0.55 m rectangle about its turning point (0.66 m), so one scene suits both profiles
     robot_radius: float = 0.67
-    start_clearance: float = 0.15  # m
+    # m: the envs' own start rule (AttendParams.start_clearance), so every start a scene keeps is
+    # one the envs accept (at 0.15 m the fast base's circle failed it in some training scenes)
+    start_clearance: float = 0.2
     target_clearance: float = 0.7  # m, from every point of the target's path to the nearest surface
     goal_clearance: float = 1.0  # m, from a pedestrian's goal to the nearest surface (APF rests short of nearer ones)
     side_start: float = 0.5  # probability the robot starts beside the target rather than behind him

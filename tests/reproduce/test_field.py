@@ -102,3 +102,10 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
 def test_ship_needs_a_follower_trained_here(tmp_path):
     with pytest.raises(ValueError, match="--ship.*--train"):
         reproduce_field("smoke", tmp_path, None, policies=f"fetch={CROWD}", ship=True)
+
+
+def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
+    summary = reproduce_field("smoke", tmp_path, tmp_path / "docs", methods=("dwa",), train=("fast",), seeds=1, jobs=1)
+    t = summary["training"]["fast"]
+    assert t["nav_s"] > 0 and t["left_s"] > 0 and len(t["meta_s"]) == 1 and t["meta_s"][0] > 0
+    assert "Trained here" in (tmp_path / "docs" / "field.md").read_text()

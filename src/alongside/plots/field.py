@@ -130,6 +130,17 @@ def _table(summary: dict[str, Any], robot: str) -> list[str]:
     return lines
 
 
+def _training_line(t: dict[str, Any]) -> str:
+    """The robot's training time by part (each run's own clock, over every call that trained it)."""
+    def mins(v):
+        return "–" if v is None else f"{v / 60:.1f}"
+
+    metas = ", ".join(mins(v) for v in t["meta_s"])
+    return (f"Trained here (each run's own clock, added up over the calls that trained it, in min): navigation "
+            f"{mins(t['nav_s'])}, left attending {mins(t['left_s'])} (the right one is its mirror), the meta-agents "
+            f"{metas}.")
+
+
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     """field.md, field.json (per-episode values beside it), a bar chart per robot and the
     family GIFs already in ``out``; copies in ``docs``."""
@@ -151,6 +162,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
           "Follow-Bench defines them; side TinT is TinT's counterpart for a robot at the person's side).", ""]
     for robot in robots:
         md += [f"## Robot `{robot}`", "", *_table(summary, robot), ""]
+        if robot in summary.get("training", {}):
+            md += [_training_line(summary["training"][robot]), ""]
         if f"field_sr_{robot}.png" in drawn:
             md += [f"![field_sr_{robot}.png](field_sr_{robot}.png)", ""]
     md += [f"## Claims ({decision_counts(summary['claims'])})", "",

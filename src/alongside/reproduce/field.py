@@ -292,6 +292,10 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
                "wall_s": time.perf_counter() - start, "episodes_per_family": p.episodes, "families": list(p.families),
                "target_obs": "visible", "split": "validation",
                "policies": {r: [str(f) for f in fs] for r, fs in sets.items()}, "rows": rows}
+    if trained:  # each part's own clock (docs/field.md, "Training")
+        from alongside.reproduce.field_train import training_wall
+
+        summary["training"] = {r: training_wall(out, r, seeds) for r in trained}
     summary["claims"] = claims(summary)
     atomic_write_json(out / "summary.json", summary)
     write_report(out, summary, docs=Path(docs) if docs else None)

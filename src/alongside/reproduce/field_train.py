@@ -21,7 +21,7 @@ from alongside.tasks.follow_config import FollowTrainConfig
 from alongside.tasks.nav import NavTrainConfig
 from alongside.training.pool import check_run_folder, run_tasks
 
-__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir", "meta_dir", "selection_scores"]
+__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir", "meta_dir", "selection_scores", "training_wall"]
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,28 @@ def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
         rows = list(csv.DictReader(path.open())) if path.exists() else []
         scores.append(max(float(r["success"]) - float(r["collision"]) for r in rows) if rows else None)
     return scores
+
+
+def training_wall(out: Path, robot: str, seeds: int) -> dict:
+    """``robot``'s training time by part, in s: each run's own clock (its last episode's
+    ``wall_s``, added up over every call that trained it), and each run's revision."""
+    import csv
+    import json
+
+    root = Path(out) / "train" / robot / "runs"
+
+    def wall(folder: Path) -> float | None:
+        path = folder / "episodes.csv"
+        rows = list(csv.DictReader(path.open())) if path.exists() else []
+        return float(rows[-1]["wall_s"]) if rows else None
+
+    def git(folder: Path) -> str | None:
+        path = folder / "meta.json"
+        return json.loads(path.read_text()).get("git") if path.exists() else None
+
+    metas = [meta_dir(out, robot, s) for s in range(seeds)]
+    return {"nav_s": wall(root / "nav_s0"), "left_s": wall(root / "left_s0"), "meta_s": [wall(m) for m in metas],
+            "git": {"nav": git(root / "nav_s0"), "left": git(root / "left_s0"), "meta": [git(m) for m in metas]}}
 
 
 def _meta_run(args: tuple) -> str:

@@ -52,6 +52,8 @@ def test_field_claims_are_decided_over_seeds():
     assert result["fast: the proposed follower's SR is at least 70 % in every family"] == "held"
     assert result["fast: the proposed follower's SR over all families beats the DWA follower's by ≥ 15 points"] == "held"
     assert result["fast, doorway: the learned meta-agent's SR beats random choices' by ≥ 10 points"] == "held"
+    assert result["fast: the learned meta-agent's SR over all families beats the distance switch's"] == "held"
+    assert result["fast: the proposed follower collides less than the DWA follower over all families"] == "undecided"
     rows = [_row("proposed", f, 0.6) for f in [*fams, "all"]] + [_row("dwa", "all", 0.55)]
     result = {c["claim"]: c["decision"] for c in claims({"rows": rows, "families": fams})}
     assert result["fast: the proposed follower's SR over all families is at least 85 %"] == "not held"

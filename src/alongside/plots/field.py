@@ -5,7 +5,9 @@ Claims follow what the field asks of a follower (docs/following.md, "Field metri
 ``fast`` base, SR ≥ 85 % over all families and ≥ 70 % in each, collisions and TinP ≤ 3 %, and
 ≥ 15 SR points over each rule-based follower; the learned meta-agent ≥ 10 points over the
 distance switch and random choices, family by family (the report says where it is not); for
-``fetch`` SR ≥ 80 % over all families. Each is decided by a test over seeds (``alongside.stats``).
+``fetch`` SR ≥ 80 % over all families; and, with no margin, what the learning adds: the
+meta-agent's SR over all families against the switch's and random choices', the proposed
+follower's collisions against DWA's. Each is decided by a test over seeds (``alongside.stats``).
 """
 
 from __future__ import annotations
@@ -79,6 +81,18 @@ def claims(summary: dict[str, Any]) -> list[dict[str, Any]]:
             out.append(claim(f"{robot}: the proposed follower's SR over all families beats {_OF[rule]} by "
                              f"≥ {100 * RULE_MARGIN:.0f} points", f"{_pm(prop, 'sr')} vs {_pm(r, 'sr')} %",
                              compare(_smp(prop, "sr"), ">", _smp(r, "sr"), margin=-RULE_MARGIN)))
+        # what the learning adds, with no margin: the meta-agent against the rule and random
+        # choices over the same sub-policies, and the collisions against the best rule follower's
+        for rule in ("switch", "random"):
+            r = _row(summary, rule, robot, "all")
+            if r is not None and prop is not None:
+                out.append(claim(f"{robot}: the learned meta-agent's SR over all families beats {_OF[rule]}",
+                                 f"{_pm(prop, 'sr')} vs {_pm(r, 'sr')} %", compare(_smp(prop, "sr"), ">", _smp(r, "sr"))))
+        r = _row(summary, "dwa", robot, "all")
+        if r is not None and prop is not None:
+            out.append(claim(f"{robot}: the proposed follower collides less than the DWA follower over all families",
+                             f"{_pm(prop, 'collision')} vs {_pm(r, 'collision')} %",
+                             compare(_smp(prop, "collision"), "<", _smp(r, "collision"))))
         for family in families:
             prop_f = _row(summary, "proposed", robot, family)
             for rule in ("switch", "random"):

@@ -168,8 +168,9 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
             drawn.append(f"field_sr_{robot}.png")
     gifs = sorted(g.name for g in out.glob("field_*.gif"))
     md = ["# Following in the field's scenes (suite:field, Follow-Bench's metrics)", "",
-          f"Produced by `{summary['command']}` (git `{summary['git']}`; {summary['wall_s'] / 60:.1f} min of "
-          f"evaluation on this machine). {summary['episodes_per_family']} validation scenes per family (seeds "
+          f"Produced by `{summary['command']}` (git `{summary['git']}`; the evaluation took "
+          f"{summary.get('cells_core_s', summary['wall_s']) / 60:.1f} core-minutes on this machine, cells run one "
+          f"core each in any call). {summary['episodes_per_family']} validation scenes per family (seeds "
           "200,000 on: never trained or selected on), the target seen only in line of sight. Mean ± std over seeds "
           "(proposed: its training seeds; random choices: three generator seeds; the distance switch, DWA and SFM "
           "are deterministic). Metrics: docs/following.md, \"Field metrics\" (SR, TVR, TinT, TinP, jerk as "

@@ -289,7 +289,10 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
                 family_gif(out, robot, family, folders[0])
     rows = collect_rows(out, p, sets)
     summary = {"preset": preset, "command": f"alongside reproduce field --preset {preset}", "git": git_revision(),
-               "wall_s": time.perf_counter() - start, "episodes_per_family": p.episodes, "families": list(p.families),
+               "wall_s": time.perf_counter() - start,
+               # the evaluation's own time: every cell's, one core each, whichever call ran it
+               "cells_core_s": sum(json.loads(q.read_text())["wall_s"] for c in cells if (q := _cell_path(*c[:5])).exists()),
+               "episodes_per_family": p.episodes, "families": list(p.families),
                "target_obs": "visible", "split": "validation",
                "policies": {r: [str(f) for f in fs] for r, fs in sets.items()}, "rows": rows}
     if trained:  # each part's own clock (docs/field.md, "Training")

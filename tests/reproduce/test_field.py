@@ -89,7 +89,8 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary, dest=tmp_path / "shipped")
     manifest = json.loads((dest / "manifest.json").read_text())
     assert (manifest["selected_seed"], manifest["selection_scores"]) == (0, [None, None])
-    assert manifest["validation"]["sr"] == row["per_seed"]["sr"][0] and "--ship" in manifest["command"]
+    assert manifest["validation"]["sr"] == row["per_seed"]["sr"][0] and "--train fast --seeds 2 --ship" in manifest["command"]
+    assert manifest["sources"]["nav"] == "OUT/train/fast/runs/nav_s0"
     assert load_policy_set(dest, robot="fast")[2].seed == 0
     for s, rounds in ((0, "0.5,0.1\n0.6,0.3\n"), (1, "0.4,0.0\n")):  # seed 0's best round 0.4, seed 1's 0.4
         (tmp_path / "train" / "fast" / "runs" / f"meta_s{s}" / "eval.csv").write_text("success,collision\n" + rounds)

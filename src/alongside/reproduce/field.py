@@ -233,6 +233,10 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
     cells = [json.loads(q.read_text()) for f in summary["families"]
              if (q := _cell_path(out, robot, "proposed", seed, f)).exists()]
     manifest = json.loads((sets[seed] / "manifest.json").read_text())
+    def rel(v: str) -> str:  # a run of this results folder, as OUT/...
+        return str(Path("OUT") / Path(v).relative_to(out)) if Path(v).is_relative_to(out) else v
+
+    manifest["sources"] = {k: rel(v) for k, v in manifest.get("sources", {}).items()}
     manifest.update({"command": summary["command"] + " --ship", "selected_seed": seed,
                      "selection_scores": scores,
                      "selected_on": "its meta-agent's best evaluation round on suite:field-select (SR minus "
@@ -288,7 +292,9 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
             for family in p.families:
                 family_gif(out, robot, family, folders[0])
     rows = collect_rows(out, p, sets)
-    summary = {"preset": preset, "command": f"alongside reproduce field --preset {preset}", "git": git_revision(),
+    command = f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
+                                                                 if trained else "")
+    summary = {"preset": preset, "command": command, "git": git_revision(),
                "wall_s": time.perf_counter() - start,
                # the evaluation's own time: every cell's, one core each, whichever call ran it
                "cells_core_s": sum(json.loads(q.read_text())["wall_s"] for c in cells if (q := _cell_path(*c[:5])).exists()),

@@ -52,3 +52,36 @@ def test_the_shipped_crowd_follower_runs_among_pedestrians():
     assert cfg.map == "follow-crowd"
     r = evaluate_follow(meta, follow_params(cfg), episodes=8, seed=7, map_name="follow-crowd", policies=sub)
     assert r["collision"] <= 0.5 and r["reached"] >= 0.25, r  # it follows there (validation: the manifest)
+
+
+def test_the_shipped_field_follower_follows_the_fast_base_through_field_scenes():
+    """The set `reproduce field --train fast --ship` made (the seed chosen on suite:field-select)
+    loads for the fast base only, by its name, and follows on validation corridors with the
+    target in line of sight; its figures over every family are in its manifest and
+    docs/results/field.md."""
+    import dataclasses
+
+    import numba
+    import torch
+
+    from alongside.integration.followers import UnionView
+    from alongside.reproduce.field import _scenes
+    from alongside.tasks.robot import robot_sim_params
+    from alongside.training.process import use_threads
+
+    manifest = json.loads((shipped_policy_set("field-fast") / "manifest.json").read_text())
+    assert manifest["command"].startswith("alongside reproduce field") and manifest["robot"] == "fast"
+    assert {"selected_seed", "selection_scores", "validation"} <= set(manifest)
+    with pytest.raises(ValueError, match="fast"):
+        load_policy_set("field-fast", robot="fetch")
+    sub, meta, cfg = load_policy_set("field-fast", robot="fast")
+    scenes = _scenes("fast", "corridor", 6)
+    params = dataclasses.replace(follow_params(cfg), target_obs="visible", max_steps=max(s.max_steps for s in scenes))
+    threads = (torch.get_num_threads(), numba.get_num_threads())
+    use_threads(1)  # as reproduce field evaluates: two threads on two busy cores ran 20 × slower
+    try:
+        r = evaluate_follow(UnionView(meta), params, 6, 7, scenes, sub, sim_params=robot_sim_params("fast"))
+    finally:
+        torch.set_num_threads(threads[0])
+        numba.set_num_threads(threads[1])
+    assert r["field"]["sr"] >= 0.5 and r["collision"] <= 0.2, r["field"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from alongside.limits import os_error_line
@@ -346,12 +347,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+INTERRUPTED = ("alongside: SIGINT (Ctrl-C): interrupted, no run was training, nothing half-written is kept. Fix: run "
+               "the same command again to start over.")
+
+
+def _interrupted(signum, frame) -> None:
+    """Ctrl-C outside a training loop (a loop takes it itself: checkpoint, then stop): results are
+    written atomically, so nothing is lost by ending at once. A KeyboardInterrupt raised here
+    could land inside an import of torch or numba and leave the process unable to exit (or
+    re-raised at exit, killed by the signal instead of exiting 130)."""
+    os.write(2, (INTERRUPTED + "\n").encode())
+    os._exit(130)
+
+
 def main(argv: list[str] | None = None) -> int:
     import signal
+    import threading
 
     from alongside.training.process import Stopped, TrainingInterrupted, stop_on_signals
 
     old = stop_on_signals()  # SIGTERM, SIGHUP: one line, even while the imports below run
+    if threading.current_thread() is threading.main_thread():
+        old.setdefault(signal.SIGINT, signal.signal(signal.SIGINT, _interrupted))
     command = None
     try:
         args = build_parser().parse_args(argv)
@@ -364,8 +381,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"alongside: {exc}", file=sys.stderr)
         return 128 + int(exc.signum)
     except KeyboardInterrupt:
-        print("alongside: SIGINT (Ctrl-C): interrupted, no run was training, nothing half-written is kept. Fix: run "
-              "the same command again to start over.", file=sys.stderr)
+        print(INTERRUPTED, file=sys.stderr)
         return 130
     except (ValueError, FileNotFoundError) as exc:  # user errors: one clear line, no traceback
         print(f"alongside: error: {_one_line(exc)}", file=sys.stderr)

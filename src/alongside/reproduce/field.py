@@ -233,10 +233,9 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
     cells = [json.loads(q.read_text()) for f in summary["families"]
              if (q := _cell_path(out, robot, "proposed", seed, f)).exists()]
     manifest = json.loads((sets[seed] / "manifest.json").read_text())
-    def rel(v: str) -> str:  # a run of this results folder, as OUT/...
-        return str(Path("OUT") / Path(v).relative_to(out)) if Path(v).is_relative_to(out) else v
-
-    manifest["sources"] = {k: rel(v) for k, v in manifest.get("sources", {}).items()}
+    # a run of this results folder named as OUT/...
+    manifest["sources"] = {k: str(Path("OUT") / Path(v).relative_to(out)) if Path(v).is_relative_to(out) else v
+                           for k, v in manifest.get("sources", {}).items()}
     manifest.update({"command": summary["command"] + " --ship", "selected_seed": seed,
                      "selection_scores": scores,
                      "selected_on": "its meta-agent's best evaluation round on suite:field-select (SR minus "

@@ -12,6 +12,7 @@ that :mod:`alongside.reproduce.field` validates on scenes none of them saw.
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,31 +76,31 @@ def meta_dir(out: Path, robot: str, seed: int) -> Path:
     return Path(out) / "train" / robot / "runs" / f"meta_s{seed}"
 
 
+def _csv_rows(path: Path) -> list[dict[str, str]]:
+    """A run's CSV log as rows ([] where the run wrote none)."""
+    import csv
+
+    with path.open() if path.exists() else open(os.devnull) as fh:
+        return list(csv.DictReader(fh))
+
+
 def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
     """Per seed, the score its ``best.pt`` was kept for: the most SR minus collisions of its
     evaluation rounds on ``suite:field-select`` (None: a run without rounds, e.g. the smoke
     preset's)."""
-    import csv
-
-    scores: list[float | None] = []
-    for s in range(seeds):
-        path = meta_dir(out, robot, s) / "eval.csv"
-        rows = list(csv.DictReader(path.open())) if path.exists() else []
-        scores.append(max(float(r["success"]) - float(r["collision"]) for r in rows) if rows else None)
-    return scores
+    rows = [_csv_rows(meta_dir(out, robot, s) / "eval.csv") for s in range(seeds)]
+    return [max(float(r["success"]) - float(r["collision"]) for r in rs) if rs else None for rs in rows]
 
 
 def training_wall(out: Path, robot: str, seeds: int) -> dict:
     """``robot``'s training time by part, in s: each run's own clock (its last episode's
     ``wall_s``, added up over every call that trained it), and each run's revision."""
-    import csv
     import json
 
     root = Path(out) / "train" / robot / "runs"
 
     def wall(folder: Path) -> float | None:
-        path = folder / "episodes.csv"
-        rows = list(csv.DictReader(path.open())) if path.exists() else []
+        rows = _csv_rows(folder / "episodes.csv")
         return float(rows[-1]["wall_s"]) if rows else None
 
     def git(folder: Path) -> str | None:

@@ -19,6 +19,7 @@ from alongside.training.spec import TaskSpec, register_task
 from alongside.tasks.follow_config import FollowTrainConfig, follow_params
 from alongside.tasks.follow_eval import evaluate_follow
 from alongside.tasks.policy_sets import load_subpolicies, resolve_run
+from alongside.sim.field import is_field_name
 from alongside.tasks.robot import robot_eval_rooms, robot_map, robot_sim_params
 
 __all__ = ["FOLLOW", "FOLLOW_COLUMNS", "follow_map", "train_follow"]
@@ -109,8 +110,7 @@ def _follow_eval(agent, cfg: FollowTrainConfig, env, seed: int) -> dict[str, Any
     # best.pt is chosen on the figure runs were selected by before the stricter reached-and-held
     # (a run's training and selection stay what they were); on the field's scenes on
     # Follow-Bench's SR, what the field's report validates
-    field = str(cfg.eval_map or "").startswith("suite:field")
-    success = ev["field"]["sr"] if field else ev["reached_and_held_loose"]
+    success = ev["field"]["sr"] if is_field_name(cfg.eval_map) else ev["reached_and_held_loose"]
     return {"success": success, "collision": ev["collision"], "time_to_goal_s": ev["time_to_spot_s"],
             "path_length_m": float("nan"), "return": ev["return"], "v_max": fp.v_max, "w_max": fp.w_max}
 

@@ -12,3 +12,12 @@ def test_the_one_run_and_stacked_cases_update(dtype):
     one(2)
     stack(2)
 
+
+
+def test_the_sb3_case_updates_and_leaves_no_log_folder(tmp_path, monkeypatch):
+    import tempfile
+
+    pytest.importorskip("stable_baselines3")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    bench_learn._sb3("nav-mlp-64")(2)
+    assert not list(tmp_path.glob("SB3-*"))  # SB3's configure(None, ...) would make tmp/SB3-<date>

@@ -10,12 +10,17 @@ pytest.importorskip("stable_baselines3")
 
 
 def test_bench_train_quick_gives_the_contract(tmp_path):
+    import os
+
     from alongside.bench.train import OURS
 
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
     out = subprocess.run([sys.executable, "-m", "alongside.cli", "bench", "train", "--quick", "--seeds", "1",
                           "--tasks", "nav", "--jobs", "1", "--sb3-ours-hp", "--json"],
-                         capture_output=True, text=True, timeout=600)
+                         capture_output=True, text=True, timeout=600, env={**os.environ, "TMPDIR": str(tmp)})
     assert out.returncode == 0, out.stderr[-2000:]
+    assert not [p.name for p in tmp.iterdir() if p.name.startswith("SB3-")]  # SB3's logger wrote no folder
     result = json.loads(out.stdout)
     assert result["benchmark"] == "train" and result["bar"] == 0.9
     rows = {r["impl"]: r for r in result["rows"]}

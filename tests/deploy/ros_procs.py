@@ -76,6 +76,19 @@ class Roscore:
         self.pids.add(p.pid)
         return p
 
+    def record(self, bag: Path, topics: list[str]) -> subprocess.Popen:
+        """rosbag's own recorder (the executable `rosbag record` runs) writing ``bag``, subscribed
+        to ``topics`` when this returns; stop it with :func:`stop` (SIGINT: it closes the bag).
+        ``--min-space``: under its default 1G free on the disk it writes a bag with no messages."""
+        import roslib.packages
+
+        found = roslib.packages.find_node("rosbag", "record")
+        if not found:
+            raise RuntimeError("rosbag's record executable not found. Fix: run scripts/install-ros.sh.")
+        proc = self.start("rosbag", [found[0], "--min-space", "16M", "-O", str(bag), *topics])
+        self.node_pid(self.wait_subscriber(topics[0], "/record", 30.0, proc))
+        return proc
+
     def alongside(self, name: str, *args: str) -> subprocess.Popen:
         return self.start(name, [sys.executable, "-m", "alongside.cli", *args])
 

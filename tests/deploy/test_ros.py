@@ -36,8 +36,7 @@ def run_follow(ros, tmp_path, bridge_args, node_args, timeout):
     ros.wait_publisher("/cmd_vel", "/alongside_follower", 60.0, node)
     ros.node_pid("/alongside_follower")
     bag = tmp_path / "follow.bag"
-    recorder = ros.start("rosbag", ["rosbag", "record", "-O", str(bag), *TOPICS])
-    record_pid = ros.node_pid(ros.wait_subscriber("/cmd_vel", "/record", 30.0, recorder))
+    recorder = ros.record(bag, TOPICS)
     time.sleep(0.5)  # the recorder's connection to the node's publishers
     bridge = ros.alongside("bridge", "ros", "sim", "--map", "follow", "--seed", str(SEED), *bridge_args, SCAN)
     ros.wait_publisher("/clock", "/alongside_sim", 60.0, bridge)
@@ -45,7 +44,7 @@ def run_follow(ros, tmp_path, bridge_args, node_args, timeout):
     bridge.wait(timeout=timeout)
     assert bridge.returncode == 0, ros.log("bridge")
     truth = json.loads(ros.log("bridge").strip().splitlines()[-1])
-    for pid in (node.pid, record_pid, recorder.pid):  # the recorder's own process writes the bag on SIGINT
+    for pid in (node.pid, recorder.pid):  # the recorder writes the bag's index on SIGINT
         stop(pid)
     assert "following" in ros.log("node"), ros.log("node")
     wait_for_bag(bag)
@@ -105,6 +104,8 @@ def wait_for_bag(bag, timeout=20.0):
     while time.monotonic() < end and not (bag.exists() and not bag.with_name(bag.name + ".active").exists()):
         time.sleep(0.1)
     assert bag.exists(), f"{bag}: not written"
+    log = (bag.parent / "rosbag.log").read_text()
+    assert "Disabling recording" not in log, log  # too little free disk: a bag with no messages
 
 
 def _choices(bag) -> set[int]:
@@ -123,13 +124,12 @@ def test_node_stops_without_inputs(ros, tmp_path):
 
     export_onnx("shipped", tmp_path / "follower.onnx")
     bag = tmp_path / "idle.bag"
-    recorder = ros.start("rosbag", ["rosbag", "record", "-O", str(bag), "/cmd_vel"])
-    record_pid = ros.node_pid(ros.wait_subscriber("/cmd_vel", "/record", 30.0, recorder))
+    recorder = ros.record(bag, ["/cmd_vel"])
     node = ros.alongside("node", "ros", "follow", "--onnx", str(tmp_path / "follower.onnx"), "--rate", "20")
     ros.wait_publisher("/cmd_vel", "/alongside_follower", 60.0, node)
     ros.node_pid("/alongside_follower")
     time.sleep(1.5)
-    for pid in (node.pid, record_pid, recorder.pid):
+    for pid in (node.pid, recorder.pid):
         stop(pid)
     wait_for_bag(bag)
     assert "OnnxFollower" in ros.log("node") and "stopped: no scan yet" in ros.log("node"), ros.log("node")
@@ -151,3 +151,15 @@ def test_refusals_before_ros(tmp_path, monkeypatch, capsys):
     with pytest.raises(SystemExit):
         main(["ros", "follow", "scan"])
     assert "is not NAME:=VALUE" in capsys.readouterr().err
+
+
+def test_a_bag_with_no_messages_is_refused_with_the_recorders_disk_rule(tmp_path):
+    """An empty bag (what `rosbag record` writes with under 1 GB free) names that cause."""
+    import rosbag
+
+    from alongside.deploy.ros_bridge import bag_metrics
+
+    with rosbag.Bag(str(tmp_path / "empty.bag"), "w"):
+        pass
+    with pytest.raises(ValueError, match="empty.bag: no messages at all.*less than 1 GB free"):
+        bag_metrics(tmp_path / "empty.bag")

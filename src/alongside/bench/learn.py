@@ -103,7 +103,7 @@ def _stacked(variant: str, net: str, runs: int, matmul_dtype: str = "auto") -> C
 def _sb3(net: str) -> Callable[[int], None]:
     import gymnasium as gym
     from stable_baselines3 import SAC as SB3SAC
-    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.logger import Logger
 
     obs_dim = NETS[net][0]
 
@@ -121,7 +121,7 @@ def _sb3(net: str) -> Callable[[int], None]:
         "MlpPolicy", _Dummy(), batch_size=BATCH, policy_kwargs=dict(net_arch=[256, 256]),
         learning_starts=0, buffer_size=BUFFER, device="cpu", seed=0,
     )  # fmt: skip
-    model.set_logger(configure(None, [""]))
+    model.set_logger(Logger(None, []))  # no output: configure(None, ...) would make a folder in /tmp
     obs, act, rew, next_obs, term, _ = _random_transitions(obs_dim, BUFFER, seed=1)
     for i in range(BUFFER):
         model.replay_buffer.add(obs[i : i + 1], next_obs[i : i + 1], act[i : i + 1],

@@ -179,6 +179,7 @@ def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes)
     import torch
     from stable_baselines3 import SAC as SB3SAC
     from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
 
     from alongside.envs.attending import AttendingEnv
     from alongside.envs.navigation import NavigationEnv
@@ -204,6 +205,7 @@ def _sb3(task: str, seed: int, budget: Budget, ours_hp: bool = False, **changes)
     model = SB3SAC("MlpPolicy", env, batch_size=cfg.batch_size, learning_rate=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                    buffer_size=cfg.buffer_size, learning_starts=cfg.learning_starts, policy_kwargs=kwargs,
                    seed=seed, device="cpu", verbose=0, **extra)
+    model.set_logger(Logger(None, []))  # learn() would otherwise log to a new folder in /tmp
 
     class WallStop(BaseCallback):
         def __init__(self, seconds: float) -> None:

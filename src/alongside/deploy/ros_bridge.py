@@ -137,4 +137,8 @@ def bag_metrics(path: str | Path, odom: str = "/odom", target: str = "/target_po
                 q = msg.pose.pose if topic == odom else msg.pose
                 rows = rec.odom if topic == odom else rec.target
                 rows.append((msg.header.stamp.to_sec(), q.position.x, q.position.y, yaw_of(q.orientation)))
+    if not rec.messages:
+        raise ValueError(f"bag {path}: no messages at all. Fix: check the recorder's output: `rosbag record` "
+                         "writes none when its disk has less than 1 GB free (\"Disabling recording\"; free space, "
+                         "or run rosbag's record executable with --min-space).")
     return run_metrics(rec, f"bag {path}", fp)[0]

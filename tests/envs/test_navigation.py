@@ -249,9 +249,10 @@ def test_bad_parameters_get_clear_errors():
         gym.make("alongside/Navigation-v0", map="no-such-map")
 
 
-def test_sb3_sac_trains_unmodified():
+def test_sb3_sac_trains_unmodified(tmp_path, monkeypatch):
     from stable_baselines3 import SAC
 
+    monkeypatch.setenv("SB3_LOGDIR", str(tmp_path))  # SB3's logger folder, else a new one in /tmp
     env = gym.make("alongside/Navigation-v0")
     model = SAC("MlpPolicy", env, learning_starts=50, batch_size=32, policy_kwargs=dict(net_arch=[32, 32]), seed=0)
     model.learn(total_timesteps=150)

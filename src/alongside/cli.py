@@ -112,7 +112,7 @@ def _follow(args: argparse.Namespace) -> int:
                         pedestrians=args.pedestrians)
     fm = result["field"]
     tts = result["time_to_spot_s"]
-    print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {args.target_obs}), collision "
+    print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {result['target_obs']}), collision "
           f"{result['collision']:.0%}, reached and held {result['reached_and_held']:.0%}, time to a spot "
           f"{'-' if tts is None else round(tts, 1)} s; Follow-Bench SR {fm['sr']:.0%}, TVR {fm['tvr']:.0%}, TinT "
           f"{fm['tint']:.0%} (beside him {fm['tint_side']:.0%}), TinP {fm['tinp']:.0%}, jerk {fm['jerk']:.2f} m/s³; "
@@ -257,9 +257,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "(the distance switch), random")
     add_field_options(p, FollowTrainConfig, robot="default: the set's own; dwa and sfm drive any",
                       realism="default: the set's own", pedestrians="default: the set's own")
-    p.add_argument("--target-obs", choices=("oracle", "visible"), default="oracle",
-                   help="what the follower knows of the person: oracle (always, the thesis' setting; default) or "
-                        "visible (only while he is in the laser's line of sight, else where it last saw him)")
+    p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
+                   help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "
+                        "(only while he is in the laser's line of sight, else where it last saw him) (default: the "
+                        "set's own; oracle for the shipped set and the rule-based followers)")
     p.add_argument("--out", type=path_arg, default="runs/follow", help="output folder (default: runs/follow)")
     p.add_argument("--episodes", type=count_arg, default=20, help="episodes from the map's starts (default: 20)")
     p.add_argument("--max-steps", type=count_arg, default=None, help="steps per episode (default: the policy's "

@@ -85,3 +85,15 @@ def test_the_shipped_field_follower_follows_the_fast_base_through_field_scenes()
         torch.set_num_threads(threads[0])
         numba.set_num_threads(threads[1])
     assert r["field"]["sr"] >= 0.5 and r["collision"] <= 0.2, r["field"]
+
+
+def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_path):
+    """`alongside follow --policies field-fast`: the person in line of sight, as the set was
+    trained (the default); asked for oracle, one clear line (its meta-agent reads τ)."""
+    from alongside.tasks.follow_eval import follow_run
+
+    r = follow_run("follow", "field-fast", tmp_path / "f", episodes=2, gif=False, max_steps=20)
+    assert r["target_obs"] == "visible" and r["robot"] == "fast" and r["episodes"] == 2
+    with pytest.raises(ValueError, match="trained with the target in line of sight.*--target-obs visible"):
+        follow_run("follow", "field-fast", tmp_path / "g", episodes=2, gif=False, max_steps=20, target_obs="oracle")
+    assert follow_run("follow", "shipped", tmp_path / "h", episodes=2, gif=False, max_steps=20)["target_obs"] == "oracle"

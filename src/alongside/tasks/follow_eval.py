@@ -200,14 +200,16 @@ def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[s
 
 def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: str | Path = "runs/follow",
                episodes: int = 20, seed: int = 0, gif: bool = True, max_steps: int | None = None,
-               threads: int | None = 1, target_obs: str = "oracle", robot: str | None = None,
+               threads: int | None = 1, target_obs: str | None = None, robot: str | None = None,
                realism: str | None = None, pedestrians: int | None = None) -> dict[str, Any]:
     """``alongside follow``: a policy set on a map: metrics.json over ``episodes`` episodes and a
     GIF of the first one. ``policies``: a policy-set folder, ``"shipped"`` or a shipped set's name
     (``crowd``), or a rule-based follower by name (``dwa``, ``sfm``, ``switch``, ``random``:
     ``alongside.integration.followers``; they take the shipped set's settings);
     ``target_obs``: ``oracle`` (the person's pose always known, the thesis' setting) or ``visible``
-    (only while he is in the laser's line of sight). ``robot`` (a profile; None: the set's own),
+    (only while he is in the laser's line of sight); None: the set's own (a rule-based follower:
+    the shipped set's, oracle). A set trained with ``visible`` reads what it last saw of him and
+    is refused ``oracle``. ``robot`` (a profile; None: the set's own),
     ``realism`` (None: the set's own) and ``pedestrians`` (added to every world; None: the set's
     own) as ``train`` takes them; a set trained for another robot is refused (dwa and sfm drive
     any). On field scenes an episode lasts the scene's budget (``max_steps`` caps it).
@@ -223,7 +225,7 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
     if max_steps is not None and max_steps < 1:
         raise ValueError(f"--max-steps={max_steps}: must be ≥ 1.")
     use_threads(threads)
-    if target_obs not in ("oracle", "visible"):
+    if target_obs not in (None, "oracle", "visible"):
         raise ValueError(f"--target-obs {target_obs!r}: unknown. Fix: use oracle or visible.")
     rule = str(policies) in FOLLOWERS
     if realism is not None:
@@ -238,6 +240,11 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         cfg = dataclasses.replace(cfg, robot=robot)
     changes = {k: v for k, v in (("realism", realism), ("pedestrians", pedestrians)) if v is not None}
     cfg = dataclasses.replace(cfg, **changes) if changes else cfg
+    if not rule and cfg.target_obs == "visible" and target_obs == "oracle":
+        raise ValueError(f"--policies {policies}: trained with the target in line of sight (target_obs visible); its "
+                         "meta-agent reads how long ago it last saw him, which oracle does not give. Fix: drop "
+                         "--target-obs (the set's own) or pass --target-obs visible.")
+    target_obs = cfg.target_obs if target_obs is None else target_obs
     rooms, groups = _follow_rooms(map_name, episodes, cfg.robot)
     spec = rooms[0] if rooms else load_map(map_name)
     if spec.person is None:

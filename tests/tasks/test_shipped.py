@@ -54,9 +54,11 @@ def test_the_shipped_crowd_follower_runs_among_pedestrians():
     assert r["collision"] <= 0.5 and r["reached"] >= 0.25, r  # it follows there (validation: the manifest)
 
 
-def test_the_shipped_field_follower_follows_the_fast_base_through_field_scenes():
-    """The set `reproduce field --train fast --ship` made (the seed chosen on suite:field-select)
-    loads for the fast base only, by its name, and follows on validation corridors with the
+@pytest.mark.parametrize("robot,other,family", [("fast", "fetch", "corridor"), ("fetch", "fast", "clutter")])
+def test_the_shipped_field_follower_follows_its_base_through_field_scenes(robot, other, family):
+    """The set `reproduce field --train ROBOT --ship` made (the seed chosen on suite:field-select)
+    loads for its base only, by its name, and follows on validation scenes (the Fetch: clutter,
+    where its report has it surest; its corridors: 59 %) with the
     target in line of sight; its figures over every family are in its manifest and
     docs/results/field.md."""
     import dataclasses
@@ -69,18 +71,19 @@ def test_the_shipped_field_follower_follows_the_fast_base_through_field_scenes()
     from alongside.tasks.robot import robot_sim_params
     from alongside.training.process import use_threads
 
-    manifest = json.loads((shipped_policy_set("field-fast") / "manifest.json").read_text())
-    assert manifest["command"].startswith("alongside reproduce field") and manifest["robot"] == "fast"
+    name = f"field-{robot}"
+    manifest = json.loads((shipped_policy_set(name) / "manifest.json").read_text())
+    assert manifest["command"].startswith("alongside reproduce field") and manifest["robot"] == robot
     assert {"selected_seed", "selection_scores", "validation"} <= set(manifest)
-    with pytest.raises(ValueError, match="fast"):
-        load_policy_set("field-fast", robot="fetch")
-    sub, meta, cfg = load_policy_set("field-fast", robot="fast")
-    scenes = _scenes("fast", "corridor", 6)
+    with pytest.raises(ValueError, match=robot):
+        load_policy_set(name, robot=other)
+    sub, meta, cfg = load_policy_set(name, robot=robot)
+    scenes = _scenes(robot, family, 6)
     params = dataclasses.replace(follow_params(cfg), target_obs="visible", max_steps=max(s.max_steps for s in scenes))
     threads = (torch.get_num_threads(), numba.get_num_threads())
     use_threads(1)  # as reproduce field evaluates: two threads on two busy cores ran 20 × slower
     try:
-        r = evaluate_follow(UnionView(meta), params, 6, 7, scenes, sub, sim_params=robot_sim_params("fast"))
+        r = evaluate_follow(UnionView(meta), params, 6, 7, scenes, sub, sim_params=robot_sim_params(robot))
     finally:
         torch.set_num_threads(threads[0])
         numba.set_num_threads(threads[1])

@@ -109,7 +109,7 @@ def _follow(args: argparse.Namespace) -> int:
 
     result = follow_run(args.map, args.policies, args.out, args.episodes, args.seed, gif=not args.no_gif,
                         max_steps=args.max_steps, target_obs=args.target_obs, robot=args.robot, realism=args.realism,
-                        pedestrians=args.pedestrians)
+                        pedestrians=args.pedestrians, predict_horizon=args.predict_horizon, hidden_nav=args.hidden_nav)
     fm = result["field"]
     tts = result["time_to_spot_s"]
     print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {result['target_obs']}), collision "
@@ -256,7 +256,12 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "(follow, crowd), or a rule-based follower: dwa, sfm, switch "
                                                           "(the distance switch), random")
     add_field_options(p, FollowTrainConfig, robot="default: the set's own; dwa and sfm drive any",
-                      realism="default: the set's own", pedestrians="default: the set's own")
+                      realism="default: the set's own", pedestrians="default: the set's own",
+                      predict_horizon="default: the set's own")
+    p.add_argument("--hidden-nav", type=float, default=None,
+                   help="s, with the target in line of sight: out of sight this long, navigation acts toward a "
+                        "planner's path to where he is believed, whatever the meta-agent chose (default: the set's "
+                        "own, off for every shipped set; docs/following.md)")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
                    help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "
                         "(only while he is in the laser's line of sight, else where it last saw him) (default: the "

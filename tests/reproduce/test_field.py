@@ -112,3 +112,23 @@ def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     t = summary["training"]["fast"]
     assert t["nav_s"] > 0 and t["left_s"] > 0 and len(t["meta_s"]) == 1 and t["meta_s"][0] > 0
     assert "Trained here" in (tmp_path / "docs" / "field.md").read_text()
+
+
+def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_path, capsys):
+    """--split select with --predict-horizon and --hidden-nav: field_select.* on the selection
+    scenes, the options in the summary and the command; an out keeps its split and options."""
+    from alongside.cli import main
+
+    out = tmp_path / "s"
+    args = ["reproduce", "field", "--preset", "smoke", "--out", str(out), "--policies", f"fetch={CROWD}",
+            "--methods", "proposed,switch"]
+    assert main([*args, "--split", "select", "--predict-horizon", "8", "--hidden-nav", "0.5"]) == 0
+    assert "field_select.md" in capsys.readouterr().out
+    saved = json.loads((out / "field_select.json").read_text())
+    assert saved["split"] == "select" and saved["follow_options"] == {"predict_horizon": 8.0, "hidden_nav": 0.5}
+    assert saved["command"].endswith("--split select --hidden-nav 0.5 --predict-horizon 8.0")
+    assert "selection scenes per family" in (out / "field_select.md").read_text() and not (out / "field.md").exists()
+    assert main(args) == 2  # the validation scenes without options: another out
+    assert "its cells were evaluated with" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="--ship"):
+        reproduce_field("smoke", tmp_path / "t", None, policies=f"fetch={CROWD}", ship=True, split="select")

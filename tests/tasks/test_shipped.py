@@ -100,3 +100,9 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     with pytest.raises(ValueError, match="trained with the target in line of sight.*--target-obs visible"):
         follow_run("follow", "field-fast", tmp_path / "g", episodes=2, gif=False, max_steps=20, target_obs="oracle")
     assert follow_run("follow", "shipped", tmp_path / "h", episodes=2, gif=False, max_steps=20)["target_obs"] == "oracle"
+    # navigation round the walls toward a hidden person, and a longer prediction, at evaluation time
+    r = follow_run("suite:field/doorway", "field-fast", tmp_path / "i", episodes=2, gif=False, max_steps=30,
+                   hidden_nav=0.5, predict_horizon=8.0)
+    assert r["episodes"] == 2 and r["target_obs"] == "visible"
+    with pytest.raises(ValueError, match="hidden_nav"):
+        follow_run("follow", "shipped", tmp_path / "j", episodes=2, gif=False, max_steps=20, hidden_nav=0.5)

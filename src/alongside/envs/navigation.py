@@ -237,13 +237,15 @@ class GoalFields:
         self.margin = margin
         self.cache: dict = {}
 
-    def refresh(self, task, goal: np.ndarray | None = None, field_map=None) -> "GoalFields":
+    def refresh(self, task, goal: np.ndarray | None = None, field_map=None,
+                only: np.ndarray | None = None) -> "GoalFields":
         """The fields for the task's ``goal`` (B, 2) (``goal``: these goals instead), remade
         where a world's goal changed, on ``task.field_map(b)`` (``field_map``: this function of b
-        instead)."""
+        instead); ``only`` (B,) bool: in these worlds alone (the others keep theirs)."""
         goal = task.goal if goal is None else goal
         field_map = task.field_map if field_map is None else field_map
-        for b in np.nonzero(~np.all(self.goal == goal, axis=1))[0]:
+        changed = ~np.all(self.goal == goal, axis=1)
+        for b in np.nonzero(changed if only is None else changed & only)[0]:
             key = (task.maps[b], tuple(goal[b]))
             f = self.cache.get(key) if task.rooms is None else None
             if f is None:

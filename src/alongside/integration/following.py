@@ -40,6 +40,7 @@ from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, ap
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, sigma_nav)
 from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, bench_circle, lost_limit
+from alongside.integration.hidden_nav import HiddenNav
 from alongside.integration.visibility import TARGET_OBS, TAU_CAP, VEL_CAP, Sighting, line_of_sight, sight_scan
 from alongside.sim.field import FieldScene
 from alongside.sim.maps import MapSpec
@@ -90,6 +91,7 @@ class FollowParams:
     target_obs: str = "oracle"
     sight_range: float = 5.0  # m: he is seen only this near the laser (Follow-Bench's lidar range), in its 220° view
     predict_horizon: float = 2.0  # s: the belief runs on at his last seen velocity this long past a sighting
+    hidden_nav: float | None = None  # s out of sight: then navigation round the walls (integration.hidden_nav; None: off)
     visibility_tol: float = 0.01  # m: a beam sees him where its range is at least its entry into his disc less this
     # m: the agent's own observation shows the person at most this far, in the same direction
     # (None: as far as he is): training rooms put him a few metres off, and a person 20 m down a
@@ -135,6 +137,8 @@ class FollowParams:
             raise ValueError(f"FollowParams.target_obs={self.target_obs!r}: unknown. Fix: use one of {list(TARGET_OBS)}.")
         if not (np.isfinite(self.predict_horizon) and self.predict_horizon >= 0):
             raise ValueError(f"FollowParams.predict_horizon={self.predict_horizon}: must be ≥ 0 s. Fix: use 2.0.")
+        if self.hidden_nav is not None and not (np.isfinite(self.hidden_nav) and self.hidden_nav >= 0):
+            raise ValueError(f"FollowParams.hidden_nav={self.hidden_nav}: must be ≥ 0 s or None. Fix: e.g. 0.5.")
         if self.carrot not in CARROTS:
             raise ValueError(f"FollowParams.carrot={self.carrot!r}: unknown. Fix: use one of {list(CARROTS)}.")
         _ = self.generator  # validates k1, k2, xi
@@ -244,6 +248,8 @@ class FollowingTask(AttendingTask):
                                                     np.r_[box.high, TAU_CAP, VEL_CAP, VEL_CAP].astype(np.float32))
         self._beam_angles = sim.beam_angles(self.sim_params.laser)
         self.sighting = Sighting(b, fp.predict_horizon)  # what the follower last saw of him
+        on = fp.hidden_nav is not None and fp.target_obs == "visible" and self.generator is not None
+        self._hidden_nav = HiddenNav(self.maps, b, fp.hidden_nav) if on else None  # integration.hidden_nav
         self._person_prev = np.zeros((b, 2))  # his position at the last step's end (m), for his velocity
         self._extent = np.zeros((b, 2))  # m, each world's width and height: a belief stays inside
         self.field = FieldMetrics(b)  # Follow-Bench's metrics, running
@@ -323,6 +329,8 @@ class FollowingTask(AttendingTask):
         self._extent[worlds] = [(self.maps[b].width, self.maps[b].height) for b in worlds]
         pp = self.person_pose
         self.sighting.reset(worlds, pp[:, :2], pp[:, 2], self.time)
+        if self._hidden_nav is not None:
+            self._hidden_nav.reset(worlds)
         self._person_prev[worlds] = pp[worlds, :2]
         self.field.reset(worlds)
         super().reset_worlds(worlds)
@@ -390,9 +398,11 @@ class FollowingTask(AttendingTask):
         if np.any((idx < 0) | (idx > 2)):
             raise ValueError(f"FollowingTask.step: actions {np.unique(idx).tolist()}: the discrete interface takes "
                              "0 (left attending), 1 (navigation) or 2 (right attending).")
-        d_known = np.hypot(*(self.believed_xy() - self.state.robot.pose[:, :2]).T)  # = d_person() under "oracle"
-        cmd, self.candidates, self.choice = self.generator(self.union_state(), idx, self.prev_cmd, d_known,
-                                                           self.subpolicy_extras())
+        believed, union = self.believed_xy(), self.union_state()
+        d_known = np.hypot(*(believed - self.state.robot.pose[:, :2]).T)  # = d_person() under "oracle"
+        hidden, nav_union = (None, None) if self._hidden_nav is None else self._hidden_nav(self, union, believed)
+        cmd, self.candidates, self.choice = self.generator(union, idx, self.prev_cmd, d_known, self.subpolicy_extras(),
+                                                           hidden, nav_union)
         return self.shielded(np.clip(cmd, fp.bounds[[0, 2]], fp.bounds[[1, 3]]), fp.bounds)
 
     def observe(self) -> np.ndarray:

@@ -288,11 +288,13 @@ class ActionGenerator:
         self.policies = policies
         self.params = params or GeneratorParams()
 
-    def candidates(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> np.ndarray:
+    def candidates(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None,
+                   nav_union: np.ndarray | None = None) -> np.ndarray:
         """union (B, n + 5) → (B, 3, 2) float64: the (v, ω) each sub-policy would command now
         (left, nav, right; m/s, rad/s), each from its own state and in its own range.
         ``extras``: {"left": (B, k), "right": (B, k), "nav": (B, 2)}, what each sub-policy reads
-        beyond the union state (``SubPolicies.extras``)."""
+        beyond the union state (``SubPolicies.extras``); ``nav_union``: the union state
+        navigation reads instead (its goal elsewhere than the person: ``integration.hidden_nav``)."""
         p = self.policies
         att = sigma_att(union)
         if p.extras and extras is None:
@@ -300,7 +302,7 @@ class ActionGenerator:
                              "union state; extras= is missing. Fix: pass the task's subpolicy_extras().")
         left, right = (att, att) if not p.att_extras else \
             (np.concatenate([att, extras["left"]], -1), np.concatenate([att, extras["right"]], -1))
-        nav = sigma_nav(union, p.nav_view, p.nav_goal_clip, extras["nav"] if p.nav_waypoint is not None else None)
+        nav = sigma_nav(union if nav_union is None else nav_union, p.nav_view, p.nav_goal_clip, extras["nav"] if p.nav_waypoint is not None else None)
         out = np.empty((union.shape[0], 3, 2))
         out[:, LEFT] = scale_action(p.left.act(left, deterministic=True), p.att_bounds)
         out[:, NAV] = scale_action(p.nav.act(nav, deterministic=True), p.nav_bounds)
@@ -308,10 +310,14 @@ class ActionGenerator:
         return out
 
     def __call__(self, union: np.ndarray, idx: np.ndarray, prev: np.ndarray, d_tgt: np.ndarray,
-                 extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 extras: dict[str, np.ndarray] | None = None, force_nav: np.ndarray | None = None,
+                 nav_union: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(a_t (B, 2), candidates (B, 3, 2), the policy that acted (B,)) for the meta-agent's
         choices ``idx`` (B,): a choice outside its domain runs the policy of
-        :func:`executed_choice`; ``extras``: as for :meth:`candidates`."""
+        :func:`executed_choice`; ``force_nav`` (B,) bool: navigation acts there whatever was
+        chosen; ``extras``, ``nav_union``: as for :meth:`candidates`."""
         acted = executed_choice(idx, d_tgt, self.params, union)
-        cands = self.candidates(union, extras)
+        if force_nav is not None:
+            acted = np.where(force_nav, NAV, acted)
+        cands = self.candidates(union, extras, nav_union)
         return adjust_action(cands, acted, prev, d_tgt, self.params), cands, acted

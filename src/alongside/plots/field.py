@@ -126,7 +126,8 @@ def bar_figure(summary: dict[str, Any], robot: str) -> Figure | None:
     ax.set_xticks(range(len(families)), families)
     ax.set_ylabel("SR %")
     ax.set_ylim(0, 100)
-    ax.set_title(f"Follow-Bench SR on the validation scenes of suite:field, robot {robot}, target in line of sight")
+    split = summary.get("split", "validation")
+    ax.set_title(f"Follow-Bench SR on the {split} scenes of suite:field, robot {robot}, target in line of sight")
     ax.legend(fontsize=7, ncol=len(methods), loc="upper center", bbox_to_anchor=(0.5, -0.12))
     fig.tight_layout()
     return fig
@@ -157,21 +158,30 @@ def _training_line(t: dict[str, Any]) -> str:
 
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     """field.md, field.json (per-episode values beside it), a bar chart per robot and the
-    family GIFs already in ``out``; copies in ``docs``."""
+    family GIFs already in ``out``; copies in ``docs``. On the selection scenes (``split``
+    "select", design choices) the files are field_select.*, and no GIF."""
     out = Path(out)
+    split = summary.get("split", "validation")
+    stem = "field" if split == "validation" else f"field_{split}"
     robots = sorted({r["robot"] for r in summary["rows"]})
     drawn = []
     for robot in robots:
         fig = bar_figure(summary, robot)
         if fig is not None:
-            save_png(fig, out / f"field_sr_{robot}.png")
-            drawn.append(f"field_sr_{robot}.png")
-    gifs = sorted(g.name for g in out.glob("field_*.gif"))
+            save_png(fig, out / f"{stem}_sr_{robot}.png")
+            drawn.append(f"{stem}_sr_{robot}.png")
+    gifs = sorted(g.name for g in out.glob("field_*.gif")) if split == "validation" else []
+    scenes = ("validation scenes per family (seeds 200,000 on: never trained or selected on)" if split == "validation"
+              else "selection scenes per family (seeds 100,000 on: apart from training and validation; for design "
+                   "choices, never a reported figure)")
+    options = summary.get("follow_options") or {}
+    settings = ("" if not options else " Following options for every follower: "
+                + ", ".join(f"{k} = {v}" for k, v in options.items()) + " (docs/following.md).")
     md = ["# Following in the field's scenes (suite:field, Follow-Bench's metrics)", "",
           f"Produced by `{summary['command']}` (git `{summary['git']}`; the evaluation took "
           f"{summary.get('cells_core_s', summary['wall_s']) / 60:.1f} core-minutes on this machine, cells run one "
-          f"core each in any call). {summary['episodes_per_family']} validation scenes per family (seeds "
-          "200,000 on: never trained or selected on), the target seen only in line of sight. Mean ± std over seeds "
+          f"core each in any call). {summary['episodes_per_family']} {scenes}, the target seen only in line of "
+          f"sight.{settings} Mean ± std over seeds "
           "(proposed: its training seeds; random choices: three generator seeds; the distance switch, DWA and SFM "
           "are deterministic). Metrics: docs/following.md, \"Field metrics\" (SR, TVR, TinT, TinP, jerk as "
           "Follow-Bench defines them; side TinT is TinT's counterpart for a robot at the person's side).", ""]
@@ -179,8 +189,8 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         md += [f"## Robot `{robot}`", "", *_table(summary, robot), ""]
         if robot in summary.get("training", {}):
             md += [_training_line(summary["training"][robot]), ""]
-        if f"field_sr_{robot}.png" in drawn:
-            md += [f"![field_sr_{robot}.png](field_sr_{robot}.png)", ""]
+        if f"{stem}_sr_{robot}.png" in drawn:
+            md += [f"![{stem}_sr_{robot}.png]({stem}_sr_{robot}.png)", ""]
     md += [f"## Claims ({decision_counts(summary['claims'])})", "",
            "Each claim is decided by a test over seeds at p < 0.05 (`alongside.stats`): held, not held or undecided.",
            "", *claim_lines(summary["claims"]), ""]
@@ -188,11 +198,11 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
         md += ["## One validation episode per family", ""]
         md += [f"![{g}]({g})" for g in gifs] + [""]
     lean, episodes = split_episodes(summary, "id")
-    files = ["field.md", "field.json"]
+    files = [f"{stem}.md", f"{stem}.json"]
     if episodes:
-        atomic_write_json(out / episodes_file("field"), episodes, indent=None)
-        files.append(episodes_file("field"))
-    atomic_write_text(out / "field.md", "\n".join(md))
-    atomic_write_json(out / "field.json", lean)
+        atomic_write_json(out / episodes_file(stem), episodes, indent=None)
+        files.append(episodes_file(stem))
+    atomic_write_text(out / f"{stem}.md", "\n".join(md))
+    atomic_write_json(out / f"{stem}.json", lean)
     copy_to_docs(out, docs, [*files, *drawn, *gifs])
-    return out / "field.md"
+    return out / f"{stem}.md"

@@ -71,9 +71,10 @@ def _reproduce_one(args: argparse.Namespace) -> int:
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
         train = tuple(r.strip() for r in args.train.split(",")) if args.train else ()
+        follow = {k: v for k in ("predict_horizon", "hidden_nav") if (v := getattr(args, k)) is not None}
         summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods, train, args.seeds, args.jobs,
-                                  args.ship)
-        report = "field.md"
+                                  args.ship, args.split, follow)
+        report = "field.md" if args.split == "validation" else f"field_{args.split}.md"
     elif args.what in ("attend", "mirror"):
         from alongside.reproduce.attend import reproduce_attend, reproduce_mirror
 
@@ -193,6 +194,14 @@ def add_parser(sub) -> None:
     r.add_argument("--ship", action="store_true", help="copy each trained robot's policy set of the seed chosen on "
                                                        "the selection scenes into the package "
                                                        "(alongside/policies/field-ROBOT)")
+    r.add_argument("--split", choices=("validation", "select"), default="validation",
+                   help="the scenes: validation (the report's, default) or select (suite:field-select, for design "
+                        "choices: field_select.*)")
+    r.add_argument("--predict-horizon", type=float, default=None,
+                   help="s: every follower's belief runs on this long past a sighting (default: the sets' own, 2)")
+    r.add_argument("--hidden-nav", type=float, default=None,
+                   help="s: out of sight this long, navigation acts toward a planner's path to the belief, for the "
+                        "meta-agents and the switch and random choices (default: off; docs/following.md)")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

@@ -41,6 +41,8 @@ METHODS = ("proposed", "switch", "random", "dwa", "sfm")
 RULES = ("switch", "random", "dwa", "sfm")
 METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "collision", "reached_and_held")
 RANDOM_SEEDS = 3  # generator seeds of the random choices' row
+SPLITS = ("validation", "select")  # the report's scenes, or the selection scenes design choices are made on
+FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav")  # FollowParams set for every follower (docs/following.md)
 
 
 @dataclass(frozen=True)
@@ -86,13 +88,15 @@ def _cell_path(out: Path, robot: str, method: str, seed: int, family: str) -> Pa
 
 
 def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, policy_set: Path,
-                  episodes: int, max_steps: int | None = None) -> dict[str, Any]:
+                  episodes: int, max_steps: int | None = None, split: str = "validation",
+                  follow: tuple[tuple[str, float], ...] = ()) -> dict[str, Any]:
     """One follower (``method``; ``seed``: the proposed set's index, or the random choices'
-    generator seed) on ``episodes`` validation scenes of ``family``: its metrics and the
-    per-episode values, saved in ``OUT/cells`` (a re-run reuses them)."""
+    generator seed) on ``episodes`` scenes of ``family`` (``split``: validation, or select),
+    ``follow``'s options (``FOLLOW_OPTIONS``) set for it: its metrics and the per-episode
+    values, saved in ``OUT/cells`` (a re-run reuses them)."""
     from alongside.integration.followers import UnionView, make_follower
     from alongside.tasks.follow_config import follow_params
-    from alongside.tasks.follow_eval import VAL_SEED, evaluate_follow
+    from alongside.tasks.follow_eval import SELECT_SEED, VAL_SEED, evaluate_follow
     from alongside.tasks.policy_sets import load_policy_set
     from alongside.tasks.robot import robot_sim_params
 
@@ -101,17 +105,18 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
         return json.loads(path.read_text())
     sub, meta, cfg = load_policy_set(policy_set, robot=robot)  # a set of another robot: refused
     sp = robot_sim_params(robot)
-    scenes = _scenes(robot, family, episodes)
+    scenes = _scenes(robot, family, episodes, split)
     # each scene's own budget (2m steps with people) unless the preset caps it
     base = dataclasses.replace(follow_params(cfg), target_obs="visible",
-                               max_steps=max_steps or max(sc.max_steps for sc in scenes))
+                               max_steps=max_steps or max(sc.max_steps for sc in scenes), **dict(follow))
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
     else:
         policy, params = make_follower(method, base, seed=VAL_SEED + seed, sim_params=sp)
         policies = sub if params.interface == "discrete" else None
     start = time.perf_counter()
-    r = evaluate_follow(policy, params, episodes, VAL_SEED, scenes, policies, sim_params=sp)
+    r = evaluate_follow(policy, params, episodes, VAL_SEED if split == "validation" else SELECT_SEED, scenes, policies,
+                        sim_params=sp)
     per = r["per_episode"]
     cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
             "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
@@ -123,21 +128,33 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     return cell
 
 
+def _check_settings(out: Path, settings: dict[str, Any]) -> None:
+    """``OUT/cells`` holds cells of one split and one set of following options: refuse another."""
+    path = Path(out) / "cells" / "settings.json"
+    have = json.loads(path.read_text()) if path.exists() else {"split": "validation"}  # as before this file
+    if have != settings and (path.exists() or any((Path(out) / "cells").glob("*/*/*.json"))):
+        raise ValueError(f"--out {out}: its cells were evaluated with {have}, not {settings}. Fix: use a new --out "
+                         "for another split or other options (--policies ROBOT=DIR names the trained sets).")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(path, settings)
+
+
 def _cell_task(args: tuple) -> str:
-    """:func:`evaluate_cell` on one (out, robot, method, seed, family, set, episodes, max_steps) (a worker)."""
+    """:func:`evaluate_cell` on one (out, robot, method, seed, family, set, episodes, max_steps, split,
+    follow) (a worker)."""
     use_threads(1)
     cell = evaluate_cell(*args)
     return f"{cell['robot']} {cell['method']}_s{cell['seed']} {cell['family']}: SR {cell['sr']:.2f}, {cell['wall_s']:.0f} s"
 
 
 @functools.lru_cache(maxsize=32)
-def _scenes(robot: str, family: str, n: int) -> tuple:
-    """The first ``n`` validation scenes of ``family``, the target's speed capped for ``robot``
+def _scenes(robot: str, family: str, n: int, split: str = "validation") -> tuple:
+    """The first ``n`` scenes of ``family`` of ``split``, the target's speed capped for ``robot``
     (drawn once: every follower of a robot runs the same ones)."""
     from alongside.sim.field import FieldParams, field_suite
     from alongside.sim.robots import load_robot
 
-    return tuple(field_suite(n, "validation", (family,), FieldParams.for_robot(load_robot(robot))))
+    return tuple(field_suite(n, split, (family,), FieldParams.for_robot(load_robot(robot))))
 
 
 def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
@@ -253,13 +270,16 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
 def reproduce_field(preset: str = "quick", out: str | Path = "results/field", docs: str | Path | None = None,
                     policies: str | dict[str, list[Path]] | None = None,
                     methods: tuple[str, ...] = METHODS, train: tuple[str, ...] = (), seeds: int = 3,
-                    jobs: int = 2, ship: bool = False) -> dict[str, Any]:
+                    jobs: int = 2, ship: bool = False, split: str = "validation",
+                    follow: dict[str, float] | None = None) -> dict[str, Any]:
     """Evaluate every method × robot × family (see the module docstring) and write the report;
     ``train``: robots whose followers are trained first (``alongside.reproduce.field_train``,
     ``seeds`` meta-agents each) unless ``policies`` names theirs; ``jobs`` runs (or evaluation
     cells) at once;
     ``ship``: each trained robot's set of the seed chosen on the selection scenes goes into the
-    package (:func:`ship_field_set`)."""
+    package (:func:`ship_field_set`). ``split`` "select": on the selection scenes instead, for
+    design choices (field_select.*); ``follow``: ``FOLLOW_OPTIONS`` set for every follower. An
+    ``out`` keeps one split and one set of options (``OUT/cells/settings.json``)."""
     from alongside.plots.field import claims, write_report
     from alongside.reproduce.field_train import train_sets
 
@@ -268,6 +288,13 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     unknown = sorted(set(methods) - set(METHODS))
     if unknown:
         raise ValueError(f"--methods {unknown}: unknown. Fix: use some of {list(METHODS)}.")
+    follow = dict(follow or {})
+    if split not in SPLITS or set(follow) - set(FOLLOW_OPTIONS):
+        raise ValueError(f"--split {split!r} / options {sorted(follow)}: unknown. Fix: use a split of {list(SPLITS)} "
+                         f"and options of {list(FOLLOW_OPTIONS)}.")
+    if ship and (split != "validation" or follow):
+        raise ValueError("--ship: a shipped set is reported on the validation scenes with its own settings. Fix: drop "
+                         "--split and the following options, or --ship.")
     sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else dict(policies)
     trained = [r for r in train if r not in sets]
     if ship and not trained:
@@ -279,26 +306,29 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
         raise ValueError("--policies: none given. Fix: train some (--train fast) or name a policy set per robot, "
                          "e.g. --policies fetch=crowd (several training seeds: fetch=DIR+DIR+DIR).")
     p, out = PRESETS[preset], Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    _check_settings(out, {"split": split, **follow})
     use_threads(1)
     start = time.perf_counter()
+    opts = tuple(sorted(follow.items()))
     cells = [(out, robot, method, s, family, folders[s] if method == "proposed" else folders[0], p.episodes,
-              p.max_steps) for robot, folders in sets.items() for method in METHODS if method in methods
+              p.max_steps, split, opts) for robot, folders in sets.items() for method in METHODS if method in methods
              for s in _seeds_of(method, folders) for family in p.families]
     run_tasks(_cell_task, [c for c in cells if not _cell_path(*c[:5]).exists()], jobs)
     for robot, folders in sets.items():
-        if p.gifs and "proposed" in methods:
+        if p.gifs and "proposed" in methods and split == "validation" and not follow:
             for family in p.families:
                 family_gif(out, robot, family, folders[0])
     rows = collect_rows(out, p, sets)
-    command = f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
-                                                                 if trained else "")
+    command = (f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
+                                                                  if trained else "")
+               + (f" --split {split}" if split != "validation" else "")
+               + "".join(f" --{k.replace('_', '-')} {v}" for k, v in opts))
     summary = {"preset": preset, "command": command, "git": git_revision(),
                "wall_s": time.perf_counter() - start,
                # the evaluation's own time: every cell's, one core each, whichever call ran it
                "cells_core_s": sum(json.loads(q.read_text())["wall_s"] for c in cells if (q := _cell_path(*c[:5])).exists()),
                "episodes_per_family": p.episodes, "families": list(p.families),
-               "target_obs": "visible", "split": "validation",
+               "target_obs": "visible", "split": split, "follow_options": follow,
                "policies": {r: [str(f) for f in fs] for r, fs in sets.items()}, "rows": rows}
     if trained:  # each part's own clock (docs/field.md, "Training")
         from alongside.reproduce.field_train import training_wall

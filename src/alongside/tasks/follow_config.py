@@ -80,12 +80,20 @@ class FollowTrainConfig(LearnerConfig):
                                        "e.g. suite:field-select, scenes apart from training and validation")
     target_obs: str = field("oracle", "what the follower knows of the person: oracle (always, the thesis' setting) | "
                                       "visible (only in the laser's line of sight, else where it last saw him)")
+    predict_horizon: float = field(2.0, "s, target_obs visible: the belief runs on at his last seen velocity this long "
+                                        "past a sighting (Follow-Bench's baselines: 2.0)")
+    hidden_nav: float | None = field(None, "s, target_obs visible, a meta-agent: out of sight this long, navigation "
+                                           "acts toward a planner's path to the belief, whatever was chosen (none: "
+                                           "off; docs/following.md)")
 
     def __post_init__(self) -> None:
         check_laser_cover(self)
         if self.target_obs not in TARGET_OBS:
             raise ValueError(f"config field 'target_obs'={self.target_obs!r}: unknown. Fix: use one of "
                              f"{', '.join(TARGET_OBS)}.")
+        if self.hidden_nav is not None and (self.target_obs != "visible" or not self.meta):
+            raise ValueError(f"config field 'hidden_nav'={self.hidden_nav}: acts for a meta-agent on a person out of "
+                             "sight (target_obs visible). Fix: set target_obs: visible, or drop hidden_nav.")
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -174,7 +182,8 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 person_clip=cfg.person_clip, nav=NavParams.for_robot(robot, k_attr=cfg.k_attr),
                 pedestrians=cfg.pedestrians, pedestrian_kind=cfg.pedestrian_kind,
                 pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
-                target_obs=cfg.target_obs, attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
+                target_obs=cfg.target_obs, predict_horizon=cfg.predict_horizon, hidden_nav=cfg.hidden_nav,
+                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                                       nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

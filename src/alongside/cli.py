@@ -257,11 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "(the distance switch), random")
     add_field_options(p, FollowTrainConfig, robot="default: the set's own; dwa and sfm drive any",
                       realism="default: the set's own", pedestrians="default: the set's own",
-                      predict_horizon="default: the set's own")
-    p.add_argument("--hidden-nav", type=float, default=None,
-                   help="s, with the target in line of sight: out of sight this long, navigation acts toward a "
-                        "planner's path to where he is believed, whatever the meta-agent chose (default: the set's "
-                        "own, off for every shipped set; docs/following.md)")
+                      predict_horizon="default: the set's own",
+                      hidden_nav="default: the set's own, off for every shipped set")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
                    help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "
                         "(only while he is in the laser's line of sight, else where it last saw him) (default: the "

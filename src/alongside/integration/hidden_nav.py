@@ -48,11 +48,12 @@ class HiddenNav:
             want = self.planner.goal.copy()
             want[idx] = np.round(believed[idx] / GOAL_CELL) * GOAL_CELL
             f = self.planner.refresh(task, want, lambda b: task.maps[b], only=hidden)
-            pose = task.state.robot.pose[idx]
-            pts, arrived = path_waypoints(f.values[idx], f.shape[idx], f.cell[idx], np.ascontiguousarray(pose[:, :2]),
-                                          AHEAD)
-            goal = np.where(arrived[:, None], believed[idx], pts)
+            # every world's walk (a few cells each; the others' are dropped) instead of copying the
+            # hidden worlds' fields out of the padded array at every step
+            pose = task.state.robot.pose
+            pts, arrived = path_waypoints(f.values, f.shape, f.cell, np.ascontiguousarray(pose[:, :2]), AHEAD)
+            goal = np.where(arrived[:, None], believed, pts)
             n = union.shape[1] - 5
             nav_union = union.copy()
-            nav_union[idx, n:n + 2] = to_frame(goal, pose)
+            nav_union[idx, n:n + 2] = to_frame(goal[idx], pose[idx])
         return hidden, nav_union

@@ -156,13 +156,18 @@ def _training_line(t: dict[str, Any]) -> str:
             f"{metas}.")
 
 
+def report_stem(split: str = "validation") -> str:
+    """The report's file names: field.* on the validation scenes, field_<split>.* on others."""
+    return "field" if split == "validation" else f"field_{split}"
+
+
 def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -> Path:
     """field.md, field.json (per-episode values beside it), a bar chart per robot and the
     family GIFs already in ``out``; copies in ``docs``. On the selection scenes (``split``
     "select", design choices) the files are field_select.*, and no GIF."""
     out = Path(out)
     split = summary.get("split", "validation")
-    stem = "field" if split == "validation" else f"field_{split}"
+    stem = report_stem(split)
     robots = sorted({r["robot"] for r in summary["rows"]})
     drawn = []
     for robot in robots:

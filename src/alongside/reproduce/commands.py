@@ -67,14 +67,15 @@ def _reproduce_one(args: argparse.Namespace) -> int:
                                     args.ship)
         report = "dynamic.md"
     elif args.what == "field":
-        from alongside.reproduce.field import METHODS, reproduce_field
+        from alongside.plots.field import report_stem
+        from alongside.reproduce.field import FOLLOW_OPTIONS, METHODS, reproduce_field
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
         train = tuple(r.strip() for r in args.train.split(",")) if args.train else ()
-        follow = {k: v for k in ("predict_horizon", "hidden_nav") if (v := getattr(args, k)) is not None}
+        follow = {k: v for k in FOLLOW_OPTIONS if (v := getattr(args, k)) is not None}
         summary = reproduce_field(args.preset, args.out, args.docs, args.policies, methods, train, args.seeds, args.jobs,
                                   args.ship, args.split, follow)
-        report = "field.md" if args.split == "validation" else f"field_{args.split}.md"
+        report = f"{report_stem(args.split)}.md"
     elif args.what in ("attend", "mirror"):
         from alongside.reproduce.attend import reproduce_attend, reproduce_mirror
 
@@ -96,6 +97,9 @@ def _reproduce_one(args: argparse.Namespace) -> int:
 
 def add_parser(sub) -> None:
     """``reproduce`` and its subcommands, on the ``alongside`` command's subparsers ``sub``."""
+    from alongside.tasks.follow_config import FollowTrainConfig
+    from alongside.training.config import add_field_options
+
     def common(r, out: str, preset: str, seeds: tuple[int, str] | None = (1, "seeds per row (default: 1)"),
                jobs: str = "runs trained at once, one thread each (default: 2)",
                docs: str = "also copy the report to this folder (e.g. docs/results)") -> None:
@@ -197,11 +201,8 @@ def add_parser(sub) -> None:
     r.add_argument("--split", choices=("validation", "select"), default="validation",
                    help="the scenes: validation (the report's, default) or select (suite:field-select, for design "
                         "choices: field_select.*)")
-    r.add_argument("--predict-horizon", type=float, default=None,
-                   help="s: every follower's belief runs on this long past a sighting (default: the sets' own, 2)")
-    r.add_argument("--hidden-nav", type=float, default=None,
-                   help="s: out of sight this long, navigation acts toward a planner's path to the belief, for the "
-                        "meta-agents and the switch and random choices (default: off; docs/following.md)")
+    add_field_options(r, FollowTrainConfig, predict_horizon="for every follower; default: the sets' own",
+                      hidden_nav="for the meta-agents and the switch and random choices; default: off")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

@@ -269,13 +269,14 @@ def add_config_arguments(parser, cls: type, skip: tuple[str, ...] = (), preset: 
         if isinstance(f.default, bool):
             parser.add_argument(flag, type=_parse_bool, default=None, metavar="BOOL", help=f"{doc} ({shown})")
             continue
-        kind = {int: int, float: float}.get(type(f.default), str)
-        if f.type in ("int | None",):
-            kind = int
-        elif f.type in ("float | None",):
-            kind = float
-        parser.add_argument(flag, type=_parse_optional(kind, "None" in str(f.type)), default=None,
+        parser.add_argument(flag, type=_parse_optional(_kind(f), "None" in str(f.type)), default=None,
                             help=f"{doc} ({shown})")
+
+
+def _kind(f: dataclasses.Field) -> type:
+    """A config field's value type on the command line: its default's, or for an optional
+    number (default None) the number's."""
+    return {"int | None": int, "float | None": float}.get(str(f.type), {int: int, float: float}.get(type(f.default), str))
 
 
 def add_field_options(parser, cls: type, **notes: str) -> None:
@@ -285,8 +286,7 @@ def add_field_options(parser, cls: type, **notes: str) -> None:
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for name, note in notes.items():
         f = fields[name]
-        kind = {int: int, float: float}.get(type(f.default), str)
-        parser.add_argument("--" + name.replace("_", "-"), type=kind, default=None,
+        parser.add_argument("--" + name.replace("_", "-"), type=_kind(f), default=None,
                             help=f"{f.metadata.get('help', '')} ({note})")
 
 

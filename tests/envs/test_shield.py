@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from alongside.envs.attending import AttendingTask, AttendParams
-from alongside.envs.shield import ShieldParams, shield_commands
+from alongside.envs.shield import FAR, ScanMemory, ShieldParams, shield_commands
 from tests.envs.test_attending import person_map
 
 
@@ -61,6 +61,37 @@ def test_a_person_walking_into_the_standing_robot_is_avoided():
     assert not hit and d_min > 0.65
 
 
+def test_the_memory_forgets_only_what_the_current_scan_sees_past():
+    # three remembered points, the robot at the origin facing +x with a laser of ±110°: 2 m
+    # ahead where the scan now reads 5 m (gone), 2 m to the left where it reads 2 m (still
+    # there), 2 m behind (out of view: kept)
+    angles = np.linspace(-np.deg2rad(110), np.deg2rad(110), 221)
+    scan = np.full((1, 221), 5.0)
+    scan[0, 200] = 2.0  # the beam at +90°
+    pose = np.zeros((1, 3))
+    points = np.array([[[2.0, 0.0], [0.0, 2.0], [-2.0, 0.0]]])
+    for clear, kept in ((None, [True, True, True]), (0.3, [False, True, True])):
+        mem = ScanMemory(1, 3, ShieldParams(memory=1, stride=1, clear=clear))
+        mem.add(np.arange(1), points, pose)
+        mem.forget_seen(scan, pose, angles, 0.0)
+        np.testing.assert_array_equal(mem.points[0, 0, :, 0] < 0.5 * FAR, kept)
+
+
+def test_a_pillar_gone_from_where_it_stood_at_the_start_blocks_only_without_clearing():
+    # a pillar 2 m ahead at the start (the look round keeps it all episode) is taken away, as a
+    # person walks on; full speed ahead: the phantom holds the robot back unless the scan clears it
+    def drive(**kw):
+        task = AttendingTask(num_worlds=1, map=person_map((5.0, 7.0, 0.0), cylinders=[(7.0, 7.0, 0.3)]), step="fixed",
+                             side="left", shield=1.5, **kw)
+        task.reset(np.arange(1))
+        task.state.geometry.circles[0, 0, :2] = (-50.0, -50.0)
+        for _ in range(60):
+            task.step(np.asarray([(1.0, 0.0)], np.float64))
+        return float(task.state.robot.pose[0, 0])
+    assert drive() < 6.2  # stopped short of where the pillar stood (6.0)
+    assert drive(shield_clear=0.3) > 8.0  # drove past it (as in an empty room: 8.85)
+
+
 def test_shield_options_are_checked():
     with pytest.raises(ValueError, match="shield"):
         AttendParams(shield=0.0)
@@ -68,6 +99,10 @@ def test_shield_options_are_checked():
         ShieldParams(horizon=-1.0)
     with pytest.raises(ValueError, match="grid"):
         ShieldParams(grid=1)
+    with pytest.raises(ValueError, match="shield_clear"):
+        AttendParams(shield=1.0, shield_clear=0.0)
+    with pytest.raises(ValueError, match="clear"):
+        ShieldParams(clear=-1.0)
 
 
 def test_an_env_behind_the_shield_is_a_conforming_deterministic_env():

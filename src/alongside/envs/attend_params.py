@@ -111,6 +111,10 @@ class AttendParams:
     # person along his tracked velocity, and replaces an unsafe command by the nearest clear one of
     # a grid; None: none (the thesis; ours, docs/attending.md)
     shield: float | None = None
+    # m: the shield forgets a remembered return (a past scan's, the start's look round) as soon as
+    # the current scan sees this far past it, so people who walked on leave no trail of phantom
+    # returns (ShieldParams.clear); None: kept while their scan is remembered (the attending runs')
+    shield_clear: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -157,6 +161,8 @@ class AttendParams:
         if self.shield is not None:
             if not (isinstance(self.shield, (int, float)) and self.shield > 0):
                 raise ValueError(f"AttendParams.shield={self.shield}: must be > 0 s or None. Fix: use e.g. 1.0.")
+        if self.shield_clear is not None and not (np.isfinite(self.shield_clear) and self.shield_clear > 0):
+            raise ValueError(f"AttendParams.shield_clear={self.shield_clear}: must be > 0 m or None. Fix: use e.g. 0.3.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
@@ -207,8 +213,10 @@ def shield_params(p: "AttendParams") -> ShieldParams:
     the robot's reach (ε_obs, or its circle where larger) + 0.05 m a hit, the person's centre
     within his 0.25 m + that. Another footprint (``p.footprint``): the footprint itself at every
     predicted pose, a return within its skin (ε_obs − 0.30 m) + 0.05 m of the footprint's edge a
-    hit, the person's centre within his 0.25 m + that."""
+    hit, the person's centre within his 0.25 m + that; ``p.shield_clear`` its memory's clearing."""
     if p.footprint is None:
-        return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05)
+        return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05,
+                            clear=p.shield_clear)
     fp, margin = p.footprint, skin(p.eps_obs) + 0.05
-    return ShieldParams(horizon=float(p.shield), radius=margin, person_radius=0.25 + margin, footprint=fp)
+    return ShieldParams(horizon=float(p.shield), radius=margin, person_radius=0.25 + margin, footprint=fp,
+                        clear=p.shield_clear)

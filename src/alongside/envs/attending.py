@@ -82,6 +82,7 @@ class AttendingTask(BatchTask):
         self._planner = GoalFields(maps, b, WAYPOINT_MARGIN) if p.obs_waypoint is not None else None
         if p.mask_person or p.shield is not None:  # (beams, 2) unit vectors of the beams in the robot frame
             a = sim.beam_angles(sim_params.laser)
+            self._beam_angles = a
             self._beam_dirs = np.stack([np.cos(a), np.sin(a)], -1)
         self._shield = None
         if p.shield is not None:
@@ -309,9 +310,12 @@ class AttendingTask(BatchTask):
 
     def remember(self, worlds: np.ndarray) -> None:
         """The shield's memory takes the current scan of ``worlds``, the target person's returns
-        left out (he moves on; the current scan still holds them)."""
+        left out (he moves on; the current scan still holds them), after forgetting what that
+        scan sees past (``shield_clear``)."""
+        pose = self.odometry_pose()
+        self._memory.forget_seen(self.scan, pose, self._beam_angles, self.params.laser_x)  # shield_clear
         pts = self.returns(self.masked_scan(self.person_in_robot_frame()))
-        self._memory.add(np.asarray(worlds), pts, self.odometry_pose())
+        self._memory.add(np.asarray(worlds), pts, pose)
 
     def returns(self, scan: np.ndarray, dirs: np.ndarray | None = None) -> np.ndarray:
         """(B, n, 2) m: the returns of ``scan`` (B, n) along the beams ``dirs`` (n, 2) (default all)

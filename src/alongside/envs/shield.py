@@ -52,6 +52,10 @@ class ShieldParams:
     # with a footprint: the command held until the velocity reaches it, then braking to a stand,
     # must stay clear too (``_clear_time_foot``)
     brake: bool = True
+    # m: each step, a remembered point (past scans, the start's look round) that the current scan
+    # sees more than this far past is forgotten (a person who walked on; None: kept until its scan
+    # leaves the memory, the start's all episode)
+    clear: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
@@ -60,6 +64,8 @@ class ShieldParams:
         if self.samples < 1 or self.grid < 2 or self.memory < 0 or self.stride < 1 or self.scan_stride < 1:
             raise ValueError("ShieldParams: need samples ≥ 1, grid ≥ 2, memory ≥ 0 and strides ≥ 1. "
                              "Fix: pass such integers.")
+        if self.clear is not None and not (np.isfinite(self.clear) and self.clear > 0):
+            raise ValueError(f"ShieldParams.clear={self.clear}: must be > 0 m or None. Fix: use e.g. 0.3.")
         if self.footprint is not None and not isinstance(self.footprint, Footprint):
             raise ValueError(f"ShieldParams.footprint={self.footprint!r}: need an alongside.sim.robots.Footprint "
                              "or None. Fix: e.g. load_robot('fast').footprint.")
@@ -296,7 +302,39 @@ class ScanMemory:
         self.points[worlds, self.slot[worlds]] = pts
         self.slot[worlds] = (self.slot[worlds] + 1) % self.p.memory
 
+    def forget_seen(self, scan: np.ndarray, pose: np.ndarray, angles: np.ndarray, laser_x: float) -> None:
+        """Forget every remembered point that the current scan (B, beams) ranges, taken at the
+        odometry poses (B, 3) by a laser ``laser_x`` m ahead of the turning point whose beams lie
+        at the evenly spaced ``angles``, sees more than ``clear`` m past: the beam nearest its
+        bearing reaches beyond it. Points behind the laser's view, or hidden behind a nearer
+        return, are kept."""
+        if self.p.clear is None:
+            return
+        b = self.points.shape[0]
+        da = (angles[-1] - angles[0]) / (len(angles) - 1)
+        for held in (self.points.reshape(b, -1, 2), self.base):
+            _forget_seen(held, np.ascontiguousarray(pose, np.float64), np.ascontiguousarray(scan, np.float64),
+                         float(angles[0]), float(da), float(laser_x), float(self.p.clear), FAR)
+
     def in_frame(self, pose: np.ndarray) -> np.ndarray:
         """(B, (memory + 2)·kept beams, 2): every remembered point in the frames of poses (B, 3)."""
         b = self.points.shape[0]
         return world_to_frame(np.concatenate([self.base, self.points.reshape(b, -1, 2)], 1), pose)
+
+
+@njit(cache=True)
+def _forget_seen(held, pose, scan, a0, da, laser_x, tol, far):  # pragma: no cover - numba
+    """ScanMemory.forget_seen's loop, in place on ``held`` (B, P, 2) world points."""
+    n = scan.shape[1]
+    for b in range(held.shape[0]):
+        c, s = np.cos(pose[b, 2]), np.sin(pose[b, 2])
+        for i in range(held.shape[1]):
+            dx, dy = held[b, i, 0] - pose[b, 0], held[b, i, 1] - pose[b, 1]
+            x, y = c * dx + s * dy - laser_x, c * dy - s * dx
+            r = np.sqrt(x * x + y * y)
+            if r > 0.5 * far:
+                continue
+            j = int(np.rint((np.arctan2(y, x) - a0) / da))
+            if 0 <= j < n and scan[b, j] > r + tol:
+                held[b, i, 0] = far
+                held[b, i, 1] = far

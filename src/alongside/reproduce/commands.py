@@ -202,7 +202,8 @@ def add_parser(sub) -> None:
                    help="the scenes: validation (the report's, default) or select (suite:field-select, for design "
                         "choices: field_select.*)")
     add_field_options(r, FollowTrainConfig, predict_horizon="for every follower; default: the sets' own",
-                      hidden_nav="for the meta-agents and the switch and random choices; default: off")
+                      hidden_nav="for the meta-agents and the switch and random choices; default: off",
+                      shield_clear="for every follower; default: the sets' own")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

@@ -42,7 +42,7 @@ RULES = ("switch", "random", "dwa", "sfm")
 METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "collision", "reached_and_held")
 RANDOM_SEEDS = 3  # generator seeds of the random choices' row
 SPLITS = ("validation", "select")  # the report's scenes, or the selection scenes design choices are made on
-FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav")  # FollowParams set for every follower (docs/following.md)
+FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield_clear")  # config fields set for every follower (docs/following.md)
 
 
 @dataclass(frozen=True)
@@ -107,8 +107,8 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     sp = robot_sim_params(robot)
     scenes = _scenes(robot, family, episodes, split)
     # each scene's own budget (2m steps with people) unless the preset caps it
-    base = dataclasses.replace(follow_params(cfg), target_obs="visible",
-                               max_steps=max_steps or max(sc.max_steps for sc in scenes), **dict(follow))
+    base = dataclasses.replace(follow_params(dataclasses.replace(cfg, target_obs="visible", **dict(follow))),
+                               max_steps=max_steps or max(sc.max_steps for sc in scenes))
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
     else:

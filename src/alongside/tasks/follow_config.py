@@ -85,6 +85,9 @@ class FollowTrainConfig(LearnerConfig):
     hidden_nav: float | None = field(None, "s, target_obs visible, a meta-agent: out of sight this long, navigation "
                                            "acts toward a planner's path to the belief, whatever was chosen (none: "
                                            "off; docs/following.md)")
+    shield_clear: float | None = field(None, "m, with a shield: it forgets a remembered return once the current scan "
+                                             "sees this far past it, so people who walked on leave no phantom trail "
+                                             "(none: kept while remembered; docs/following.md)")
 
     def __post_init__(self) -> None:
         check_laser_cover(self)
@@ -94,6 +97,10 @@ class FollowTrainConfig(LearnerConfig):
         if self.hidden_nav is not None and (self.target_obs != "visible" or not self.meta):
             raise ValueError(f"config field 'hidden_nav'={self.hidden_nav}: acts for a meta-agent on a person out of "
                              "sight (target_obs visible). Fix: set target_obs: visible, or drop hidden_nav.")
+        if self.shield_clear is not None and not (self.shield is not None and self.shield_clear > 0):
+            raise ValueError(f"config field 'shield_clear'={self.shield_clear}: forgets what the shield remembers, "
+                             "a distance > 0 m with a shield. Fix: set shield (e.g. 1.5) and shield_clear (e.g. 0.3), "
+                             "or drop shield_clear.")
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -183,7 +190,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 pedestrians=cfg.pedestrians, pedestrian_kind=cfg.pedestrian_kind,
                 pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
                 target_obs=cfg.target_obs, predict_horizon=cfg.predict_horizon, hidden_nav=cfg.hidden_nav,
-                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield))
+                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield, shield_clear=cfg.shield_clear))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                                       nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

@@ -132,3 +132,7 @@ def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_p
     assert "its cells were evaluated with" in capsys.readouterr().err
     with pytest.raises(ValueError, match="--ship"):
         reproduce_field("smoke", tmp_path / "t", None, policies=f"fetch={CROWD}", ship=True, split="select")
+    # an option the set cannot take (the crowd set has no shield to clear): refused before any cell
+    with pytest.raises(ValueError, match="policy set .*crowd.*shield_clear"):
+        reproduce_field("smoke", tmp_path / "u", None, policies=f"fetch={CROWD}", follow={"shield_clear": 0.3})
+    assert not (tmp_path / "u").exists()

@@ -106,3 +106,9 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     assert r["episodes"] == 2 and r["target_obs"] == "visible"
     with pytest.raises(ValueError, match="hidden_nav"):
         follow_run("follow", "shipped", tmp_path / "j", episodes=2, gif=False, max_steps=20, hidden_nav=0.5)
+    # the shield forgetting what the scan sees past: for a set with a shield; the crowd set has none
+    r = follow_run("suite:field/parallel", "field-fast", tmp_path / "k", episodes=2, gif=False, max_steps=30,
+                   shield_clear=0.3)
+    assert r["episodes"] == 2
+    with pytest.raises(ValueError, match="shield_clear.*with a shield"):
+        follow_run("follow", "crowd", tmp_path / "l", episodes=2, gif=False, max_steps=20, shield_clear=0.3)

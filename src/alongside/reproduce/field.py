@@ -128,6 +128,20 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     return cell
 
 
+def _check_options(sets: dict[str, list[Path]], follow: dict[str, Any]) -> None:
+    """Each set's config takes the following options (e.g. ``shield_clear`` needs a shield), or
+    one clear line naming the set, before any cell runs."""
+    from alongside.tasks.policy_sets import load_policy_set
+
+    for robot, folders in sets.items() if follow else ():
+        for folder in folders:
+            cfg = load_policy_set(folder, robot=robot)[2]
+            try:
+                dataclasses.replace(cfg, target_obs="visible", **follow)
+            except ValueError as e:
+                raise ValueError(f"policy set {folder} ({robot}): {e}") from None
+
+
 def _check_settings(out: Path, settings: dict[str, Any]) -> None:
     """``OUT/cells`` holds cells of one split and one set of following options: refuse another."""
     path = Path(out) / "cells" / "settings.json"
@@ -305,6 +319,7 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     if not sets:
         raise ValueError("--policies: none given. Fix: train some (--train fast) or name a policy set per robot, "
                          "e.g. --policies fetch=crowd (several training seeds: fetch=DIR+DIR+DIR).")
+    _check_options(sets, follow)
     p, out = PRESETS[preset], Path(out)
     _check_settings(out, {"split": split, **follow})
     use_threads(1)

@@ -312,9 +312,9 @@ class ScanMemory:
             return
         b = self.points.shape[0]
         da = (angles[-1] - angles[0]) / (len(angles) - 1)
+        pose, scan = np.ascontiguousarray(pose, np.float64), np.ascontiguousarray(scan, np.float64)  # once per tick
         for held in (self.points.reshape(b, -1, 2), self.base):
-            _forget_seen(held, np.ascontiguousarray(pose, np.float64), np.ascontiguousarray(scan, np.float64),
-                         float(angles[0]), float(da), float(laser_x), float(self.p.clear), FAR)
+            _forget_seen(held, pose, scan, float(angles[0]), float(da), float(laser_x), float(self.p.clear), FAR)
 
     def in_frame(self, pose: np.ndarray) -> np.ndarray:
         """(B, (memory + 2)·kept beams, 2): every remembered point in the frames of poses (B, 3)."""

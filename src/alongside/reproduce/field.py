@@ -107,7 +107,7 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     sp = robot_sim_params(robot)
     scenes = _scenes(robot, family, episodes, split)
     # each scene's own budget (2m steps with people) unless the preset caps it
-    base = dataclasses.replace(follow_params(dataclasses.replace(cfg, target_obs="visible", **dict(follow))),
+    base = dataclasses.replace(follow_params(_with_options(cfg, dict(follow))),
                                max_steps=max_steps or max(sc.max_steps for sc in scenes))
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
@@ -128,6 +128,11 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     return cell
 
 
+def _with_options(cfg, follow: dict[str, Any]):
+    """A set's following config as a cell runs it: the target in line of sight, ``follow`` set."""
+    return dataclasses.replace(cfg, target_obs="visible", **follow)
+
+
 def _check_options(sets: dict[str, list[Path]], follow: dict[str, Any]) -> None:
     """Each set's config takes the following options (e.g. ``shield_clear`` needs a shield), or
     one clear line naming the set, before any cell runs."""
@@ -137,7 +142,7 @@ def _check_options(sets: dict[str, list[Path]], follow: dict[str, Any]) -> None:
         for folder in folders:
             cfg = load_policy_set(folder, robot=robot)[2]
             try:
-                dataclasses.replace(cfg, target_obs="visible", **follow)
+                _with_options(cfg, follow)
             except ValueError as e:
                 raise ValueError(f"policy set {folder} ({robot}): {e}") from None
 

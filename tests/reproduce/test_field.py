@@ -100,6 +100,13 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary, dest=tmp_path / "shipped")
     assert json.loads((dest / "manifest.json").read_text())["selected_seed"] == 1
     assert load_policy_set(dest, robot="fast")[2].seed == 1
+    # following options the report was scored with go into the manifest, and every load applies them
+    opts = {"hidden_nav": 0.5, "predict_horizon": 8.0, "shield_clear": 0.3}
+    dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], {**summary, "follow_options": opts},
+                          dest=tmp_path / "shipped")
+    assert json.loads((dest / "manifest.json").read_text())["follow_options"] == opts
+    cfg = load_policy_set(dest, robot="fast")[2]
+    assert (cfg.hidden_nav, cfg.predict_horizon, cfg.shield_clear, cfg.seed) == (0.5, 8.0, 0.3, 1)
 
 
 def test_ship_needs_a_follower_trained_here(tmp_path):

@@ -112,3 +112,30 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     assert r["episodes"] == 2
     with pytest.raises(ValueError, match="shield_clear.*with a shield"):
         follow_run("follow", "crowd", tmp_path / "l", episodes=2, gif=False, max_steps=20, shield_clear=0.3)
+
+
+@pytest.mark.parametrize("options, words", [
+    ({"hidden_nav": 0.5, "shield_clear": 0.3}, None),
+    ({"horizon": 8}, "follow_options.horizon"),
+    ({"hidden_nav": "soon"}, "follow_options.hidden_nav"),
+    ([0.5], "must map option names"),
+    ({"shield_clear": -1.0}, "shield_clear"),
+])
+def test_a_sets_manifest_gives_its_following_options(tmp_path, options, words):
+    """A manifest's follow_options are set on the meta-agent's config at every load; a bad one
+    is refused in one line naming the file and the field."""
+    import shutil
+
+    folder = tmp_path / "set"
+    shutil.copytree(shipped_policy_set("field-fast"), folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (folder / "manifest.json").write_text(json.dumps({**manifest, "follow_options": options}))
+    if words is None:
+        cfg = load_policy_set(folder)[2]
+        assert (cfg.hidden_nav, cfg.shield_clear) == (0.5, 0.3)
+        (folder / "manifest.json").write_text(json.dumps({k: v for k, v in manifest.items() if k != "follow_options"}))
+        assert load_policy_set(folder)[2].shield_clear is None  # none given: the config's own
+    else:
+        with pytest.raises(ValueError, match="manifest.json") as e:
+            load_policy_set(folder)
+        assert words in str(e.value)

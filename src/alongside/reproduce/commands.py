@@ -68,7 +68,8 @@ def _reproduce_one(args: argparse.Namespace) -> int:
         report = "dynamic.md"
     elif args.what == "field":
         from alongside.plots.field import report_stem
-        from alongside.reproduce.field import FOLLOW_OPTIONS, METHODS, reproduce_field
+        from alongside.reproduce.field import METHODS, reproduce_field
+        from alongside.tasks.policy_sets import FOLLOW_OPTIONS
 
         methods = tuple(m.strip() for m in args.methods.split(",")) if args.methods else METHODS
         train = tuple(r.strip() for r in args.train.split(",")) if args.train else ()

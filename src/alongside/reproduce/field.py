@@ -42,7 +42,6 @@ RULES = ("switch", "random", "dwa", "sfm")
 METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "collision", "reached_and_held")
 RANDOM_SEEDS = 3  # generator seeds of the random choices' row
 SPLITS = ("validation", "select")  # the report's scenes, or the selection scenes design choices are made on
-FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield_clear")  # config fields set for every follower (docs/following.md)
 
 
 @dataclass(frozen=True)
@@ -176,9 +175,9 @@ def _scenes(robot: str, family: str, n: int, split: str = "validation") -> tuple
     return tuple(field_suite(n, split, (family,), FieldParams.for_robot(load_robot(robot))))
 
 
-def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
+def family_gif(out: Path, robot: str, family: str, policy_set: Path, follow: dict[str, Any] | None = None) -> Path:
     """``OUT/field_<robot>_<family>.gif``: the first validation episode of ``family`` with the
-    policy set (kept when it exists)."""
+    policy set, ``follow``'s options set (kept when it exists)."""
     from alongside.integration.followers import UnionView
     from alongside.sim.render import save_gif
     from alongside.tasks.follow_config import follow_params
@@ -190,7 +189,8 @@ def family_gif(out: Path, robot: str, family: str, policy_set: Path) -> Path:
     if not path.exists():
         sub, meta, cfg = load_policy_set(policy_set, robot=robot)
         scene = _scenes(robot, family, 1)[0]
-        params = dataclasses.replace(follow_params(cfg), target_obs="visible", max_steps=min(scene.max_steps, 900))
+        params = dataclasses.replace(follow_params(_with_options(cfg, dict(follow or {}))),
+                                     max_steps=min(scene.max_steps, 900))
         frames = render_episode(UnionView(meta), sub, params, scene, VAL_SEED, every=6, size_px=240,
                                 sim_params=robot_sim_params(robot))
         save_gif(frames, path, fps=10)
@@ -257,8 +257,9 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
                    dest: Path | None = None) -> Path:
     """Copy ``robot``'s trained policy set of the seed chosen on the selection scenes (its
     meta-agent's best round on ``suite:field-select``; seed 0 where no run has rounds) into the
-    package as ``policies/field-<robot>`` (or ``dest``), its manifest saying how it was chosen
-    and what it scored on the validation scenes."""
+    package as ``policies/field-<robot>`` (or ``dest``), its manifest saying how it was chosen,
+    what it scored on the validation scenes and the following options it was scored with
+    (``follow_options``, which every load of the set then applies)."""
     from alongside.reproduce.field_train import selection_scores
     from alongside.tasks.policy_sets import shipped_policy_set
     from alongside.training.checkpoint import replace_tree
@@ -272,6 +273,8 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
     # a run of this results folder named as OUT/...
     manifest["sources"] = {k: str(Path("OUT") / Path(v).relative_to(out)) if Path(v).is_relative_to(out) else v
                            for k, v in manifest.get("sources", {}).items()}
+    if summary["follow_options"]:  # chosen on the selection scenes; every load of the set applies them
+        manifest["follow_options"] = dict(summary["follow_options"])
     manifest.update({"command": summary["command"] + " --ship", "selected_seed": seed,
                      "selection_scores": scores,
                      "selected_on": "its meta-agent's best evaluation round on suite:field-select (SR minus "
@@ -301,6 +304,7 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     ``out`` keeps one split and one set of options (``OUT/cells/settings.json``)."""
     from alongside.plots.field import claims, write_report
     from alongside.reproduce.field_train import train_sets
+    from alongside.tasks.policy_sets import FOLLOW_OPTIONS
 
     if preset not in PRESETS:
         raise ValueError(f"--preset {preset!r}: unknown. Fix: use one of {list(PRESETS)}.")
@@ -311,9 +315,8 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     if split not in SPLITS or set(follow) - set(FOLLOW_OPTIONS):
         raise ValueError(f"--split {split!r} / options {sorted(follow)}: unknown. Fix: use a split of {list(SPLITS)} "
                          f"and options of {list(FOLLOW_OPTIONS)}.")
-    if ship and (split != "validation" or follow):
-        raise ValueError("--ship: a shipped set is reported on the validation scenes with its own settings. Fix: drop "
-                         "--split and the following options, or --ship.")
+    if ship and split != "validation":
+        raise ValueError("--ship: a shipped set is reported on the validation scenes. Fix: drop --split, or --ship.")
     sets = parse_policies(policies) if isinstance(policies, (str, type(None))) else dict(policies)
     trained = [r for r in train if r not in sets]
     if ship and not trained:
@@ -335,9 +338,9 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
              for s in _seeds_of(method, folders) for family in p.families]
     run_tasks(_cell_task, [c for c in cells if not _cell_path(*c[:5]).exists()], jobs)
     for robot, folders in sets.items():
-        if p.gifs and "proposed" in methods and split == "validation" and not follow:
+        if p.gifs and "proposed" in methods and split == "validation":
             for family in p.families:
-                family_gif(out, robot, family, folders[0])
+                family_gif(out, robot, family, folders[0], follow)
     rows = collect_rows(out, p, sets)
     command = (f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
                                                                   if trained else "")

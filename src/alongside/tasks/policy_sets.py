@@ -6,7 +6,12 @@ A *policy set* is a folder with the four run folders of a follower, each holding
 
     nav/    navigation SAC (thesis ch. 3)        left/   left attending SAC (ch. 4)
     right/  right attending (e.g. a mirror)      meta/   the Double-DQN meta-agent (ch. 5)
-    manifest.json   the command, revision and validation figures that made it
+    manifest.json   the command, revision and validation figures that made it, and the
+                    following options (``follow_options``) the set is driven with
+
+A manifest's ``follow_options`` (config fields of ``FOLLOW_OPTIONS``, chosen on the selection
+scenes after training: ``reproduce field --ship`` with them) are set on the meta-agent's config
+whenever the set is loaded; a command line's own value of one overrides it.
 
 The package ships several (``alongside/policies/<name>/``), each selectable by its name:
 ``follow`` (also ``shipped``, the default), made by ``alongside reproduce follow``, and ``crowd``,
@@ -16,6 +21,8 @@ robot (config field ``robot``): a set of mixed robots is refused.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -31,12 +38,14 @@ from alongside.training.policies import load_policy, policy_file, policy_kind
 from alongside.tasks.attend import attend_params
 from alongside.tasks.nav import nav_params
 
-__all__ = ["SHIPPED", "shipped_policy_set", "shipped_sets", "policy_set_folder", "load_subpolicies", "load_policy_set",
+__all__ = ["FOLLOW_OPTIONS", "SHIPPED", "set_options", "shipped_policy_set", "shipped_sets", "policy_set_folder", "load_subpolicies", "load_policy_set",
            "write_policy_set", "FollowEnv", "FollowVectorEnv", "resolve_run", "check_run"]
 
 
 
 SHIPPED = "shipped"  # the name of the default policy set inside the package ("follow")
+# following config fields chosen after training, for every follower (docs/following.md)
+FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield_clear")
 
 
 def shipped_policy_set(name: str = "follow") -> Path:
@@ -119,16 +128,42 @@ def load_subpolicies(nav: str | Path | None = None, left: str | Path | None = No
                        nav_waypoint=nav_cfg.obs_waypoint)
 
 
+def set_options(root: Path) -> dict[str, float]:
+    """The following options a policy set's manifest gives (``follow_options``; none: {}),
+    checked: fields of ``FOLLOW_OPTIONS``, each a number."""
+    path = Path(root) / "manifest.json"
+    if not path.exists():
+        return {}
+    try:
+        opts = json.loads(path.read_text()).get("follow_options") or {}
+    except (json.JSONDecodeError, AttributeError) as e:
+        raise ValueError(f"{path}: not a JSON object ({e}). Fix: restore the set's manifest.json.") from None
+    if not isinstance(opts, dict):
+        raise ValueError(f"{path}: field 'follow_options' must map option names to numbers, not {opts!r}. Fix: e.g. "
+                         '{"hidden_nav": 0.5}, or drop the field.')
+    for k, v in opts.items():
+        if k not in FOLLOW_OPTIONS or isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{path}: field 'follow_options.{k}'={v!r}: not an option of {list(FOLLOW_OPTIONS)} with "
+                             "a number. Fix: correct or drop it.")
+    return {k: float(v) for k, v in opts.items()}
+
+
 def load_policy_set(folder: str | Path = SHIPPED, robot: str | None = None) -> tuple[SubPolicies, DoubleDQN, Any]:
     """A policy set (folder with nav/, left/, right/, meta/; ``"shipped"`` or a shipped set's
-    name: the package's): the sub-policies, the meta-agent and its training config, all for one
-    robot (``robot``: this one, else refused; None: the set's own)."""
+    name: the package's): the sub-policies, the meta-agent and its training config with the
+    manifest's ``follow_options`` set, all for one robot (``robot``: this one, else refused;
+    None: the set's own)."""
     root = policy_set_folder(folder)
     if not root.is_dir():
         raise ValueError(f"policy set {root}: no such folder. Fix: give a folder with nav/, left/, right/ and meta/ "
                          f"(made by `alongside reproduce follow`), or a shipped set: {', '.join([SHIPPED, *shipped_sets()])}.")
     check_run(root / "meta", "follow", "meta")
     meta, cfg = load_policy(root / "meta", "follow")
+    opts = set_options(root)
+    try:
+        cfg = dataclasses.replace(cfg, **opts) if opts else cfg
+    except ValueError as e:
+        raise ValueError(f"{root / 'manifest.json'}: follow_options {opts}: {e}") from None
     if robot is not None:
         check_robot(f"policy set {folder}", cfg.robot, robot,
                     f"drive it with --robot {cfg.robot}, or give a set trained with --robot {robot}")

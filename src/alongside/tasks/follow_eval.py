@@ -272,7 +272,9 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
                                  sim_params=sim_params)
         trajs = result.pop("trajectories")
         result.update({"policies": str(policies), "target_obs": target_obs, "robot": cfg.robot, "realism": cfg.realism,
-                       "pedestrians": cfg.pedestrians, "wall_s": time.perf_counter() - start})
+                       "pedestrians": cfg.pedestrians, "predict_horizon": cfg.predict_horizon,
+                       "hidden_nav": cfg.hidden_nav, "shield_clear": cfg.shield_clear,
+                       "wall_s": time.perf_counter() - start})
         if rooms:
             result["map"] = map_name
         atomic_write_json(out / "metrics.json", result)

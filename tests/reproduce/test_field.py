@@ -118,6 +118,7 @@ def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     summary = reproduce_field("smoke", tmp_path, tmp_path / "docs", methods=("dwa",), train=("fast",), seeds=1, jobs=1)
     t = summary["training"]["fast"]
     assert t["nav_s"] > 0 and t["left_s"] > 0 and len(t["meta_s"]) == 1 and t["meta_s"][0] > 0
+    assert t["wall_s"] >= max(t["nav_s"], t["left_s"]) and "min of wall time" in (tmp_path / "docs" / "field.md").read_text()
     assert "Trained here" in (tmp_path / "docs" / "field.md").read_text()
 
 

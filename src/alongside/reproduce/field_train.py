@@ -94,7 +94,8 @@ def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
 
 def training_wall(out: Path, robot: str, seeds: int) -> dict:
     """``robot``'s training time by part, in s: each run's own clock (its last episode's
-    ``wall_s``, added up over every call that trained it), and each run's revision."""
+    ``wall_s``, added up over every call that trained it), each run's revision, and ``wall_s``,
+    the whole training's wall time where one call trained it all from nothing (else None)."""
     import json
 
     root = Path(out) / "train" / robot / "runs"
@@ -108,7 +109,9 @@ def training_wall(out: Path, robot: str, seeds: int) -> dict:
         return json.loads(path.read_text()).get("git") if path.exists() else None
 
     metas = [meta_dir(out, robot, s) for s in range(seeds)]
-    return {"nav_s": wall(root / "nav_s0"), "left_s": wall(root / "left_s0"), "meta_s": [wall(m) for m in metas],
+    whole = root.parent / "wall.json"
+    return {"wall_s": json.loads(whole.read_text())["wall_s"] if whole.exists() else None,
+            "nav_s": wall(root / "nav_s0"), "left_s": wall(root / "left_s0"), "meta_s": [wall(m) for m in metas],
             "git": {"nav": git(root / "nav_s0"), "left": git(root / "left_s0"), "meta": [git(m) for m in metas]}}
 
 
@@ -127,15 +130,18 @@ def _meta_run(args: tuple) -> str:
 
 def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> list[Path]:
     """``robot``'s sub-policies (once), its meta-agents (``seeds``) and a policy set per seed;
-    finished runs are kept (a re-run resumes)."""
+    finished runs are kept (a re-run resumes). A call that trains all of it from nothing writes
+    its wall time to ``OUT/train/<robot>/wall.json`` (``training_wall``'s ``wall_s``)."""
     from alongside.reproduce.follow import FollowPreset, subpolicies
     from alongside.tasks.policy_sets import write_policy_set
+    from alongside.training.checkpoint import atomic_write_json
     from alongside.training.process import git_revision
 
     if preset not in TRAINING:
         raise ValueError(f"--preset {preset!r}: no field training for it. Fix: use one of {list(TRAINING)}.")
     t = TRAINING[preset]
     root = Path(out) / "train" / robot
+    from_scratch, start = not (root / "runs").exists(), time.perf_counter()
     sub_preset = FollowPreset(nav=dataclasses.replace(t.nav, robot=robot),
                               attend=dataclasses.replace(t.attend, robot=robot), follow=t.follow, sac_env_steps=None,
                               val_episodes=0, val_steps=0, select_episodes=0, corridor_episodes=0, corridor_steps=0)
@@ -150,4 +156,7 @@ def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> lis
                     "selected_on": f"best.pt: its best evaluation round on {cfg.eval_map}", "sources": paths}
         sets.append(write_policy_set(set_dir(out, robot, cfg.seed), sub["nav"], sub["left"], sub["right"], folder,
                                      manifest))
+    if from_scratch:  # a resumed training has no one wall time (its runs' own clocks still add up)
+        atomic_write_json(root / "wall.json", {"wall_s": time.perf_counter() - start, "jobs": jobs, "seeds": seeds,
+                                               "cpus": os.cpu_count(), "git": git_revision()})
     return sets

@@ -110,7 +110,7 @@ def _follow(args: argparse.Namespace) -> int:
     result = follow_run(args.map, args.policies, args.out, args.episodes, args.seed, gif=not args.no_gif,
                         max_steps=args.max_steps, target_obs=args.target_obs, robot=args.robot, realism=args.realism,
                         pedestrians=args.pedestrians, predict_horizon=args.predict_horizon, hidden_nav=args.hidden_nav,
-                        shield_clear=args.shield_clear)
+                        shield_clear=args.shield_clear, side_widen=args.side_widen)
     fm = result["field"]
     tts = result["time_to_spot_s"]
     print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {result['target_obs']}), collision "
@@ -258,9 +258,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "(the distance switch), random")
     add_field_options(p, FollowTrainConfig, robot="default: the set's own; dwa and sfm drive any",
                       realism="default: the set's own", pedestrians="default: the set's own",
-                      predict_horizon="default: the set's own",
-                      hidden_nav="default: the set's own, off for every shipped set",
-                      shield_clear="default: the set's own, off for every shipped set")
+                      predict_horizon="default: the set's own (its manifest's, else its config's)",
+                      hidden_nav="default: the set's own (its manifest's, else off)",
+                      shield_clear="default: the set's own (its manifest's, else off)",
+                      side_widen="default: the set's own (its manifest's, else off)")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
                    help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "
                         "(only while he is in the laser's line of sight, else where it last saw him) (default: the "

@@ -249,3 +249,31 @@ def test_generator_needs_subpolicies():
         FollowingTask(num_worlds=1, map=scene())
     with pytest.raises(ValueError, match="nav_bounds"):
         SubPolicies(left=None, nav=None, right=None, nav_bounds=(0.0, 0.0, -1.0, 1.0), att_bounds=(-1, 1, -1, 1))
+
+
+# ---- side_widen: the spots further out beside a walking person ---------------------------------
+def test_a_walking_person_is_shown_further_out_to_each_side_by_his_speed():
+    """The left policy sees him moved to his right, the right policy to his left, by his speed
+    less 0.5 m/s (capped), so each holds its spot that much wider; a person at rest: unchanged."""
+    from alongside.integration.generator import side_widening, widened_person
+
+    n = 4
+    union = np.zeros((3, n + 5), np.float32)
+    union[:, n:n + 2] = (2.0, 1.0)  # he is 2 m ahead, 1 m to the left
+    union[:, n + 4] = (0.0, np.pi / 2, 0.0)  # facing the robot's heading, to its left, the same
+    vel = np.array([[1.3, 0.0], [0.0, 0.9], [0.2, 0.1]])  # m/s: walking fast, slower, all but at rest
+    w = side_widening(vel, 0.6)
+    np.testing.assert_allclose(w, [0.6, 0.4, 0.0], atol=1e-6)  # 0.8 capped at 0.6; 0.4; below 0.5 m/s
+    left, right = widened_person(union, w, LEFT), widened_person(union, w, RIGHT)
+    np.testing.assert_allclose(left[0, n:n + 2], [2.0, 0.4], atol=1e-6)  # to his right (−y as he faces +x)
+    np.testing.assert_allclose(right[0, n:n + 2], [2.0, 1.6], atol=1e-6)
+    np.testing.assert_allclose(left[1, n:n + 2], [2.4, 1.0], atol=1e-6)  # facing +y: his right is +x
+    np.testing.assert_allclose(left[2], union[2])  # at rest: as he is
+    assert side_widening(vel, None) == 0.0
+
+
+def test_side_widen_needs_attending_policies_that_read_his_velocity():
+    with pytest.raises(ValueError, match="side_widen=-0.5.*> 0 m"):
+        GeneratorParams(side_widen=-0.5)
+    with pytest.raises(ValueError, match="do not read his velocity"):
+        ActionGenerator(constant_set(), GeneratorParams(side_widen=0.8))

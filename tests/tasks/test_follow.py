@@ -181,3 +181,13 @@ def test_a_meta_agent_is_kept_on_sr_on_the_field_and_on_reached_and_held_elsewhe
     env = types.SimpleNamespace(task=types.SimpleNamespace(generator=None, follow=fp))
     got = mod._follow_eval(None, FollowTrainConfig(eval_map=eval_map), env, seed=0)
     assert (got["success"], got["collision"]) == (success, 0.1)
+
+
+def test_side_widen_is_a_meta_agents_option():
+    """side_widen widens a meta-agent's attending spots: refused for a SAC follower or ≤ 0 m, in
+    one line naming the field; set, it reaches the generator's parameters."""
+    with pytest.raises(ValueError, match="config field 'side_widen'"):
+        FollowTrainConfig(method="sac-attending", side_widen=0.8)
+    with pytest.raises(ValueError, match="config field 'side_widen'=0.0"):
+        FollowTrainConfig(side_widen=0.0)
+    assert follow_params(FollowTrainConfig(side_widen=0.8)).generator.side_widen == 0.8

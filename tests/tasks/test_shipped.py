@@ -112,6 +112,12 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     assert r["episodes"] == 2
     with pytest.raises(ValueError, match="shield_clear.*with a shield"):
         follow_run("follow", "crowd", tmp_path / "l", episodes=2, gif=False, max_steps=20, shield_clear=0.3)
+    # the spots wider beside a walking person: for attending policies that read his velocity
+    r = follow_run("suite:field/parallel", "field-fast", tmp_path / "m", episodes=2, gif=False, max_steps=30,
+                   side_widen=0.8)
+    assert r["episodes"] == 2 and r["side_widen"] == 0.8
+    with pytest.raises(ValueError, match="side_widen.*do not read his velocity"):
+        follow_run("follow", "crowd", tmp_path / "n", episodes=2, gif=False, max_steps=20, side_widen=0.8)
 
 
 @pytest.mark.parametrize("options, words", [

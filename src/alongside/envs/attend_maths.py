@@ -39,10 +39,10 @@ def straight_carrot(robot: np.ndarray, target: np.ndarray, ahead: float) -> np.n
     return np.where(d > ahead, robot + to_target * (ahead / np.maximum(d, 1e-9)), target)
 
 
-def spot_positions(person: np.ndarray, heading: np.ndarray, offset: float) -> np.ndarray:
+def spot_positions(person: np.ndarray, heading: np.ndarray, offset: float | np.ndarray) -> np.ndarray:
     """(B, 2, 2) the left [:, 0] and the right [:, 1] attending spot of persons at ``person``
-    (B, 2) facing ``heading`` (B,), ``offset`` m to each side, in the frame those are given in."""
-    lat = offset * np.stack([-np.sin(heading), np.cos(heading)], -1)  # to his left
+    (B, 2) facing ``heading`` (B,), ``offset`` m (or (B,) m) to each side, in the frame those are given in."""
+    lat = np.asarray(offset)[..., None] * np.stack([-np.sin(heading), np.cos(heading)], -1)  # to his left
     return np.stack([person + lat, person - lat], 1)
 
 

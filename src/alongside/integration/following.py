@@ -38,7 +38,7 @@ from alongside.envs.attending import (ATTEND_EPISODE_KEYS, AttendingTask, Attend
 from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_diagonal
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
-                                             SubPolicies, clip_person, sigma_nav)
+                                             SubPolicies, clip_person, side_widening, sigma_nav)
 from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, bench_circle, lost_limit
 from alongside.integration.hidden_nav import HiddenNav
 from alongside.integration.visibility import TARGET_OBS, TAU_CAP, VEL_CAP, Sighting, line_of_sight, sight_scan
@@ -92,10 +92,10 @@ class FollowParams:
     sight_range: float = 5.0  # m: he is seen only this near the laser (Follow-Bench's lidar range), in its 220° view
     predict_horizon: float = 2.0  # s: the belief runs on at his last seen velocity this long past a sighting
     hidden_nav: float | None = None  # s out of sight: then navigation round the walls (integration.hidden_nav; None: off)
+    side_widen: float | None = None  # m: beside a walking person the spots lie up to this further out (GeneratorParams)
     visibility_tol: float = 0.01  # m: a beam sees him where its range is at least its entry into his disc less this
-    # m: the agent's own observation shows the person at most this far, in the same direction
-    # (None: as far as he is): training rooms put him a few metres off, and a person 20 m down a
-    # corridor is a state no agent trained there has seen (the navigation sub-policy's σ_nav clips alike)
+    # m: the agent's own observation shows the person at most this far, in the same direction (None: as far as
+    # he is): training rooms put him a few metres off, and one 20 m down a corridor no agent there has seen (σ_nav clips alike)
     person_clip: float | None = 8.0
     # m: the sub-policies' domains (GeneratorParams.attend_within, nav_beyond; None: any policy
     # anywhere, the thesis): attending only this near the person, navigation only this far
@@ -188,7 +188,7 @@ class FollowParams:
     def generator(self) -> GeneratorParams:
         return GeneratorParams(variant=self.smoothing, k1=tuple(self.k1), k2=tuple(self.k2), xi=self.xi,
                                attend_within=self.attend_within, nav_beyond=self.nav_beyond,
-                               own_side_within=self.own_side_within)
+                               own_side_within=self.own_side_within, side_widen=self.side_widen)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -292,9 +292,10 @@ class FollowingTask(AttendingTask):
         return np.clip(self.sighting.believed_xy(self.time), 0.0, self._extent)
 
     def believed_spots(self) -> np.ndarray:
-        """(B, 2, 2) the left and the right spot of the person as the follower believes him."""
+        """(B, 2, 2) the left and the right spot of the person as the follower believes him (``side_widen``: wider)."""
         heading = self.person_pose[:, 2] if self.follow.target_obs == "oracle" else self.sighting.heading
-        return spot_positions(self.believed_xy(), heading, self.params.spot_offset)
+        off = self.params.spot_offset + side_widening(self.person_velocity(), self.follow.side_widen)
+        return spot_positions(self.believed_xy(), heading, off)
 
     def person_in_robot_frame(self) -> np.ndarray:
         """(B, 2) m: the person as the follower knows him (``believed_xy``), in the robot frame:

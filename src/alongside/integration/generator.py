@@ -30,7 +30,8 @@ from alongside.envs.navigation import SectorView
 
 __all__ = ["LEFT", "NAV", "RIGHT", "POLICY_NAMES", "SMOOTHING_VARIANTS", "UNION_EXTRA", "Policy", "SubPolicies",
            "GeneratorParams", "ActionGenerator", "clip_person", "sigma_nav", "sigma_att", "smoothing_mask", "adjust_action",
-           "executed_choice", "admissible", "robot_side", "half_is_proposed"]
+           "executed_choice", "admissible", "robot_side", "half_is_proposed", "side_widening", "widened_person",
+           "WIDEN_FROM"]
 
 LEFT, NAV, RIGHT = 0, 1, 2  # the meta-agent's actions (thesis Fig. 5.6: policy 0, 1, 2)
 POLICY_NAMES = ("left", "nav", "right")
@@ -113,6 +114,12 @@ class GeneratorParams:
     # their opposite turns to standing still; the robot's own side cannot flip that way (each
     # side's policy takes it further onto its side). None: either side anywhere.
     own_side_within: float | None = None
+    # side_widen (m): beside a walking person the attending policies are shown him further out —
+    # by his speed less WIDEN_FROM (1 m per m/s), at most side_widen — so each holds its spot that
+    # much wider (:func:`widened_person`; a base 1.0 m beside a person at 1.3 m/s is met by his
+    # turn toward it before it can stop). It needs attending policies that read his velocity.
+    # None: the thesis' spots.
+    side_widen: float | None = None
 
     def __post_init__(self) -> None:
         if self.variant not in SMOOTHING_VARIANTS:
@@ -134,6 +141,9 @@ class GeneratorParams:
         if self.own_side_within is not None and not (np.isfinite(self.own_side_within) and self.own_side_within > 0):
             raise ValueError(f"GeneratorParams.own_side_within={self.own_side_within}: must be a distance > 0 m or "
                              "None. Fix: use e.g. 2.0 (ξ), or None (either side anywhere).")
+        if self.side_widen is not None and not (np.isfinite(self.side_widen) and self.side_widen > 0):
+            raise ValueError(f"GeneratorParams.side_widen={self.side_widen}: must be a distance > 0 m or None. "
+                             "Fix: use e.g. 0.8, or None (the thesis' spots).")
         if None not in (self.attend_within, self.nav_beyond) and self.nav_beyond > self.attend_within:
             raise ValueError(f"GeneratorParams: nav_beyond={self.nav_beyond} > attend_within={self.attend_within} "
                              "leaves the distances between them with no policy. Fix: nav_beyond ≤ attend_within.")
@@ -177,6 +187,29 @@ def sigma_nav(union: np.ndarray, view: SectorView = SectorView(), goal_clip: flo
     goal = _clip_xy(np.asarray(union[:, n:n + 2], np.float64), goal_clip)
     parts = [view(union[:, :n]), goal] + ([] if waypoint is None else [np.asarray(waypoint, np.float64)])
     return np.concatenate([*parts, union[:, n + 2:n + 4]], -1).astype(np.float32)
+
+
+WIDEN_FROM = 0.5  # m/s: side_widen moves the spots out beyond this walking speed, 1 m per m/s
+
+
+def side_widening(person_vel: np.ndarray, cap: float | None) -> np.ndarray | float:
+    """(B,) m the attending spots move out beside a person walking at ``person_vel`` (B, 2) m/s:
+    his speed less ``WIDEN_FROM``, within [0, ``cap``] (``cap`` None: 0.0, the thesis' spots)."""
+    if cap is None:
+        return 0.0
+    return np.clip(np.hypot(person_vel[:, 0], person_vel[:, 1]) - WIDEN_FROM, 0.0, cap)
+
+
+def widened_person(union: np.ndarray, widen: np.ndarray, side: int) -> np.ndarray:
+    """The union state (a float32 copy) with the person moved ``widen`` (B,) m sideways, away
+    from the spot of ``side`` (LEFT: to his right, RIGHT: to his left; α gives his heading): what
+    that side's attending policy is shown, so that it holds its spot that much further out."""
+    n = _check_union(union)
+    out = np.array(union, np.float32)
+    a, sgn = union[:, n + 4], 1.0 if side == LEFT else -1.0
+    out[:, n] += sgn * widen * np.sin(a)
+    out[:, n + 1] -= sgn * widen * np.cos(a)
+    return out
 
 
 def sigma_att(union: np.ndarray) -> np.ndarray:
@@ -287,6 +320,10 @@ class ActionGenerator:
                              "Fix: load them with alongside.tasks.policy_sets.load_subpolicies(nav, left, right).")
         self.policies = policies
         self.params = params or GeneratorParams()
+        if self.params.side_widen is not None and not policies.att_person_velocity:
+            raise ValueError(f"ActionGenerator: side_widen={self.params.side_widen} widens the spots beside a walking "
+                             "person, by his speed; these attending policies do not read his velocity. Fix: use robust "
+                             "attending runs (obs_person_velocity), or drop side_widen.")
 
     def candidates(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None,
                    nav_union: np.ndarray | None = None) -> np.ndarray:
@@ -300,8 +337,12 @@ class ActionGenerator:
         if p.extras and extras is None:
             raise ValueError("ActionGenerator: the sub-policies read a waypoint or the person's velocity beyond the "
                              "union state; extras= is missing. Fix: pass the task's subpolicy_extras().")
-        left, right = (att, att) if not p.att_extras else \
-            (np.concatenate([att, extras["left"]], -1), np.concatenate([att, extras["right"]], -1))
+        att_l = att_r = att
+        if self.params.side_widen is not None:  # his velocity: the last two values each side reads
+            w = side_widening(extras["left"][:, -2:], self.params.side_widen)
+            att_l, att_r = widened_person(att, w, LEFT), widened_person(att, w, RIGHT)
+        left, right = (att_l, att_r) if not p.att_extras else \
+            (np.concatenate([att_l, extras["left"]], -1), np.concatenate([att_r, extras["right"]], -1))
         nav = sigma_nav(union if nav_union is None else nav_union, p.nav_view, p.nav_goal_clip, extras["nav"] if p.nav_waypoint is not None else None)
         out = np.empty((union.shape[0], 3, 2))
         out[:, LEFT] = scale_action(p.left.act(left, deterministic=True), p.att_bounds)

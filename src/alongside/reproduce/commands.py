@@ -204,7 +204,8 @@ def add_parser(sub) -> None:
                         "choices: field_select.*)")
     add_field_options(r, FollowTrainConfig, predict_horizon="for every follower; default: the sets' own",
                       hidden_nav="for the meta-agents and the switch and random choices; default: off",
-                      shield_clear="for every follower; default: the sets' own")
+                      shield_clear="for every follower; default: the sets' own",
+                      side_widen="for the meta-agents and the switch and random choices; default: the sets' own")
     r.set_defaults(func=_reproduce)
 
     r = rsub.add_parser("generalise", help="skills in rooms they were not trained in (thesis protocol vs robust)",

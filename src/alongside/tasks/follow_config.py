@@ -88,6 +88,9 @@ class FollowTrainConfig(LearnerConfig):
     shield_clear: float | None = field(None, "m, with a shield: it forgets a remembered return once the current scan "
                                              "sees this far past it, so people who walked on leave no phantom trail "
                                              "(none: kept while remembered; docs/following.md)")
+    side_widen: float | None = field(None, "m, a meta-agent with robust attending: beside a walking person its spots "
+                                           "lie up to this much further out, 1 m per m/s of his speed beyond 0.5 "
+                                           "(none: the thesis' spots; docs/following.md)")
 
     def __post_init__(self) -> None:
         check_laser_cover(self)
@@ -101,6 +104,10 @@ class FollowTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'shield_clear'={self.shield_clear}: forgets what the shield remembers, "
                              "a distance > 0 m with a shield. Fix: set shield (e.g. 1.5) and shield_clear (e.g. 0.3), "
                              "or drop shield_clear.")
+        if self.side_widen is not None and not (self.meta and self.side_widen > 0):
+            raise ValueError(f"config field 'side_widen'={self.side_widen}: widens a meta-agent's attending spots, a "
+                             "distance > 0 m. Fix: use a meta-agent's method (proposed/full/half) and e.g. 0.8, or drop "
+                             "side_widen.")
         if self.method not in FOLLOW_METHODS:
             raise ValueError(f"config field 'method'={self.method!r}: unknown. Fix: use one of {list(FOLLOW_METHODS)}.")
         if not self.collision_penalty <= 0:
@@ -190,6 +197,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 pedestrians=cfg.pedestrians, pedestrian_kind=cfg.pedestrian_kind,
                 pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
                 target_obs=cfg.target_obs, predict_horizon=cfg.predict_horizon, hidden_nav=cfg.hidden_nav,
+                side_widen=cfg.side_widen,
                 attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield, shield_clear=cfg.shield_clear))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,

@@ -106,11 +106,11 @@ def _mirror(args: argparse.Namespace) -> int:
 
 def _follow(args: argparse.Namespace) -> int:
     from alongside.tasks.follow_eval import follow_run
+    from alongside.tasks.policy_sets import FOLLOW_OPTIONS
 
     result = follow_run(args.map, args.policies, args.out, args.episodes, args.seed, gif=not args.no_gif,
                         max_steps=args.max_steps, target_obs=args.target_obs, robot=args.robot, realism=args.realism,
-                        pedestrians=args.pedestrians, predict_horizon=args.predict_horizon, hidden_nav=args.hidden_nav,
-                        shield_clear=args.shield_clear, side_widen=args.side_widen)
+                        pedestrians=args.pedestrians, **{k: getattr(args, k) for k in FOLLOW_OPTIONS})
     fm = result["field"]
     tts = result["time_to_spot_s"]
     print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {result['target_obs']}), collision "

@@ -366,14 +366,14 @@ class FollowingTask(AttendingTask):
             out["nav"] = to_frame(self.nav_waypoint(), pose).astype(np.float32)
         if not gen.policies.att_extras:
             return out
+        spots, vel = self.believed_spots(), self.person_velocity()  # once per tick: both sides read them
         for k, side in enumerate(("left", "right")):
             parts = []
             if self._att_waypoint is not None:
-                wp = self.carrot(self.believed_spots()[:, k], self._side_planners[k], self._side_goal[k],
-                                 self._att_waypoint)
+                wp = self.carrot(spots[:, k], self._side_planners[k], self._side_goal[k], self._att_waypoint)
                 parts.append(to_frame(wp, pose))
             if gen.policies.att_person_velocity:
-                parts.append(self.person_velocity())
+                parts.append(vel)
             out[side] = np.concatenate(parts, -1).astype(np.float32)
         return out
 

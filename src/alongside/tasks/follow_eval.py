@@ -20,7 +20,7 @@ from alongside.sim.maps import load_map
 from alongside.training.checkpoint import atomic_write_json
 from alongside.training.config import check_robot
 from alongside.tasks.follow_config import follow_params
-from alongside.tasks.policy_sets import SHIPPED, load_policy_set
+from alongside.tasks.policy_sets import FOLLOW_OPTIONS, SHIPPED, load_policy_set
 from alongside.tasks.robot import robot_eval_rooms, robot_sim_params
 
 __all__ = ["DistanceSwitch", "RandomChoices", "VAL_SEED", "SELECT_SEED", "THESIS_STEP_S", "SUMMARY_KEYS", "EPISODE_KEYS",
@@ -274,8 +274,7 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
                                  sim_params=sim_params)
         trajs = result.pop("trajectories")
         result.update({"policies": str(policies), "target_obs": target_obs, "robot": cfg.robot, "realism": cfg.realism,
-                       "pedestrians": cfg.pedestrians, "predict_horizon": cfg.predict_horizon,
-                       "hidden_nav": cfg.hidden_nav, "shield_clear": cfg.shield_clear, "side_widen": cfg.side_widen,
+                       "pedestrians": cfg.pedestrians, **{k: getattr(cfg, k) for k in FOLLOW_OPTIONS},
                        "wall_s": time.perf_counter() - start})
         if rooms:
             result["map"] = map_name

@@ -107,6 +107,34 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     assert json.loads((dest / "manifest.json").read_text())["follow_options"] == opts
     cfg = load_policy_set(dest, robot="fast")[2]
     assert (cfg.hidden_nav, cfg.predict_horizon, cfg.shield_clear, cfg.seed) == (0.5, 8.0, 0.3, 1)
+    # a per-robot value: this robot's
+    per_robot = {"hidden_nav": 0.5, "predict_horizon": {"fast": 6.0, "fetch": 2.0}}
+    dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], {**summary, "follow_options": per_robot},
+                          dest=tmp_path / "shipped")
+    assert json.loads((dest / "manifest.json").read_text())["follow_options"] == {"hidden_nav": 0.5, "predict_horizon": 6.0}
+
+
+def test_a_following_option_may_be_given_per_robot(tmp_path, capsys):
+    """--predict-horizon fetch=8: that robot's followers run with it, the summary and the command
+    say so; a robot not in the report, or an unreadable value, is refused in one line."""
+    from alongside.cli import main
+    from alongside.reproduce.field import robot_options
+
+    assert robot_options({"side_widen": {"fast": 0.8}, "hidden_nav": 0.5}, "fast") == {"side_widen": 0.8, "hidden_nav": 0.5}
+    assert robot_options({"side_widen": {"fast": 0.8}, "hidden_nav": 0.5}, "fetch") == {"hidden_nav": 0.5}
+    out = tmp_path / "s"
+    args = ["reproduce", "field", "--preset", "smoke", "--out", str(out), "--policies", f"fetch={CROWD}",
+            "--methods", "switch"]
+    assert main([*args, "--predict-horizon", "fetch=8"]) == 0
+    saved = json.loads((out / "field.json").read_text())
+    assert saved["follow_options"] == {"predict_horizon": {"fetch": 8.0}}
+    assert saved["command"].endswith("--predict-horizon fetch=8.0") and "8.0 (fetch)" in (out / "field.md").read_text()
+    capsys.readouterr()
+    assert main([*args, "--out", str(tmp_path / "t"), "--predict-horizon", "fast=8"]) == 2
+    assert "robot ['fast'] is not in this report" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([*args, "--predict-horizon", "fetch=soon"])
+    assert "'fetch=soon': unreadable. Fix:" in capsys.readouterr().err
 
 
 def test_ship_needs_a_follower_trained_here(tmp_path):

@@ -183,7 +183,9 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
                    "choices, never a reported figure)")
     options = summary.get("follow_options") or {}
     settings = ("" if not options else " Following options for every follower: "
-                + ", ".join(f"{k} = {v}" for k, v in options.items()) + " (docs/following.md).")
+                + ", ".join(f"{k} = " + (", ".join(f"{x} ({r})" for r, x in v.items()) if isinstance(v, dict) else f"{v}")
+                            for k, v in options.items()) + " (docs/following.md; a robot's own value: for its "
+                                                           "followers only).")
     md = ["# Following in the field's scenes (suite:field, Follow-Bench's metrics)", "",
           f"Produced by `{summary['command']}` (git `{summary['git']}`; the evaluation took "
           f"{summary.get('cells_core_s', summary['wall_s']) / 60:.1f} core-minutes on this machine, cells run one "

@@ -99,6 +99,7 @@ def _reproduce_one(args: argparse.Namespace) -> int:
 def add_parser(sub) -> None:
     """``reproduce`` and its subcommands, on the ``alongside`` command's subparsers ``sub``."""
     from alongside.tasks.follow_config import FollowTrainConfig
+    from alongside.tasks.policy_sets import FOLLOW_OPTIONS
     from alongside.training.config import add_field_options
 
     def common(r, out: str, preset: str, seeds: tuple[int, str] | None = (1, "seeds per row (default: 1)"),
@@ -202,7 +203,8 @@ def add_parser(sub) -> None:
     r.add_argument("--split", choices=("validation", "select"), default="validation",
                    help="the scenes: validation (the report's, default) or select (suite:field-select, for design "
                         "choices: field_select.*)")
-    add_field_options(r, FollowTrainConfig, predict_horizon="for every follower; default: the sets' own",
+    add_field_options(r, FollowTrainConfig, per_robot=FOLLOW_OPTIONS,
+                      predict_horizon="for every follower; default: the sets' own",
                       hidden_nav="for the meta-agents and the switch and random choices; default: off",
                       shield_clear="for every follower; default: the sets' own",
                       side_widen="for the meta-agents and the switch and random choices; default: the sets' own")

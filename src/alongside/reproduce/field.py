@@ -35,7 +35,7 @@ from alongside.training.pool import run_tasks
 from alongside.training.process import git_revision, use_threads
 
 __all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_policies", "evaluate_cell",
-           "family_gif", "collect_rows", "ship_field_set", "reproduce_field"]
+           "family_gif", "collect_rows", "robot_options", "ship_field_set", "reproduce_field"]
 
 METHODS = ("proposed", "switch", "random", "dwa", "sfm")
 RULES = ("switch", "random", "dwa", "sfm")
@@ -132,18 +132,36 @@ def _with_options(cfg, follow: dict[str, Any]):
     return dataclasses.replace(cfg, target_obs="visible", **follow)
 
 
+def robot_options(follow: dict[str, Any], robot: str) -> dict[str, Any]:
+    """``robot``'s following options of ``follow``, whose values are one for every robot or a
+    {robot: value} of some (``--side-widen fast=0.8``)."""
+    return {k: v[robot] if isinstance(v, dict) else v for k, v in follow.items()
+            if not isinstance(v, dict) or robot in v}
+
+
 def _check_options(sets: dict[str, list[Path]], follow: dict[str, Any]) -> None:
-    """Each set's config takes the following options (e.g. ``shield_clear`` needs a shield), or
-    one clear line naming the set, before any cell runs."""
+    """Each set's config takes the following options (e.g. ``shield_clear`` needs a shield), and
+    a per-robot value names robots of the report, or one clear line naming the set or the
+    option, before any cell runs."""
     from alongside.tasks.policy_sets import load_policy_set
 
-    for robot, folders in sets.items() if follow else ():
-        for folder in folders:
+    for k, v in follow.items():
+        if isinstance(v, dict) and set(v) - set(sets):
+            raise ValueError(f"--{k.replace('_', '-')} {_shown(v)}: robot {sorted(set(v) - set(sets))} is not in this "
+                             f"report (robots: {sorted(sets)}). Fix: name those of --train / --policies.")
+    for robot, folders in sets.items():
+        mine = robot_options(follow, robot)
+        for folder in folders if mine else ():
             cfg = load_policy_set(folder, robot=robot)[2]
             try:
-                _with_options(cfg, follow)
+                _with_options(cfg, mine)
             except ValueError as e:
                 raise ValueError(f"policy set {folder} ({robot}): {e}") from None
+
+
+def _shown(value: Any) -> str:
+    """An option's value as the command line gives it: ``0.8``, or ``fast=0.8,fetch=0.5``."""
+    return ",".join(f"{r}={x}" for r, x in value.items()) if isinstance(value, dict) else str(value)
 
 
 def _check_settings(out: Path, settings: dict[str, Any]) -> None:
@@ -273,8 +291,9 @@ def ship_field_set(out: Path, robot: str, sets: list[Path], summary: dict[str, A
     # a run of this results folder named as OUT/...
     manifest["sources"] = {k: str(Path("OUT") / Path(v).relative_to(out)) if Path(v).is_relative_to(out) else v
                            for k, v in manifest.get("sources", {}).items()}
-    if summary["follow_options"]:  # chosen on the selection scenes; every load of the set applies them
-        manifest["follow_options"] = dict(summary["follow_options"])
+    opts = robot_options(summary["follow_options"], robot)
+    if opts:  # chosen on the selection scenes; every load of the set applies them
+        manifest["follow_options"] = opts
     manifest.update({"command": summary["command"] + " --ship", "selected_seed": seed,
                      "selection_scores": scores,
                      "selected_on": "its meta-agent's best evaluation round on suite:field-select (SR minus "
@@ -300,8 +319,9 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     cells) at once;
     ``ship``: each trained robot's set of the seed chosen on the selection scenes goes into the
     package (:func:`ship_field_set`). ``split`` "select": on the selection scenes instead, for
-    design choices (field_select.*); ``follow``: ``FOLLOW_OPTIONS`` set for every follower. An
-    ``out`` keeps one split and one set of options (``OUT/cells/settings.json``)."""
+    design choices (field_select.*); ``follow``: ``FOLLOW_OPTIONS`` set for every follower, each
+    value one for every robot or a {robot: value} of some (:func:`robot_options`). An ``out``
+    keeps one split and one set of options (``OUT/cells/settings.json``)."""
     from alongside.plots.field import claims, write_report
     from alongside.reproduce.field_train import train_sets
     from alongside.tasks.policy_sets import FOLLOW_OPTIONS
@@ -332,20 +352,20 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     _check_settings(out, {"split": split, **follow})
     use_threads(1)
     start = time.perf_counter()
-    opts = tuple(sorted(follow.items()))
+    opts = {robot: tuple(sorted(robot_options(follow, robot).items())) for robot in sets}
     cells = [(out, robot, method, s, family, folders[s] if method == "proposed" else folders[0], p.episodes,
-              p.max_steps, split, opts) for robot, folders in sets.items() for method in METHODS if method in methods
-             for s in _seeds_of(method, folders) for family in p.families]
+              p.max_steps, split, opts[robot]) for robot, folders in sets.items() for method in METHODS
+             if method in methods for s in _seeds_of(method, folders) for family in p.families]
     run_tasks(_cell_task, [c for c in cells if not _cell_path(*c[:5]).exists()], jobs)
     for robot, folders in sets.items():
         if p.gifs and "proposed" in methods and split == "validation":
             for family in p.families:
-                family_gif(out, robot, family, folders[0], follow)
+                family_gif(out, robot, family, folders[0], dict(opts[robot]))
     rows = collect_rows(out, p, sets)
     command = (f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
                                                                   if trained else "")
                + (f" --split {split}" if split != "validation" else "")
-               + "".join(f" --{k.replace('_', '-')} {v}" for k, v in opts))
+               + "".join(f" --{k.replace('_', '-')} {_shown(v)}" for k, v in sorted(follow.items())))
     summary = {"preset": preset, "command": command, "git": git_revision(),
                "wall_s": time.perf_counter() - start,
                # the evaluation's own time: every cell's, one core each, whichever call ran it

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import math
 import os
@@ -279,15 +280,37 @@ def _kind(f: dataclasses.Field) -> type:
     return {"int | None": int, "float | None": float}.get(str(f.type), {int: int, float: float}.get(type(f.default), str))
 
 
-def add_field_options(parser, cls: type, **notes: str) -> None:
+def add_field_options(parser, cls: type, per_robot: tuple[str, ...] = (), **notes: str) -> None:
     """The ``--name`` options of config fields, as ``train`` defines them (each field's doc as its
     help), for a command that is no training run (``eval``, ``follow``): one per keyword, its
-    value saying in the help what the option is when left out (None in the parsed arguments)."""
+    value saying in the help what the option is when left out (None in the parsed arguments).
+    A field named in ``per_robot`` also takes ``ROBOT=V[,ROBOT=V]`` (:func:`per_robot_value`)."""
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for name, note in notes.items():
         f = fields[name]
-        parser.add_argument("--" + name.replace("_", "-"), type=_kind(f), default=None,
-                            help=f"{f.metadata.get('help', '')} ({note})")
+        kind = _kind(f)
+        parser.add_argument("--" + name.replace("_", "-"), default=None,
+                            type=functools.partial(per_robot_value, kind=kind) if name in per_robot else kind,
+                            help=f"{f.metadata.get('help', '')} ({note}"
+                                 + ("; per robot: ROBOT=V,ROBOT=V" if name in per_robot else "") + ")")
+
+
+def per_robot_value(text: str, kind: type = float) -> Any:
+    """An option's value for every robot (``0.8``) or per robot (``fast=0.8,fetch=0.5`` → a
+    dict), each read as ``kind``; an unreadable one: argparse's error, naming the fix."""
+    fix = f"Fix: a {kind.__name__} for every robot, or ROBOT=V once per robot, e.g. fast=0.8,fetch=0.5"
+    try:
+        if "=" not in text:
+            return kind(text)
+        out = {}
+        for part in text.split(","):
+            robot, _, value = (x.strip() for x in part.partition("="))
+            if not robot or robot in out:
+                raise ValueError(part)
+            out[robot] = kind(value)
+        return out
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: unreadable. {fix}") from None
 
 
 def _show(value: Any) -> str:

@@ -148,6 +148,15 @@ def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     assert t["nav_s"] > 0 and t["left_s"] > 0 and len(t["meta_s"]) == 1 and t["meta_s"][0] > 0
     assert t["wall_s"] >= max(t["nav_s"], t["left_s"]) and "min of wall time" in (tmp_path / "docs" / "field.md").read_text()
     assert "Trained here" in (tmp_path / "docs" / "field.md").read_text()
+    # the results folder copied elsewhere resumes: nothing trained again, the sets name the copy's runs
+    import shutil
+
+    moved = tmp_path / "moved"
+    shutil.copytree(tmp_path / "train", moved / "train")
+    meta = moved / "train" / "fast" / "runs" / "meta_s0" / "policy.pt"
+    before = meta.stat().st_mtime_ns
+    again = reproduce_field("smoke", moved, None, methods=("dwa",), train=("fast",), seeds=1, jobs=1)
+    assert meta.stat().st_mtime_ns == before and again["policies"]["fast"] == [str(moved / "train" / "fast" / "set_s0")]
 
 
 def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_path, capsys):

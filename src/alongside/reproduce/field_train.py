@@ -12,6 +12,7 @@ that :mod:`alongside.reproduce.field` validates on scenes none of them saw.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import time
 from dataclasses import dataclass
@@ -115,12 +116,22 @@ def training_wall(out: Path, robot: str, seeds: int) -> dict:
             "git": {"nav": git(root / "nav_s0"), "left": git(root / "left_s0"), "meta": [git(m) for m in metas]}}
 
 
+def _moved_sources(folder: Path, cfg) -> tuple[str, ...]:
+    """The sub-policy fields (nav, left, right) of a meta-agent run whose saved paths name the same
+    runs of a results folder since copied or moved (``…/train/<robot>/runs/<run>`` alike): a
+    copied results folder resumes."""
+    path = Path(folder) / "config.json"
+    have = json.loads(path.read_text()) if path.exists() else {}
+    return tuple(k for k in ("nav", "left", "right") if isinstance(have.get(k), str) and getattr(cfg, k, None)
+                 and Path(have[k]).parts[-4:] == Path(getattr(cfg, k)).parts[-4:])
+
+
 def _meta_run(args: tuple) -> str:
     """Train one meta-agent run unless finished (a worker)."""
     cfg, folder = args
     from alongside.tasks.follow import train_follow
 
-    check_run_folder(folder, cfg, ignore=("threads",))
+    check_run_folder(folder, cfg, ignore=("threads", *_moved_sources(folder, cfg)))
     if (folder / "policy.pt").exists():
         return f"{folder.name}: done before"
     start = time.perf_counter()

@@ -122,6 +122,15 @@ def test_tinp_counts_another_person_near():
     assert stand(t, 20)["tinp"] == pytest.approx(1.0)
 
 
+def test_tinp_spot_measures_from_his_side_spot_not_the_robot():
+    """TinP's reference counts another person near the side spot the robot is nearer (his left at
+    (14, 11) here), wherever the robot is; TinP counts one near the robot."""
+    near_robot = stand(task_at((-3.0, 0.0), map_=room(humans=(HumanSpec(11.0, 10.8, 0.0),)), max_steps=20), 20)
+    near_spot = stand(task_at((-3.0, 1.0), map_=room(humans=(HumanSpec(14.5, 11.6, 0.0),)), max_steps=20), 20)
+    assert near_robot["tinp"] == pytest.approx(1.0) and near_robot["tinp_spot"] == 0.0
+    assert near_spot["tinp"] == 0.0 and near_spot["tinp_spot"] == pytest.approx(1.0)
+
+
 def test_standing_still_while_he_is_far_is_no_success():
     """The robot 6–9 m behind a standing person, never moving: out of sight range all episode."""
     t = FollowingTask(num_worlds=1, map="follow", interface="continuous", max_steps=120)

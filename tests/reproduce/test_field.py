@@ -137,6 +137,23 @@ def test_a_following_option_may_be_given_per_robot(tmp_path, capsys):
     assert "'fetch=soon': unreadable. Fix:" in capsys.readouterr().err
 
 
+def test_rows_hold_tinp_at_the_spot_only_where_every_cell_does():
+    """Cells saved before ``tinp_spot`` existed make rows without it (and the table a dash)."""
+    from alongside.plots.field import _table
+    from alongside.reproduce.field import METRICS, _pooled, _row
+
+    base = {k: 0.5 for k in METRICS if k != "tinp_spot"}
+    new, old = [{**base, "seed": s, "episodes": 2, "tinp_spot": 0.6, "per_episode": {}} for s in (0, 1)], \
+        [{**base, "seed": s, "episodes": 2, "per_episode": {}} for s in (0, 1)]
+    assert _row("proposed", "fast", "corridor", new)["tinp_spot"] == pytest.approx(0.6)
+    assert "tinp_spot" not in _row("proposed", "fast", "corridor", [new[0], old[1]])
+    assert "tinp_spot" not in _pooled([new, old])[0] and _pooled([new, new])[0]["tinp_spot"] == pytest.approx(0.6)
+    rows = [_row("proposed", "fast", "corridor", new), _row("switch", "fast", "corridor", old)]
+    table = _table({"rows": rows}, "fast")
+    assert "TinP at his side" in table[0] and " 60.0 ± 0.0 |" in table[2] and "| – |" in table[3]
+    assert "TinP at his side" not in _table({"rows": rows[1:]}, "fast")[0]
+
+
 def test_ship_needs_a_follower_trained_here(tmp_path):
     with pytest.raises(ValueError, match="--ship.*--train"):
         reproduce_field("smoke", tmp_path, None, policies=f"fetch={CROWD}", ship=True)

@@ -30,7 +30,7 @@ import numpy as np
 __all__ = ["FIELD_KEYS", "FieldMetrics", "bench_circle", "lost_limit", "reference_metrics"]
 
 # info["episode"] keys of the field metrics (docs/following.md)
-FIELD_KEYS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "max_lost_steps", "max_lost_s")
+FIELD_KEYS = ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk", "max_lost_steps", "max_lost_s")
 
 
 def bench_circle(footprint, robot_radius: float) -> tuple[float, float]:
@@ -67,6 +67,7 @@ class FieldMetrics:
         self.t_zone = np.zeros(b)  # s, gap to the target in the zone
         self.t_side = np.zeros(b)  # s, beside him at a spot
         self.t_other = np.zeros(b)  # s, another person within other_close
+        self.t_spot = np.zeros(b)  # s, another person within other_close of the side spot (TinP's reference)
         self.jerk_sum = np.zeros(b)
         self.v_last = np.zeros((b, 2))  # m/s, the last recorded world velocity
         self.a_last = np.zeros((b, 2))  # m/s², the last velocity change ÷ its step
@@ -76,10 +77,13 @@ class FieldMetrics:
             a[worlds] = 0
 
     def record(self, stepped: np.ndarray, dt: np.ndarray, visible: np.ndarray, in_zone: np.ndarray,
-               beside: np.ndarray, other_close: np.ndarray, v_xy: np.ndarray) -> None:
+               beside: np.ndarray, other_close: np.ndarray, v_xy: np.ndarray,
+               spot_close: np.ndarray | None = None) -> None:
         """One step of the worlds that ``stepped`` (B,): its duration ``dt`` (B,) s, whether the
         target was visible, the gap to him in the zone, the robot beside him at a spot, another
-        person within other_close (B,) bool each, and the robot's world velocity ``v_xy`` (B, 2)."""
+        person within other_close (B,) bool each, and the robot's world velocity ``v_xy`` (B, 2);
+        ``spot_close`` (B,) bool: another person within other_close of the robot's circle were it
+        at his side spot (none: never)."""
         s = np.asarray(stepped, bool)
         k = self.n
         dt_safe = np.where(s, np.maximum(dt, 1e-9), 1.0)
@@ -91,6 +95,8 @@ class FieldMetrics:
         self.t_zone += np.where(s & in_zone, dt, 0.0)
         self.t_side += np.where(s & beside, dt, 0.0)
         self.t_other += np.where(s & other_close, dt, 0.0)
+        if spot_close is not None:
+            self.t_spot += np.where(s & spot_close, dt, 0.0)
         a = (v_xy - self.v_last) / dt_safe[:, None]
         # Follow-Bench's prepend: the second step adds two terms of 2‖v₀ − v₁‖/dt² each
         first = 2.0 * 2.0 * np.hypot(*(v_xy - self.v_last).T) / dt_safe**2
@@ -111,6 +117,7 @@ class FieldMetrics:
             "tint": self.t_zone * per_s,
             "tint_side": self.t_side * per_s,
             "tinp": self.t_other * per_s,
+            "tinp_spot": self.t_spot * per_s,
             "jerk": np.where(self.n >= 2, self.jerk_sum / np.maximum(self.n, 1), 0.0),
             "max_lost_steps": self.max_lost.astype(np.float64),
             "max_lost_s": self.max_lost_s.copy(),

@@ -488,10 +488,9 @@ class FollowingTask(AttendingTask):
         return visible
 
     def _record_field(self, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray) -> None:
-        """One step of Follow-Bench's metrics (``field_metrics``): the gaps as it measures them —
-        centre distances less the robot's and the *target's* radius, for him and for the nearest
-        other person, from the robot's circle (``bench_circle``: a footprint's about its centre)
-        — and the robot's world-frame velocity."""
+        """One step of Follow-Bench's metrics (``field_metrics``): gaps as it measures them (centre
+        distances less the robot's and the *target's* radius) to him and the nearest other person
+        from the robot's circle (``bench_circle``), to another from that circle at his side spot."""
         fp, r = self.follow, self.state.robot
         heading = np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
         radii = self._bench[1] + self.state.humans.radius[:, 0]
@@ -501,9 +500,10 @@ class FollowingTask(AttendingTask):
             centre = r.pose[:, :2] + self._bench[0] * heading
             gap = np.hypot(*(self.person_pose[:, :2] - centre).T) - radii
             other = self.nearest_other(centre) - radii
-        v_xy = r.vel[:, :1] * heading
+        spot = self.spots()[np.arange(self.batch), np.argmin(d_spots, -1)]  # the nearer: TinP's reference
         self.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
-                          d_spots.min(-1) < fp.hold_radius, other < fp.other_close, v_xy)
+                          d_spots.min(-1) < fp.hold_radius, other < fp.other_close, r.vel[:, :1] * heading,
+                          self.nearest_other(spot) - radii < fp.other_close)
 
     def _field_result(self, crash: np.ndarray) -> dict[str, np.ndarray]:
         """Follow-Bench's metrics of every world (``FieldMetrics.result``) over its own step limit

@@ -134,14 +134,17 @@ def bar_figure(summary: dict[str, Any], robot: str) -> Figure | None:
 
 
 def _table(summary: dict[str, Any], robot: str) -> list[str]:
-    head = "| method | family | SR % | TVR % | TinT % | side TinT % | TinP % | jerk m/s³ | collision % | reached and held % |"
-    lines = [head, "|---" * 10 + "|"]
-    for r in summary["rows"]:
-        if r["robot"] != robot:
-            continue
+    """The robot's rows; TinP at the side spot (``tinp_spot``) as a column where a row has it."""
+    rows = [r for r in summary["rows"] if r["robot"] == robot]
+    spot = any("tinp_spot" in r for r in rows)
+    head = ("| method | family | SR % | TVR % | TinT % | side TinT % | TinP % |" + (" TinP at his side %" " |" if spot else "")
+            + " jerk m/s³ | collision % | reached and held % |")
+    lines = [head, "|---" * (10 + spot) + "|"]
+    for r in rows:
         lines.append(f"| {LABELS.get(r['method'], r['method'])} | {r['family']} | {_pm(r, 'sr')} | {_pm(r, 'tvr')} | "
-                     f"{_pm(r, 'tint')} | {_pm(r, 'tint_side')} | {_pm(r, 'tinp')} | {_pm(r, 'jerk', False)} | "
-                     f"{_pm(r, 'collision')} | {_pm(r, 'reached_and_held')} |")
+                     f"{_pm(r, 'tint')} | {_pm(r, 'tint_side')} | {_pm(r, 'tinp')} | "
+                     + (f"{_pm(r, 'tinp_spot') if 'tinp_spot' in r else '–'} | " if spot else "")
+                     + f"{_pm(r, 'jerk', False)} | {_pm(r, 'collision')} | {_pm(r, 'reached_and_held')} |")
     return lines
 
 
@@ -193,7 +196,10 @@ def write_report(out: Path, summary: dict[str, Any], docs: Path | None = None) -
           f"sight.{settings} Mean ± std over seeds "
           "(proposed: its training seeds; random choices: three generator seeds; the distance switch, DWA and SFM "
           "are deterministic). Metrics: docs/following.md, \"Field metrics\" (SR, TVR, TinT, TinP, jerk as "
-          "Follow-Bench defines them; side TinT is TinT's counterpart for a robot at the person's side).", ""]
+          "Follow-Bench defines them; side TinT is TinT's counterpart for a robot at the person's side)."
+          + (" TinP at his side: TinP's circle put at the side spot the robot is nearer, each step — what a robot "
+             "standing exactly there would score, the crowd's own density beside him." if any(
+              "tinp_spot" in r for r in summary["rows"]) else ""), ""]
     for robot in robots:
         md += [f"## Robot `{robot}`", "", *_table(summary, robot), ""]
         if robot in summary.get("training", {}):

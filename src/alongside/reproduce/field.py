@@ -39,7 +39,8 @@ __all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_polic
 
 METHODS = ("proposed", "switch", "random", "dwa", "sfm")
 RULES = ("switch", "random", "dwa", "sfm")
-METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "jerk", "collision", "reached_and_held")
+METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk", "collision", "reached_and_held")
+OPTIONAL = ("tinp_spot",)  # metrics cells saved before them lack: a row has one only where all its cells do
 RANDOM_SEEDS = 3  # generator seeds of the random choices' row
 SPLITS = ("validation", "select")  # the report's scenes, or the selection scenes design choices are made on
 
@@ -119,7 +120,7 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     per = r["per_episode"]
     cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
             "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
-            **{k: r["field"][k] for k in ("sr", "tvr", "tint", "tint_side", "tinp", "jerk")},
+            **{k: r["field"][k] for k in ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk")},
             "collision": r["collision"], "reached_and_held": r["reached_and_held"],
             "per_episode": {k: per[k] for k in METRICS if k in per}}
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -221,6 +222,11 @@ def _seeds_of(method: str, sets: list[Path]) -> list[int]:
     return list(range(RANDOM_SEEDS)) if method == "random" else [0]
 
 
+def _metrics_of(cells: list[dict[str, Any]]) -> tuple[str, ...]:
+    """``METRICS`` that every one of ``cells`` holds (an ``OPTIONAL`` one may be missing)."""
+    return tuple(k for k in METRICS if k not in OPTIONAL or all(k in c for c in cells))
+
+
 def _row(method: str, robot: str, family: str, cells: list[dict[str, Any]]) -> dict[str, Any]:
     """Mean over seeds of the seed means, the population std over seeds (ddof 0, as every
     report's rows), each seed's value (``per_seed``) and the per-episode values by seed."""
@@ -228,11 +234,12 @@ def _row(method: str, robot: str, family: str, cells: list[dict[str, Any]]) -> d
                            "episodes": int(sum(c["episodes"] for c in cells) // len(cells)),
                            "seeds": [c["seed"] for c in cells] if method in ("proposed", "random") else [],
                            "deterministic": method not in ("proposed", "random")}
-    for k in METRICS:
+    metrics = _metrics_of(cells)
+    for k in metrics:
         vals = [c[k] for c in cells]
         row[k] = float(np.mean(vals))
         row[k + "_std"] = float(np.std(vals)) if len(vals) > 1 else None
-    row["per_seed"] = {k: [c[k] for c in cells] for k in METRICS}
+    row["per_seed"] = {k: [c[k] for c in cells] for k in metrics}
     groups = {k: [c["per_episode"][k] for c in cells] for k in ("sr", "collision", "tinp") if
               all(k in c["per_episode"] for c in cells)}
     if groups:
@@ -246,7 +253,7 @@ def _pooled(cells_by_family: list[list[dict[str, Any]]]) -> list[dict[str, Any]]
     out = []
     for per_seed in zip(*cells_by_family):
         c = {"seed": per_seed[0]["seed"], "episodes": sum(x["episodes"] for x in per_seed),
-             **{k: float(np.mean([x[k] for x in per_seed])) for k in METRICS}, "per_episode": {}}
+             **{k: float(np.mean([x[k] for x in per_seed])) for k in _metrics_of(per_seed)}, "per_episode": {}}
         for k in ("sr", "collision", "tinp"):
             if all(k in x["per_episode"] for x in per_seed):
                 c["per_episode"][k] = [v for x in per_seed for v in x["per_episode"][k]]

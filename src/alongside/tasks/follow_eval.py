@@ -174,7 +174,7 @@ def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[s
                          "other_close": float(res["fb_other_close"].mean()),
                          "max_lost_s": float(res["fb_max_lost_s"].max()), "mean_jerk": float(res["mean_jerk"].mean())},
         # Follow-Bench's metrics exactly (docs/following.md, "Field metrics")
-        "field": {**{k: float(res[k].mean()) for k in ("sr", "tvr", "tint", "tint_side", "tinp", "jerk")},
+        "field": {**{k: float(res[k].mean()) for k in ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk")},
                   "max_lost_steps": float(res["max_lost_steps"].max())},
         "per_episode": {k: [round(float(x), 6) for x in v] for k, v in per_episode.items()},
     }

@@ -46,6 +46,20 @@ def test_the_goal_leads_round_the_wall_toward_the_door():
     np.testing.assert_array_equal(np.delete(nav_union, [N, N + 1], 1), np.delete(union, [N, N + 1], 1))
 
 
+def test_a_belief_in_the_border_still_leads_toward_the_door():
+    """His prediction ran on into the border wall (y = 20): the planner plans to the free cell
+    nearest it, so the goal still leads toward the door, not straight into the wall."""
+    t = behind_the_wall(0.5)
+    t.sighting.reset(np.array([0]), np.array([[8.0, 19.95]]), t.person_pose[:, 2], t.time)
+    t.sighting.t_seen[:] = t.time - 5.0
+    _, nav_union = t._hidden_nav(t, t.union_state(), t.believed_xy())
+    pose = t.state.robot.pose[0]
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    g = nav_union[0, N:N + 2]
+    goal = pose[:2] + np.array([c * g[0] - s * g[1], s * g[0] + c * g[1]])
+    assert goal[0] > pose[0] + 0.5
+
+
 @pytest.mark.parametrize("hidden_nav, acted", [(None, LEFT), (0.5, NAV)])
 def test_navigation_acts_while_he_is_hidden(hidden_nav, acted):
     t = behind_the_wall(hidden_nav)

@@ -92,6 +92,21 @@ def test_distance_field_is_the_path_length_round_the_walls():
     assert door.at(np.array([[2.05, 5.05]]))[0] == pytest.approx(via, rel=0.08)
 
 
+def test_a_goal_inside_a_wall_is_planned_to_from_the_free_cell_nearest_it():
+    """A goal in the border's clearance (a person believed past the wall): with snap_goal the field
+    is the path round the wall through its doorway to the free cell nearest the goal; without,
+    every cell is cut off and the field is the straight line (leading into the wall)."""
+    room = _room(walls=[Segment(5.0, 2.0, 5.0, 10.0)])
+    goal, start = (9.95, 5.0), np.array([[2.05, 5.05]])
+    straight = float(np.hypot(*(start[0] - goal)))
+    stuck = distance_field(room, goal)
+    snapped = distance_field(room, goal, snap_goal=True)
+    assert stuck.at(start)[0] > straight + 5.0  # cut off: the straight line plus the room's diagonal
+    via = np.hypot(3.0, 4.0) + np.hypot(4.6 - 0.05, 4.0)  # (2, 5) → the doorway near (5, 1) → (9.6, 5)
+    assert snapped.at(start)[0] == pytest.approx(via, rel=0.1)
+    assert snapped.at(np.array([[9.55, 5.05]]))[0] < 0.2
+
+
 def test_path_margin_keeps_the_planned_path_away_from_bodies():
     from alongside.sim.procgen import path_waypoints
 

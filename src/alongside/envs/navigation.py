@@ -222,7 +222,7 @@ class GoalFields:
     # this share of the memory budget
     BUDGET_SHARE = 1 / 8
 
-    def __init__(self, maps, batch: int, margin: float) -> None:
+    def __init__(self, maps, batch: int, margin: float, snap_goal: bool = False) -> None:
         w, h = max(m.width for m in maps), max(m.height for m in maps)  # grows with bigger rooms
         shape = (batch, int(np.ceil(h / _FIELD_CELL)) + 1, int(np.ceil(w / _FIELD_CELL)) + 1)
         per_world = 8.0 * shape[1] * shape[2]
@@ -235,6 +235,7 @@ class GoalFields:
         self.shape = np.ones((batch, 2), np.int64)
         self.goal = np.full((batch, 2), np.nan)
         self.margin = margin
+        self.snap_goal = snap_goal  # a goal inside a body's clearance: planned to from the nearest free cell
         self.cache: dict = {}
 
     def refresh(self, task, goal: np.ndarray | None = None, field_map=None,
@@ -249,7 +250,8 @@ class GoalFields:
             key = (task.maps[b], tuple(goal[b]))
             f = self.cache.get(key) if task.rooms is None else None
             if f is None:
-                f = distance_field(field_map(b), tuple(goal[b]), cell=_FIELD_CELL, margin=self.margin)
+                f = distance_field(field_map(b), tuple(goal[b]), cell=_FIELD_CELL, margin=self.margin,
+                                   snap_goal=self.snap_goal)
                 if task.rooms is None:
                     self.cache[key] = f
             ny, nx = f.values.shape

@@ -7,7 +7,8 @@ the belief, into the wall he walked round. With ``hidden_nav`` set, once he has 
 that long, navigation acts whatever was chosen and at any distance (the sub-policies' domains
 give way), and its goal is a point ``AHEAD`` m along a grid planner's path to the belief on the
 scene's map (walls, boxes, pillars; people are not in it), or the belief itself once the path
-reaches it. The believed point is snapped to ``GOAL_CELL`` so a world's distance field is
+reaches it. A belief inside a body's clearance (his prediction ran on into a wall or the
+border) is planned to from the free cell nearest it. The believed point is snapped to ``GOAL_CELL`` so a world's distance field is
 remade only when the belief moves that far (it stops at the prediction's horizon).
 """
 
@@ -31,7 +32,8 @@ class HiddenNav:
 
     def __init__(self, maps, batch: int, after: float) -> None:
         self.after = float(after)
-        self.planner = GoalFields(maps, batch, WAYPOINT_MARGIN)
+        # a belief in a wall or the border (a prediction runs on through them): from the free cell nearest it
+        self.planner = GoalFields(maps, batch, WAYPOINT_MARGIN, snap_goal=True)
 
     def reset(self, worlds: np.ndarray) -> None:
         self.planner.goal[worlds] = np.nan  # a new scene: its field is made anew

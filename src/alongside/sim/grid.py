@@ -132,6 +132,14 @@ class Grid:
                     return a * self.nx + b
         return -1
 
+    def nearest_free(self, p: np.ndarray) -> int:
+        """The free cell whose centre is nearest the point, however far (−1: no free cell)."""
+        i, j = np.nonzero(self.free)
+        if len(i) == 0:
+            return -1
+        k = int(np.argmin(((j + 0.5) * self.cx - p[0]) ** 2 + ((i + 0.5) * self.cy - p[1]) ** 2))
+        return int(i[k] * self.nx + j[k])
+
     def reached_from(self, source: np.ndarray) -> np.ndarray:
         """(ny·nx,) bool: the cells reachable from the point ``source``."""
         return _flood(self.free, self.cell(np.asarray(source, np.float64)))
@@ -218,7 +226,7 @@ class DistanceField:
 
 
 def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float = 0.4, cell: float = 0.1,
-                   margin: float = 0.0, margin_cost: float = 3.0) -> DistanceField:
+                   margin: float = 0.0, margin_cost: float = 3.0, snap_goal: bool = False) -> DistanceField:
     """The geodesic distance to ``goal`` over the cells of ``spec`` whose centre keeps
     ``clearance_m`` (ε_obs) from every surface: only gaps the robot can pass without its laser
     reading a collision connect. The band of cells just inside the clearance (where a robot still
@@ -227,15 +235,19 @@ def distance_field(spec: MapSpec, goal: tuple[float, float], clearance_m: float 
     field stays finite and still falls toward the goal. ``margin`` > 0 m: a path cost instead, a
     step through cells nearer a surface than ``clearance_m + margin`` costing ``margin_cost``
     times its length (a planner's inflated costmap: paths keep away from bodies where the room
-    lets them, and still pass narrower gaps)."""
+    lets them, and still pass narrower gaps). ``snap_goal``: a goal with no free cell within two
+    cells (inside a wall or the border's clearance) is planned to from the free cell nearest it,
+    instead of leaving every cell cut off (the straight-line field, which leads into the wall)."""
     arrays = spec_arrays(spec)
     grid = Grid(arrays, spec.width, spec.height, clearance_m, cell)
     weight = np.ones((grid.ny, grid.nx))
     if margin > 0:
         roomy = Grid(arrays, spec.width, spec.height, clearance_m + margin, cell).free
         weight = np.where(roomy, 1.0, float(margin_cost))
-    d = _dijkstra(grid.free, grid.cell(np.asarray(goal, np.float64)), grid.cx, grid.cy,
-                  weight).reshape(grid.ny, grid.nx)
+    start = grid.cell(np.asarray(goal, np.float64))
+    if start < 0 and snap_goal:
+        start = grid.nearest_free(np.asarray(goal, np.float64))
+    d = _dijkstra(grid.free, start, grid.cx, grid.cy, weight).reshape(grid.ny, grid.nx)
     diag = math.hypot(grid.cx, grid.cy)
     for _ in range(2):  # two cells of the band: value of the best neighbour + the step to it
         pad = np.pad(d, 1, constant_values=np.inf)

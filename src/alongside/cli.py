@@ -116,7 +116,8 @@ def _follow(args: argparse.Namespace) -> int:
     print(f"{result['map']}: {result['episodes']} episodes ({args.policies}, target {result['target_obs']}), collision "
           f"{result['collision']:.0%}, reached and held {result['reached_and_held']:.0%}, time to a spot "
           f"{'-' if tts is None else round(tts, 1)} s; Follow-Bench SR {fm['sr']:.0%}, TVR {fm['tvr']:.0%}, TinT "
-          f"{fm['tint']:.0%} (beside him {fm['tint_side']:.0%}), TinP {fm['tinp']:.0%} (at his side spot {fm['tinp_spot']:.0%}), jerk {fm['jerk']:.2f} m/s³; "
+          f"{fm['tint']:.0%} (beside him {fm['tint_side']:.0%}), TinP {fm['tinp']:.0%} (at his side spot "
+          f"{fm['tinp_spot']:.0%}), jerk {fm['jerk']:.2f} m/s³; "
           f"wrote {args.out}/metrics.json" + (f" and {result['gif']}" if "gif" in result else ""))
     return 0
 

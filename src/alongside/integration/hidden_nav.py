@@ -8,8 +8,9 @@ that long, navigation acts whatever was chosen and at any distance (the sub-poli
 give way), and its goal is a point ``AHEAD`` m along a grid planner's path to the belief on the
 scene's map (walls, boxes, pillars; people are not in it), or the belief itself once the path
 reaches it. A belief inside a body's clearance (his prediction ran on into a wall or the
-border) is planned to from the free cell nearest it. The believed point is snapped to ``GOAL_CELL`` so a world's distance field is
-remade only when the belief moves that far (it stops at the prediction's horizon).
+border) is planned to from the free cell nearest it. The believed point is snapped to
+``GOAL_CELL`` so a world's distance field is remade only when the belief moves that far (it
+stops at the prediction's horizon).
 """
 
 from __future__ import annotations

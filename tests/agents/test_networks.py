@@ -36,6 +36,22 @@ def test_agents_import_only_torch_numpy_gymnasium_spaces():
             assert roots <= allowed_roots, f"{path.name} imports {roots - allowed_roots}"
 
 
+@pytest.mark.parametrize("sectors", [2, 20, 30, 331])
+def test_sector_pool_is_the_nearest_clipped_range_of_each_sector(sectors):
+    """The pooled features equal clipping every beam and taking the minimum over each sector's
+    beam indices (the ONNX export's gather), NaN and beyond-clip ranges included."""
+    from alongside.agents.networks import SectorPool
+
+    pool = SectorPool(662, sectors)
+    x = torch.rand(7, 662, generator=torch.Generator().manual_seed(sectors)) * 8.0
+    x[0, 0], x[1] = float("nan"), 9.0
+    want = (x.clamp(max=pool.clip) * (1.0 / pool.clip))[:, pool.index].amin(-1)
+    got = pool(x)
+    assert got.shape == (7, sectors) and torch.equal(torch.nan_to_num(got, 7.0), torch.nan_to_num(want, 7.0))
+    assert torch.isnan(got[0, 0]) and torch.all(got[1] == 1.0)
+    assert torch.equal(pool(x[:, :])[2:], pool(x[2:].contiguous()))  # a view or a copy alike
+
+
 def test_laser_encoder_shapes():
     enc = LaserEncoder(662, members=2, features=64, generator=_gen())
     out = enc(torch.rand(5, 662) * 25.0)

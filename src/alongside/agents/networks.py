@@ -326,12 +326,15 @@ class SectorPool(nn.Module):
         width = max(b - a for a, b in zip(bounds, bounds[1:]))
         # (sectors, width) beam indices, each row padded by repeating its first beam (min unchanged)
         idx = torch.tensor([list(range(a, b)) + [a] * (width - (b - a)) for a, b in zip(bounds, bounds[1:])])
-        self.register_buffer("index", idx, persistent=False)
+        self.register_buffer("index", idx, persistent=False)  # the ONNX export's gather
+        self.sizes = [b - a for a, b in zip(bounds, bounds[1:])]
         self.n_beams, self.sectors, self.clip = n_beams, sectors, float(clip)
 
     def forward(self, laser: torch.Tensor) -> torch.Tensor:
-        x = laser.clamp(max=self.clip) * (1.0 / self.clip)
-        return x[:, self.index].amin(-1)
+        # each sector's minimum first, then clipped and scaled (both monotone: the same values as
+        # clipping every beam and gathering ``index``, with the work on the sectors alone)
+        m = torch.stack([part.amin(-1) for part in torch.split(laser, self.sizes, dim=1)], -1)
+        return m.clamp(max=self.clip) * (1.0 / self.clip)
 
 
 class MLP(nn.Module):

@@ -176,9 +176,11 @@ class AttendingTask(BatchTask):
         """(B,) the person's heading relative to the robot's, rad in (−π, π]."""
         return wrap_angle(self.person_pose[:, 2] - self.state.robot.pose[:, 2])
 
-    def d_spots(self) -> np.ndarray:
-        """(B, 2) distance (m) from the robot to the left and the right spot."""
-        return np.linalg.norm(self.spots() - self.state.robot.pose[:, None, :2], axis=-1)
+    def d_spots(self, spots: np.ndarray | None = None) -> np.ndarray:
+        """(B, 2) distance (m) from the robot to the left and the right spot (``spots``: those
+        already computed this step)."""
+        spots = self.spots() if spots is None else spots
+        return np.linalg.norm(spots - self.state.robot.pose[:, None, :2], axis=-1)
 
     def at_spots(self, d_spots: np.ndarray | None = None, alpha: np.ndarray | None = None) -> np.ndarray:
         """(B, 2) bool: the robot is at the left / right spot (the metrics' success test);

@@ -446,7 +446,7 @@ class FollowingTask(AttendingTask):
         # metrics, weighted by each step's simulated duration
         dt = self.time - acc["prev_t"]
         acc["prev_t"][:] = self.time
-        d_spots = self.d_spots()
+        d_spots = self.d_spots(spots := self.spots())
         at = self.at_spots(d_spots, alpha) & ~crash[:, None]
         self.first_at = np.where(np.isnan(self.first_at) & at, self.time[:, None], self.first_at)
         at_any = at.any(-1)
@@ -466,7 +466,7 @@ class FollowingTask(AttendingTask):
                                            else self.in_skin(other))
         if self.body is not None:
             self._min_gap = np.minimum(self._min_gap, self.person_gap())
-        self._record_field(dt, visible, d_tgt, d_spots)
+        self._record_field(dt, visible, d_tgt, d_spots, spots)
         self._min_d = np.minimum(self._min_d, d_tgt)
         if self.generator is not None:
             self._counts[np.arange(self.batch), self.choice] += dt > 0
@@ -487,10 +487,10 @@ class FollowingTask(AttendingTask):
         self._person_prev = np.where(moved[:, None], pp[:, :2], self._person_prev)
         return visible
 
-    def _record_field(self, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray) -> None:
-        """One step of Follow-Bench's metrics (``field_metrics``): gaps as it measures them (centre
-        distances less the robot's and the *target's* radius) to him and the nearest other person
-        from the robot's circle (``bench_circle``), to another from that circle at his side spot."""
+    def _record_field(self, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray,
+                      spots: np.ndarray) -> None:
+        """One step of Follow-Bench's metrics (``field_metrics``): centre distances less the robot's and the *target's*
+        radius, to him and the nearest other from its circle (``bench_circle``), to another from his side spot."""
         fp, r = self.follow, self.state.robot
         heading = np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
         radii = self._bench[1] + self.state.humans.radius[:, 0]
@@ -500,7 +500,7 @@ class FollowingTask(AttendingTask):
             centre = r.pose[:, :2] + self._bench[0] * heading
             gap = np.hypot(*(self.person_pose[:, :2] - centre).T) - radii
             other = self.nearest_other(centre) - radii
-        spot = self.spots()[np.arange(self.batch), np.argmin(d_spots, -1)]  # the nearer: TinP's reference
+        spot = spots[np.arange(self.batch), np.argmin(d_spots, -1)]  # the nearer: TinP's reference
         self.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
                           d_spots.min(-1) < fp.hold_radius, other < fp.other_close, r.vel[:, :1] * heading,
                           self.nearest_other(spot) - radii < fp.other_close)

@@ -137,7 +137,7 @@ def _table(summary: dict[str, Any], robot: str) -> list[str]:
     """The robot's rows; TinP at the side spot (``tinp_spot``) as a column where a row has it."""
     rows = [r for r in summary["rows"] if r["robot"] == robot]
     spot = any("tinp_spot" in r for r in rows)
-    head = ("| method | family | SR % | TVR % | TinT % | side TinT % | TinP % |" + (" TinP at his side %" " |" if spot else "")
+    head = ("| method | family | SR % | TVR % | TinT % | side TinT % | TinP % |" + (" TinP at his side % |" if spot else "")
             + " jerk m/s³ | collision % | reached and held % |")
     lines = [head, "|---" * (10 + spot) + "|"]
     for r in rows:

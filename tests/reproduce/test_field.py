@@ -174,6 +174,12 @@ def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     before = meta.stat().st_mtime_ns
     again = reproduce_field("smoke", moved, None, methods=("dwa",), train=("fast",), seeds=1, jobs=1)
     assert meta.stat().st_mtime_ns == before and again["policies"]["fast"] == [str(moved / "train" / "fast" / "set_s0")]
+    # a later call adds a seed: the one call's wall time is told as what it trained, not all of it
+    more = reproduce_field("smoke", moved, moved / "docs", methods=("dwa",), train=("fast",), seeds=2, jobs=1)
+    t = more["training"]["fast"]
+    assert (t["wall_seeds"], len(t["meta_s"])) == (1, 2) and t["meta_s"][1] > 0
+    assert "The sub-policies and the first meta-agent (a later call trained the rest) took" in \
+        (moved / "docs" / "field.md").read_text()
 
 
 def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_path, capsys):

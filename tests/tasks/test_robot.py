@@ -14,6 +14,7 @@ from alongside import sim
 from alongside.cli import main
 from alongside.envs.attending import AttendingTask, AttendParams
 from alongside.envs.navigation import SPEEDS, NavigationTask, NavParams
+from alongside.integration.field_metrics import episode_result
 from alongside.integration.following import FollowingTask, FollowParams
 from alongside.sim.field import FieldScene
 from alongside.sim.maps import load_map
@@ -85,7 +86,7 @@ def test_a_field_scene_sets_the_step_limit_and_the_lost_rule():
     assert all(isinstance(s, FieldScene) and s.lost_steps == s.budget_steps // 2 for s in scenes)
     # SR: out of sight for lost_steps steps in a row passes, one more fails
     task.field.max_lost[:] = task.lost_steps + np.array([0, 1, 0])
-    assert task._field_result(np.zeros(3, bool))["sr"].tolist() == [True, False, True]
+    assert episode_result(task, np.zeros(3, bool))["sr"].tolist() == [True, False, True]
 
 
 def test_robot_round_trips_config_json_and_old_runs_read_as_fetch(tmp_path):

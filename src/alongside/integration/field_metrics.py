@@ -27,7 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FIELD_KEYS", "FieldMetrics", "bench_circle", "lost_limit", "reference_metrics"]
+__all__ = ["FIELD_KEYS", "FieldMetrics", "bench_circle", "lost_limit", "record_step", "episode_result",
+           "reference_metrics"]
 
 # info["episode"] keys of the field metrics (docs/following.md)
 FIELD_KEYS = ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk", "max_lost_steps", "max_lost_s")
@@ -50,6 +51,39 @@ def lost_limit(max_steps: int) -> int:
     """Steps in a row the target may be out of sight before an episode fails SR: ⌊N/4⌋
     (Follow-Bench: ``max_search_steps = int(0.5·m)`` of ``max_steps = 2·m``)."""
     return int(max_steps) // 4
+
+
+def record_step(task, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray,
+                spots: np.ndarray) -> None:
+    """One step of a following task's (``integration.following.FollowingTask``) Follow-Bench metrics
+    into ``task.field``: centre distances less the robot's and the *target's* radius, to him and
+    the nearest other from its circle (``bench_circle``), to another from his side spot nearer
+    the robot (``tinp_spot``'s reference)."""
+    fp, r = task.follow, task.state.robot
+    heading = np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
+    ahead, radius = task._bench
+    radii = radius + task.state.humans.radius[:, 0]
+    if ahead == 0.0:
+        gap, other = d_tgt - radii, task.nearest_other() - radii
+    else:
+        centre = r.pose[:, :2] + ahead * heading
+        gap = np.hypot(*(task.person_pose[:, :2] - centre).T) - radii
+        other = task.nearest_other(centre) - radii
+    spot = spots[np.arange(task.batch), np.argmin(d_spots, -1)]
+    task.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
+                      d_spots.min(-1) < fp.hold_radius, other < fp.other_close, r.vel[:, :1] * heading,
+                      task.nearest_other(spot) - radii < fp.other_close)
+
+
+def episode_result(task, crash: np.ndarray) -> dict[str, np.ndarray]:
+    """Follow-Bench's metrics of every world of a following task (``FieldMetrics.result``) over
+    its own step limit N (``task.max_steps``), SR's lost rule at its own ``task.lost_steps``."""
+    out: dict[str, np.ndarray] = {}
+    for n in np.unique(task.max_steps):
+        res, mine = task.field.result(task.time, int(n), crash), task.max_steps == n
+        out = {k: np.where(mine, v, out[k]) if out else v for k, v in res.items()}
+    out["sr"] = ~np.asarray(crash, bool) & (task.field.max_lost <= task.lost_steps)
+    return out
 
 
 class FieldMetrics:

@@ -39,7 +39,8 @@ from alongside.envs.core import BatchVectorEnv, SingleEnv, scale_action, world_d
 from alongside.envs.navigation import WAYPOINT_MARGIN, GoalFields, NavParams, apf_potential, sector_means
 from alongside.integration.generator import (LEFT, NAV, RIGHT, SMOOTHING_VARIANTS, ActionGenerator, GeneratorParams,
                                              SubPolicies, clip_person, side_widening, sigma_nav)
-from alongside.integration.field_metrics import FIELD_KEYS, FieldMetrics, bench_circle, lost_limit
+from alongside.integration.field_metrics import (FIELD_KEYS, FieldMetrics, bench_circle, episode_result, lost_limit,
+                                                 record_step)
 from alongside.integration.hidden_nav import HiddenNav
 from alongside.integration.visibility import TARGET_OBS, TAU_CAP, VEL_CAP, Sighting, line_of_sight, sight_scan
 from alongside.sim.field import FieldScene
@@ -466,7 +467,7 @@ class FollowingTask(AttendingTask):
                                            else self.in_skin(other))
         if self.body is not None:
             self._min_gap = np.minimum(self._min_gap, self.person_gap())
-        self._record_field(dt, visible, d_tgt, d_spots, spots)
+        record_step(self, dt, visible, d_tgt, d_spots, spots)
         self._min_d = np.minimum(self._min_d, d_tgt)
         if self.generator is not None:
             self._counts[np.arange(self.batch), self.choice] += dt > 0
@@ -486,34 +487,6 @@ class FollowingTask(AttendingTask):
         self.sighting.update(visible & moved, pp[:, :2], pp[:, 2], vel, self.time)
         self._person_prev = np.where(moved[:, None], pp[:, :2], self._person_prev)
         return visible
-
-    def _record_field(self, dt: np.ndarray, visible: np.ndarray, d_tgt: np.ndarray, d_spots: np.ndarray,
-                      spots: np.ndarray) -> None:
-        """One step of Follow-Bench's metrics (``field_metrics``): centre distances less the robot's and the *target's*
-        radius, to him and the nearest other from its circle (``bench_circle``), to another from his side spot."""
-        fp, r = self.follow, self.state.robot
-        heading = np.stack([np.cos(r.pose[:, 2]), np.sin(r.pose[:, 2])], -1)
-        radii = self._bench[1] + self.state.humans.radius[:, 0]
-        if self._bench[0] == 0.0:
-            gap, other = d_tgt - radii, self.nearest_other() - radii
-        else:
-            centre = r.pose[:, :2] + self._bench[0] * heading
-            gap = np.hypot(*(self.person_pose[:, :2] - centre).T) - radii
-            other = self.nearest_other(centre) - radii
-        spot = spots[np.arange(self.batch), np.argmin(d_spots, -1)]  # the nearer: TinP's reference
-        self.field.record(dt > 0, dt, visible, (gap > fp.gap_range[0]) & (gap < fp.gap_range[1]),
-                          d_spots.min(-1) < fp.hold_radius, other < fp.other_close, r.vel[:, :1] * heading,
-                          self.nearest_other(spot) - radii < fp.other_close)
-
-    def _field_result(self, crash: np.ndarray) -> dict[str, np.ndarray]:
-        """Follow-Bench's metrics of every world (``FieldMetrics.result``) over its own step limit
-        N, SR's lost rule at its own ``lost_steps``."""
-        out: dict[str, np.ndarray] = {}
-        for n in np.unique(self.max_steps):
-            res, mine = self.field.result(self.time, int(n), crash), self.max_steps == n
-            out = {k: np.where(mine, v, out[k]) if out else v for k, v in res.items()}
-        out["sr"] = ~np.asarray(crash, bool) & (self.field.max_lost <= self.lost_steps)
-        return out
 
     def episode_metrics(self, done: np.ndarray, flags: dict[str, np.ndarray], stalled: np.ndarray) -> dict[str, np.ndarray]:
         m = super().episode_metrics(done, flags, stalled)
@@ -539,7 +512,7 @@ class FollowingTask(AttendingTask):
             else self._min_gap.copy(),
             "choice_left": counts[:, LEFT], "choice_nav": counts[:, NAV], "choice_right": counts[:, RIGHT],
         })
-        field = self._field_result(m["crash"])
+        field = episode_result(self, m["crash"])
         field["sr"] &= done
         m.update(field)
         m.update({old: field[new].copy() for new, old in LEGACY_KEYS.items()})

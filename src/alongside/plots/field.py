@@ -154,11 +154,14 @@ def _training_line(t: dict[str, Any]) -> str:
         return "–" if v is None else f"{v / 60:.1f}"
 
     metas = ", ".join(mins(v) for v in t["meta_s"])
-    whole = (f" All of it took {mins(t['wall_s'])} min of wall time, in one call from nothing."
-             if t.get("wall_s") is not None else "")
+    k = t.get("wall_seeds")
+    what = "All of it" if k in (None, len(t["meta_s"])) else \
+        f"The sub-policies and the first {'meta-agent' if k == 1 else f'{k} meta-agents'} (a later call trained the rest)"
+    whole = f" {what} took {mins(t['wall_s'])} min of wall time, in one call from nothing." \
+        if t.get("wall_s") is not None else ""
     return (f"Trained here (each run's own clock, added up over the calls that trained it, in min): navigation "
-            f"{mins(t['nav_s'])}, left attending {mins(t['left_s'])} (the right one is its mirror), the meta-agents "
-            f"{metas}.{whole}")
+            f"{mins(t['nav_s'])}, left attending {mins(t['left_s'])} (the right one is its mirror), the meta-agent"
+            f"{'s' if len(t['meta_s']) > 1 else ''} {metas}.{whole}")
 
 
 def report_stem(split: str = "validation") -> str:

@@ -95,8 +95,10 @@ def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
 
 def training_wall(out: Path, robot: str, seeds: int) -> dict:
     """``robot``'s training time by part, in s: each run's own clock (its last episode's
-    ``wall_s``, added up over every call that trained it), each run's revision, and ``wall_s``,
-    the whole training's wall time where one call trained it all from nothing (else None)."""
+    ``wall_s``, added up over every call that trained it), each run's revision, ``wall_s``, the
+    wall time of the one call that trained it from nothing (else None), and ``wall_seeds``, the
+    meta-agents that call trained (a later call may add seeds: their runs' clocks count, not
+    that wall time)."""
     import json
 
     root = Path(out) / "train" / robot / "runs"
@@ -111,7 +113,8 @@ def training_wall(out: Path, robot: str, seeds: int) -> dict:
 
     metas = [meta_dir(out, robot, s) for s in range(seeds)]
     whole = root.parent / "wall.json"
-    return {"wall_s": json.loads(whole.read_text())["wall_s"] if whole.exists() else None,
+    first = json.loads(whole.read_text()) if whole.exists() else {}
+    return {"wall_s": first.get("wall_s"), "wall_seeds": first.get("seeds"),
             "nav_s": wall(root / "nav_s0"), "left_s": wall(root / "left_s0"), "meta_s": [wall(m) for m in metas],
             "git": {"nav": git(root / "nav_s0"), "left": git(root / "left_s0"), "meta": [git(m) for m in metas]}}
 

@@ -89,7 +89,7 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     dest = ship_field_set(tmp_path, "fast", [type(tmp_path)(p) for p in sets], summary, dest=tmp_path / "shipped")
     manifest = json.loads((dest / "manifest.json").read_text())
     assert (manifest["selected_seed"], manifest["selection_scores"]) == (0, [None, None])
-    assert manifest["validation"]["sr"] == row["per_seed"]["sr"][0] and "--train fast --seeds 2 --ship" in manifest["command"]
+    assert manifest["validation"]["sr"] == row["per_seed"]["sr"][0] and "--train fast --seeds 2 --methods proposed,dwa --ship" in manifest["command"]
     assert manifest["sources"]["nav"] == "OUT/train/fast/runs/nav_s0"
     assert load_policy_set(dest, robot="fast")[2].seed == 0
     for s, rounds in ((0, "0.5,0.1\n0.6,0.3\n"), (1, "0.4,0.0\n")):  # seed 0's best round 0.4, seed 1's 0.4
@@ -194,7 +194,7 @@ def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_p
     assert "field_select.md" in capsys.readouterr().out
     saved = json.loads((out / "field_select.json").read_text())
     assert saved["split"] == "select" and saved["follow_options"] == {"predict_horizon": 8.0, "hidden_nav": 0.5}
-    assert saved["command"].endswith("--split select --hidden-nav 0.5 --predict-horizon 8.0")
+    assert saved["command"].endswith("--methods proposed,switch --split select --hidden-nav 0.5 --predict-horizon 8.0")
     assert "selection scenes per family" in (out / "field_select.md").read_text() and not (out / "field.md").exists()
     assert main(args) == 2  # the validation scenes without options: another out
     assert "its cells were evaluated with" in capsys.readouterr().err

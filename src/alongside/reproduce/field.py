@@ -371,6 +371,7 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     rows = collect_rows(out, p, sets)
     command = (f"alongside reproduce field --preset {preset}" + (f" --train {','.join(trained)} --seeds {seeds}"
                                                                   if trained else "")
+               + (f" --methods {','.join(m for m in METHODS if m in methods)}" if set(METHODS) - set(methods) else "")
                + (f" --split {split}" if split != "validation" else "")
                + "".join(f" --{k.replace('_', '-')} {_shown(v)}" for k, v in sorted(follow.items())))
     summary = {"preset": preset, "command": command, "git": git_revision(),

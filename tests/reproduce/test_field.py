@@ -80,6 +80,17 @@ def test_a_follower_trained_for_the_fast_base_on_the_field_pipeline(tmp_path):
     assert (cfg["robot"], cfg["map"], cfg["target_obs"], cfg["eval_map"], cfg["seed"]) == (
         "fast", "random:field", "visible", "suite:field-select", 1)
     assert json.loads((tmp_path / "train" / "fast" / "runs" / "nav_s0" / "config.json").read_text())["robot"] == "fast"
+    # two left attending seeds, each scored as a follower on the selection scenes; the meta-agents use the one kept
+    runs = tmp_path / "train" / "fast" / "runs"
+    seeds = [json.loads((runs / f"left_s{k}" / "config.json").read_text())["seed"] for k in (0, 1)]
+    assert seeds[1] == seeds[0] + 1 and (runs / "right_s1" / "policy.pt").exists()
+    choice = json.loads((tmp_path / "train" / "fast" / "attend_choice.json").read_text())
+    assert [c["left"] for c in choice["candidates"]] == ["left_s0", "left_s1"] and choice["split"] == "select"
+    assert all(len(c["by_family"]) == 7 for c in choice["candidates"])
+    kept = f"left_s{choice['chosen']}"
+    assert cfg["left"].endswith(kept) and cfg["right"].endswith(f"right_s{choice['chosen']}")
+    assert json.loads((tmp_path / "train" / "fast" / "set_s0" / "manifest.json").read_text())["left_chosen_on"][
+        "scores"].keys() == {"left_s0", "left_s1"}
     row = next(r for r in summary["rows"] if (r["method"], r["family"]) == ("proposed", "all"))
     assert row["robot"] == "fast" and row["seeds"] == [0, 1]
     # --ship: the seed chosen on the selection rounds (none in smoke: seed 0), then the best round's
@@ -162,9 +173,11 @@ def test_ship_needs_a_follower_trained_here(tmp_path):
 def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     summary = reproduce_field("smoke", tmp_path, tmp_path / "docs", methods=("dwa",), train=("fast",), seeds=1, jobs=1)
     t = summary["training"]["fast"]
-    assert t["nav_s"] > 0 and t["left_s"] > 0 and len(t["meta_s"]) == 1 and t["meta_s"][0] > 0
-    assert t["wall_s"] >= max(t["nav_s"], t["left_s"]) and "min of wall time" in (tmp_path / "docs" / "field.md").read_text()
+    assert t["nav_s"] > 0 and len(t["left_s"]) == 2 and min(t["left_s"]) > 0 and len(t["meta_s"]) == 1
+    assert t["meta_s"][0] > 0 and t["choose_s"] > 0 and t["left_chosen"] in (0, 1)
+    assert t["wall_s"] >= max(t["nav_s"], *t["left_s"]) and "min of wall time" in (tmp_path / "docs" / "field.md").read_text()
     assert "Trained here" in (tmp_path / "docs" / "field.md").read_text()
+    assert f"(2 seeds; seed {t['left_chosen']}, whose follower scored best" in (tmp_path / "docs" / "field.md").read_text()
     # the results folder copied elsewhere resumes: nothing trained again, the sets name the copy's runs
     import shutil
 
@@ -180,6 +193,32 @@ def test_a_trained_robot_reports_its_training_time_by_part(tmp_path):
     assert (t["wall_seeds"], len(t["meta_s"])) == (1, 2) and t["meta_s"][1] > 0
     assert "The sub-policies and the first meta-agent (a later call trained the rest) took" in \
         (moved / "docs" / "field.md").read_text()
+
+
+def test_the_left_attending_policy_kept_is_the_best_follower_of_its_seeds(tmp_path):
+    """choose_attending: the most SR minus collisions over every family (ties: the first),
+    from the saved scores; made once."""
+    from alongside.reproduce.field_train import TRAINING, choose_attending
+    from alongside.sim.field import FAMILIES
+
+    def scored(k, sr, coll):
+        for f in FAMILIES:
+            path = tmp_path / "r" / "choose" / f"left_s{k}" / f"{f}.json"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps({"family": f, "episodes": 1, "sr": sr, "collision": coll, "wall_s": 1.0}))
+
+    lefts, rights = [tmp_path / "left_s0", tmp_path / "left_s1"], [tmp_path / "right_s0", tmp_path / "right_s1"]
+    scored(0, 0.9, 0.3)  # 0.6
+    scored(1, 0.8, 0.1)  # 0.7: kept, though its SR is lower
+    assert choose_attending(tmp_path / "r", "fast", TRAINING["smoke"], tmp_path / "nav", lefts, rights, 1) == 1
+    saved = json.loads((tmp_path / "r" / "attend_choice.json").read_text())
+    assert [round(c["score"], 6) for c in saved["candidates"]] == [0.6, 0.7] and saved["chosen"] == 1
+    scored(0, 1.0, 0.0)  # made once: later scores do not change it
+    assert choose_attending(tmp_path / "r", "fast", TRAINING["smoke"], tmp_path / "nav", lefts, rights, 1) == 1
+    (tmp_path / "r" / "attend_choice.json").unlink()
+    scored(1, 1.0, 0.0)  # a tie: the first
+    assert choose_attending(tmp_path / "r", "fast", TRAINING["smoke"], tmp_path / "nav", lefts, rights, 1) == 0
+    assert choose_attending(tmp_path / "one", "fast", TRAINING["smoke"], tmp_path / "nav", lefts[:1], rights[:1], 1) == 0
 
 
 def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_path, capsys):

@@ -159,9 +159,16 @@ def _training_line(t: dict[str, Any]) -> str:
         f"The sub-policies and the first {'meta-agent' if k == 1 else f'{k} meta-agents'} (a later call trained the rest)"
     whole = f" {what} took {mins(t['wall_s'])} min of wall time, in one call from nothing." \
         if t.get("wall_s") is not None else ""
+    lefts = t["left_s"] if isinstance(t["left_s"], list) else [t["left_s"]]
+    if len(lefts) > 1:
+        chosen = t.get("left_chosen", 0)
+        left = (f"left attending {' and '.join(mins(v) for v in lefts)} ({len(lefts)} seeds; seed {chosen}, whose "
+                f"follower scored best on the selection scenes, kept after {mins(t.get('choose_s'))} min of scoring; "
+                f"the right one is its mirror)")
+    else:
+        left = f"left attending {mins(lefts[0])} (the right one is its mirror)"
     return (f"Trained here (each run's own clock, added up over the calls that trained it, in min): navigation "
-            f"{mins(t['nav_s'])}, left attending {mins(t['left_s'])} (the right one is its mirror), the meta-agent"
-            f"{'s' if len(t['meta_s']) > 1 else ''} {metas}.{whole}")
+            f"{mins(t['nav_s'])}, {left}, the meta-agent{'s' if len(t['meta_s']) > 1 else ''} {metas}.{whole}")
 
 
 def report_stem(split: str = "validation") -> str:

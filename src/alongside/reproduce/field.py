@@ -350,7 +350,8 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
         raise ValueError("--ship: ships a follower trained here (its seed is chosen on the selection scenes). "
                          "Fix: add --train ROBOT (a finished training resumes as done).")
     for robot in trained:
-        sets[robot] = train_sets(Path(out), robot, "smoke" if preset == "smoke" else "quick", seeds, jobs)
+        sets[robot] = train_sets(Path(out), robot, "smoke" if preset == "smoke" else "quick", seeds, jobs,
+                                 robot_options(follow, robot))
     if not sets:
         raise ValueError("--policies: none given. Fix: train some (--train fast) or name a policy set per robot, "
                          "e.g. --policies fetch=crowd (several training seeds: fetch=DIR+DIR+DIR).")

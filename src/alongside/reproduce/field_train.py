@@ -7,6 +7,13 @@ on ``random:field`` — the suite's training scenes, every family, the target se
 of sight — over several seeds, each keeping as ``best.pt`` its best round on the selection
 scenes (``suite:field-select``). Each seed becomes a policy set ``OUT/train/<robot>/set_s<k>``
 that :mod:`alongside.reproduce.field` validates on scenes none of them saw.
+
+Attending policies trained alike are not alike in the field: two seeds of one training, each
+near-perfect in its own rooms, may be far apart beside a person walking among boxes and people.
+So the preset trains ``attend_seeds`` left policies, scores each as a follower — the distance
+switch over the navigation policy and it (and its mirror), no meta-agent needed — on the
+selection scenes of every family, and keeps the one of the most SR minus collisions
+(``OUT/train/<robot>/attend_choice.json``, made once: a re-run keeps its choice).
 """
 
 from __future__ import annotations
@@ -23,7 +30,8 @@ from alongside.tasks.follow_config import FollowTrainConfig
 from alongside.tasks.nav import NavTrainConfig
 from alongside.training.pool import check_run_folder, run_tasks
 
-__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir", "meta_dir", "selection_scores", "training_wall"]
+__all__ = ["FieldTraining", "TRAINING", "train_sets", "set_dir", "meta_dir", "selection_scores", "training_wall",
+           "choose_attending"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +41,9 @@ class FieldTraining:
     nav: NavTrainConfig
     attend: AttendTrainConfig  # the left policy; the right one is its mirror
     follow: FollowTrainConfig  # the meta-agent
+    attend_seeds: int = 1  # left attending policies trained; the best follower of them is kept
+    choose_episodes: int = 50  # selection scenes per family each of them is scored on (attend_seeds > 1)
+    choose_steps: int | None = None  # steps per scoring episode (None: each scene's own budget)
 
 
 def _training() -> dict[str, FieldTraining]:
@@ -53,14 +64,16 @@ def _training() -> dict[str, FieldTraining]:
                                     clutter_episodes=1_000, lr=1e-3, eval_every=0, **one),
             attend=dataclasses.replace(ATTEND_PRESETS["attend-robust"], side="left", eval_every=0, **one),
             follow=dataclasses.replace(FOLLOW_PRESETS["follow-quick"], episodes=400, eval_every=100,
-                                       eval_episodes=28, **field, **one)),
+                                       eval_episodes=28, **field, **one),
+            attend_seeds=2),
         # seconds: the pipeline runs (tests); numbers mean nothing
         "smoke": FieldTraining(
             nav=NavTrainConfig(speed="D", episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
             attend=AttendTrainConfig(episodes=2, num_envs=2, max_steps=15, learning_starts=20, **tiny),
             follow=FollowTrainConfig(episodes=2, num_envs=2, max_steps=20, learning_starts=20, target_update_every=5,
                                      attend_within=4.0, nav_beyond=2.0, own_side_within=2.0, net="sectors",
-                                     **{**tiny, **field})),
+                                     **{**tiny, **field}),
+            attend_seeds=2, choose_episodes=1, choose_steps=20),
     }
 
 
@@ -95,7 +108,8 @@ def selection_scores(out: Path, robot: str, seeds: int) -> list[float | None]:
 
 def training_wall(out: Path, robot: str, seeds: int) -> dict:
     """``robot``'s training time by part, in s: each run's own clock (its last episode's
-    ``wall_s``, added up over every call that trained it), each run's revision, ``wall_s``, the
+    ``wall_s``, added up over every call that trained it; ``left_s`` per left attending run, of
+    which ``left_chosen`` was kept after ``choose_s`` of scoring), each run's revision, ``wall_s``, the
     wall time of the one call that trained it from nothing (else None), and ``wall_seeds``, the
     meta-agents that call trained (a later call may add seeds: their runs' clocks count, not
     that wall time)."""
@@ -112,11 +126,14 @@ def training_wall(out: Path, robot: str, seeds: int) -> dict:
         return json.loads(path.read_text()).get("git") if path.exists() else None
 
     metas = [meta_dir(out, robot, s) for s in range(seeds)]
-    whole = root.parent / "wall.json"
+    lefts = sorted(root.glob("left_s*"), key=lambda f: int(f.name.removeprefix("left_s"))) or [root / "left_s0"]
+    whole, choice = root.parent / "wall.json", root.parent / "attend_choice.json"
     first = json.loads(whole.read_text()) if whole.exists() else {}
+    chose = json.loads(choice.read_text()) if choice.exists() else {}
     return {"wall_s": first.get("wall_s"), "wall_seeds": first.get("seeds"),
-            "nav_s": wall(root / "nav_s0"), "left_s": wall(root / "left_s0"), "meta_s": [wall(m) for m in metas],
-            "git": {"nav": git(root / "nav_s0"), "left": git(root / "left_s0"), "meta": [git(m) for m in metas]}}
+            "nav_s": wall(root / "nav_s0"), "left_s": [wall(f) for f in lefts], "meta_s": [wall(m) for m in metas],
+            "left_chosen": chose.get("chosen", 0), "choose_s": chose.get("wall_s"),
+            "git": {"nav": git(root / "nav_s0"), "left": [git(f) for f in lefts], "meta": [git(m) for m in metas]}}
 
 
 def _moved_sources(folder: Path, cfg) -> tuple[str, ...]:
@@ -142,11 +159,104 @@ def _meta_run(args: tuple) -> str:
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
 
 
-def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> list[Path]:
-    """``robot``'s sub-policies (once), its meta-agents (``seeds``) and a policy set per seed;
-    finished runs are kept (a re-run resumes). A call that trains all of it from nothing writes
-    its wall time to ``OUT/train/<robot>/wall.json`` (``training_wall``'s ``wall_s``)."""
-    from alongside.reproduce.follow import FollowPreset, subpolicies
+def _choose_path(root: Path, k: int, family: str) -> Path:
+    return Path(root) / "choose" / f"left_s{k}" / f"{family}.json"
+
+
+def _choose_cell(args: tuple) -> str:
+    """The distance switch over one candidate's sub-policies on one family's selection scenes:
+    its SR and collision rate, saved (a re-run reuses it). A worker."""
+    robot, follow_cfg, folders, family, episodes, max_steps, options, path = args
+    from alongside.integration.followers import make_follower
+    from alongside.sim.field import FieldParams, field_suite
+    from alongside.sim.robots import load_robot
+    from alongside.tasks.follow_config import follow_params
+    from alongside.tasks.follow_eval import SELECT_SEED, evaluate_follow
+    from alongside.tasks.policy_sets import load_subpolicies
+    from alongside.tasks.robot import robot_sim_params
+    from alongside.training.checkpoint import atomic_write_json
+    from alongside.training.process import use_threads
+
+    if path.exists():
+        return f"{path.parent.name} {family}: done before"
+    use_threads(1)
+    start, sp = time.perf_counter(), robot_sim_params(robot)
+    scenes = tuple(field_suite(episodes, "select", (family,), FieldParams.for_robot(load_robot(robot))))
+    cfg = dataclasses.replace(follow_cfg, robot=robot, target_obs="visible", **dict(options))
+    base = dataclasses.replace(follow_params(cfg), max_steps=max_steps or max(sc.max_steps for sc in scenes))
+    policy, params = make_follower("switch", base, sim_params=sp)
+    r = evaluate_follow(policy, params, episodes, SELECT_SEED, scenes, load_subpolicies(*folders, robot=robot),
+                        sim_params=sp)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(path, {"family": family, "episodes": episodes, "sr": r["field"]["sr"],
+                             "collision": r["collision"], "wall_s": time.perf_counter() - start})
+    return f"{path.parent.name} {family}: SR {r['field']['sr']:.2f}, collisions {r['collision']:.2f}"
+
+
+def choose_attending(root: Path, robot: str, t: FieldTraining, nav: Path, lefts: list[Path], rights: list[Path],
+                     jobs: int, follow: dict | None = None) -> int:
+    """The index of the left attending run (of ``lefts``, with its mirror of ``rights``) whose
+    follower — the distance switch over ``nav`` and it, ``follow``'s options set — scores the most
+    SR minus collisions on ``t.choose_episodes`` selection scenes of every family (ties: the
+    first). Made once: ``root/attend_choice.json`` holds the scores and the choice, and a
+    re-run keeps it; one candidate is chosen without scoring."""
+    from alongside.sim.field import FAMILIES
+    from alongside.training.checkpoint import atomic_write_json
+
+    path = Path(root) / "attend_choice.json"
+    if path.exists():
+        return int(json.loads(path.read_text())["chosen"])
+    if len(lefts) == 1:
+        return 0
+    start, options = time.perf_counter(), tuple(sorted((follow or {}).items()))
+    cfg = dataclasses.replace(t.follow, robot=robot)
+    tasks = [(robot, cfg, (str(nav), str(left), str(right)), f, t.choose_episodes, t.choose_steps, options,
+              _choose_path(root, k, f)) for k, (left, right) in enumerate(zip(lefts, rights)) for f in FAMILIES]
+    run_tasks(_choose_cell, [task for task in tasks if not task[-1].exists()], jobs)
+    candidates = []
+    for k, left in enumerate(lefts):
+        missing = [f for f in FAMILIES if not _choose_path(root, k, f).exists()]
+        if missing:
+            raise RuntimeError(f"{root / 'choose'}: {left.name} was not scored on {missing} (see FAILED above). "
+                               "Fix: run the same command again (finished parts are kept).")
+        cells = [json.loads(_choose_path(root, k, f).read_text()) for f in FAMILIES]
+        sr, coll = (sum(c[m] for c in cells) / len(cells) for m in ("sr", "collision"))
+        candidates.append({"left": left.name, "sr": sr, "collision": coll, "score": sr - coll,
+                           "by_family": {c["family"]: {"sr": c["sr"], "collision": c["collision"]} for c in cells}})
+    chosen = max(range(len(lefts)), key=lambda k: (candidates[k]["score"], -k))
+    atomic_write_json(path, {"chosen": chosen, "follower": "switch", "split": "select",
+                             "episodes_per_family": t.choose_episodes, "follow_options": dict(options),
+                             "score": "SR minus collisions over every family", "candidates": candidates,
+                             "wall_s": time.perf_counter() - start})
+    return chosen
+
+
+def _subpolicies(root: Path, t: FieldTraining, robot: str, jobs: int, follow: dict | None) -> dict[str, Path]:
+    """The navigation run, ``t.attend_seeds`` left attending runs (seeds on from the preset's)
+    and their mirrors, trained unless finished; the left one chosen (:func:`choose_attending`)."""
+    from alongside.reproduce.follow import run_dir, train_subruns
+    from alongside.tasks.mirror import mirror_run
+
+    nav = run_dir(root, "nav", 0)
+    lefts = [run_dir(root, "left", k) for k in range(t.attend_seeds)]
+    rights = [run_dir(root, "right", k) for k in range(t.attend_seeds)]
+    left = [("left", dataclasses.replace(t.attend, robot=robot, seed=t.attend.seed + k), folder)
+            for k, folder in enumerate(lefts)]
+    # the first left run beside navigation, the next taking navigation's core when it ends (the shorter)
+    train_subruns([left[0], ("nav", dataclasses.replace(t.nav, robot=robot), nav), *left[1:]], jobs)
+    for left, right in zip(lefts, rights):
+        if not (right / "policy.pt").exists():
+            mirror_run(left, right)
+    k = choose_attending(root, robot, t, nav, lefts, rights, jobs, follow)
+    return {"nav": nav, "left": lefts[k], "right": rights[k]}
+
+
+def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int, follow: dict | None = None) -> list[Path]:
+    """``robot``'s sub-policies (once; the left attending policy chosen among the preset's
+    ``attend_seeds`` by its follower on the selection scenes, ``follow``'s options set), its
+    meta-agents (``seeds``) and a policy set per seed; finished runs are kept (a re-run
+    resumes). A call that trains all of it from nothing writes its wall time to
+    ``OUT/train/<robot>/wall.json`` (``training_wall``'s ``wall_s``)."""
     from alongside.tasks.policy_sets import write_policy_set
     from alongside.training.checkpoint import atomic_write_json
     from alongside.training.process import git_revision
@@ -156,18 +266,20 @@ def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int) -> lis
     t = TRAINING[preset]
     root = Path(out) / "train" / robot
     from_scratch, start = not (root / "runs").exists(), time.perf_counter()
-    sub_preset = FollowPreset(nav=dataclasses.replace(t.nav, robot=robot),
-                              attend=dataclasses.replace(t.attend, robot=robot), follow=t.follow, sac_env_steps=None,
-                              val_episodes=0, val_steps=0, select_episodes=0, corridor_episodes=0, corridor_steps=0)
-    sub = subpolicies(root, sub_preset, jobs)
+    sub = _subpolicies(root, t, robot, jobs, follow)
     paths = {k: str(v) for k, v in sub.items()}
     runs = [(dataclasses.replace(t.follow, robot=robot, seed=s, **paths), meta_dir(out, robot, s)) for s in range(seeds)]
     run_tasks(_meta_run, runs, jobs)
+    choice = root / "attend_choice.json"
     sets = []
     for cfg, folder in runs:
         manifest = {"command": f"alongside reproduce field --train --preset {preset} --seeds {seeds}",
                     "git": git_revision(), "robot": robot, "seed": cfg.seed,
                     "selected_on": f"best.pt: its best evaluation round on {cfg.eval_map}", "sources": paths}
+        if choice.exists():
+            c = json.loads(choice.read_text())
+            manifest["left_chosen_on"] = {"follower": c["follower"], "split": c["split"], "score": c["score"],
+                                          "scores": {x["left"]: x["score"] for x in c["candidates"]}}
         sets.append(write_policy_set(set_dir(out, robot, cfg.seed), sub["nav"], sub["left"], sub["right"], folder,
                                      manifest))
     if from_scratch:  # a resumed training has no one wall time (its runs' own clocks still add up)

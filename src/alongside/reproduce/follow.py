@@ -43,7 +43,8 @@ from alongside.reproduce.rows import metrics, rule_row, train_stats, val_row
 from alongside.training.process import git_revision
 
 __all__ = ["FollowPreset", "PRESETS", "METHODS", "RULES", "THESIS_TABLE_5_2", "reproduce_follow", "collect_rows", "run_dir",
-           "method_config", "half_is_proposed", "sac_budget", "evaluate_rules", "rule_folder"]
+           "method_config", "half_is_proposed", "sac_budget", "evaluate_rules", "rule_folder", "subpolicies",
+           "train_subruns"]
 
 METHODS = ("proposed", "full", "half", "thesis-setting", "sac-attending", "sac-navigation", "sac-transfer")
 RULES = ("random", "switch")  # evaluated, not trained: random choices and the distance switch
@@ -138,6 +139,16 @@ def _train_sub(args: tuple) -> str:
     start = time.perf_counter()
     (train_nav if kind == "nav" else train_attend)(cfg, folder, progress=False, tensorboard=False)
     return f"{folder.name}: {time.perf_counter() - start:.0f} s"
+
+
+def train_subruns(tasks: list[tuple[str, Any, Path]], jobs: int) -> None:
+    """Train (kind, config, folder) sub-policy runs (nav or left attending) unless finished,
+    ``jobs`` at once, in order; one run alone takes two threads for its learner (1.7× the
+    updates/s, docs/agents.md)."""
+    if len(tasks) == 1 and jobs > 1 and tasks[0][1].threads == 1:
+        kind, cfg, folder = tasks[0]
+        tasks = [(kind, dataclasses.replace(cfg, threads=min(2, os.cpu_count() or 1)), folder)]
+    run_tasks(_train_sub, tasks, jobs)
 
 
 def half_is_proposed(cfg: FollowTrainConfig) -> bool:
@@ -342,11 +353,8 @@ def subpolicies(out: Path, p: FollowPreset, jobs: int, nav: str | None = None, l
     from alongside.tasks.mirror import mirror_run
 
     folders = {"nav": Path(nav) if nav else run_dir(out, "nav", 0), "left": Path(left) if left else run_dir(out, "left", 0)}
-    tasks = [(k, cfg, folders[k]) for k, cfg, given in (("nav", p.nav, nav), ("left", p.attend, left)) if not given]
-    if len(tasks) == 1 and jobs > 1 and tasks[0][1].threads == 1:  # one run alone: its learner takes two threads
-        kind, cfg, folder = tasks[0]  # (1.7× the updates/s, docs/agents.md)
-        tasks = [(kind, dataclasses.replace(cfg, threads=min(2, os.cpu_count() or 1)), folder)]
-    run_tasks(_train_sub, tasks, jobs)
+    train_subruns([(k, cfg, folders[k]) for k, cfg, given in (("nav", p.nav, nav), ("left", p.attend, left))
+                   if not given], jobs)
     if right:
         folders["right"] = Path(right)
     else:

@@ -121,5 +121,5 @@ def _run(context, stop: threading.Event, robot: SimRobot, p: BridgeParams, locks
                         "alongside ros2 follow --trigger sync")
         print(json.dumps(summary), flush=True)
     finally:
-        close(node, executor, recorder)
+        close(node, executor, recorder, spinner)
     return 0

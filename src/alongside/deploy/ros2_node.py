@@ -309,12 +309,17 @@ def _spin(context, stop, defaults: dict, record: str | Path | None) -> int:
     return 0
 
 
-def close(node, executor, recorder) -> None:
-    """A node's way out: its bag closed (and said where), its executor and itself destroyed."""
+def close(node, executor, recorder, spinner=None) -> None:
+    """A node's way out: its bag closed (and said where), its executor shut down, the thread
+    spinning it (``spinner``) joined, then the node destroyed. Joined first: a spinning thread
+    still inside rclpy when the interpreter exits aborts the process ("terminate called without
+    an active exception"), which a busy machine's slow wake-up made happen."""
     if recorder is not None:
         recorder.close()
         node.get_logger().info(f"wrote {recorder.path} ({recorder.count} messages)")
-    executor.shutdown(timeout_sec=1.0)
+    executor.shutdown(timeout_sec=5.0)
+    if spinner is not None:
+        spinner.join(timeout=10.0)
     node.destroy_node()
 
 

@@ -20,7 +20,6 @@ the standard deviation over seeds; the claims are decided by tests over seeds
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 import time
 from dataclasses import dataclass
@@ -29,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from alongside.reproduce.field_eval import field_scenes as _scenes, run_follower, with_options as _with_options
 from alongside.sim.field import FAMILIES
 from alongside.training.checkpoint import atomic_write_json
 from alongside.training.pool import run_tasks
@@ -94,29 +94,14 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     generator seed) on ``episodes`` scenes of ``family`` (``split``: validation, or select),
     ``follow``'s options (``FOLLOW_OPTIONS``) set for it: its metrics and the per-episode
     values, saved in ``OUT/cells`` (a re-run reuses them)."""
-    from alongside.integration.followers import UnionView, make_follower
-    from alongside.tasks.follow_config import follow_params
-    from alongside.tasks.follow_eval import SELECT_SEED, VAL_SEED, evaluate_follow
     from alongside.tasks.policy_sets import load_policy_set
-    from alongside.tasks.robot import robot_sim_params
 
     path = _cell_path(out, robot, method, seed, family)
     if path.exists():
         return json.loads(path.read_text())
     sub, meta, cfg = load_policy_set(policy_set, robot=robot)  # a set of another robot: refused
-    sp = robot_sim_params(robot)
-    scenes = _scenes(robot, family, episodes, split)
-    # each scene's own budget (2m steps with people) unless the preset caps it
-    base = dataclasses.replace(follow_params(_with_options(cfg, dict(follow))),
-                               max_steps=max_steps or max(sc.max_steps for sc in scenes))
-    if method == "proposed":
-        policy, params, policies = UnionView(meta), base, sub
-    else:
-        policy, params = make_follower(method, base, seed=VAL_SEED + seed, sim_params=sp)
-        policies = sub if params.interface == "discrete" else None
     start = time.perf_counter()
-    r = evaluate_follow(policy, params, episodes, VAL_SEED if split == "validation" else SELECT_SEED, scenes, policies,
-                        sim_params=sp)
+    r = run_follower(method, robot, family, episodes, split, sub, cfg, follow, max_steps, meta=meta, seed=seed)
     per = r["per_episode"]
     cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
             "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
@@ -126,11 +111,6 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(path, cell)
     return cell
-
-
-def _with_options(cfg, follow: dict[str, Any]):
-    """A set's following config as a cell runs it: the target in line of sight, ``follow`` set."""
-    return dataclasses.replace(cfg, target_obs="visible", **follow)
 
 
 def robot_options(follow: dict[str, Any], robot: str) -> dict[str, Any]:
@@ -182,16 +162,6 @@ def _cell_task(args: tuple) -> str:
     use_threads(1)
     cell = evaluate_cell(*args)
     return f"{cell['robot']} {cell['method']}_s{cell['seed']} {cell['family']}: SR {cell['sr']:.2f}, {cell['wall_s']:.0f} s"
-
-
-@functools.lru_cache(maxsize=32)
-def _scenes(robot: str, family: str, n: int, split: str = "validation") -> tuple:
-    """The first ``n`` scenes of ``family`` of ``split``, the target's speed capped for ``robot``
-    (drawn once: every follower of a robot runs the same ones)."""
-    from alongside.sim.field import FieldParams, field_suite
-    from alongside.sim.robots import load_robot
-
-    return tuple(field_suite(n, split, (family,), FieldParams.for_robot(load_robot(robot))))
 
 
 def family_gif(out: Path, robot: str, family: str, policy_set: Path, follow: dict[str, Any] | None = None) -> Path:

@@ -167,26 +167,17 @@ def _choose_cell(args: tuple) -> str:
     """The distance switch over one candidate's sub-policies on one family's selection scenes:
     its SR and collision rate, saved (a re-run reuses it). A worker."""
     robot, follow_cfg, folders, family, episodes, max_steps, options, path = args
-    from alongside.integration.followers import make_follower
-    from alongside.sim.field import FieldParams, field_suite
-    from alongside.sim.robots import load_robot
-    from alongside.tasks.follow_config import follow_params
-    from alongside.tasks.follow_eval import SELECT_SEED, evaluate_follow
+    from alongside.reproduce.field_eval import run_follower
     from alongside.tasks.policy_sets import load_subpolicies
-    from alongside.tasks.robot import robot_sim_params
     from alongside.training.checkpoint import atomic_write_json
     from alongside.training.process import use_threads
 
     if path.exists():
         return f"{path.parent.name} {family}: done before"
     use_threads(1)
-    start, sp = time.perf_counter(), robot_sim_params(robot)
-    scenes = tuple(field_suite(episodes, "select", (family,), FieldParams.for_robot(load_robot(robot))))
-    cfg = dataclasses.replace(follow_cfg, robot=robot, target_obs="visible", **dict(options))
-    base = dataclasses.replace(follow_params(cfg), max_steps=max_steps or max(sc.max_steps for sc in scenes))
-    policy, params = make_follower("switch", base, sim_params=sp)
-    r = evaluate_follow(policy, params, episodes, SELECT_SEED, scenes, load_subpolicies(*folders, robot=robot),
-                        sim_params=sp)
+    start = time.perf_counter()
+    r = run_follower("switch", robot, family, episodes, "select", load_subpolicies(*folders, robot=robot), follow_cfg,
+                     options, max_steps)
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(path, {"family": family, "episodes": episodes, "sr": r["field"]["sr"],
                              "collision": r["collision"], "wall_s": time.perf_counter() - start})
@@ -271,15 +262,16 @@ def train_sets(out: Path, robot: str, preset: str, seeds: int, jobs: int, follow
     runs = [(dataclasses.replace(t.follow, robot=robot, seed=s, **paths), meta_dir(out, robot, s)) for s in range(seeds)]
     run_tasks(_meta_run, runs, jobs)
     choice = root / "attend_choice.json"
+    c = json.loads(choice.read_text()) if choice.exists() else None
+    chosen_on = c and {"follower": c["follower"], "split": c["split"], "score": c["score"],
+                       "scores": {x["left"]: x["score"] for x in c["candidates"]}}
     sets = []
     for cfg, folder in runs:
         manifest = {"command": f"alongside reproduce field --train --preset {preset} --seeds {seeds}",
                     "git": git_revision(), "robot": robot, "seed": cfg.seed,
                     "selected_on": f"best.pt: its best evaluation round on {cfg.eval_map}", "sources": paths}
-        if choice.exists():
-            c = json.loads(choice.read_text())
-            manifest["left_chosen_on"] = {"follower": c["follower"], "split": c["split"], "score": c["score"],
-                                          "scores": {x["left"]: x["score"] for x in c["candidates"]}}
+        if chosen_on:
+            manifest["left_chosen_on"] = chosen_on
         sets.append(write_policy_set(set_dir(out, robot, cfg.seed), sub["nav"], sub["left"], sub["right"], folder,
                                      manifest))
     if from_scratch:  # a resumed training has no one wall time (its runs' own clocks still add up)

@@ -104,6 +104,18 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     r = follow_run("suite:field/doorway", "field-fast", tmp_path / "i", episodes=2, gif=False, max_steps=30,
                    hidden_nav=0.5, predict_horizon=8.0)
     assert r["episodes"] == 2 and r["target_obs"] == "visible"
+    # the rates per family and per target path kind of the field's scenes, each scene's own
+    from alongside.sim.field import PATH_KINDS
+    from alongside.tasks.follow_eval import _follow_rooms
+
+    kinds = [s.path_kind for s in _follow_rooms("suite:field/doorway", 2, "fast")[0]]
+    assert set(r["by_path"]) == set(kinds) <= set(PATH_KINDS) and list(r["by_group"]) == ["doorway"]
+    assert [r["by_path"][k]["episodes"] for k in dict.fromkeys(kinds)] == [kinds.count(k) for k in dict.fromkeys(kinds)]
+    for k, g in r["by_path"].items():
+        eps = [i for i, x in enumerate(kinds) if x == k]
+        assert g["collision"] == pytest.approx(sum(r["per_episode"]["collision"][i] for i in eps) / len(eps))
+        assert g["sr"] == pytest.approx(sum(r["per_episode"]["sr"][i] for i in eps) / len(eps))
+    assert "by_path" not in follow_run("follow", "field-fast", tmp_path / "p", episodes=1, gif=False, max_steps=5)
     with pytest.raises(ValueError, match="hidden_nav"):
         follow_run("follow", "shipped", tmp_path / "j", episodes=2, gif=False, max_steps=20, hidden_nav=0.5)
     # the shield forgetting what the scan sees past: for a set with a shield; the crowd set has none

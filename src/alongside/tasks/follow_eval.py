@@ -71,7 +71,8 @@ class _StrictHold:
 
 def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int = SELECT_SEED,
                     map_name: str = "follow", policies: SubPolicies | None = None, trajectories: bool = False,
-                    sim_params: sim.SimParams | None = None, groups: list[str] | None = None) -> dict[str, Any]:
+                    sim_params: sim.SimParams | None = None, groups: list[str] | None = None,
+                    paths: list[str] | None = None) -> dict[str, Any]:
     """Deterministic episodes, one per world (starts from the map's start region, world b seeded
     ``seed + b``; the default is the selection seed: pass ``VAL_SEED`` for the validation
     episodes a report quotes): collision rates, duration, reward, reached / reached-and-held,
@@ -87,7 +88,7 @@ def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int 
     ≥ 2.5 m from the person and those choosing navigation, steps within 1.5 m and those choosing
     an attending policy (Fig. 5.6). ``per_episode``: the values of ``EPISODE_KEYS`` per episode.
     ``groups``: a label per episode (e.g. a suite room's category): ``by_group`` then holds the
-    main rates per label."""
+    main rates per label; ``paths``, another (a field scene's target path kind): ``by_path``."""
     if episodes < 1:
         raise ValueError(f"episodes={episodes}: must be ≥ 1.")
     task = FollowingTask(num_worlds=episodes, map=map_name, params=params, policies=policies, sim_params=sim_params)
@@ -126,11 +127,12 @@ def evaluate_follow(agent, params: FollowParams, episodes: int = 100, seed: int 
             for k in SUMMARY_KEYS:
                 res[k][done] = info["episode"][k][done]
             active &= ~done
-    return _summarise(task, res, hold, by_d, episodes, seed, groups, log)
+    return _summarise(task, res, hold, by_d, episodes, seed, groups, log, paths)
 
 
 def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[str, int], episodes: int, seed: int,
-               groups: list[str] | None, log: list[list[tuple]] | None) -> dict[str, Any]:
+               groups: list[str] | None, log: list[list[tuple]] | None,
+               paths: list[str] | None = None) -> dict[str, Any]:
     """The evaluation's summary from its per-episode values (see :func:`evaluate_follow`)."""
     collided = res["collision"] > 0
     ok = ~collided
@@ -178,19 +180,9 @@ def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[s
                   "max_lost_steps": float(res["max_lost_steps"].max())},
         "per_episode": {k: [round(float(x), 6) for x in v] for k, v in per_episode.items()},
     }
-    if groups is not None:
-        labels = np.asarray(groups)
-        out["by_group"] = {}
-        for g in dict.fromkeys(groups):
-            m = labels == g
-            okm, rm = ok & m, reached & m
-            out["by_group"][str(g)] = {
-                "episodes": int(m.sum()), "collision": float(res["collision"][m].mean()),
-                "hit_person": float(res["hit_person"][m].mean()), "reached": float(res["reached"][m].mean()),
-                "reached_and_held": float(held[m].mean()),
-                "reached_and_held_loose": float(res["reached_and_held"][okm].mean()) if okm.any() else 0.0,
-                "time_to_spot_s": float(res["time_to_spot"][rm].mean()) if rm.any() else None,
-                "time_at_spot": float(res["time_at_spot"][m].mean())}
+    for key, labels in (("by_group", groups), ("by_path", paths)):
+        if labels is not None:
+            out[key] = _by_label(res, np.asarray(labels), held, ok, reached)
     if log is not None:
         out["trajectories"] = [{"columns": ["t", "x", "y", "yaw", "px", "py", "pheading", "d_person", "choice"],
                                 "collision": bool(res["collision"][b]), "reached_and_held": bool(held[b]),
@@ -270,8 +262,9 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     with folder_lock(out, "follow"):
         start = time.perf_counter()
+        paths = [r.path_kind for r in rooms] if rooms and all(isinstance(r, FieldScene) for r in rooms) else None
         result = evaluate_follow(meta, params, episodes, seed, rooms or spec, sub, trajectories=True, groups=groups,
-                                 sim_params=sim_params)
+                                 sim_params=sim_params, paths=paths)
         trajs = result.pop("trajectories")
         result.update({"policies": str(policies), "target_obs": target_obs, "robot": cfg.robot, "realism": cfg.realism,
                        "pedestrians": cfg.pedestrians, **{k: getattr(cfg, k) for k in FOLLOW_OPTIONS},
@@ -285,6 +278,23 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
             save_gif(frames, out / "follow.gif", fps=15)
             result["gif"] = str(out / "follow.gif")
     return result
+
+
+def _by_label(res: dict[str, np.ndarray], labels: np.ndarray, held: np.ndarray, ok: np.ndarray,
+              reached: np.ndarray) -> dict[str, dict[str, Any]]:
+    """The main rates of the episodes of each label, labels in their first order."""
+    out = {}
+    for g in dict.fromkeys(labels.tolist()):
+        m = labels == g
+        okm, rm = ok & m, reached & m
+        out[str(g)] = {
+            "episodes": int(m.sum()), "sr": float(res["sr"][m].mean()), "collision": float(res["collision"][m].mean()),
+            "hit_person": float(res["hit_person"][m].mean()), "hit_other": float(res["hit_other"][m].mean()),
+            "reached": float(res["reached"][m].mean()), "reached_and_held": float(held[m].mean()),
+            "reached_and_held_loose": float(res["reached_and_held"][okm].mean()) if okm.any() else 0.0,
+            "time_to_spot_s": float(res["time_to_spot"][rm].mean()) if rm.any() else None,
+            "time_at_spot": float(res["time_at_spot"][m].mean())}
+    return out
 
 
 def scene_steps(rooms, default: int) -> int:

@@ -67,7 +67,7 @@ def test_the_shipped_field_follower_follows_its_base_through_field_scenes(robot,
     import torch
 
     from alongside.integration.followers import UnionView
-    from alongside.reproduce.field import _scenes
+    from alongside.reproduce.field_eval import field_scenes as _scenes
     from alongside.tasks.robot import robot_sim_params
     from alongside.training.process import use_threads
 

@@ -19,7 +19,6 @@ the standard deviation over seeds; the claims are decided by tests over seeds
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -28,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from alongside.reproduce.field_eval import field_scenes as _scenes, run_follower, with_options as _with_options
+from alongside.reproduce.field_eval import field_params, field_scenes, run_follower, with_options
 from alongside.sim.field import FAMILIES
 from alongside.training.checkpoint import atomic_write_json
 from alongside.training.pool import run_tasks
@@ -135,7 +134,7 @@ def _check_options(sets: dict[str, list[Path]], follow: dict[str, Any]) -> None:
         for folder in folders if mine else ():
             cfg = load_policy_set(folder, robot=robot)[2]
             try:
-                _with_options(cfg, mine)
+                with_options(cfg, mine)
             except ValueError as e:
                 raise ValueError(f"policy set {folder} ({robot}): {e}") from None
 
@@ -169,7 +168,6 @@ def family_gif(out: Path, robot: str, family: str, policy_set: Path, follow: dic
     policy set, ``follow``'s options set (kept when it exists)."""
     from alongside.integration.followers import UnionView
     from alongside.sim.render import save_gif
-    from alongside.tasks.follow_config import follow_params
     from alongside.tasks.follow_eval import VAL_SEED, render_episode
     from alongside.tasks.policy_sets import load_policy_set
     from alongside.tasks.robot import robot_sim_params
@@ -177,9 +175,8 @@ def family_gif(out: Path, robot: str, family: str, policy_set: Path, follow: dic
     path = Path(out) / f"field_{robot}_{family}.gif"
     if not path.exists():
         sub, meta, cfg = load_policy_set(policy_set, robot=robot)
-        scene = _scenes(robot, family, 1)[0]
-        params = dataclasses.replace(follow_params(_with_options(cfg, dict(follow or {}))),
-                                     max_steps=min(scene.max_steps, 900))
+        scene = field_scenes(robot, family, 1)[0]
+        params = field_params(cfg, follow or {}, min(scene.max_steps, 900))
         frames = render_episode(UnionView(meta), sub, params, scene, VAL_SEED, every=6, size_px=240,
                                 sim_params=robot_sim_params(robot))
         save_gif(frames, path, fps=10)

@@ -8,7 +8,7 @@ import dataclasses
 import functools
 from typing import Any
 
-__all__ = ["field_scenes", "with_options", "run_follower"]
+__all__ = ["field_scenes", "with_options", "field_params", "run_follower"]
 
 
 @functools.lru_cache(maxsize=32)
@@ -27,6 +27,14 @@ def with_options(cfg, follow: dict[str, Any]):
     return dataclasses.replace(cfg, target_obs="visible", **follow)
 
 
+def field_params(cfg, follow, max_steps: int):
+    """The ``FollowParams`` a field evaluation runs ``cfg`` with: ``with_options``'s config (the
+    target in line of sight, ``follow``'s options, a dict or its items), at most ``max_steps``."""
+    from alongside.tasks.follow_config import follow_params
+
+    return dataclasses.replace(follow_params(with_options(cfg, dict(follow))), max_steps=max_steps)
+
+
 def run_follower(method: str, robot: str, family: str, episodes: int, split: str, sub, cfg,
                  follow: tuple[tuple[str, Any], ...] = (), max_steps: int | None = None, meta=None,
                  seed: int = 0) -> dict[str, Any]:
@@ -36,14 +44,12 @@ def run_follower(method: str, robot: str, family: str, episodes: int, split: str
     following config ``cfg`` and ``follow``'s options, each scene's own step budget unless
     ``max_steps`` caps it."""
     from alongside.integration.followers import UnionView, make_follower
-    from alongside.tasks.follow_config import follow_params
     from alongside.tasks.follow_eval import SELECT_SEED, VAL_SEED, evaluate_follow
     from alongside.tasks.robot import robot_sim_params
 
     sp = robot_sim_params(robot)
     scenes = field_scenes(robot, family, episodes, split)
-    base = dataclasses.replace(follow_params(with_options(cfg, dict(follow))),
-                               max_steps=max_steps or max(sc.max_steps for sc in scenes))
+    base = field_params(cfg, follow, max_steps or max(sc.max_steps for sc in scenes))
     if method == "proposed":
         policy, params, policies = UnionView(meta), base, sub
     else:

@@ -245,6 +245,7 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--hidden-nav {cfg.hidden_nav}: acts on a person out of sight; with --target-obs {target_obs} "
                          "he never is. Fix: add --target-obs visible, or drop --hidden-nav.")
     rooms, groups = _follow_rooms(map_name, episodes, cfg.robot)
+    paths = [r.path_kind for r in rooms] if rooms and all(isinstance(r, FieldScene) for r in rooms) else None
     spec = rooms[0] if rooms else load_map(map_name)
     if spec.person is None:
         raise ValueError(f"--map {spec.source}: has no target person. Fix: add person: {{x: ..., y: ..., "
@@ -262,7 +263,6 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         raise ValueError(f"--out {out}: is a file. Fix: choose a folder.")
     with folder_lock(out, "follow"):
         start = time.perf_counter()
-        paths = [r.path_kind for r in rooms] if rooms and all(isinstance(r, FieldScene) for r in rooms) else None
         result = evaluate_follow(meta, params, episodes, seed, rooms or spec, sub, trajectories=True, groups=groups,
                                  sim_params=sim_params, paths=paths)
         trajs = result.pop("trajectories")

@@ -261,6 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
                       realism="default: the set's own", pedestrians="default: the set's own",
                       predict_horizon="default: the set's own (its manifest's, else its config's)",
                       hidden_nav="default: the set's own (its manifest's, else off)",
+                      shield="default: the set's own (its manifest's, else its config's)",
                       shield_clear="default: the set's own (its manifest's, else off)",
                       side_widen="default: the set's own (its manifest's, else off)")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,

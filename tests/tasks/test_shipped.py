@@ -1,6 +1,7 @@
 """The policy set shipped in the package: its files load (acting-only), the registered env's
 default interface runs on them, and the follower follows on the map it was made for."""
 
+import dataclasses
 import json
 
 import gymnasium as gym
@@ -124,6 +125,20 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     assert r["episodes"] == 2
     with pytest.raises(ValueError, match="shield_clear.*with a shield"):
         follow_run("follow", "crowd", tmp_path / "l", episodes=2, gif=False, max_steps=20, shield_clear=0.3)
+    # the shield's horizon at evaluation: the set's own unless given; a shield lets clearing be set
+    from alongside.envs.attend_params import shield_params
+
+    r = follow_run("suite:field/parallel", "field-fast", tmp_path / "o", episodes=2, gif=False, max_steps=30,
+                   shield=2.5)
+    assert r["episodes"] == 2 and r["shield"] == 2.5
+    cfg = load_policy_set("field-fast")[2]
+    assert r["shield"] != cfg.shield and shield_params(follow_params(cfg).attend).horizon == cfg.shield
+    assert shield_params(follow_params(dataclasses.replace(cfg, shield=2.5)).attend).horizon == 2.5
+    r = follow_run("follow", "crowd", tmp_path / "q", episodes=1, gif=False, max_steps=10, shield=1.5,
+                   shield_clear=0.3)
+    assert (r["shield"], r["shield_clear"]) == (1.5, 0.3)
+    with pytest.raises(ValueError, match="'shield'=0.0: must be > 0 s"):
+        follow_run("follow", "field-fast", tmp_path / "s", episodes=1, gif=False, max_steps=5, shield=0.0)
     # the spots wider beside a walking person: for attending policies that read his velocity
     r = follow_run("suite:field/parallel", "field-fast", tmp_path / "m", episodes=2, gif=False, max_steps=30,
                    side_widen=0.8)

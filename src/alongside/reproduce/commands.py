@@ -206,6 +206,8 @@ def add_parser(sub) -> None:
     add_field_options(r, FollowTrainConfig, per_robot=FOLLOW_OPTIONS,
                       predict_horizon="for every follower; default: the sets' own",
                       hidden_nav="for the meta-agents and the switch and random choices; default: off",
+                      shield="for the meta-agents and the switch and random choices (dwa and sfm have none); "
+                             "default: the sets' own",
                       shield_clear="for every follower; default: the sets' own",
                       side_widen="for the meta-agents and the switch and random choices; default: the sets' own")
     r.set_defaults(func=_reproduce)

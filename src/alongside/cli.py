@@ -263,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
                       hidden_nav="default: the set's own (its manifest's, else off)",
                       shield="default: the set's own (its manifest's, else its config's)",
                       shield_clear="default: the set's own (its manifest's, else off)",
+                      shield_person="default: the set's own (its manifest's, else the shield's)",
                       side_widen="default: the set's own (its manifest's, else off)")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
                    help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "

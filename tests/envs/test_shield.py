@@ -92,6 +92,28 @@ def test_a_pillar_gone_from_where_it_stood_at_the_start_blocks_only_without_clea
     assert drive(shield_clear=0.3) > 8.0  # drove past it (as in an empty room: 8.85)
 
 
+@pytest.mark.parametrize("foot", [None, "fast"])
+def test_a_person_walking_at_the_robot_is_given_way_to_over_his_own_longer_horizon(foot):
+    # he is 4.5 m ahead walking at it at 1.3 m/s, the robot drives at 1.0 m/s toward him: over 1 s
+    # (and a stop) they close 2.3-3 m (clear), over 2.5 s they meet; a wall of returns 1.5 m to its right
+    from alongside.sim.robots import load_robot
+
+    fp = None if foot is None else load_robot(foot).footprint
+    base = dict(radius=0.45 if fp is None else 0.2, person_radius=0.70 if fp is None else 0.45, footprint=fp)
+    wall = np.stack([np.linspace(-2.0, 6.0, 40), np.full(40, -1.5)], -1)[None]
+    cmd, vel = np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])
+    args = (cmd, vel, wall, np.array([[4.5, 0.0]]), np.array([[-1.3, 0.0]]), np.array([-1.8, 1.8, -2.0, 2.0]))
+    np.testing.assert_array_equal(shield_commands(*args, ShieldParams(horizon=1.0, **base), 2.0, 4.0), cmd)
+    same = shield_commands(*args, ShieldParams(horizon=1.0, person_horizon=1.0, **base), 2.0, 4.0)
+    np.testing.assert_array_equal(same, cmd)  # his horizon the shield's own: as without it
+    out = shield_commands(*args, ShieldParams(horizon=1.0, person_horizon=2.5, **base), 2.0, 4.0)
+    assert not np.array_equal(out, cmd)  # given way to: slower, or turned off his path
+    assert out[0, 0] < 1.0 or abs(out[0, 1]) > 0.5
+    # the wall stays on the short horizon: a command clear of him for 2.5 s that drives at the wall
+    # within 1 s is not taken (its returns block it), one that reaches it only after 1 s may be
+    assert not (out[0, 1] < -1.0 and out[0, 0] > 1.0)
+
+
 def test_shield_options_are_checked():
     with pytest.raises(ValueError, match="shield"):
         AttendParams(shield=0.0)
@@ -103,6 +125,12 @@ def test_shield_options_are_checked():
         AttendParams(shield=1.0, shield_clear=0.0)
     with pytest.raises(ValueError, match="clear"):
         ShieldParams(clear=-1.0)
+    with pytest.raises(ValueError, match="person_horizon.*≥ horizon"):
+        ShieldParams(horizon=1.5, person_horizon=1.0)
+    with pytest.raises(ValueError, match="shield_person.*needs a shield"):
+        AttendParams(shield_person=2.5)
+    with pytest.raises(ValueError, match="shield_person"):
+        AttendParams(shield=1.5, shield_person=1.0)
 
 
 def test_an_env_behind_the_shield_is_a_conforming_deterministic_env():

@@ -137,6 +137,13 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     r = follow_run("follow", "crowd", tmp_path / "q", episodes=1, gif=False, max_steps=10, shield=1.5,
                    shield_clear=0.3)
     assert (r["shield"], r["shield_clear"]) == (1.5, 0.3)
+    # the person followed checked over a longer horizon than the returns: for a set with a shield
+    r = follow_run("suite:field/doorway", "field-fast", tmp_path / "t", episodes=2, gif=False, max_steps=30,
+                   shield_person=2.5)
+    assert r["episodes"] == 2 and r["shield_person"] == 2.5
+    assert shield_params(follow_params(dataclasses.replace(cfg, shield_person=2.5)).attend).person_horizon == 2.5
+    with pytest.raises(ValueError, match="'shield_person'=2.5: the person's horizon of a shield"):
+        follow_run("follow", "crowd", tmp_path / "u", episodes=1, gif=False, max_steps=5, shield_person=2.5)
     with pytest.raises(ValueError, match="'shield'=0.0: must be > 0 s"):
         follow_run("follow", "field-fast", tmp_path / "s", episodes=1, gif=False, max_steps=5, shield=0.0)
     # the spots wider beside a walking person: for attending policies that read his velocity

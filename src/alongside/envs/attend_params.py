@@ -115,6 +115,9 @@ class AttendParams:
     # the current scan sees this far past it, so people who walked on leave no trail of phantom
     # returns (ShieldParams.clear); None: kept while their scan is remembered (the attending runs')
     shield_clear: float | None = None
+    # s, with a shield: the target person alone is checked over this longer horizon
+    # (ShieldParams.person_horizon); None: the shield's own for him too (the attending runs')
+    shield_person: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -163,6 +166,10 @@ class AttendParams:
                 raise ValueError(f"AttendParams.shield={self.shield}: must be > 0 s or None. Fix: use e.g. 1.0.")
         if self.shield_clear is not None and not (np.isfinite(self.shield_clear) and self.shield_clear > 0):
             raise ValueError(f"AttendParams.shield_clear={self.shield_clear}: must be > 0 m or None. Fix: use e.g. 0.3.")
+        if self.shield_person is not None and not (self.shield is not None and np.isfinite(self.shield_person)
+                                                   and self.shield_person >= self.shield):
+            raise ValueError(f"AttendParams.shield_person={self.shield_person}: the person's horizon needs a shield "
+                             f"and must be ≥ its horizon ({self.shield} s). Fix: use e.g. 2.5 with shield=1.5, or None.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
@@ -213,10 +220,11 @@ def shield_params(p: "AttendParams") -> ShieldParams:
     the robot's reach (ε_obs, or its circle where larger) + 0.05 m a hit, the person's centre
     within his 0.25 m + that. Another footprint (``p.footprint``): the footprint itself at every
     predicted pose, a return within its skin (ε_obs − 0.30 m) + 0.05 m of the footprint's edge a
-    hit, the person's centre within his 0.25 m + that; ``p.shield_clear`` its memory's clearing."""
+    hit, the person's centre within his 0.25 m + that; ``p.shield_clear`` its memory's clearing,
+    ``p.shield_person`` the person's own horizon."""
     if p.footprint is None:
         return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05,
-                            clear=p.shield_clear)
+                            clear=p.shield_clear, person_horizon=p.shield_person)
     fp, margin = p.footprint, skin(p.eps_obs) + 0.05
     return ShieldParams(horizon=float(p.shield), radius=margin, person_radius=0.25 + margin, footprint=fp,
-                        clear=p.shield_clear)
+                        clear=p.shield_clear, person_horizon=p.shield_person)

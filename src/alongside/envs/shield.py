@@ -23,6 +23,11 @@ command until the velocity reaches it (an stc step holds it that long, over 1 s 
 base's turns) and brakes to a stand at the acceleration limits, all of it clear (``brake``): at
 1.8 m/s a command clear for 1 s can leave no room to stop (0.81 m at 2 m/s²). The thesis' disc
 keeps the roll-out as it was.
+
+With a ``person_horizon`` longer than ``horizon``, a roll-out clear of the returns goes on to
+that horizon with the target person alone checked: a person walking at the robot is given way
+to while a clear command is left (met within the short horizon, none may be, and the command
+clear longest can cross his path), and the crowd and the walls keep the short one.
 """
 from __future__ import annotations
 
@@ -56,6 +61,9 @@ class ShieldParams:
     # sees more than this far past is forgotten (a person who walked on; None: kept until its scan
     # leaves the memory, the start's all episode)
     clear: float | None = None
+    # s: the target person alone is checked over this longer horizon (the returns over ``horizon``),
+    # so a person walking at the robot is met with room to give way; None: ``horizon`` for both
+    person_horizon: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
@@ -66,6 +74,10 @@ class ShieldParams:
                              "Fix: pass such integers.")
         if self.clear is not None and not (np.isfinite(self.clear) and self.clear > 0):
             raise ValueError(f"ShieldParams.clear={self.clear}: must be > 0 m or None. Fix: use e.g. 0.3.")
+        if self.person_horizon is not None and not (np.isfinite(self.person_horizon)
+                                                    and self.person_horizon >= self.horizon):
+            raise ValueError(f"ShieldParams.person_horizon={self.person_horizon}: must be ≥ horizon ({self.horizon} s) "
+                             "or None. Fix: use e.g. 2.5.")
         if self.footprint is not None and not isinstance(self.footprint, Footprint):
             raise ValueError(f"ShieldParams.footprint={self.footprint!r}: need an alongside.sim.robots.Footprint "
                              "or None. Fix: e.g. load_robot('fast').footprint.")
@@ -210,7 +222,22 @@ def _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, sa
 
 
 @njit(cache=True)
-def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, foot, out):
+def _clear_long(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
+                acc_w, foot, p_horizon, p_samples):
+    """Seconds the roll-out stays clear of the returns over ``horizon`` and of the person over
+    ``p_horizon`` (≥ horizon): ``_clear``'s time where a return blocks it, else the person's alone
+    over the longer roll-out (the same step); ``p_horizon``: wholly clear."""
+    t = _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
+               acc_w, foot)
+    if t < horizon or p_samples <= samples:
+        return t if t < horizon else p_horizon
+    return _clear(v_c, w_c, v0, w0, pts, 0, FAR, person, pvel, now_p, p_horizon, p_samples, radius, p_radius, acc_v,
+                  acc_w, foot)
+
+
+@njit(cache=True)
+def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, foot,
+            p_horizon, p_samples, out):
     b_n, n_pts = pts.shape[0], pts.shape[1]
     span_v, span_w = bounds[1] - bounds[0], bounds[3] - bounds[2]
     for b in range(b_n):
@@ -235,9 +262,9 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
         now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2) if foot[0] == 0.0 else \
             _foot_distance(foot, person[b, 0], person[b, 1])
         args = (vel[b, 0], vel[b, 1], near, m, now_s, person[b], pvel[b], now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w, foot)
+                acc_v, acc_w, foot, p_horizon, p_samples)
         out[b, 0], out[b, 1] = cmd[b, 0], cmd[b, 1]
-        if _clear(cmd[b, 0], cmd[b, 1], *args) >= horizon:
+        if _clear_long(cmd[b, 0], cmd[b, 1], *args) >= p_horizon:
             continue
         best_t, best_cost = -1.0, np.inf
         n_c = grid * grid + 4
@@ -248,7 +275,7 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
                 i, j = (c - 4) // grid, (c - 4) % grid
                 v_c = bounds[0] + span_v * i / (grid - 1)
                 w_c = bounds[2] + span_w * j / (grid - 1)
-            t = _clear(v_c, w_c, *args)
+            t = _clear_long(v_c, w_c, *args)
             cost = abs(v_c - cmd[b, 0]) / span_v + abs(w_c - cmd[b, 1]) / span_w
             if t > best_t + 1e-9 or (abs(t - best_t) <= 1e-9 and cost < best_cost):
                 best_t, best_cost = t, cost
@@ -262,11 +289,13 @@ def shield_commands(cmd: np.ndarray, vel: np.ndarray, points: np.ndarray, person
     person_vel (B, 2) his position and velocity, all in the robot frame; bounds (v_min, v_max,
     ω_min, ω_max)."""
     out = np.empty_like(cmd, dtype=np.float64)
+    p_horizon = float(p.horizon if p.person_horizon is None else p.person_horizon)
+    p_samples = int(p.samples) if p.person_horizon is None else int(np.ceil(p.samples * p_horizon / p.horizon - 1e-9))
     return _shield(np.ascontiguousarray(cmd, np.float64), np.ascontiguousarray(vel, np.float64),
                    np.ascontiguousarray(points, np.float64), np.ascontiguousarray(person, np.float64),
                    np.ascontiguousarray(person_vel, np.float64), np.asarray(bounds, np.float64), float(p.horizon),
                    int(p.samples), float(p.radius), float(p.person_radius), int(p.grid), float(max_accel_v),
-                   float(max_accel_w), p.packed(), out)
+                   float(max_accel_w), p.packed(), p_horizon, p_samples, out)
 
 
 class ScanMemory:

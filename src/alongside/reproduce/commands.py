@@ -209,6 +209,7 @@ def add_parser(sub) -> None:
                       shield="for the meta-agents and the switch and random choices (dwa and sfm have none); "
                              "default: the sets' own",
                       shield_clear="for every follower; default: the sets' own",
+                      shield_person="for the meta-agents and the switch and random choices; default: the sets' own",
                       side_widen="for the meta-agents and the switch and random choices; default: the sets' own")
     r.set_defaults(func=_reproduce)
 

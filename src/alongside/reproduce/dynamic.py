@@ -101,7 +101,8 @@ def _scenario_fields(p: DynamicPreset, scenario: str, seed: int = 0) -> FollowTr
 _PATHS = ("nav", "left", "right", "init_meta", "seed")  # where a run's inputs lie: not part of its configuration
 # config fields added later, at the value that runs as before (a report made before them hashes the same)
 _ADDED = (("robot", "fetch"), ("eval_map", None), ("target_obs", "oracle"), ("predict_horizon", 2.0),
-          ("hidden_nav", None), ("shield_clear", None), ("side_widen", None))
+          ("hidden_nav", None), ("shield_clear", None), ("side_widen", None),
+          ("shield_person", None))
 
 
 def config_hash(p: DynamicPreset, scenarios: tuple[str, ...] = SCENARIOS) -> str:

@@ -88,6 +88,9 @@ class FollowTrainConfig(LearnerConfig):
     shield_clear: float | None = field(None, "m, with a shield: it forgets a remembered return once the current scan "
                                              "sees this far past it, so people who walked on leave no phantom trail "
                                              "(none: kept while remembered; docs/following.md)")
+    shield_person: float | None = field(None, "s, with a shield: the person followed is checked over this longer "
+                                              "horizon than the returns, to give way to him in time (none: the "
+                                              "shield's; docs/following.md)")
     side_widen: float | None = field(None, "m, a meta-agent with robust attending: beside a walking person its spots "
                                            "lie up to this much further out, 1 m per m/s of his speed beyond 0.5 "
                                            "(none: the thesis' spots; docs/following.md)")
@@ -104,6 +107,10 @@ class FollowTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'shield_clear'={self.shield_clear}: forgets what the shield remembers, "
                              "a distance > 0 m with a shield. Fix: set shield (e.g. 1.5) and shield_clear (e.g. 0.3), "
                              "or drop shield_clear.")
+        if self.shield_person is not None and not (self.shield is not None and self.shield_person >= self.shield):
+            raise ValueError(f"config field 'shield_person'={self.shield_person}: the person's horizon of a shield, at "
+                             f"least its own ({self.shield} s). Fix: set shield (e.g. 1.5) and shield_person (e.g. "
+                             "2.5), or drop shield_person.")
         if self.side_widen is not None and not (self.meta and self.side_widen > 0):
             raise ValueError(f"config field 'side_widen'={self.side_widen}: widens a meta-agent's attending spots, a "
                              "distance > 0 m. Fix: use a meta-agent's method (proposed/full/half) and e.g. 0.8, or drop "
@@ -198,7 +205,8 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 pedestrian_yields=cfg.pedestrian_yields, intrusion_penalty=cfg.intrusion_penalty,
                 target_obs=cfg.target_obs, predict_horizon=cfg.predict_horizon, hidden_nav=cfg.hidden_nav,
                 side_widen=cfg.side_widen,
-                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield, shield_clear=cfg.shield_clear))
+                attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield, shield_clear=cfg.shield_clear,
+                                            shield_person=cfg.shield_person))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                                       nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

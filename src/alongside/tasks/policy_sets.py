@@ -45,7 +45,8 @@ __all__ = ["FOLLOW_OPTIONS", "SHIPPED", "set_options", "shipped_policy_set", "sh
 
 SHIPPED = "shipped"  # the name of the default policy set inside the package ("follow")
 # following config fields chosen after training, for every follower (docs/following.md)
-FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield", "shield_clear", "side_widen")
+FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield", "shield_clear", "shield_person",
+                  "side_widen")
 
 
 def shipped_policy_set(name: str = "follow") -> Path:

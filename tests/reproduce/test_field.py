@@ -26,6 +26,10 @@ def test_reproduce_field_smoke(tmp_path):
     assert (docs / "field.md").exists() and (docs / "field_sr_fetch.png").exists()
     again = reproduce_field("smoke", out, None, policies=f"fetch={CROWD}")  # the saved cells are reused
     assert again["rows"] == summary["rows"]
+    cell = out / "cells" / "fetch" / "dwa_s0" / "doorway.json"  # as another preset's, of more episodes
+    cell.write_text(json.dumps({**json.loads(cell.read_text()), "episodes": 100}))
+    with pytest.raises(ValueError, match="dwa_s0/doorway.json holds 100 episodes, not preset smoke's 1.*new --out"):
+        reproduce_field("smoke", out, None, policies=f"fetch={CROWD}")
 
 
 @pytest.mark.parametrize("text, words", [("fetch", "ROBOT=DIR"), ("fetch=", "ROBOT=DIR"),

@@ -155,6 +155,16 @@ def _check_settings(out: Path, settings: dict[str, Any]) -> None:
     atomic_write_json(path, settings)
 
 
+def _check_cells(out: Path, preset: str, p: FieldPreset, cells: list[tuple]) -> None:
+    """A saved cell is reused only where it holds the preset's episodes per family: one of
+    another preset's (``quick``'s 50 in a ``full`` report of 100) is refused, naming it."""
+    for c in cells:
+        q = _cell_path(*c[:5])
+        if q.exists() and (n := json.loads(q.read_text())["episodes"]) != p.episodes:
+            raise ValueError(f"--out {out}: {q} holds {n} episodes, not preset {preset}'s {p.episodes} per family. "
+                             "Fix: use a new --out for another preset.")
+
+
 def _cell_task(args: tuple) -> str:
     """:func:`evaluate_cell` on one (out, robot, method, seed, family, set, episodes, max_steps, split,
     follow) (a worker)."""
@@ -331,6 +341,7 @@ def reproduce_field(preset: str = "quick", out: str | Path = "results/field", do
     cells = [(out, robot, method, s, family, folders[s] if method == "proposed" else folders[0], p.episodes,
               p.max_steps, split, opts[robot]) for robot, folders in sets.items() for method in METHODS
              if method in methods for s in _seeds_of(method, folders) for family in p.families]
+    _check_cells(out, preset, p, cells)
     run_tasks(_cell_task, [c for c in cells if not _cell_path(*c[:5]).exists()], jobs)
     for robot, folders in sets.items():
         if p.gifs and "proposed" in methods and split == "validation":

@@ -229,7 +229,7 @@ def _clear_long(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizo
     over the longer roll-out (the same step); ``p_horizon``: wholly clear."""
     t = _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
                acc_w, foot)
-    if t < horizon or p_samples <= samples:
+    if t < horizon or p_samples <= samples:  # blocked; or his horizon within the short one's last step: clear
         return t if t < horizon else p_horizon
     return _clear(v_c, w_c, v0, w0, pts, 0, FAR, person, pvel, now_p, p_horizon, p_samples, radius, p_radius, acc_v,
                   acc_w, foot)
@@ -290,7 +290,7 @@ def shield_commands(cmd: np.ndarray, vel: np.ndarray, points: np.ndarray, person
     ω_min, ω_max)."""
     out = np.empty_like(cmd, dtype=np.float64)
     p_horizon = float(p.horizon if p.person_horizon is None else p.person_horizon)
-    p_samples = int(p.samples) if p.person_horizon is None else int(np.ceil(p.samples * p_horizon / p.horizon - 1e-9))
+    p_samples = int(np.ceil(p.samples * p_horizon / p.horizon - 1e-9))  # the short roll-out's step; samples if none
     return _shield(np.ascontiguousarray(cmd, np.float64), np.ascontiguousarray(vel, np.float64),
                    np.ascontiguousarray(points, np.float64), np.ascontiguousarray(person, np.float64),
                    np.ascontiguousarray(person_vel, np.float64), np.asarray(bounds, np.float64), float(p.horizon),

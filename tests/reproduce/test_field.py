@@ -22,6 +22,9 @@ def test_reproduce_field_smoke(tmp_path):
         assert {"method", "robot", "family", "sr", "tvr", "tint", "tinp", "jerk", "collision", "episodes",
                 "seeds", "sr_std"} <= set(r) and r["robot"] == "fetch" and 0.0 <= r["sr"] <= 1.0
     assert [len(r["seeds"]) for r in saved["rows"] if r["family"] == "all"] == [1, 0, 3, 0, 0]
+    for r in saved["rows"]:  # every collision is of one kind: the target, another person or an obstacle
+        assert r["hit_person"] + r["hit_other"] + r["collision_obstacle"] == pytest.approx(r["collision"])
+    assert "hit: target / others / obstacles %" in (docs / "field.md").read_text()
     assert saved["claims"] and all({"claim", "test", "p_value", "decision"} <= set(c) for c in saved["claims"])
     assert (docs / "field.md").exists() and (docs / "field_sr_fetch.png").exists()
     again = reproduce_field("smoke", out, None, policies=f"fetch={CROWD}")  # the saved cells are reused
@@ -155,7 +158,7 @@ def test_a_following_option_may_be_given_per_robot(tmp_path, capsys):
 def test_rows_hold_tinp_at_the_spot_only_where_every_cell_does():
     """Cells saved before ``tinp_spot`` existed make rows without it (and the table a dash)."""
     from alongside.plots.field import _table
-    from alongside.reproduce.field import METRICS, _pooled, _row
+    from alongside.reproduce.field import KINDS, METRICS, _pooled, _row
 
     base = {k: 0.5 for k in METRICS if k != "tinp_spot"}
     new, old = [{**base, "seed": s, "episodes": 2, "tinp_spot": 0.6, "per_episode": {}} for s in (0, 1)], \
@@ -167,6 +170,9 @@ def test_rows_hold_tinp_at_the_spot_only_where_every_cell_does():
     table = _table({"rows": rows}, "fast")
     assert "TinP at his side" in table[0] and " 60.0 ± 0.0 |" in table[2] and "| – |" in table[3]
     assert "TinP at his side" not in _table({"rows": rows[1:]}, "fast")[0]
+    assert "hit: target" in table[0] and table[2].count("| 50.0 / 50.0 / 50.0 |") == 1  # the kinds' column
+    assert "hit: target" not in _table({"rows": [_row("switch", "fast", "corridor", [
+        {k: v for k, v in c.items() if k not in KINDS} for c in old])]}, "fast")[0]
 
 
 def test_ship_needs_a_follower_trained_here(tmp_path):

@@ -133,18 +133,29 @@ def bar_figure(summary: dict[str, Any], robot: str) -> Figure | None:
     return fig
 
 
+def _kinds(r: dict[str, Any]) -> str:
+    """The collision rate by what was hit, as % of episodes: the target / other people / the rest."""
+    if "hit_person" not in r:
+        return "–"
+    return " / ".join(f"{100 * r[k]:.1f}" for k in ("hit_person", "hit_other", "collision_obstacle"))
+
+
 def _table(summary: dict[str, Any], robot: str) -> list[str]:
-    """The robot's rows; TinP at the side spot (``tinp_spot``) as a column where a row has it."""
+    """The robot's rows; TinP at the side spot (``tinp_spot``) and the collisions by kind as
+    columns where a row has them."""
     rows = [r for r in summary["rows"] if r["robot"] == robot]
     spot = any("tinp_spot" in r for r in rows)
+    kinds = any("hit_person" in r for r in rows)
     head = ("| method | family | SR % | TVR % | TinT % | side TinT % | TinP % |" + (" TinP at his side % |" if spot else "")
-            + " jerk m/s³ | collision % | reached and held % |")
-    lines = [head, "|---" * (10 + spot) + "|"]
+            + " jerk m/s³ | collision % |" + (" hit: target / others / obstacles % |" if kinds else "")
+            + " reached and held % |")
+    lines = [head, "|---" * (10 + spot + kinds) + "|"]
     for r in rows:
         lines.append(f"| {LABELS.get(r['method'], r['method'])} | {r['family']} | {_pm(r, 'sr')} | {_pm(r, 'tvr')} | "
                      f"{_pm(r, 'tint')} | {_pm(r, 'tint_side')} | {_pm(r, 'tinp')} | "
                      + (f"{_pm(r, 'tinp_spot') if 'tinp_spot' in r else '–'} | " if spot else "")
-                     + f"{_pm(r, 'jerk', False)} | {_pm(r, 'collision')} | {_pm(r, 'reached_and_held')} |")
+                     + f"{_pm(r, 'jerk', False)} | {_pm(r, 'collision')} | "
+                     + (f"{_kinds(r)} | " if kinds else "") + f"{_pm(r, 'reached_and_held')} |")
     return lines
 
 

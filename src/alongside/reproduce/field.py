@@ -38,8 +38,9 @@ __all__ = ["FieldPreset", "PRESETS", "METHODS", "RULES", "METRICS", "parse_polic
 
 METHODS = ("proposed", "switch", "random", "dwa", "sfm")
 RULES = ("switch", "random", "dwa", "sfm")
-METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk", "collision", "reached_and_held")
-OPTIONAL = ("tinp_spot",)  # metrics cells saved before them lack: a row has one only where all its cells do
+KINDS = ("hit_person", "hit_other", "collision_obstacle")  # the collision rate by what was hit: the target, others, the rest
+METRICS = ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk", "collision", *KINDS, "reached_and_held")
+OPTIONAL = ("tinp_spot", *KINDS)  # metrics cells saved before them lack: a row has one only where all its cells do
 RANDOM_SEEDS = 3  # generator seeds of the random choices' row
 SPLITS = ("validation", "select")  # the report's scenes, or the selection scenes design choices are made on
 
@@ -105,7 +106,7 @@ def evaluate_cell(out: Path, robot: str, method: str, seed: int, family: str, po
     cell = {"robot": robot, "method": method, "seed": seed, "family": family, "episodes": episodes,
             "policy_set": str(policy_set), "wall_s": time.perf_counter() - start,
             **{k: r["field"][k] for k in ("sr", "tvr", "tint", "tint_side", "tinp", "tinp_spot", "jerk")},
-            "collision": r["collision"], "reached_and_held": r["reached_and_held"],
+            **{k: r[k] for k in ("collision", *KINDS, "reached_and_held")},
             "per_episode": {k: per[k] for k in METRICS if k in per}}
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(path, cell)

@@ -46,7 +46,7 @@ SUMMARY_KEYS = ("collision", "collision_obstacle", "hit_person", "time", "return
 # the per-episode values an evaluation returns (``per_episode``): what a bootstrap over episodes
 # grouped by seed reads
 EPISODE_KEYS = ("collision", "reached_and_held", "reached_and_held_loose", "time_at_spot", "duration_s", "steps",
-                "hit_other", "intrusions_per_min", "sr", "tinp")
+                "hit_person", "hit_other", "collision_obstacle", "intrusions_per_min", "sr", "tinp")
 
 
 class _StrictHold:
@@ -142,7 +142,8 @@ def _summarise(task, res: dict[str, np.ndarray], hold: _StrictHold, by_d: dict[s
     step_s = res["time"] / np.maximum(steps, 1)
     per_episode = {"collision": res["collision"], "reached_and_held": held.astype(float),
                    "reached_and_held_loose": res["reached_and_held"], "time_at_spot": res["time_at_spot"],
-                   "duration_s": res["time"], "steps": steps, "hit_other": res["hit_other"],
+                   "duration_s": res["time"], "steps": steps, "hit_person": res["hit_person"],
+                   "hit_other": res["hit_other"], "collision_obstacle": res["collision_obstacle"],
                    "intrusions_per_min": res["intrusions_per_min"], "sr": res["sr"].astype(float), "tinp": res["tinp"]}
     out = {
         "episodes": episodes, "map": task.maps[0].name, "seed": seed,

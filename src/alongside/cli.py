@@ -264,6 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
                       shield="default: the set's own (its manifest's, else its config's)",
                       shield_clear="default: the set's own (its manifest's, else off)",
                       shield_person="default: the set's own (its manifest's, else the shield's)",
+                      shield_spread="default: the set's own (its manifest's, else none)",
                       side_widen="default: the set's own (its manifest's, else off)")
     p.add_argument("--target-obs", choices=("oracle", "visible"), default=None,
                    help="what the follower knows of the person: oracle (always, the thesis' setting) or visible "

@@ -114,6 +114,27 @@ def test_a_person_walking_at_the_robot_is_given_way_to_over_his_own_longer_horiz
     assert not (out[0, 1] < -1.0 and out[0, 0] > 1.0)
 
 
+@pytest.mark.parametrize("foot", [None, "fast"])
+def test_a_walking_persons_margin_grows_along_the_roll_out_with_a_spread(foot):
+    # he is 3 m ahead and 1.1 m to the left, walking past at 1 m/s, the robot drives at 1 m/s: on
+    # the straight line he is predicted on they pass 1.1 m apart (clear); a margin growing by half
+    # of the way he walks (0.75 m by then) does not let them pass so near
+    from alongside.sim.robots import load_robot
+
+    fp = None if foot is None else load_robot(foot).footprint
+    base = dict(horizon=2.0, radius=0.45 if fp is None else 0.2, person_radius=0.70 if fp is None else 0.45,
+                footprint=fp)
+    none = np.full((1, 1, 2), FAR)
+    cmd, vel = np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])
+    bounds = np.array([-0.5, 1.8, -2.0, 2.0])
+    walking = (cmd, vel, none, np.array([[3.0, 1.1]]), np.array([[-1.0, 0.0]]), bounds)
+    np.testing.assert_array_equal(shield_commands(*walking, ShieldParams(**base), 2.0, 4.0), cmd)
+    out = shield_commands(*walking, ShieldParams(person_spread=0.5, **base), 2.0, 4.0)
+    assert out[0, 0] < 1.0 or out[0, 1] < -0.5  # slower, or turned away from him
+    standing = (cmd, vel, none, np.array([[3.0, 1.1]]), np.zeros((1, 2)), bounds)  # a standing person: no growth
+    np.testing.assert_array_equal(shield_commands(*standing, ShieldParams(person_spread=0.5, **base), 2.0, 4.0), cmd)
+
+
 def test_shield_options_are_checked():
     with pytest.raises(ValueError, match="shield"):
         AttendParams(shield=0.0)
@@ -131,6 +152,10 @@ def test_shield_options_are_checked():
         AttendParams(shield_person=2.5)
     with pytest.raises(ValueError, match="shield_person"):
         AttendParams(shield=1.5, shield_person=1.0)
+    with pytest.raises(ValueError, match="person_spread.*in \\[0, 1\\]"):
+        ShieldParams(person_spread=-0.1)
+    with pytest.raises(ValueError, match="shield_spread.*needs a shield"):
+        AttendParams(shield_spread=0.25)
 
 
 def test_an_env_behind_the_shield_is_a_conforming_deterministic_env():

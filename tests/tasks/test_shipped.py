@@ -144,6 +144,14 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
     assert shield_params(follow_params(dataclasses.replace(cfg, shield_person=2.5)).attend).person_horizon == 2.5
     with pytest.raises(ValueError, match="'shield_person'=2.5: the person's horizon of a shield"):
         follow_run("follow", "crowd", tmp_path / "u", episodes=1, gif=False, max_steps=5, shield_person=2.5)
+    # the person's margin growing along the roll-out: for a set with a shield
+    r = follow_run("suite:field/circular", "field-fast", tmp_path / "w", episodes=2, gif=False, max_steps=30,
+                   shield_spread=0.25)
+    assert r["episodes"] == 2 and r["shield_spread"] == 0.25
+    assert shield_params(follow_params(dataclasses.replace(cfg, shield_spread=0.25)).attend).person_spread == 0.25
+    assert shield_params(follow_params(cfg).attend).person_spread == 0.0
+    with pytest.raises(ValueError, match="'shield_spread'=0.25: the growth of the person's margin in a shield"):
+        follow_run("follow", "crowd", tmp_path / "x", episodes=1, gif=False, max_steps=5, shield_spread=0.25)
     with pytest.raises(ValueError, match="'shield'=0.0: must be > 0 s"):
         follow_run("follow", "field-fast", tmp_path / "s", episodes=1, gif=False, max_steps=5, shield=0.0)
     # the spots wider beside a walking person: for attending policies that read his velocity

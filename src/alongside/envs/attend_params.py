@@ -118,6 +118,9 @@ class AttendParams:
     # s, with a shield: the target person alone is checked over this longer horizon
     # (ShieldParams.person_horizon); None: the shield's own for him too (the attending runs')
     shield_person: float | None = None
+    # m per m walked, with a shield: the person's margin grows by this share of the way he walks
+    # over the roll-out (ShieldParams.person_spread); None: the same margin all of it (the attending runs')
+    shield_spread: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.smoothing, str):
@@ -170,6 +173,10 @@ class AttendParams:
                                                    and self.shield_person >= self.shield):
             raise ValueError(f"AttendParams.shield_person={self.shield_person}: the person's horizon needs a shield "
                              f"and must be ≥ its horizon ({self.shield} s). Fix: use e.g. 2.5 with shield=1.5, or None.")
+        if self.shield_spread is not None and not (self.shield is not None and np.isfinite(self.shield_spread)
+                                                   and 0.0 < self.shield_spread <= 1.0):
+            raise ValueError(f"AttendParams.shield_spread={self.shield_spread}: the person's margin's growth needs a "
+                             "shield and must be in (0, 1]. Fix: use e.g. 0.25 with shield=1.5, or None.")
         if not self.spot_bonus >= 0:
             raise ValueError(f"AttendParams.spot_bonus={self.spot_bonus}: must be ≥ 0. Fix: use 0 or e.g. 2.")
         one_spot = {"k_progress": self.k_progress > 0, "obs_waypoint": self.obs_waypoint is not None,
@@ -221,10 +228,11 @@ def shield_params(p: "AttendParams") -> ShieldParams:
     within his 0.25 m + that. Another footprint (``p.footprint``): the footprint itself at every
     predicted pose, a return within its skin (ε_obs − 0.30 m) + 0.05 m of the footprint's edge a
     hit, the person's centre within his 0.25 m + that; ``p.shield_clear`` its memory's clearing,
-    ``p.shield_person`` the person's own horizon."""
+    ``p.shield_person`` the person's own horizon, ``p.shield_spread`` his margin's growth."""
+    spread = 0.0 if p.shield_spread is None else float(p.shield_spread)
     if p.footprint is None:
         return ShieldParams(horizon=float(p.shield), radius=p.reach + 0.05, person_radius=0.25 + p.reach + 0.05,
-                            clear=p.shield_clear, person_horizon=p.shield_person)
+                            clear=p.shield_clear, person_horizon=p.shield_person, person_spread=spread)
     fp, margin = p.footprint, skin(p.eps_obs) + 0.05
     return ShieldParams(horizon=float(p.shield), radius=margin, person_radius=0.25 + margin, footprint=fp,
-                        clear=p.shield_clear, person_horizon=p.shield_person)
+                        clear=p.shield_clear, person_horizon=p.shield_person, person_spread=spread)

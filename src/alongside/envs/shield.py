@@ -28,6 +28,10 @@ With a ``person_horizon`` longer than ``horizon``, a roll-out clear of the retur
 that horizon with the target person alone checked: a person walking at the robot is given way
 to while a clear command is left (met within the short horizon, none may be, and the command
 clear longest can cross his path), and the crowd and the walls keep the short one.
+
+With a ``person_spread`` > 0 the person's margin grows along the roll-out: t s ahead it is
+``person_radius`` + spread × his speed × t, the straight line at his velocity being only his
+likeliest path (a person who turns leaves it by about that share of the way he walks).
 """
 from __future__ import annotations
 
@@ -64,6 +68,9 @@ class ShieldParams:
     # s: the target person alone is checked over this longer horizon (the returns over ``horizon``),
     # so a person walking at the robot is met with room to give way; None: ``horizon`` for both
     person_horizon: float | None = None
+    # m per m walked: the person's margin grows by this share of the way he walks over the roll-out
+    # (he may turn off the straight line it predicts him on); 0: the same margin all of it
+    person_spread: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.horizon > 0 and self.radius > 0 and self.person_radius > 0):
@@ -78,6 +85,9 @@ class ShieldParams:
                                                     and self.person_horizon >= self.horizon):
             raise ValueError(f"ShieldParams.person_horizon={self.person_horizon}: must be ≥ horizon ({self.horizon} s) "
                              "or None. Fix: use e.g. 2.5.")
+        if not (np.isfinite(self.person_spread) and 0.0 <= self.person_spread <= 1.0):
+            raise ValueError(f"ShieldParams.person_spread={self.person_spread}: must be in [0, 1]. Fix: use e.g. 0.25, "
+                             "or 0 for none.")
         if self.footprint is not None and not isinstance(self.footprint, Footprint):
             raise ValueError(f"ShieldParams.footprint={self.footprint!r}: need an alongside.sim.robots.Footprint "
                              "or None. Fix: e.g. load_robot('fast').footprint.")
@@ -119,8 +129,9 @@ def world_to_frame(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w):
-    """Seconds the roll-out of command (v_c, ω_c) from velocity (v0, ω0) stays clear (horizon: all of it)."""
+                acc_v, acc_w, spread):
+    """Seconds the roll-out of command (v_c, ω_c) from velocity (v0, ω0) stays clear (horizon: all of it);
+    the person's margin grows by ``spread`` × his speed × t, t s ahead."""
     dt = horizon / samples
     x = y = th = 0.0
     v, w = v0, w0
@@ -134,7 +145,7 @@ def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizo
         t = k * dt
         px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
         dp = np.sqrt(px * px + py * py)
-        if dp < p_radius and dp < now_p - 1e-3:
+        if dp < p_radius + spread * t * np.sqrt(pvel[0] ** 2 + pvel[1] ** 2) and dp < now_p - 1e-3:
             return (k - 1) * dt
         best = FAR * FAR
         for i in range(n_pts):
@@ -161,13 +172,13 @@ def _foot_distance(foot, u, v):
 
 
 @njit(cache=True)
-def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p):
+def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p, spread):
     """Whether the footprint at pose (x, y, θ), t s ahead, meets a return nearer than ``thr`` or
-    the person nearer than ``p_radius`` and than now."""
+    the person nearer than ``p_radius`` + ``spread`` × his speed × t and than now."""
     c, s = np.cos(th), np.sin(th)
     px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
     dp = _foot_distance(foot, c * px + s * py, c * py - s * px)
-    if dp < p_radius and dp < now_p - 1e-3:
+    if dp < p_radius + spread * t * np.sqrt(pvel[0] ** 2 + pvel[1] ** 2) and dp < now_p - 1e-3:
         return True
     far2 = (foot[4] + max(thr, 0.0)) ** 2  # a return beyond this from the turning point is clear of it
     for i in range(n_pts):
@@ -179,7 +190,7 @@ def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p):
 
 @njit(cache=True)
 def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                     acc_v, acc_w, foot):
+                     acc_v, acc_w, foot, spread):
     """``_clear_time`` measured from the footprint ``foot`` at each pose: a return within ``radius``
     of its edge, or the person's centre within ``p_radius``, and nearer than now. With ``brake``
     (foot[5]) the command is held at least until the velocity reaches it (an stc step holds it
@@ -205,7 +216,7 @@ def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, h
         x += v * dt * np.cos(th + 0.5 * w * dt)
         y += v * dt * np.sin(th + 0.5 * w * dt)
         th += w * dt
-        if _blocked(foot, x, y, th, k * dt, pts, n_pts, thr, person, pvel, p_radius, now_p):
+        if _blocked(foot, x, y, th, k * dt, pts, n_pts, thr, person, pvel, p_radius, now_p, spread):
             return (k - 1) * dt if k <= samples else horizon - 0.5 * dt
         if braking and v == 0.0 and w == 0.0:
             return horizon
@@ -213,31 +224,31 @@ def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, h
 
 @njit(cache=True)
 def _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v, acc_w,
-           foot):
+           foot, spread):
     if foot[0] == 0.0:
         return _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                           acc_v, acc_w)
+                           acc_v, acc_w, spread)
     return _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius,
-                            p_radius, acc_v, acc_w, foot)
+                            p_radius, acc_v, acc_w, foot, spread)
 
 
 @njit(cache=True)
 def _clear_long(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
-                acc_w, foot, p_horizon, p_samples):
+                acc_w, foot, spread, p_horizon, p_samples):
     """Seconds the roll-out stays clear of the returns over ``horizon`` and of the person over
     ``p_horizon`` (≥ horizon): ``_clear``'s time where a return blocks it, else the person's alone
     over the longer roll-out (the same step); ``p_horizon``: wholly clear."""
     t = _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
-               acc_w, foot)
+               acc_w, foot, spread)
     if t < horizon or p_samples <= samples:  # blocked; or his horizon within the short one's last step: clear
         return t if t < horizon else p_horizon
     return _clear(v_c, w_c, v0, w0, pts, 0, FAR, person, pvel, now_p, p_horizon, p_samples, radius, p_radius, acc_v,
-                  acc_w, foot)
+                  acc_w, foot, spread)
 
 
 @njit(cache=True)
 def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_radius, grid, acc_v, acc_w, foot,
-            p_horizon, p_samples, out):
+            p_horizon, p_samples, spread, out):
     b_n, n_pts = pts.shape[0], pts.shape[1]
     span_v, span_w = bounds[1] - bounds[0], bounds[3] - bounds[2]
     for b in range(b_n):
@@ -262,7 +273,7 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
         now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2) if foot[0] == 0.0 else \
             _foot_distance(foot, person[b, 0], person[b, 1])
         args = (vel[b, 0], vel[b, 1], near, m, now_s, person[b], pvel[b], now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w, foot, p_horizon, p_samples)
+                acc_v, acc_w, foot, spread, p_horizon, p_samples)
         out[b, 0], out[b, 1] = cmd[b, 0], cmd[b, 1]
         if _clear_long(cmd[b, 0], cmd[b, 1], *args) >= p_horizon:
             continue
@@ -295,7 +306,7 @@ def shield_commands(cmd: np.ndarray, vel: np.ndarray, points: np.ndarray, person
                    np.ascontiguousarray(points, np.float64), np.ascontiguousarray(person, np.float64),
                    np.ascontiguousarray(person_vel, np.float64), np.asarray(bounds, np.float64), float(p.horizon),
                    int(p.samples), float(p.radius), float(p.person_radius), int(p.grid), float(max_accel_v),
-                   float(max_accel_w), p.packed(), p_horizon, p_samples, out)
+                   float(max_accel_w), p.packed(), p_horizon, p_samples, float(p.person_spread), out)
 
 
 class ScanMemory:

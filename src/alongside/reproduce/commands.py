@@ -210,6 +210,7 @@ def add_parser(sub) -> None:
                              "default: the sets' own",
                       shield_clear="for every follower; default: the sets' own",
                       shield_person="for the meta-agents and the switch and random choices; default: the sets' own",
+                      shield_spread="for the meta-agents and the switch and random choices; default: the sets' own",
                       side_widen="for the meta-agents and the switch and random choices; default: the sets' own")
     r.set_defaults(func=_reproduce)
 

@@ -91,6 +91,9 @@ class FollowTrainConfig(LearnerConfig):
     shield_person: float | None = field(None, "s, with a shield: the person followed is checked over this longer "
                                               "horizon than the returns, to give way to him in time (none: the "
                                               "shield's; docs/following.md)")
+    shield_spread: float | None = field(None, "m per m walked, with a shield: the person's margin grows by this share "
+                                              "of the way he walks over the roll-out, for a person who turns off the "
+                                              "line it predicts (none: the same margin; docs/following.md)")
     side_widen: float | None = field(None, "m, a meta-agent with robust attending: beside a walking person its spots "
                                            "lie up to this much further out, 1 m per m/s of his speed beyond 0.5 "
                                            "(none: the thesis' spots; docs/following.md)")
@@ -111,6 +114,10 @@ class FollowTrainConfig(LearnerConfig):
             raise ValueError(f"config field 'shield_person'={self.shield_person}: the person's horizon of a shield, at "
                              f"least its own ({self.shield} s). Fix: set shield (e.g. 1.5) and shield_person (e.g. "
                              "2.5), or drop shield_person.")
+        if self.shield_spread is not None and not (self.shield is not None and 0.0 < self.shield_spread <= 1.0):
+            raise ValueError(f"config field 'shield_spread'={self.shield_spread}: the growth of the person's margin in "
+                             "a shield, a share in (0, 1]. Fix: set shield (e.g. 1.5) and shield_spread (e.g. 0.25), "
+                             "or drop shield_spread.")
         if self.side_widen is not None and not (self.meta and self.side_widen > 0):
             raise ValueError(f"config field 'side_widen'={self.side_widen}: widens a meta-agent's attending spots, a "
                              "distance > 0 m. Fix: use a meta-agent's method (proposed/full/half) and e.g. 0.8, or drop "
@@ -206,7 +213,7 @@ def follow_params(cfg: FollowTrainConfig, nav_cfg: NavTrainConfig | None = None)
                 target_obs=cfg.target_obs, predict_horizon=cfg.predict_horizon, hidden_nav=cfg.hidden_nav,
                 side_widen=cfg.side_widen,
                 attend=AttendParams.for_robot(robot, side="both", shield=cfg.shield, shield_clear=cfg.shield_clear,
-                                            shield_person=cfg.shield_person))
+                                            shield_person=cfg.shield_person, shield_spread=cfg.shield_spread))
     if cfg.meta:
         return FollowParams.for_robot(robot, interface="discrete", smoothing=cfg.method, attend_within=cfg.attend_within,
                                       nav_beyond=cfg.nav_beyond, own_side_within=cfg.own_side_within, **base)

@@ -196,7 +196,7 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
                threads: int | None = 1, target_obs: str | None = None, robot: str | None = None,
                realism: str | None = None, pedestrians: int | None = None, predict_horizon: float | None = None,
                hidden_nav: float | None = None, shield: float | None = None,
-               shield_clear: float | None = None, shield_person: float | None = None,
+               shield_clear: float | None = None, shield_person: float | None = None, shield_spread: float | None = None,
                side_widen: float | None = None) -> dict[str, Any]:
     """``alongside follow``: a policy set on a map: metrics.json over ``episodes`` episodes and a
     GIF of the first one. ``policies``: a policy-set folder, ``"shipped"`` or a shipped set's name
@@ -208,7 +208,7 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
     is refused ``oracle``. ``robot`` (a profile; None: the set's own),
     ``realism`` (None: the set's own) and ``pedestrians`` (added to every world; None: the set's
     own), ``predict_horizon``, ``hidden_nav``, ``shield`` (the safety shield's horizon), ``shield_clear``,
-    ``shield_person`` and ``side_widen`` (None: the set's own) as ``train`` takes them; a set trained for another robot is refused (dwa and sfm drive
+    ``shield_person``, ``shield_spread`` and ``side_widen`` (None: the set's own) as ``train`` takes them; a set trained for another robot is refused (dwa and sfm drive
     any). On field scenes an episode lasts the scene's budget (``max_steps`` caps it).
     ``episodes`` is bounded by the memory its worlds take (checked before anything is built);
     ``out`` is held by its folder lock while the files are written."""
@@ -237,7 +237,8 @@ def follow_run(map_name: str = "follow", policies: str | Path = SHIPPED, out: st
         cfg = dataclasses.replace(cfg, robot=robot)
     changes = {k: v for k, v in (("realism", realism), ("pedestrians", pedestrians), ("predict_horizon", predict_horizon),
                                  ("hidden_nav", hidden_nav), ("shield", shield), ("shield_clear", shield_clear),
-                                 ("shield_person", shield_person), ("side_widen", side_widen)) if v is not None}
+                                 ("shield_person", shield_person), ("shield_spread", shield_spread),
+                                 ("side_widen", side_widen)) if v is not None}
     cfg = dataclasses.replace(cfg, **changes) if changes else cfg
     if not rule and cfg.target_obs == "visible" and target_obs == "oracle":
         raise ValueError(f"--policies {policies}: trained with the target in line of sight (target_obs visible); its "

@@ -46,7 +46,7 @@ __all__ = ["FOLLOW_OPTIONS", "SHIPPED", "set_options", "shipped_policy_set", "sh
 SHIPPED = "shipped"  # the name of the default policy set inside the package ("follow")
 # following config fields chosen after training, for every follower (docs/following.md)
 FOLLOW_OPTIONS = ("predict_horizon", "hidden_nav", "shield", "shield_clear", "shield_person",
-                  "side_widen")
+                  "shield_spread", "side_widen")
 
 
 def shipped_policy_set(name: str = "follow") -> Path:

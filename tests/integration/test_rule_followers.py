@@ -182,6 +182,11 @@ def test_followers_are_checked():
         RuleParams(spot="front")
     _, fp = make_follower("dwa", FollowParams(attend=dataclasses.replace(FollowParams().attend, shield=1.5)))
     assert fp.interface == "continuous" and fp.attend.shield is None
+    # a shield's own options (the person's horizon, his margin's growth) go with it: dwa and sfm have none
+    shielded = dataclasses.replace(FollowParams().attend, shield=1.5, shield_person=2.5, shield_spread=0.5)
+    for name in ("dwa", "sfm"):
+        _, fp = make_follower(name, FollowParams(attend=shielded))
+        assert (fp.attend.shield, fp.attend.shield_person, fp.attend.shield_spread) == (None, None, None)
 
 
 # ---- a robot profile's box ---------------------------------------------------------------------

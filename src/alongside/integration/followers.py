@@ -95,12 +95,13 @@ def make_follower(name: str, params: FollowParams, seed: int = 0, rule: RulePara
     """(the policy, the FollowParams to run it with) for ``name`` in ``FOLLOWERS``, from the
     following params of an evaluation (``params``: map-independent settings, ``target_obs``, the
     episode length). ``dwa`` / ``sfm``: the continuous interface with the attending observation,
-    no safety shield (their own clearance replaces it); ``switch`` / ``random``: the discrete
+    no safety shield (their own clearance replaces it; the options of a shield go with it); ``switch`` / ``random``: the discrete
     interface (the env then needs sub-policies). ``rule`` None: ``rule_params_for`` the robot of
     ``params`` and ``sim_params``."""
     if name in ("dwa", "sfm"):
         fp = dataclasses.replace(params, interface="continuous", obs_mode="attending",
-                                 attend=dataclasses.replace(params.attend, shield=None))
+                                 attend=dataclasses.replace(params.attend, shield=None, shield_person=None,
+                                                            shield_spread=None))
         cls = DwaFollower if name == "dwa" else SfmFollower
         return cls(fp, rule or rule_params_for(params, sim_params), sim_params), fp
     if name == "switch":

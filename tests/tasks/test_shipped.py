@@ -149,7 +149,8 @@ def test_follow_runs_a_field_set_with_its_own_target_obs_and_refuses_oracle(tmp_
                    shield_spread=0.25)
     assert r["episodes"] == 2 and r["shield_spread"] == 0.25
     assert shield_params(follow_params(dataclasses.replace(cfg, shield_spread=0.25)).attend).person_spread == 0.25
-    assert shield_params(follow_params(cfg).attend).person_spread == 0.0
+    assert shield_params(follow_params(cfg).attend).person_spread == 0.5  # the set's own (its manifest's)
+    assert shield_params(follow_params(load_policy_set("field-fetch")[2]).attend).person_spread == 0.0
     with pytest.raises(ValueError, match="'shield_spread'=0.25: the growth of the person's margin in a shield"):
         follow_run("follow", "crowd", tmp_path / "x", episodes=1, gif=False, max_steps=5, shield_spread=0.25)
     with pytest.raises(ValueError, match="'shield'=0.0: must be > 0 s"):

@@ -157,3 +157,12 @@ def test_deployed_shield_stops_short_of_a_wall(shield):
         assert c.v < 0.5 and core.shield is not None
     else:
         assert c.v == 0.75 and core.shield is None
+
+
+def test_deployment_runs_a_set_whose_shield_has_options_without_it():
+    """The shipped fast field set's shield has its options (a growing margin round the person);
+    deployment drops them with the simulator's shield instead of refusing the set."""
+    cfg = load_policy_set("field-fast")[2]
+    assert follow_params(cfg).attend.shield_spread == 0.5
+    attend = deployed_params(follow_params(cfg)).attend
+    assert (attend.shield, attend.shield_person, attend.shield_spread) == (None, None, None)

@@ -32,6 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
+from alongside.envs.attend_params import without_shield
 from alongside.envs.attending import (AttendParams, mask_person, shield_params, spot_positions, straight_carrot, to_frame,
                                      wrap_angle)
 from alongside.envs.shield import ScanMemory, scan_points, shield_commands
@@ -324,7 +325,7 @@ def deployed_params(fp):
     deployed robot has no map to plan on) and no safety shield (the deployed one,
     :class:`DeployShield`, has no look round and remembers per decision; ``CoreParams(shield=False)``
     turns it off to compare a decision with the simulator's)."""
-    return dataclasses.replace(fp, carrot="straight", attend=dataclasses.replace(fp.attend, shield=None))
+    return dataclasses.replace(fp, carrot="straight", attend=without_shield(fp.attend))
 
 
 class TorchFollower:

@@ -3,7 +3,7 @@ docs/rewards.md) and the safety shield they set up: what ``alongside.envs.attend
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -14,7 +14,7 @@ from alongside.envs.shield import ShieldParams
 from alongside.envs.smoothing import SMOOTHING_KINDS, SmoothingParams
 from alongside.sim.robots import Footprint
 
-__all__ = ["AttendParams", "shield_params"]
+__all__ = ["AttendParams", "shield_params", "without_shield"]
 
 
 @dataclass(frozen=True)
@@ -220,6 +220,12 @@ class AttendParams:
         """m from the robot's centre within which a surface counts as touched: the laser's
         collision range ε_obs, or the robot's own circle where that is larger (a big base)."""
         return max(self.eps_obs, self.robot_radius)
+
+
+def without_shield(p: AttendParams) -> AttendParams:
+    """``p`` with no safety shield, and none of the options that need one (the person's own
+    horizon, his margin's growth): what a follower that drives without the shield runs with."""
+    return replace(p, shield=None, shield_person=None, shield_spread=None)
 
 
 def shield_params(p: "AttendParams") -> ShieldParams:

@@ -129,9 +129,9 @@ def world_to_frame(points: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w, spread):
+                acc_v, acc_w, grow):
     """Seconds the roll-out of command (v_c, ω_c) from velocity (v0, ω0) stays clear (horizon: all of it);
-    the person's margin grows by ``spread`` × his speed × t, t s ahead."""
+    the person's margin grows by ``grow`` m per s ahead."""
     dt = horizon / samples
     x = y = th = 0.0
     v, w = v0, w0
@@ -145,7 +145,7 @@ def _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizo
         t = k * dt
         px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
         dp = np.sqrt(px * px + py * py)
-        if dp < p_radius + spread * t * np.sqrt(pvel[0] ** 2 + pvel[1] ** 2) and dp < now_p - 1e-3:
+        if dp < p_radius + grow * t and dp < now_p - 1e-3:
             return (k - 1) * dt
         best = FAR * FAR
         for i in range(n_pts):
@@ -172,13 +172,13 @@ def _foot_distance(foot, u, v):
 
 
 @njit(cache=True)
-def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p, spread):
+def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p, grow):
     """Whether the footprint at pose (x, y, θ), t s ahead, meets a return nearer than ``thr`` or
-    the person nearer than ``p_radius`` + ``spread`` × his speed × t and than now."""
+    the person nearer than ``p_radius`` + ``grow`` · t and than now."""
     c, s = np.cos(th), np.sin(th)
     px, py = person[0] + pvel[0] * t - x, person[1] + pvel[1] * t - y
     dp = _foot_distance(foot, c * px + s * py, c * py - s * px)
-    if dp < p_radius + spread * t * np.sqrt(pvel[0] ** 2 + pvel[1] ** 2) and dp < now_p - 1e-3:
+    if dp < p_radius + grow * t and dp < now_p - 1e-3:
         return True
     far2 = (foot[4] + max(thr, 0.0)) ** 2  # a return beyond this from the turning point is clear of it
     for i in range(n_pts):
@@ -190,7 +190,7 @@ def _blocked(foot, x, y, th, t, pts, n_pts, thr, person, pvel, p_radius, now_p, 
 
 @njit(cache=True)
 def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                     acc_v, acc_w, foot, spread):
+                     acc_v, acc_w, foot, grow):
     """``_clear_time`` measured from the footprint ``foot`` at each pose: a return within ``radius``
     of its edge, or the person's centre within ``p_radius``, and nearer than now. With ``brake``
     (foot[5]) the command is held at least until the velocity reaches it (an stc step holds it
@@ -216,7 +216,7 @@ def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, h
         x += v * dt * np.cos(th + 0.5 * w * dt)
         y += v * dt * np.sin(th + 0.5 * w * dt)
         th += w * dt
-        if _blocked(foot, x, y, th, k * dt, pts, n_pts, thr, person, pvel, p_radius, now_p, spread):
+        if _blocked(foot, x, y, th, k * dt, pts, n_pts, thr, person, pvel, p_radius, now_p, grow):
             return (k - 1) * dt if k <= samples else horizon - 0.5 * dt
         if braking and v == 0.0 and w == 0.0:
             return horizon
@@ -224,26 +224,26 @@ def _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, h
 
 @njit(cache=True)
 def _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v, acc_w,
-           foot, spread):
+           foot, grow):
     if foot[0] == 0.0:
         return _clear_time(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius,
-                           acc_v, acc_w, spread)
+                           acc_v, acc_w, grow)
     return _clear_time_foot(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius,
-                            p_radius, acc_v, acc_w, foot, spread)
+                            p_radius, acc_v, acc_w, foot, grow)
 
 
 @njit(cache=True)
 def _clear_long(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
-                acc_w, foot, spread, p_horizon, p_samples):
+                acc_w, foot, grow, p_horizon, p_samples):
     """Seconds the roll-out stays clear of the returns over ``horizon`` and of the person over
     ``p_horizon`` (≥ horizon): ``_clear``'s time where a return blocks it, else the person's alone
     over the longer roll-out (the same step); ``p_horizon``: wholly clear."""
     t = _clear(v_c, w_c, v0, w0, pts, n_pts, now_s, person, pvel, now_p, horizon, samples, radius, p_radius, acc_v,
-               acc_w, foot, spread)
+               acc_w, foot, grow)
     if t < horizon or p_samples <= samples:  # blocked; or his horizon within the short one's last step: clear
         return t if t < horizon else p_horizon
     return _clear(v_c, w_c, v0, w0, pts, 0, FAR, person, pvel, now_p, p_horizon, p_samples, radius, p_radius, acc_v,
-                  acc_w, foot, spread)
+                  acc_w, foot, grow)
 
 
 @njit(cache=True)
@@ -272,8 +272,9 @@ def _shield(cmd, vel, pts, person, pvel, bounds, horizon, samples, radius, p_rad
                 m += 1
         now_p = np.sqrt(person[b, 0] ** 2 + person[b, 1] ** 2) if foot[0] == 0.0 else \
             _foot_distance(foot, person[b, 0], person[b, 1])
+        grow = spread * np.sqrt(pvel[b, 0] ** 2 + pvel[b, 1] ** 2)  # m/s: his margin's growth, once per world
         args = (vel[b, 0], vel[b, 1], near, m, now_s, person[b], pvel[b], now_p, horizon, samples, radius, p_radius,
-                acc_v, acc_w, foot, spread, p_horizon, p_samples)
+                acc_v, acc_w, foot, grow, p_horizon, p_samples)
         out[b, 0], out[b, 1] = cmd[b, 0], cmd[b, 1]
         if _clear_long(cmd[b, 0], cmd[b, 1], *args) >= p_horizon:
             continue

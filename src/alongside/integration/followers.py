@@ -15,6 +15,7 @@ import dataclasses
 
 import numpy as np
 
+from alongside.envs.attend_params import without_shield
 from alongside.integration.following import FollowParams
 from alongside.integration.generator import NAV, UNION_EXTRA, robot_side
 from alongside.integration.rule_followers import DwaFollower, RuleParams, SfmFollower
@@ -100,8 +101,7 @@ def make_follower(name: str, params: FollowParams, seed: int = 0, rule: RulePara
     ``params`` and ``sim_params``."""
     if name in ("dwa", "sfm"):
         fp = dataclasses.replace(params, interface="continuous", obs_mode="attending",
-                                 attend=dataclasses.replace(params.attend, shield=None, shield_person=None,
-                                                            shield_spread=None))
+                                 attend=without_shield(params.attend))
         cls = DwaFollower if name == "dwa" else SfmFollower
         return cls(fp, rule or rule_params_for(params, sim_params), sim_params), fp
     if name == "switch":

@@ -191,3 +191,38 @@ def test_side_widen_is_a_meta_agents_option():
     with pytest.raises(ValueError, match="config field 'side_widen'=0.0"):
         FollowTrainConfig(side_widen=0.0)
     assert follow_params(FollowTrainConfig(side_widen=0.8)).generator.side_widen == 0.8
+
+
+def test_a_meta_agent_in_line_of_sight_reads_the_person_where_the_union_state_has_him():
+    """Under target_obs visible the observation is the union state then τ and his last seen
+    velocity (670): the network reads the 662 beams as the laser and the rest as extras, and the
+    domain mask reads the person's distance and side from the union state. A run made before
+    (meta_layout shifted, its saved config without the field) keeps the layout it was trained in."""
+    from alongside.tasks.follow import _make_agent, _spaces
+    from alongside.training.config import with_legacy
+
+    cfg = FollowTrainConfig(target_obs="visible", attend_within=4.0, nav_beyond=2.0, own_side_within=2.0)
+    assert cfg.meta_layout == "union"
+    obs_space, act_space = _spaces(cfg)
+    agent = _make_agent(cfg, obs_space, act_space, 0)
+    assert (agent.layout.laser, agent.layout.extra) == (662, 8)
+    obs = np.zeros((3, 670), np.float32)
+    obs[:, :662] = 5.0
+    obs[0, 662:664] = (10.0, 0.0)  # 10 m ahead: navigation only
+    obs[1, 662:664] = (1.0, 1.0)  # 1.4 m, facing +x: the robot is behind his right, so that side only
+    obs[2, 662:664] = (3.0, 0.0)  # 3 m: either side or navigation
+    obs[:, 665:667] = (0.5, 0.2)  # previous ω and α, which the shifted layout read as the person
+    assert agent.admissible(obs).tolist() == [[False, True, False], [False, False, True], [True, True, True]]
+    old = FollowTrainConfig(**with_legacy({"target_obs": "visible", "attend_within": 4.0, "nav_beyond": 2.0,
+                                           "own_side_within": 2.0}, FollowTrainConfig))
+    assert old.meta_layout == "shifted"
+    shifted = _make_agent(old, obs_space, act_space, 0)
+    assert (shifted.layout.laser, shifted.layout.extra) == (665, 5)
+    # the person in line of sight at all times: one layout, recorded as union (old runs too)
+    assert FollowTrainConfig(meta_layout="shifted").meta_layout == "union"
+    assert FollowTrainConfig(**with_legacy({}, FollowTrainConfig)).meta_layout == "union"
+    with pytest.raises(ValueError, match="meta_layout.*Fix: use union"):
+        FollowTrainConfig(target_obs="visible", meta_layout="beams")
+    # the shipped field sets were trained before: they load as they were trained
+    _, meta, fast = load_policy_set("field-fast")
+    assert fast.meta_layout == "shifted" and meta.layout.laser == 665

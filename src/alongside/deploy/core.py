@@ -32,10 +32,9 @@ from typing import Protocol
 
 import numpy as np
 
+from alongside.deploy.shield import DeployShield, shield_fields, shield_options
 from alongside.envs.attend_params import without_shield
-from alongside.envs.attending import (AttendParams, mask_person, shield_params, spot_positions, straight_carrot, to_frame,
-                                     wrap_angle)
-from alongside.envs.shield import ScanMemory, scan_points, shield_commands
+from alongside.envs.attending import AttendParams, spot_positions, straight_carrot, to_frame, wrap_angle
 from alongside.integration.generator import UNION_EXTRA, clip_person
 from alongside.sim.robots import RobotProfile, load_robot
 from alongside.sim.world import LaserParams, beam_angles
@@ -286,40 +285,6 @@ class DeployExtras:
         return np.concatenate([extras[k] for k in self.slices], -1).astype(np.float32)
 
 
-class DeployShield:
-    """The safety shield a policy set trained behind (``alongside.envs.shield``), on a deployed
-    robot: each decided command rolled out over the set's horizon from the measured velocity
-    against the current scan, the scans of the last ``memory`` decisions carried in the odometry
-    frame (the person's returns left out) and the person where his tracked velocity carries him.
-    Unlike the simulator's it has no look round at the start: what lies behind the ±110° laser
-    is known only once the robot has seen it. ``profile``: the robot (None: ``fetch``), whose
-    circle sets what counts as a hit (``AttendParams.for_robot``, ``shield_params``) and whose
-    accelerations the roll-outs obey, as in the simulator's shield."""
-
-    def __init__(self, horizon: float, laser: LaserParams = LaserParams(), profile: RobotProfile | None = None) -> None:
-        profile = profile if profile is not None else load_robot("fetch")
-        self.params = shield_params(AttendParams.for_robot(profile, shield=horizon))
-        self.laser, self.robot = laser, profile.robot_params()
-        a = beam_angles(laser)
-        self.dirs = np.stack([np.cos(a), np.sin(a)], -1)
-        self.memory = ScanMemory(1, laser.n_beams, self.params)
-
-    def __call__(self, cmd: np.ndarray, vel: np.ndarray, beams: np.ndarray, pose: np.ndarray, person: np.ndarray,
-                 person_vel: np.ndarray, bounds: np.ndarray) -> np.ndarray:
-        """The shielded (v, ω) of ``cmd``: ``vel`` the measured (v, ω), ``beams`` the policy's
-        scan, ``pose`` the odometry pose, ``person`` and ``person_vel`` in the robot frame."""
-        sp, rmax = self.params, self.laser.range_max
-        k = slice(None, None, sp.scan_stride)
-        now = scan_points(beams[None, k], self.dirs[k, 0], self.dirs[k, 1], rmax)
-        points = np.concatenate([now, self.memory.in_frame(pose[None])], 1)
-        out = shield_commands(np.asarray(cmd, np.float64)[None], np.asarray(vel, np.float64)[None], points,
-                              np.asarray(person, np.float64)[None], np.asarray(person_vel, np.float64)[None], bounds,
-                              sp, self.robot.max_accel_v, self.robot.max_accel_w)[0]
-        masked = mask_person(beams[None].astype(np.float64), np.asarray(person, np.float64)[None], self.dirs, 0.25, rmax)
-        self.memory.add(np.zeros(1, np.int64), scan_points(masked, self.dirs[:, 0], self.dirs[:, 1], rmax), pose[None])
-        return out
-
-
 def deployed_params(fp):
     """The following task as deployment decides in it: waypoints along straight lines (a
     deployed robot has no map to plan on) and no safety shield (the deployed one,
@@ -343,6 +308,7 @@ class TorchFollower:
         self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)
         self.shield = self.params.attend.shield  # s: the horizon of the shield it trained behind (None: none)
+        self.shield_options = shield_options(self.params.attend)  # its options (DeployShield runs them)
         self.generator = ActionGenerator(self.sub, self.params.generator)
         self.bounds = self.params.bounds
 
@@ -372,6 +338,11 @@ class OnnxFollower:
         self.robot = self.policy.robot  # "fetch" for a file exported before the metadata named its robot
         self.extras = DeployExtras.from_meta(md.get("extras"))
         self.shield = md.get("shield_s")
+        self.shield_options = md.get("shield_options")  # None in a file exported before it recorded them
+        try:
+            shield_fields(self.shield_options)
+        except ValueError as e:
+            raise ValueError(f"--onnx {path}: metadata field 'alongside.shield_options': {e}") from None
 
     def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
         feed = {"union": union}
@@ -431,7 +402,8 @@ class FollowerCore:
         self._decided_at: float | None = None  # when the held command was decided (stc)
         self._track: list[tuple[float, np.ndarray]] = []  # the target's recent (t, fixed-frame x, y)
         horizon = getattr(backend, "shield", None)
-        self.shield = DeployShield(horizon, laser, self.profile) if params.shield and horizon else None
+        self.shield = (DeployShield(horizon, laser, self.profile, getattr(backend, "shield_options", None))
+                       if params.shield and horizon else None)
 
     # ---- inputs ---------------------------------------------------------------------------
     def on_scan(self, ranges: np.ndarray, angle_min: float, angle_increment: float, range_min: float,

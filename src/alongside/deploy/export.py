@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from alongside.deploy.shield import shield_options
 from alongside.integration.generator import UNION_EXTRA
 
 __all__ = ["OPSET", "KINDS", "export_onnx", "policy_graph_kind"]
@@ -314,15 +315,15 @@ def policy_graph_kind(run: str | Path) -> str:
     """Which graph ``run`` exports to: "follower" for a policy set (a folder with nav/, left/,
     right/, meta/, or "shipped"), else the run's own kind (nav, attend, mirrored, meta)."""
     from alongside.training.checkpoint import load_checkpoint
-    from alongside.tasks.policy_sets import SHIPPED
+    from alongside.tasks.policy_sets import SHIPPED, policy_set_folder, shipped_sets
     from alongside.training.policies import policy_file, policy_kind
 
-    path = Path(run)
-    if str(run) == SHIPPED or all((path / p / "policy.pt").exists() for p in ("nav", "left", "right", "meta")):
+    path = policy_set_folder(run)  # "shipped" or a shipped set's name: the package's folder
+    if all((path / p / "policy.pt").exists() for p in ("nav", "left", "right", "meta")):
         return "follower"
     if not (path / "policy.pt").exists():
         raise ValueError(f"export {path}: no policy.pt and no policy set (nav/, left/, right/, meta/) there. Fix: give "
-                         "a finished run folder, a policy set folder, or 'shipped'.")
+                         f"a finished run folder, a policy set folder, or a shipped set: {', '.join([SHIPPED, *shipped_sets()])}.")
     kind = policy_kind(path)
     if kind == "attend" and load_checkpoint(policy_file(path, "auto")).get("mirror"):
         return "mirrored"
@@ -338,7 +339,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
     from alongside.deploy.core import DeployExtras
     from alongside.tasks.attend import attend_params
-    from alongside.tasks.policy_sets import SHIPPED, load_policy_set, shipped_policy_set
+    from alongside.tasks.policy_sets import load_policy_set, policy_set_folder
     from alongside.tasks.follow_config import follow_params
     from alongside.training.policies import load_policy, policy_file
     from alongside.tasks.nav import nav_params
@@ -354,7 +355,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         inputs = {"union": _union_layout(n)}
         if extras is not None:
             inputs["extras"] = extras.meta()["layout"]
-        md = {"kind": kind, "source": str(shipped_policy_set() if str(run) == SHIPPED else Path(run)),
+        md = {"kind": kind, "source": str(policy_set_folder(run)),
               "inputs": inputs,
               "outputs": {"cmd": "(B, 2) v m/s, w rad/s: the command to send", "choice": "(B,) 0 left, 1 nav, 2 right",
                           "q": "(B, 3) meta-agent Q values", "candidates": "(B, 3, 2) each sub-policy's (v, w)"},
@@ -369,6 +370,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
               "control": {"step": "stc: hold each command >= 0.1 s, until odometry (v, w) is within 0.3 of it",
                           "stop": "zero Twist on stale or invalid inputs (alongside.deploy.core)"}}
         md["shield_s"] = fp.attend.shield  # the safety shield it trained behind (FollowerCore runs it)
+        md["shield_options"] = shield_options(fp.attend)  # its options, those set (DeployShield takes them)
         if extras is not None:  # what the robust sub-policies read beyond the union state
             md["extras"] = {**extras.meta(), "note": "robot frame: each waypoint that far along the straight line to "
                             "the person (nav) or his left/right spot, then his velocity m/s (DeployExtras)"}

@@ -12,6 +12,7 @@ import gymnasium as gym
 from alongside.agents import DoubleDQN, DQNConfig, ObsLayout
 from alongside.integration.following import FollowingTask, FollowingVectorEnv
 from alongside.integration.generator import UNION_EXTRA, admissible, robot_side
+from alongside.integration.visibility import SIGHTING_EXTRA
 from alongside.training.checkpoint import load_checkpoint
 from alongside.training.agents import laser_net, load_agent_state, make_agent
 from alongside.training.loop import train
@@ -44,19 +45,27 @@ def follow_map(cfg: FollowTrainConfig):
     return cfg.map
 
 
+def _sighting_read(cfg: FollowTrainConfig) -> int:
+    """How many of the observation's last values are the sighting's (τ, his last seen velocity)
+    and read after the union state's: ``SIGHTING_EXTRA`` under ``target_obs`` visible, 0 in a run
+    made before ``meta_layout`` (shifted: its network counted them among the beams)."""
+    return SIGHTING_EXTRA if cfg.target_obs == "visible" and cfg.meta_layout == "union" else 0
+
+
 def _layout(cfg: FollowTrainConfig, obs_dim: int) -> ObsLayout:
     if cfg.method == "sac-transfer":
         return ObsLayout(extra=obs_dim)
-    return ObsLayout(laser=obs_dim - (4 if cfg.method == "sac-navigation" else 5),
-                     extra=4 if cfg.method == "sac-navigation" else 5)
+    extra = (4 if cfg.method == "sac-navigation" else 5) + _sighting_read(cfg)
+    return ObsLayout(laser=obs_dim - extra, extra=extra)
 
 
 def _domain_mask(gp, n: int):
     """The meta-agent's action mask: the sub-policies admissible at the person's distance (and
     the robot's side of him) read from its observation (the union state, person (x, y) after the
-    n beams)."""
+    n beams, and what follows it)."""
     def mask(obs):
-        side = robot_side(obs) if gp.own_side_within is not None else None
+        union = obs[:, :n + UNION_EXTRA]
+        side = robot_side(union) if gp.own_side_within is not None else None
         return admissible((obs[:, n] * obs[:, n] + obs[:, n + 1] * obs[:, n + 1]) ** 0.5, gp, side)
 
     return mask
@@ -72,7 +81,7 @@ def _make_agent(cfg: FollowTrainConfig, obs_space, act_space, seed: int):
         agent = DoubleDQN(obs_space, act_space, dqn, layout=layout, seed=seed)
         gp = follow_params(cfg).generator
         if (gp.attend_within, gp.nav_beyond, gp.own_side_within) != (None, None, None):
-            agent.admissible = _domain_mask(gp, obs_space.shape[0] - UNION_EXTRA)
+            agent.admissible = _domain_mask(gp, obs_space.shape[0] - UNION_EXTRA - _sighting_read(cfg))
         return agent
     agent = make_agent(cfg, obs_space, act_space, seed, layout)
     if cfg.method == "sac-transfer":  # thesis §5.3.1 (5): start from the navigation policy's weights

@@ -18,7 +18,7 @@ from alongside.training.policies import checkpoint_config
 from alongside.tasks.nav import NavTrainConfig, nav_params
 from alongside.tasks.policy_sets import check_run, resolve_run
 
-__all__ = ["FollowTrainConfig", "FOLLOW_METHODS", "FOLLOW_PRESETS", "follow_params", "nav_config", "check_no_waypoint"]
+__all__ = ["FollowTrainConfig", "FOLLOW_METHODS", "META_LAYOUTS", "FOLLOW_PRESETS", "follow_params", "nav_config", "check_no_waypoint"]
 
 
 
@@ -26,6 +26,8 @@ __all__ = ["FollowTrainConfig", "FOLLOW_METHODS", "FOLLOW_PRESETS", "follow_para
 # on the following task itself (attending mode: with α; navigation mode: without; transfer: the
 # navigation policy's weights and observation as the start).
 FOLLOW_METHODS = ("proposed", "full", "half", "sac-attending", "sac-navigation", "sac-transfer")
+# how a learner's network reads an observation with the sighting's values (FollowTrainConfig.meta_layout)
+META_LAYOUTS = ("union", "shifted")
 
 
 @dataclass(frozen=True)
@@ -80,6 +82,11 @@ class FollowTrainConfig(LearnerConfig):
                                        "e.g. suite:field-select, scenes apart from training and validation")
     target_obs: str = field("oracle", "what the follower knows of the person: oracle (always, the thesis' setting) | "
                                       "visible (only in the laser's line of sight, else where it last saw him)")
+    meta_layout: str = field("union", "target_obs visible: how the meta-agent's (or a SAC baseline's) network reads "
+                                      "its observation: union (the 662 beams, then the union state's 5 values, τ and "
+                                      "his last seen velocity) | shifted (runs made before this field: 665 values read "
+                                      "as beams, the person among them, and the domains read from the previous ω and "
+                                      "α); target_obs oracle records union")
     predict_horizon: float = field(2.0, "s, target_obs visible: the belief runs on at his last seen velocity this long "
                                         "past a sighting (Follow-Bench's baselines: 2.0)")
     hidden_nav: float | None = field(None, "s, target_obs visible, a meta-agent: out of sight this long, navigation "
@@ -103,6 +110,11 @@ class FollowTrainConfig(LearnerConfig):
         if self.target_obs not in TARGET_OBS:
             raise ValueError(f"config field 'target_obs'={self.target_obs!r}: unknown. Fix: use one of "
                              f"{', '.join(TARGET_OBS)}.")
+        if self.target_obs != "visible":  # no sighting values: the two layouts are one
+            object.__setattr__(self, "meta_layout", "union")
+        if self.meta_layout not in META_LAYOUTS:
+            raise ValueError(f"config field 'meta_layout'={self.meta_layout!r}: unknown. Fix: use union (or shifted, "
+                             "for a run made before the field).")
         if self.hidden_nav is not None and (self.target_obs != "visible" or not self.meta):
             raise ValueError(f"config field 'hidden_nav'={self.hidden_nav}: acts for a meta-agent on a person out of "
                              "sight (target_obs visible). Fix: set target_obs: visible, or drop hidden_nav.")

@@ -24,7 +24,7 @@ from alongside.limits import check_count, read_file, shown
 MAX_PEDESTRIANS = 200  # APF pedestrians a world may hold: the kernel weighs every pair at every tick
 MAX_CONFIG_BYTES = 1_000_000  # a run's config.json holds a few dozen fields
 
-__all__ = ["LearnerConfig", "field", "check_common", "check_laser_cover", "LEGACY", "with_legacy", "config_from_json",
+__all__ = ["LearnerConfig", "field", "check_common", "check_laser_cover", "LEGACY", "legacy_value", "with_legacy", "config_from_json",
            "add_config_arguments", "add_field_options", "config_from_args", "NONE", "same_robot", "check_robot"]
 
 
@@ -183,13 +183,25 @@ def check_robot(what: str, trained: str, wanted: str, fix: str) -> None:
 
 # Fields added after runs were saved whose default for new runs differs from what those runs had:
 # a saved config without the field gets this value (it describes the run as it was trained).
-LEGACY: dict[str, Any] = {"laser_cover": "stride"}
+# A value may be a function of the saved fields (the old runs differed only in some settings).
+LEGACY: dict[str, Any] = {
+    "laser_cover": "stride",
+    # a meta-agent (or SAC baseline) with the person in line of sight read τ and his last seen
+    # velocity in a layout shifted by their three values (FollowTrainConfig.meta_layout)
+    "meta_layout": lambda data: "shifted" if data.get("target_obs") == "visible" else "union",
+}
+
+
+def legacy_value(name: str, data: dict[str, Any]) -> Any:
+    """``LEGACY``'s value of field ``name`` for a saved config ``data`` that lacks it."""
+    v = LEGACY[name]
+    return v(data) if callable(v) else v
 
 
 def with_legacy(data: dict[str, Any], cls: type) -> dict[str, Any]:
     """A saved config's fields with ``LEGACY`` values for the fields it lacks."""
     names = {f.name for f in dataclasses.fields(cls)}
-    return {**{k: v for k, v in LEGACY.items() if k in names and k not in data}, **data}
+    return {**{k: legacy_value(k, data) for k in LEGACY if k in names and k not in data}, **data}
 
 
 def config_from_json(path: str | Path, cls: type) -> Any:

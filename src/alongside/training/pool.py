@@ -290,9 +290,9 @@ def check_run_folder(folder: Path, want, ignore: tuple[str, ...] = ()) -> None:
         return
     have = json.loads(path.read_text())
     # a field the saved config lacks was added later: the run was made with its default
-    from alongside.training.config import LEGACY
+    from alongside.training.config import LEGACY, legacy_value
 
-    defaults = {f.name: LEGACY.get(f.name, f.default) for f in dataclasses.fields(want)
+    defaults = {f.name: legacy_value(f.name, have) if f.name in LEGACY else f.default for f in dataclasses.fields(want)
                 if f.default is not dataclasses.MISSING}
     diff = {k: (have.get(k, defaults.get(k)), v) for k, v in dataclasses.asdict(want).items()
             if k not in ignore and have.get(k, defaults.get(k)) != v}

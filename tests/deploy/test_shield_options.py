@@ -13,6 +13,8 @@ from alongside.deploy.export import export_onnx
 from alongside.deploy.shield import DeployShield, shield_options
 from alongside.envs.attending import AttendParams, shield_params
 from alongside.sim.robots import load_robot
+from alongside.tasks.follow_config import follow_params
+from alongside.tasks.policy_sets import load_policy_set
 from alongside.sim.world import LaserParams, beam_angles
 
 LASER = LaserParams()
@@ -29,15 +31,15 @@ def _wall(at: float) -> np.ndarray:
     return r
 
 
-def test_the_shipped_fast_sets_options_reach_the_deployed_shield():
-    backend = TorchFollower("field-fast")
-    assert backend.shield_options == {"clear_m": 0.3, "person_spread": 0.5}  # its manifest's follow_options
-    core = FollowerCore(backend)
-    sp = core.shield.params
-    assert (sp.clear, sp.person_spread, sp.person_horizon) == (0.3, 0.5, None)
-    want = shield_params(AttendParams.for_robot(FAST, shield=backend.shield, shield_clear=0.3, shield_spread=0.5))
-    assert sp == want  # the simulator's shield of the same set, margins and footprint included
-    assert TorchFollower("field-fetch").shield_options == {"clear_m": 0.3}
+def test_a_sets_options_reach_the_deployed_shield():
+    # the shipped fast field set's options, as deployment would take them from a set
+    attend = follow_params(load_policy_set("field-fast")[2]).attend
+    options = shield_options(attend)
+    assert options == {"clear_m": 0.3, "person_spread": 0.5}  # its manifest's follow_options
+    shield = DeployShield(attend.shield, LASER, FAST, options)
+    assert (shield.params.clear, shield.params.person_spread, shield.params.person_horizon) == (0.3, 0.5, None)
+    assert shield.params == shield_params(attend)  # the simulator's shield of the set, margins and footprint included
+    assert shield_options(follow_params(load_policy_set("field-fetch")[2]).attend) == {"clear_m": 0.3}
 
 
 def test_a_walking_persons_margin_grows_in_the_deployed_shield():
@@ -96,3 +98,12 @@ def test_an_exported_follower_records_its_shield_options_and_the_onnx_backend_ru
     _set_metadata(path, tmp_path / "bad.onnx", "alongside.shield_options", {"grow": 1})
     with pytest.raises(ValueError, match=r"bad.onnx: metadata field 'alongside.shield_options'.*unknown"):
         OnnxFollower(tmp_path / "bad.onnx")
+
+
+@pytest.mark.parametrize("name", ["field-fast", "field-fetch"])
+def test_a_set_trained_with_the_person_in_line_of_sight_is_refused_by_deployment(name, tmp_path):
+    # its meta-agent reads τ and his last seen velocity, which the deployed core does not compute
+    with pytest.raises(ValueError, match=rf"policy set {name}: trained with the person in line of sight.*Fix: deploy"):
+        TorchFollower(name)
+    with pytest.raises(ValueError, match=rf"policy set {name}: trained with the person in line of sight"):
+        export_onnx(name, tmp_path / "f.onnx")

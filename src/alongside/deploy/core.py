@@ -285,6 +285,17 @@ class DeployExtras:
         return np.concatenate([extras[k] for k in self.slices], -1).astype(np.float32)
 
 
+def check_deployable(cfg, policies) -> None:
+    """Refuse a policy set the deployed core cannot feed: one trained with the person in line of
+    sight only (``target_obs`` visible), whose meta-agent reads how long ago it last saw him and
+    whose belief runs on while he is hidden; the core is given his pose by a tracker each step."""
+    if getattr(cfg, "target_obs", "oracle") != "oracle":
+        raise ValueError(f"policy set {policies}: trained with the person in line of sight only (target_obs "
+                         f"{cfg.target_obs!r}); the deployed follower (torch, ONNX, ROS) feeds a set that knows his "
+                         "pose at every step. Fix: deploy a set trained with target_obs oracle (shipped, crowd), or "
+                         "run this one in the simulator (alongside follow).")
+
+
 def deployed_params(fp):
     """The following task as deployment decides in it: waypoints along straight lines (a
     deployed robot has no map to plan on) and no safety shield (the deployed one,
@@ -304,6 +315,7 @@ class TorchFollower:
         from alongside.integration.generator import ActionGenerator
 
         self.sub, self.meta, cfg = load_policy_set(policies)
+        check_deployable(cfg, policies)
         self.robot = cfg.robot  # the profile its four runs were trained for (load_policy_set checks they agree)
         self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)

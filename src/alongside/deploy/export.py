@@ -337,7 +337,7 @@ def policy_graph_kind(run: str | Path) -> str:
 
 def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int]], dict[str, Any]]:
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
-    from alongside.deploy.core import DeployExtras
+    from alongside.deploy.core import DeployExtras, check_deployable
     from alongside.tasks.attend import attend_params
     from alongside.tasks.policy_sets import load_policy_set, policy_set_folder
     from alongside.tasks.follow_config import follow_params
@@ -349,6 +349,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     n = _laser_meta()["n_beams"]
     if kind == "follower":
         sub, meta, cfg = load_policy_set(run)
+        check_deployable(cfg, run)
         extras = DeployExtras.of(sub)
         fp = follow_params(cfg)
         _follower(g, "union", sub, meta, fp, extras)

@@ -102,7 +102,7 @@ _PATHS = ("nav", "left", "right", "init_meta", "seed")  # where a run's inputs l
 # config fields added later, at the value that runs as before (a report made before them hashes the same)
 _ADDED = (("robot", "fetch"), ("eval_map", None), ("target_obs", "oracle"), ("predict_horizon", 2.0),
           ("hidden_nav", None), ("shield_clear", None), ("side_widen", None),
-          ("shield_person", None), ("shield_spread", None))
+          ("shield_person", None), ("shield_spread", None), ("meta_layout", "union"))
 
 
 def config_hash(p: DynamicPreset, scenarios: tuple[str, ...] = SCENARIOS) -> str:

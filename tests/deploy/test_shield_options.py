@@ -40,6 +40,9 @@ def test_a_sets_options_reach_the_deployed_shield():
     assert (shield.params.clear, shield.params.person_spread, shield.params.person_horizon) == (0.3, 0.5, None)
     assert shield.params == shield_params(attend)  # the simulator's shield of the set, margins and footprint included
     assert shield_options(follow_params(load_policy_set("field-fetch")[2]).attend) == {"clear_m": 0.3}
+    backend = TorchFollower("field-fast")  # and through the torch backend into the core
+    assert backend.shield_options == options
+    assert FollowerCore(backend).shield.params == shield.params
 
 
 def test_a_walking_persons_margin_grows_in_the_deployed_shield():
@@ -98,12 +101,3 @@ def test_an_exported_follower_records_its_shield_options_and_the_onnx_backend_ru
     _set_metadata(path, tmp_path / "bad.onnx", "alongside.shield_options", {"grow": 1})
     with pytest.raises(ValueError, match=r"bad.onnx: metadata field 'alongside.shield_options'.*unknown"):
         OnnxFollower(tmp_path / "bad.onnx")
-
-
-@pytest.mark.parametrize("name", ["field-fast", "field-fetch"])
-def test_a_set_trained_with_the_person_in_line_of_sight_is_refused_by_deployment(name, tmp_path):
-    # its meta-agent reads τ and his last seen velocity, which the deployed core does not compute
-    with pytest.raises(ValueError, match=rf"policy set {name}: trained with the person in line of sight.*Fix: deploy"):
-        TorchFollower(name)
-    with pytest.raises(ValueError, match=rf"policy set {name}: trained with the person in line of sight"):
-        export_onnx(name, tmp_path / "f.onnx")

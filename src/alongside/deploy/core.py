@@ -32,10 +32,11 @@ from typing import Protocol
 
 import numpy as np
 
+from alongside.deploy.extras import DeployExtras, DeploySighting, meta_view
 from alongside.deploy.shield import DeployShield, shield_fields, shield_options
 from alongside.envs.attend_params import without_shield
-from alongside.envs.attending import AttendParams, spot_positions, straight_carrot, to_frame, wrap_angle
-from alongside.integration.generator import UNION_EXTRA, clip_person
+from alongside.envs.attending import to_frame, wrap_angle
+from alongside.integration.generator import UNION_EXTRA
 from alongside.sim.robots import RobotProfile, load_robot
 from alongside.sim.world import LaserParams, beam_angles
 
@@ -208,100 +209,12 @@ class Backend(Protocol):
     def decide(self, union: np.ndarray) -> tuple[np.ndarray, int]: ...
 
 
-def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
-    """The meta-agent's observation: the union state with the person at most ``clip`` m away,
-    same direction (as ``FollowingTask.observe``)."""
-    return clip_person(union, clip)
-
-
-@dataclass(frozen=True)
-class DeployExtras:
-    """What a set's robust sub-policies read beyond the union state (``SubPolicies.extras``),
-    as a deployed robot computes them without a map: each attending side's waypoint
-    ``att_waypoint`` m along the straight line to that side's spot (the spot where nearer) and
-    then the person's velocity; navigation's waypoint ``nav_waypoint`` m along the straight line
-    to the person — the simulator's ``FollowParams(carrot="straight")``. All in the robot frame.
-    ``layout``: the order the exported graph's ``extras`` input holds them."""
-
-    nav_waypoint: float | None = None  # m (None: navigation reads none)
-    att_waypoint: float | None = None  # m (None: attending reads none)
-    att_person_velocity: bool = False
-    spot_offset: float = AttendParams().spot_offset  # m beside the person
-
-    @classmethod
-    def of(cls, sub) -> "DeployExtras | None":
-        """The extras a ``SubPolicies`` reads (None: the union state only)."""
-        if not sub.extras:
-            return None
-        return cls(sub.nav_waypoint, sub.att_waypoint, bool(sub.att_person_velocity))
-
-    @classmethod
-    def from_meta(cls, md: dict | None) -> "DeployExtras | None":
-        return None if not md else cls(md["nav_waypoint_m"], md["att_waypoint_m"], md["att_person_velocity"],
-                                       md["spot_offset_m"])
-
-    def meta(self) -> dict:
-        return {"nav_waypoint_m": self.nav_waypoint, "att_waypoint_m": self.att_waypoint,
-                "att_person_velocity": self.att_person_velocity, "spot_offset_m": self.spot_offset,
-                "layout": [{"name": k, "start": a, "size": b - a} for k, (a, b) in self.slices.items()]}
-
-    @property
-    def slices(self) -> dict[str, tuple[int, int]]:
-        """Each reader's columns of the packed extras: "nav" (waypoint x, y), "left", "right"
-        (waypoint x, y, then the person's velocity vx, vy, where read)."""
-        out, at = {}, 0
-        if self.nav_waypoint is not None:
-            out["nav"], at = (0, 2), 2
-        k = 2 * (self.att_waypoint is not None) + 2 * self.att_person_velocity
-        if k:
-            out["left"], out["right"] = (at, at + k), (at + k, at + 2 * k)
-        return out
-
-    @property
-    def width(self) -> int:
-        return max((b for _, b in self.slices.values()), default=0)
-
-    def compute(self, union: np.ndarray, person_velocity: np.ndarray) -> dict[str, np.ndarray]:
-        """{"nav", "left", "right": (B, k) float32} from union states (B, n + 5) and the person's
-        velocity (B, 2) m/s in the robot frame (``ActionGenerator``'s ``extras``)."""
-        n = union.shape[1] - UNION_EXTRA
-        person = np.asarray(union[:, n:n + 2], np.float64)
-        alpha = np.asarray(union[:, n + 4], np.float64)
-        origin = np.zeros_like(person)
-        out = {}
-        if self.nav_waypoint is not None:
-            out["nav"] = straight_carrot(origin, person, self.nav_waypoint).astype(np.float32)
-        if "left" in self.slices:
-            spots = spot_positions(person, alpha, self.spot_offset)  # robot frame: his heading there is α
-            for side, spot in (("left", spots[:, 0]), ("right", spots[:, 1])):
-                parts = [straight_carrot(origin, spot, self.att_waypoint)] if self.att_waypoint is not None else []
-                if self.att_person_velocity:
-                    parts.append(np.asarray(person_velocity, np.float64).reshape(-1, 2))
-                out[side] = np.concatenate(parts, -1).astype(np.float32)
-        return out
-
-    def pack(self, extras: dict[str, np.ndarray]) -> np.ndarray:
-        """(B, width) float32: ``extras`` laid out as the exported graph's ``extras`` input."""
-        return np.concatenate([extras[k] for k in self.slices], -1).astype(np.float32)
-
-
-def check_deployable(cfg, policies) -> None:
-    """Refuse a policy set the deployed core cannot feed: one trained with the person in line of
-    sight only (``target_obs`` visible), whose meta-agent reads how long ago it last saw him and
-    whose belief runs on while he is hidden; the core is given his pose by a tracker each step."""
-    if getattr(cfg, "target_obs", "oracle") != "oracle":
-        raise ValueError(f"policy set {policies}: trained with the person in line of sight only (target_obs "
-                         f"{cfg.target_obs!r}); the deployed follower (torch, ONNX, ROS) feeds a set that knows his "
-                         "pose at every step. Fix: deploy a set trained with target_obs oracle (shipped, crowd), or "
-                         "run this one in the simulator (alongside follow).")
-
-
 def deployed_params(fp):
     """The following task as deployment decides in it: waypoints along straight lines (a
     deployed robot has no map to plan on) and no safety shield (the deployed one,
     :class:`DeployShield`, has no look round and remembers per decision; ``CoreParams(shield=False)``
     turns it off to compare a decision with the simulator's)."""
-    return dataclasses.replace(fp, carrot="straight", attend=without_shield(fp.attend))
+    return dataclasses.replace(fp, carrot="straight", hidden_nav=None, attend=without_shield(fp.attend))
 
 
 class TorchFollower:
@@ -315,10 +228,12 @@ class TorchFollower:
         from alongside.integration.generator import ActionGenerator
 
         self.sub, self.meta, cfg = load_policy_set(policies)
-        check_deployable(cfg, policies)
         self.robot = cfg.robot  # the profile its four runs were trained for (load_policy_set checks they agree)
-        self.extras = DeployExtras.of(self.sub)
         self.params = follow_params(cfg)
+        self.extras = DeployExtras.of(self.sub, self.params.generator.side_widen)
+        # the person always known ("oracle"), or in line of sight only ("visible": the meta-agent
+        # reads DeploySighting.extra after the union state, his belief runs on predict_horizon s)
+        self.target_obs, self.predict_horizon = self.params.target_obs, self.params.predict_horizon
         self.shield = self.params.attend.shield  # s: the horizon of the shield it trained behind (None: none)
         self.shield_options = shield_options(self.params.attend)  # its options (DeployShield runs them)
         self.generator = ActionGenerator(self.sub, self.params.generator)
@@ -326,12 +241,23 @@ class TorchFollower:
 
     def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
         n = union.shape[1] - UNION_EXTRA
-        idx = self.meta.act(meta_view(union, self.params.person_clip), deterministic=True)
+        extras = dict(extras or {})
+        obs = meta_view(union, self.params.person_clip)
+        if self.target_obs == "visible":
+            obs = np.concatenate([obs, _sighting(extras.pop("sighting", None), type(self).__name__)], -1)
+        idx = self.meta.act(obs, deterministic=True)
         prev = np.asarray(union[:, n + 2:n + 4], np.float64)
         d = np.hypot(union[:, n].astype(np.float64), union[:, n + 1].astype(np.float64))
-        cmd, _, acted = self.generator(union, idx, prev, d, extras)
+        cmd, _, acted = self.generator(union, idx, prev, d, extras or None)
         b = self.bounds
         return np.clip(cmd, b[[0, 2]], b[[1, 3]])[0], int(acted[0])
+
+
+def _sighting(value: np.ndarray | None, who: str) -> np.ndarray:
+    if value is None:
+        raise ValueError(f"{who}.decide: this follower sees the person in line of sight only; extras['sighting'] "
+                         "is missing. Fix: pass DeploySighting.extra(t, yaw) (FollowerCore does).")
+    return np.asarray(value, np.float32)
 
 
 class OnnxFollower:
@@ -350,6 +276,8 @@ class OnnxFollower:
         self.robot = self.policy.robot  # "fetch" for a file exported before the metadata named its robot
         self.extras = DeployExtras.from_meta(md.get("extras"))
         self.shield = md.get("shield_s")
+        self.target_obs = md.get("target_obs", "oracle")  # a file exported before it recorded it: oracle
+        self.predict_horizon = float(md.get("predict_horizon_s", 2.0))
         self.shield_options = md.get("shield_options")  # None in a file exported before it recorded them
         try:
             shield_fields(self.shield_options)
@@ -358,6 +286,8 @@ class OnnxFollower:
 
     def decide(self, union: np.ndarray, extras: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
         feed = {"union": union}
+        if self.target_obs == "visible":
+            feed["sighting"] = _sighting((extras or {}).get("sighting"), type(self).__name__)
         if self.extras is not None:
             if extras is None:
                 raise ValueError("OnnxFollower.decide: this follower's sub-policies read waypoints or the person's "
@@ -413,6 +343,9 @@ class FollowerCore:
         self._vel = np.full(2, np.nan)  # measured (v, ω) of the last odometry
         self._decided_at: float | None = None  # when the held command was decided (stc)
         self._track: list[tuple[float, np.ndarray]] = []  # the target's recent (t, fixed-frame x, y)
+        # a set that sees the person in line of sight only: the tracker's poses are its sightings
+        visible = getattr(backend, "target_obs", "oracle") == "visible"
+        self.sighting = DeploySighting(getattr(backend, "predict_horizon", 2.0)) if visible else None
         horizon = getattr(backend, "shield", None)
         self.shield = (DeployShield(horizon, laser, self.profile, getattr(backend, "shield_options", None))
                        if params.shield and horizon else None)
@@ -464,20 +397,37 @@ class FollowerCore:
         if self._track and t <= self._track[-1][0]:  # not newer (a repeat, or the clock went back): start afresh
             self._track = []
         self._track = [e for e in self._track if t - e[0] <= TRACK_KEEP] + [(t, pose[:2].copy())]
+        if self.sighting is not None:
+            self.sighting.seen(pose[:2], pose[2], self._tracked_velocity(), t)
 
-    def person_velocity(self) -> np.ndarray:
-        """(2,) m/s: the target's velocity in the robot frame, from his displacement since the
-        newest pose at least ``TRACK_DT`` s older than the latest (the simulator's step; the
-        oldest kept where none is), 0 with a single pose — as the simulator tracks it."""
-        if len(self._track) < 2 or self._odom.value is None:
+    def _tracked_velocity(self) -> np.ndarray:
+        """(2,) m/s, fixed frame: the target's displacement since the newest pose at least
+        ``TRACK_DT`` s older than the latest (the simulator's step; the oldest kept where none
+        is), 0 with a single pose — as the simulator tracks it."""
+        if len(self._track) < 2:
             return np.zeros(2)
         t1, p1 = self._track[-1]
         older = [e for e in self._track[:-1] if t1 - e[0] >= TRACK_DT - 1e-6]
         t0, p0 = older[-1] if older else self._track[0]
-        vx, vy = (p1 - p0) / (t1 - t0)
+        return (p1 - p0) / (t1 - t0)
+
+    def person_velocity(self) -> np.ndarray:
+        """(2,) m/s: the target's velocity in the robot frame: his tracked velocity, or for a set
+        that sees him in line of sight only his velocity when last seen (``DeploySighting``)."""
+        if self._odom.value is None:
+            return np.zeros(2)
+        vx, vy = self._tracked_velocity() if self.sighting is None else self.sighting.vel
         yaw = self._odom.value[2]
         c, s = math.cos(yaw), math.sin(yaw)
         return np.array([c * vx + s * vy, -s * vx + c * vy])
+
+    def person(self, t: float) -> np.ndarray:
+        """(3,) the target's pose as the follower knows him at time t (fixed frame): the latest
+        pose, or for a set that sees him in line of sight only the belief from his last sighting
+        and his heading then."""
+        if self.sighting is None:
+            return self._target.value
+        return np.r_[self.sighting.believed(t), self.sighting.heading]
 
     def refuse(self, which: str, reason: str, t: float) -> None:
         """Mark an input ("scan", "odom" or "target") as refused at time t: the robot stops with
@@ -490,8 +440,10 @@ class FollowerCore:
     # ---- the decision ---------------------------------------------------------------------
     def _stale(self, t: float) -> str:
         p = self.params
+        # a set that sees the person in line of sight only goes on from its belief while he is hidden
+        target_timeout = math.inf if self.sighting is not None else p.target_timeout
         for name, s, limit in (("scan", self._scan, p.scan_timeout), ("odometry", self._odom, p.odom_timeout),
-                               ("target pose", self._target, p.target_timeout)):
+                               ("target pose", self._target, target_timeout)):
             if s.error:
                 return s.error
             if s.t == -math.inf:
@@ -503,10 +455,11 @@ class FollowerCore:
                 return f"{name} is {-age:.2f} s in the future (clock jumped back?)"
         return ""
 
-    def union(self) -> np.ndarray:
+    def union(self, t: float | None = None) -> np.ndarray:
         """(1, n_beams + 5) float32: the union state of Eq. 5.6 from the latest inputs (which
-        must all be there): beams, the person in the robot frame, the previous command, α."""
-        robot, person = self._odom.value, self._target.value
+        must all be there): beams, the person in the robot frame (as known at time t, ``person``;
+        None: his latest pose's time), the previous command, α."""
+        robot, person = self._odom.value, self.person(self._target.t if t is None else t)
         rel = to_frame(person[:2], robot)
         alpha = wrap_angle(person[2] - robot[2])
         return np.concatenate([self._scan.value, rel, self.prev_cmd, [alpha]]).astype(np.float32)[None, :]
@@ -518,13 +471,13 @@ class FollowerCore:
         if not reason and self._holding(t):
             return self.last
         if not reason:
-            union = self.union()
+            union = self.union(t)
             spec = getattr(self.backend, "extras", None)
-            person_vel = self.person_velocity() if spec is not None or self.shield is not None else None
-            if spec is None:
-                cmd, choice = self.backend.decide(union)
-            else:  # robust sub-policies: their waypoints and the person's velocity
-                cmd, choice = self.backend.decide(union, spec.compute(union, person_vel[None, :]))
+            person_vel = self.person_velocity()
+            extras = {} if spec is None else spec.compute(union, person_vel[None, :])  # robust sub-policies
+            if self.sighting is not None:  # τ and his last seen velocity
+                extras["sighting"] = self.sighting.extra(t, self._odom.value[2])
+            cmd, choice = self.backend.decide(union, extras) if extras else self.backend.decide(union)
             if not np.all(np.isfinite(cmd)):
                 reason = f"policy gave a non-finite command {cmd.tolist()}"
         if reason:
@@ -535,7 +488,7 @@ class FollowerCore:
         b = self.bounds
         cmd = np.clip(cmd, b[[0, 2]], b[[1, 3]])
         if self.shield is not None:
-            robot, person = self._odom.value, self._target.value
+            robot, person = self._odom.value, self.person(t)
             vel = np.where(np.isfinite(self._vel), self._vel, self.prev_cmd)  # unknown: as last commanded
             cmd = np.clip(self.shield(cmd, vel, self._scan.value, robot, to_frame(person[:2], robot), person_vel, b),
                           b[[0, 2]], b[[1, 3]])

@@ -12,6 +12,7 @@ mirrored   ``obs`` (B, 662 + 5)           ``action`` (B, 2): M_a(π(M_o(o))) (th
 meta       ``obs`` (B, 662 + 5)           ``q`` (B, 3), ``choice`` (B,) int64 argmax
 follower   ``union`` (B, 662 + 5)         ``cmd`` (B, 2) m/s, rad/s; ``choice`` (B,);
            [``extras`` (B, k)]            ``q`` (B, 3); ``candidates`` (B, 3, 2)
+           [``sighting`` (B, 3)]
 ========== ============================== ==================================================
 
 The follower graph is the whole deployed decision of thesis ch. 5: the meta-agent's view (the
@@ -22,7 +23,9 @@ the following range. Its input is the *unclipped* union state of Eq. 5.6:
 ``[662 ranges (m), person x, y in the robot frame (m), previous v (m/s), ω (rad/s), α (rad)]``.
 A set whose sub-policies read more (``attend-robust``'s waypoint and the person's velocity,
 ``nav-planner``'s waypoint) takes them as a second input, ``extras``, laid out as
-:class:`alongside.deploy.core.DeployExtras` computes them (metadata ``alongside.extras``).
+:class:`alongside.deploy.extras.DeployExtras` computes them (metadata ``alongside.extras``). A set
+that sees the person in line of sight only (``alongside.target_obs`` visible) takes a third,
+``sighting``: τ and his last seen velocity (:class:`alongside.deploy.extras.DeploySighting`).
 
 Each file carries its observation layout, units and ranges as metadata (``metadata_props``:
 ``alongside.kind``, ``alongside.inputs`` JSON, ``alongside.bounds`` JSON, ...);
@@ -40,7 +43,8 @@ from typing import Any
 import numpy as np
 
 from alongside.deploy.shield import shield_options
-from alongside.integration.generator import UNION_EXTRA
+from alongside.integration.generator import UNION_EXTRA, WIDEN_FROM
+from alongside.integration.visibility import SIGHTING_EXTRA, TAU_CAP, VEL_CAP
 
 __all__ = ["OPSET", "KINDS", "export_onnx", "policy_graph_kind"]
 
@@ -212,25 +216,80 @@ def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int
     return g.op("ArgMax", q, axis=1, keepdims=0)
 
 
-def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any = None) -> dict[str, str]:
-    """The follower's decision; ``extras``: the :class:`~alongside.deploy.core.DeployExtras` its
-    sub-policies read, from the graph's ``extras`` input (None: the union state only)."""
+def _robot_side(g: _Graph, union: str, n: int) -> str:
+    """(B,) int64 :func:`~alongside.integration.generator.robot_side`: 0 (his left) where
+    x sin α − y cos α ≥ 0, else 2."""
+    alpha = g.cols(union, n + 4, n + 5)
+    lhs = g.op("Sub", g.op("Mul", g.cols(union, n, n + 1), g.op("Sin", alpha)),
+               g.op("Mul", g.cols(union, n + 1, n + 2), g.op("Cos", alpha)))
+    side = g.op("Where", g.op("GreaterOrEqual", lhs, g.const([[0.0]])), g.const([[0]], np.int64),
+                g.const([[2]], np.int64))
+    return g.op("Squeeze", side, g.const([1], np.int64))
+
+
+def _executed(g: _Graph, choice: str, d: str, gp: Any, union: str, n: int) -> str:
+    """(B,) :func:`~alongside.integration.generator.executed_choice`: navigation for an attending
+    choice beyond ``attend_within``, the robot's side for navigation within ``nav_beyond`` and
+    for the other side within ``own_side_within``; the choice itself elsewhere."""
+    dd = g.op("Squeeze", d, g.const([1], np.int64))  # (B,)
+    nav = g.const([1], np.int64)
+    if gp.attend_within is not None:
+        far = g.op("And", g.op("Not", g.op("Equal", choice, nav)), g.op("Greater", dd, g.const([gp.attend_within])))
+        choice = g.op("Where", far, nav, choice)
+    if gp.nav_beyond is None and gp.own_side_within is None:
+        return choice
+    is_nav = g.op("Equal", choice, nav)
+    no = g.op("Not", g.op("Equal", dd, dd))  # (B,) false
+    near_nav = g.op("And", is_nav, g.op("Less", dd, g.const([gp.nav_beyond]))) if gp.nav_beyond is not None else no
+    near_att = (g.op("And", g.op("Not", is_nav), g.op("Less", dd, g.const([gp.own_side_within])))
+                if gp.own_side_within is not None else no)
+    return g.op("Where", g.op("Or", near_nav, near_att), _robot_side(g, union, n), choice)
+
+
+def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any = None, n: int = 662,
+              shifted: bool = False) -> dict[str, str]:
+    """The follower's decision from the union state of ``n`` beams; ``extras``: the
+    :class:`~alongside.deploy.extras.DeployExtras` its sub-policies read, from the graph's
+    ``extras`` input (None: the union state only); under ``fp.target_obs`` visible the meta-agent
+    also reads the ``sighting`` input (τ, his last seen velocity) after the union state, and with
+    ``shifted`` (a run of ``meta_layout`` shifted) its own domain mask reads the person from the
+    meta-agent's view three columns on, as it was trained; the choice then acts as
+    ``executed_choice`` has it."""
     cut = {} if extras is None else {k: g.cols("extras", a, b) for k, (a, b) in extras.slices.items()}
-    n = meta.layout.laser or (meta.layout.obs_dim - UNION_EXTRA)
     laser = g.cols(union, 0, n)
     person = g.cols(union, n, n + 2)
     prev = g.cols(union, n + 2, n + 4)
     d = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", person, person), g.const([1], np.int64), keepdims=1))  # (B, 1)
     # the meta-agent's view: the union state with the person clipped (FollowingTask.observe)
-    meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA), axis=1)
+    meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA),
+                    *(["sighting"] if fp.target_obs == "visible" else []), axis=1)
     q = _mlp(g, meta.q_net, meta_obs)
     gp = fp.generator
-    choice = _choice(g, q, d, gp, union, n)
+    if shifted:  # the mask it trained with: the "person" from the previous ω and α (FollowTrainConfig.meta_layout)
+        k = n + SIGHTING_EXTRA
+        dk = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", g.cols(meta_obs, k, k + 2), g.cols(meta_obs, k, k + 2)),
+                               g.const([1], np.int64), keepdims=1))
+        choice = _choice(g, q, dk, gp, meta_obs, k)
+    else:
+        choice = _choice(g, q, d, gp, union, n)
+    choice = _executed(g, choice, d, gp, union, n)
     # σ_att is the identity; σ_nav: sectors, the person as the goal (clipped), the previous (v, ω)
     # (with a planner's waypoint after the goal, as NavigationTask.observe lays it out)
     nav_obs = g.op("Concat", _sectors(g, laser, n, sub.nav_view), _clip_dist(g, person, d, sub.nav_goal_clip),
                    *([cut["nav"]] if "nav" in cut else []), prev, axis=1)
-    left, right = [g.op("Concat", union, cut[k], axis=1) if k in cut else union for k in ("left", "right")]
+    att = {"left": union, "right": union}
+    if gp.side_widen is not None:  # generator.widened_person: him shown further out, by his speed
+        vel = g.cols(cut["left"], extras.slices["left"][1] - extras.slices["left"][0] - 2,
+                     extras.slices["left"][1] - extras.slices["left"][0])
+        speed = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", vel, vel), g.const([1], np.int64), keepdims=1))
+        w = g.op("Max", g.op("Min", g.op("Sub", speed, g.const(WIDEN_FROM)), g.const(float(gp.side_widen))),
+                 g.const(0.0))  # (B, 1) m
+        alpha = g.cols(union, n + 4, n + 5)
+        away = g.op("Mul", w, g.op("Concat", g.op("Sin", alpha), g.op("Neg", g.op("Cos", alpha)), axis=1))  # his right
+        rest = g.cols(union, n + 2, n + UNION_EXTRA)
+        att = {"left": g.op("Concat", laser, g.op("Add", person, away), rest, axis=1),
+               "right": g.op("Concat", laser, g.op("Sub", person, away), rest, axis=1)}
+    left, right = [g.op("Concat", att[k], cut[k], axis=1) if k in cut else att[k] for k in ("left", "right")]
     cands = [_scale(g, _policy(g, sub.left, left, n), sub.att_bounds),
              _scale(g, _policy(g, sub.nav, nav_obs, n), sub.nav_bounds),
              _scale(g, _policy(g, sub.right, right, n), sub.att_bounds)]
@@ -261,6 +320,13 @@ def _laser_meta() -> dict[str, Any]:
     return {"n_beams": lp.n_beams, "angle_min_rad": -lp.fov / 2, "angle_max_rad": lp.fov / 2,
             "range_min_m": lp.range_min, "range_max_m": lp.range_max,
             "frame": "robot: x forward, y left, at the centre"}
+
+
+# a follower that sees the person in line of sight only: its "sighting" input (DeploySighting.extra)
+SIGHTING_LAYOUT = [
+    {"name": "tau", "start": 0, "size": 1, "unit": "s", "note": f"since the person was last seen (0: now), at most {TAU_CAP:g}"},
+    {"name": "last_seen_velocity", "start": 1, "size": 2, "unit": "m/s",
+     "note": f"his velocity when last seen, robot frame, within ±{VEL_CAP:g}"}]
 
 
 def _union_layout(n: int) -> list[dict[str, Any]]:
@@ -337,7 +403,7 @@ def policy_graph_kind(run: str | Path) -> str:
 
 def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int]], dict[str, Any]]:
     """The graph of ``run``, its metadata, its inputs (name, width) and the torch objects it came from."""
-    from alongside.deploy.core import DeployExtras, check_deployable
+    from alongside.deploy.extras import DeployExtras
     from alongside.tasks.attend import attend_params
     from alongside.tasks.policy_sets import load_policy_set, policy_set_folder
     from alongside.tasks.follow_config import follow_params
@@ -349,13 +415,15 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
     n = _laser_meta()["n_beams"]
     if kind == "follower":
         sub, meta, cfg = load_policy_set(run)
-        check_deployable(cfg, run)
-        extras = DeployExtras.of(sub)
         fp = follow_params(cfg)
-        _follower(g, "union", sub, meta, fp, extras)
+        extras = DeployExtras.of(sub, fp.generator.side_widen)
+        shifted = fp.target_obs == "visible" and cfg.meta_layout == "shifted"
+        _follower(g, "union", sub, meta, fp, extras, n, shifted)
         inputs = {"union": _union_layout(n)}
         if extras is not None:
             inputs["extras"] = extras.meta()["layout"]
+        if fp.target_obs == "visible":
+            inputs["sighting"] = SIGHTING_LAYOUT
         md = {"kind": kind, "source": str(policy_set_folder(run)),
               "inputs": inputs,
               "outputs": {"cmd": "(B, 2) v m/s, w rad/s: the command to send", "choice": "(B,) 0 left, 1 nav, 2 right",
@@ -375,8 +443,12 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         if extras is not None:  # what the robust sub-policies read beyond the union state
             md["extras"] = {**extras.meta(), "note": "robot frame: each waypoint that far along the straight line to "
                             "the person (nav) or his left/right spot, then his velocity m/s (DeployExtras)"}
+        # the person always known (oracle), or seen in line of sight only (visible: FollowerCore's
+        # DeploySighting gives the "sighting" input and the belief, predict_horizon_s past a sighting)
+        md["target_obs"], md["predict_horizon_s"] = fp.target_obs, fp.predict_horizon
         md["robot"] = cfg.robot  # the profile the set drives: FollowerCore's shield and range come from it
-        widths = [("union", n + UNION_EXTRA)] + ([("extras", extras.width)] if extras is not None else [])
+        widths = [("union", n + UNION_EXTRA)] + ([("extras", extras.width)] if extras is not None else []) + (
+            [("sighting", SIGHTING_EXTRA)] if fp.target_obs == "visible" else [])
         return g, md, widths, {"sub": sub, "meta": meta, "params": fp}
     path = Path(run)
     src = str(policy_file(path, "auto"))

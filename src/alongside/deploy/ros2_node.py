@@ -248,7 +248,7 @@ def _spin(context, stop, defaults: dict, record: str | Path | None) -> int:
         recorded(pub_choice, choice, t)
         if t - last_markers[0] >= MARKER_PERIOD - 1e-9 or cmd.ok != last_markers[1]:  # 10 Hz, and each change
             last_markers[:] = t, cmd.ok
-            arr = _markers(cmd, core.union() if cmd.ok else None, relay.base_frame, time_msg(t), MarkerArray, Marker)
+            arr = _markers(cmd, core.union(t) if cmd.ok else None, relay.base_frame, time_msg(t), MarkerArray, Marker)
             pub_markers.publish(arr)
             recorded(pub_markers, arr, t)
 

@@ -22,6 +22,7 @@ from alongside.tasks.attend import train_attend
 from alongside.tasks.nav import train_nav
 from alongside.integration.following import FollowingTask
 from alongside.sim.world import LaserParams, beam_angles
+from tests.deploy.rollouts import record_steps
 
 SMALL = dict(hidden=16, batch_size=16, buffer_size=2_000, checkpoint_every=1e9, threads=1, seed=3)
 LASER = LaserParams()
@@ -54,19 +55,11 @@ def _rollout(policy_set, steps=120):
     task = FollowingTask(num_worlds=2, map="follow", params=params, policies=sub)
     task.seed([5, 6])
     task.reset(np.arange(2))
-    rec = {k: [] for k in ("scan", "robot", "person", "prev", "union", "extras", "cmd")}
-    obs = task.observe()
-    for t in range(steps):
-        idx = meta.act(obs, deterministic=True)
-        snap = (task.scan.copy(), task.state.robot.pose.copy(), task.person_pose.copy(), task.prev_cmd.copy(),
-                task.union_state(), DeployExtras.of(sub).pack(task.subpolicy_extras()))
-        obs, _, term, trunc, _ = task.step(idx)
-        if t % 3 == 0:
-            for k, v in zip(rec, (*snap, task.prev_cmd.copy())):
-                rec[k].append(v)
-        if (term | trunc).any():
-            break
-    return {k: np.concatenate(v) for k, v in rec.items()}
+    spec = DeployExtras.of(sub)
+    return record_steps(task, meta, lambda: (task.scan.copy(), task.state.robot.pose.copy(), task.person_pose.copy(),
+                                             task.prev_cmd.copy(), task.union_state(),
+                                             spec.pack(task.subpolicy_extras())),
+                        ("scan", "robot", "person", "prev", "union", "extras", "cmd"), steps, 3)
 
 
 def test_straight_extras_match_the_simulators(robust_set):

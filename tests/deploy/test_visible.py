@@ -18,13 +18,14 @@ from alongside.sim.world import LaserParams, beam_angles
 from alongside.tasks.follow_config import follow_params
 from alongside.tasks.policy_sets import load_policy_set
 from alongside.tasks.robot import robot_sim_params
+from tests.deploy.rollouts import record_steps
 
 LASER = LaserParams()
 THETA = beam_angles(LASER)
 
 
 @pytest.fixture(scope="module")
-def recorded():
+def recorded_field():
     """Every 2nd step of two validation doorway episodes of the shipped fast field set, as
     deployment decides (straight waypoints, no shield, no planner round the walls)."""
     sub, meta, cfg = load_policy_set("field-fast")
@@ -35,19 +36,9 @@ def recorded():
     task.seed([11, 12])
     task.reset(np.arange(2))
     spec = DeployExtras.of(sub, params.generator.side_widen)
-    rec = {k: [] for k in ("union", "extras", "sighting", "cmd")}
-    obs = task.observe()
-    for t in range(160):
-        idx = meta.act(obs, deterministic=True)
-        snap = (task.union_state(), spec.pack(task.subpolicy_extras()),
-                task.sighting.extra(task.time, task.state.robot.pose).astype(np.float32))
-        obs, _, term, trunc, _ = task.step(idx)
-        if t % 2 == 0:
-            for k, v in zip(rec, (*snap, task.prev_cmd.copy())):
-                rec[k].append(v)
-        if (term | trunc).any():
-            break
-    out = {k: np.concatenate(v) for k, v in rec.items()}
+    out = record_steps(task, meta, lambda: (task.union_state(), spec.pack(task.subpolicy_extras()),
+                                            task.sighting.extra(task.time, task.state.robot.pose).astype(np.float32)),
+                       ("union", "extras", "sighting", "cmd"), 160, 2)
     assert (out["sighting"][:, 0] > 0).mean() > 0.05  # he was hidden for part of it: τ > 0
     return out
 
@@ -57,7 +48,7 @@ def _unpack(spec: DeployExtras, packed: np.ndarray) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.parametrize("backend", ["torch", "onnx"])
-def test_a_deployed_field_set_commands_what_the_simulator_executed(recorded, backend, tmp_path):
+def test_a_deployed_field_set_commands_what_the_simulator_executed(recorded_field, backend, tmp_path):
     if backend == "onnx":
         md = export_onnx("field-fast", tmp_path / "f.onnx")
         assert [e["name"] for e in md["inputs"]["sighting"]] == ["tau", "last_seen_velocity"]
@@ -68,12 +59,12 @@ def test_a_deployed_field_set_commands_what_the_simulator_executed(recorded, bac
     else:
         be = TorchFollower("field-fast")
     assert be.target_obs == "visible" and be.predict_horizon == 8.0
-    for i in range(len(recorded["cmd"])):
-        extras = {**_unpack(be.extras, recorded["extras"][i:i + 1]), "sighting": recorded["sighting"][i:i + 1]}
-        cmd, _ = be.decide(recorded["union"][i:i + 1], extras)
-        np.testing.assert_allclose(cmd, recorded["cmd"][i], atol=1e-4)
+    for i in range(len(recorded_field["cmd"])):
+        extras = {**_unpack(be.extras, recorded_field["extras"][i:i + 1]), "sighting": recorded_field["sighting"][i:i + 1]}
+        cmd, _ = be.decide(recorded_field["union"][i:i + 1], extras)
+        np.testing.assert_allclose(cmd, recorded_field["cmd"][i], atol=1e-4)
     with pytest.raises(ValueError, match=r"extras\['sighting'\] is missing"):
-        be.decide(recorded["union"][:1], _unpack(be.extras, recorded["extras"][:1]))
+        be.decide(recorded_field["union"][:1], _unpack(be.extras, recorded_field["extras"][:1]))
 
 
 def test_the_core_believes_him_where_it_last_saw_him_moved_on():

@@ -253,3 +253,22 @@ def test_design_choices_run_on_the_selection_scenes_with_following_options(tmp_p
     with pytest.raises(ValueError, match="policy set .*crowd.*shield_clear"):
         reproduce_field("smoke", tmp_path / "u", None, policies=f"fetch={CROWD}", follow={"shield_clear": 0.3})
     assert not (tmp_path / "u").exists()
+
+
+def test_a_finished_meta_agent_run_of_the_shifted_layout_is_reused_and_an_unfinished_one_refused(tmp_path):
+    """`--train` finds a meta-agent run made before `meta_layout` done and reuses it as it was
+    trained (the shipped report's own --out); one left unfinished cannot resume in the new layout."""
+    import dataclasses
+
+    from alongside.reproduce.field_train import _meta_run
+    from alongside.tasks.follow_config import FollowTrainConfig
+
+    cfg = FollowTrainConfig(target_obs="visible", map="random:field")
+    saved = {k: v for k, v in dataclasses.asdict(cfg).items() if k != "meta_layout"}  # as runs made before it
+    folder = tmp_path / "meta_s0"
+    folder.mkdir()
+    (folder / "config.json").write_text(json.dumps(saved))
+    with pytest.raises(ValueError, match=r"other settings \{'meta_layout': \('shifted', 'union'\)\}"):
+        _meta_run((cfg, folder))
+    (folder / "policy.pt").write_bytes(b"")  # finished
+    assert _meta_run((cfg, folder)) == "meta_s0: done before"

@@ -151,8 +151,11 @@ def _meta_run(args: tuple) -> str:
     cfg, folder = args
     from alongside.tasks.follow import train_follow
 
-    check_run_folder(folder, cfg, ignore=("threads", *_moved_sources(folder, cfg)))
-    if (folder / "policy.pt").exists():
+    done = (folder / "policy.pt").exists()
+    # a finished run made in another meta_layout (before the field: shifted) is reused as it was
+    # trained, as its saved config loads it; an unfinished one cannot resume in another layout
+    check_run_folder(folder, cfg, ignore=("threads", *_moved_sources(folder, cfg), *(("meta_layout",) if done else ())))
+    if done:
         return f"{folder.name}: done before"
     start = time.perf_counter()
     train_follow(cfg, folder, progress=False, tensorboard=False)

@@ -32,7 +32,7 @@ from typing import Protocol
 
 import numpy as np
 
-from alongside.deploy.extras import DeployExtras, DeploySighting, meta_view
+from alongside.deploy.extras import DeployExtras, DeploySighting, in_robot_frame, meta_view
 from alongside.deploy.shield import DeployShield, shield_fields, shield_options
 from alongside.envs.attend_params import without_shield
 from alongside.envs.attending import to_frame, wrap_angle
@@ -416,10 +416,8 @@ class FollowerCore:
         that sees him in line of sight only his velocity when last seen (``DeploySighting``)."""
         if self._odom.value is None:
             return np.zeros(2)
-        vx, vy = self._tracked_velocity() if self.sighting is None else self.sighting.vel
-        yaw = self._odom.value[2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        return np.array([c * vx + s * vy, -s * vx + c * vy])
+        return in_robot_frame(self._tracked_velocity() if self.sighting is None else self.sighting.vel,
+                              self._odom.value[2])
 
     def person(self, t: float) -> np.ndarray:
         """(3,) the target's pose as the follower knows him at time t (fixed frame): the latest

@@ -194,6 +194,19 @@ def _sectors(g: _Graph, laser: str, n: int, view: Any) -> str:
     return g.op("ReduceMin", g.op("Gather", x, g.const(idx, np.int64), axis=1), axes=[2], keepdims=0)
 
 
+def _norm(g: _Graph, xy: str) -> str:
+    """(B, 1) the length of each row of ``xy`` (B, 2)."""
+    return g.op("Sqrt", g.op("ReduceSum", g.op("Mul", xy, xy), g.const([1], np.int64), keepdims=1))
+
+
+def _on_left(g: _Graph, union: str, n: int) -> str:
+    """(B, 1) bool: the robot is on the person's left (``generator.robot_side``: x sin α − y cos α ≥ 0)."""
+    alpha = g.cols(union, n + 4, n + 5)
+    lhs = g.op("Sub", g.op("Mul", g.cols(union, n, n + 1), g.op("Sin", alpha)),
+               g.op("Mul", g.cols(union, n + 1, n + 2), g.op("Cos", alpha)))
+    return g.op("GreaterOrEqual", lhs, g.const([[0.0]]))
+
+
 def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int = 0) -> str:
     """The meta-agent's greedy choice (B,): argmax Q over the sub-policies whose domain holds at
     the person's distance d (B, 1) (``GeneratorParams.attend_within``, ``nav_beyond``; all of
@@ -204,11 +217,8 @@ def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int
         att = g.op("LessOrEqual", d, g.const(gp.attend_within)) if gp.attend_within is not None else yes
         nav = g.op("GreaterOrEqual", d, g.const(gp.nav_beyond)) if gp.nav_beyond is not None else yes
         left = right = att
-        if gp.own_side_within is not None:  # robot_side: x sin α − y cos α ≥ 0 is his left
-            alpha = g.cols(union, n + 4, n + 5)
-            lhs = g.op("Sub", g.op("Mul", g.cols(union, n, n + 1), g.op("Sin", alpha)),
-                       g.op("Mul", g.cols(union, n + 1, n + 2), g.op("Cos", alpha)))
-            on_left = g.op("GreaterOrEqual", lhs, g.const([[0.0]]))
+        if gp.own_side_within is not None:
+            on_left = _on_left(g, union, n)
             near = g.op("Less", d, g.const(gp.own_side_within))
             left = g.op("And", att, g.op("Not", g.op("And", near, g.op("Not", on_left))))
             right = g.op("And", att, g.op("Not", g.op("And", near, on_left)))
@@ -217,13 +227,8 @@ def _choice(g: _Graph, q: str, d: str, gp: Any, union: str | None = None, n: int
 
 
 def _robot_side(g: _Graph, union: str, n: int) -> str:
-    """(B,) int64 :func:`~alongside.integration.generator.robot_side`: 0 (his left) where
-    x sin α − y cos α ≥ 0, else 2."""
-    alpha = g.cols(union, n + 4, n + 5)
-    lhs = g.op("Sub", g.op("Mul", g.cols(union, n, n + 1), g.op("Sin", alpha)),
-               g.op("Mul", g.cols(union, n + 1, n + 2), g.op("Cos", alpha)))
-    side = g.op("Where", g.op("GreaterOrEqual", lhs, g.const([[0.0]])), g.const([[0]], np.int64),
-                g.const([[2]], np.int64))
+    """(B,) int64 :func:`~alongside.integration.generator.robot_side`: 0 (his left), else 2."""
+    side = g.op("Where", _on_left(g, union, n), g.const([[0]], np.int64), g.const([[2]], np.int64))
     return g.op("Squeeze", side, g.const([1], np.int64))
 
 
@@ -259,7 +264,7 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any =
     laser = g.cols(union, 0, n)
     person = g.cols(union, n, n + 2)
     prev = g.cols(union, n + 2, n + 4)
-    d = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", person, person), g.const([1], np.int64), keepdims=1))  # (B, 1)
+    d = _norm(g, person)  # (B, 1)
     # the meta-agent's view: the union state with the person clipped (FollowingTask.observe)
     meta_obs = g.op("Concat", laser, _clip_dist(g, person, d, fp.person_clip), g.cols(union, n + 2, n + UNION_EXTRA),
                     *(["sighting"] if fp.target_obs == "visible" else []), axis=1)
@@ -267,9 +272,7 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any =
     gp = fp.generator
     if shifted:  # the mask it trained with: the "person" from the previous ω and α (FollowTrainConfig.meta_layout)
         k = n + SIGHTING_EXTRA
-        dk = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", g.cols(meta_obs, k, k + 2), g.cols(meta_obs, k, k + 2)),
-                               g.const([1], np.int64), keepdims=1))
-        choice = _choice(g, q, dk, gp, meta_obs, k)
+        choice = _choice(g, q, _norm(g, g.cols(meta_obs, k, k + 2)), gp, meta_obs, k)
     else:
         choice = _choice(g, q, d, gp, union, n)
     choice = _executed(g, choice, d, gp, union, n)
@@ -279,10 +282,8 @@ def _follower(g: _Graph, union: str, sub: Any, meta: Any, fp: Any, extras: Any =
                    *([cut["nav"]] if "nav" in cut else []), prev, axis=1)
     att = {"left": union, "right": union}
     if gp.side_widen is not None:  # generator.widened_person: him shown further out, by his speed
-        vel = g.cols(cut["left"], extras.slices["left"][1] - extras.slices["left"][0] - 2,
-                     extras.slices["left"][1] - extras.slices["left"][0])
-        speed = g.op("Sqrt", g.op("ReduceSum", g.op("Mul", vel, vel), g.const([1], np.int64), keepdims=1))
-        w = g.op("Max", g.op("Min", g.op("Sub", speed, g.const(WIDEN_FROM)), g.const(float(gp.side_widen))),
+        width = extras.slices["left"][1] - extras.slices["left"][0]  # his velocity: its last two values
+        w = g.op("Max", g.op("Min", g.op("Sub", _norm(g, g.cols(cut["left"], width - 2, width)), g.const(WIDEN_FROM)), g.const(float(gp.side_widen))),
                  g.const(0.0))  # (B, 1) m
         alpha = g.cols(union, n + 4, n + 5)
         away = g.op("Mul", w, g.op("Concat", g.op("Sin", alpha), g.op("Neg", g.op("Cos", alpha)), axis=1))  # his right
@@ -417,8 +418,7 @@ def _build(run: str | Path) -> tuple[_Graph, dict[str, Any], list[tuple[str, int
         sub, meta, cfg = load_policy_set(run)
         fp = follow_params(cfg)
         extras = DeployExtras.of(sub, fp.generator.side_widen)
-        shifted = fp.target_obs == "visible" and cfg.meta_layout == "shifted"
-        _follower(g, "union", sub, meta, fp, extras, n, shifted)
+        _follower(g, "union", sub, meta, fp, extras, n, cfg.meta_layout == "shifted")  # shifted: visible only
         inputs = {"union": _union_layout(n)}
         if extras is not None:
             inputs["extras"] = extras.meta()["layout"]

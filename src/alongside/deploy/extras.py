@@ -14,7 +14,13 @@ from alongside.envs.attending import AttendParams, spot_positions, straight_carr
 from alongside.integration.generator import UNION_EXTRA, clip_person, side_widening
 from alongside.integration.visibility import TAU_CAP, VEL_CAP
 
-__all__ = ["meta_view", "DeployExtras", "DeploySighting"]
+__all__ = ["in_robot_frame", "meta_view", "DeployExtras", "DeploySighting"]
+
+
+def in_robot_frame(v: np.ndarray, yaw: float) -> np.ndarray:
+    """(2,) a fixed-frame vector ``v`` (a velocity) in the frame of a robot heading ``yaw``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
 
 
 def meta_view(union: np.ndarray, clip: float | None) -> np.ndarray:
@@ -91,7 +97,7 @@ class DeployExtras:
             for side, spot in (("left", spots[:, 0]), ("right", spots[:, 1])):
                 parts = [straight_carrot(origin, spot, self.att_waypoint)] if self.att_waypoint is not None else []
                 if self.att_person_velocity:
-                    parts.append(np.asarray(person_velocity, np.float64).reshape(-1, 2))
+                    parts.append(vel)
                 out[side] = np.concatenate(parts, -1).astype(np.float32)
         return out
 
@@ -128,6 +134,5 @@ class DeploySighting:
     def extra(self, t: float, yaw: float) -> np.ndarray:
         """(1, 3) float32: τ (s, at most ``TAU_CAP``) and his last seen velocity in the frame of a
         robot heading ``yaw`` (m/s, within ±``VEL_CAP``): what the meta-agent reads after the union state."""
-        c, s = math.cos(yaw), math.sin(yaw)
-        v = np.array([c * self.vel[0] + s * self.vel[1], -s * self.vel[0] + c * self.vel[1]])
+        v = in_robot_frame(self.vel, yaw)
         return np.r_[min(self.tau(t), TAU_CAP), np.clip(v, -VEL_CAP, VEL_CAP)].astype(np.float32)[None, :]

@@ -42,15 +42,15 @@ class DeployShield:
         """The shielded (v, ω) of ``cmd``: ``vel`` the measured (v, ω), ``beams`` the policy's
         scan, ``pose`` the odometry pose, ``person`` and ``person_vel`` in the robot frame."""
         sp, rmax = self.params, self.laser.range_max
-        pose = np.asarray(pose, np.float64)
-        self.memory.forget_seen(np.asarray(beams, np.float64)[None], pose[None], self.angles, self.attend.laser_x)
+        pose, scan = np.asarray(pose, np.float64), np.asarray(beams, np.float64)[None]
+        self.memory.forget_seen(scan, pose[None], self.angles, self.attend.laser_x)
         k = slice(None, None, sp.scan_stride)
-        now = scan_points(beams[None, k], self.dirs[k, 0], self.dirs[k, 1], rmax)
+        now = scan_points(scan[:, k], self.dirs[k, 0], self.dirs[k, 1], rmax)
         points = np.concatenate([now, self.memory.in_frame(pose[None])], 1)
         out = shield_commands(np.asarray(cmd, np.float64)[None], np.asarray(vel, np.float64)[None], points,
                               np.asarray(person, np.float64)[None], np.asarray(person_vel, np.float64)[None], bounds,
                               sp, self.robot.max_accel_v, self.robot.max_accel_w)[0]
-        masked = mask_person(beams[None].astype(np.float64), np.asarray(person, np.float64)[None], self.dirs, 0.25, rmax)
+        masked = mask_person(scan, np.asarray(person, np.float64)[None], self.dirs, 0.25, rmax)
         self.memory.add(np.zeros(1, np.int64), scan_points(masked, self.dirs[:, 0], self.dirs[:, 1], rmax), pose[None])
         return out
 
